@@ -1,0 +1,84 @@
+"""Walls that particles bounce off.
+
+:class:`Box` holds axis-aligned walls with a coefficient of restitution. The
+driver finds the contact time inside each step on the step interpolant (see
+:mod:`vecmech.events`), advances the whole system to it with the integrator,
+reflects the normal velocity ``v_n -> -e v_n`` there and finishes the step.
+A ball whose bounces become shorter than ``rest_fraction`` of a step (the
+Zeno cascade of restitution < 1 converges in finite time) is set to rest on
+the wall: its normal velocity is zero and its normal coordinate stays on the
+wall for as long as the net force presses it there.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from .errors import ValidationError
+from .system import System
+
+__all__ = ["Box"]
+
+FloatArray = NDArray[np.float64]
+AXIS_NAMES = "xyz"
+
+
+@dataclass
+class Box:
+    """An axis-aligned box ``min <= x <= max`` with restitution ``e`` in [0, 1].
+
+    Parameters
+    ----------
+    min, max : array_like, shape (d,)
+        Corners (m); ``-inf``/``inf`` leave a side open.
+    restitution : float
+        Ratio of normal speed after and before a contact; 1 is elastic.
+    rest_fraction : float
+        A bounce whose flight time would be below this fraction of ``dt`` ends in
+        rest on the wall.
+    """
+
+    min: ArrayLike
+    max: ArrayLike
+    restitution: float = 1.0
+    rest_fraction: float = 1e-6
+    lo: FloatArray = field(init=False, default_factory=lambda: np.zeros(0))
+    hi: FloatArray = field(init=False, default_factory=lambda: np.zeros(0))
+
+    def bind(self, system: System, label: str = "boundary") -> None:
+        """Check the box against ``system``: shape, order, restitution, containment."""
+        d = system.d
+        lo = np.asarray(self.min, dtype=np.float64)
+        hi = np.asarray(self.max, dtype=np.float64)
+        if lo.shape != (d,):
+            raise ValidationError(f"{label}.min", f"must be a vector of {d} numbers, got {lo.shape}")
+        if hi.shape != (d,):
+            raise ValidationError(f"{label}.max", f"must be a vector of {d} numbers, got {hi.shape}")
+        if np.any(np.isnan(lo)) or np.any(np.isnan(hi)):
+            raise ValidationError(label, "walls must not be NaN")
+        if not np.all(lo < hi):
+            raise ValidationError(
+                f"{label}.max", f"must exceed `min` on every axis, got min={lo.tolist()}, "
+                f"max={hi.tolist()}"
+            )
+        e = float(self.restitution)
+        if not (0.0 <= e <= 1.0):
+            raise ValidationError(f"{label}.restitution", f"must be in [0, 1], got {e}")
+        self.restitution = e
+        outside = np.nonzero(np.any((system.x < lo) | (system.x > hi), axis=1))[0]
+        if outside.size:
+            i = int(outside[0])
+            raise ValidationError(
+                f"{label}",
+                f"particle {system.names[i]!r} at {system.x[i].tolist()} starts outside the box "
+                f"min={lo.tolist()}, max={hi.tolist()}",
+            )
+        self.lo, self.hi = lo, hi
+
+    @staticmethod
+    def wall_name(axis: int, side: int) -> str:
+        """``"y-min"`` for axis 1, side 0."""
+        return f"{AXIS_NAMES[axis]}-{'min' if side == 0 else 'max'}"

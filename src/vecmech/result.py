@@ -1,0 +1,288 @@
+"""The outcome of a run: recorded states, events, contacts, diagnostics, export."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+if TYPE_CHECKING:
+    import pandas as pd
+
+__all__ = ["Contact", "Event", "Recorder", "Result"]
+
+FloatArray = NDArray[np.float64]
+
+
+@dataclass(frozen=True)
+class Event:
+    """A located event: ``name``, time ``t`` (s), the particle, its state there."""
+
+    name: str
+    t: float
+    particle: str
+    position: tuple[float, ...]
+    velocity: tuple[float, ...]
+    direction: str
+
+    def as_dict(self) -> dict[str, Any]:
+        return {
+            "name": self.name,
+            "t": self.t,
+            "particle": self.particle,
+            "position": list(self.position),
+            "velocity": list(self.velocity),
+            "direction": self.direction,
+        }
+
+
+@dataclass(frozen=True)
+class Contact:
+    """A wall contact: time, particle, wall (``"y-min"``) and velocity before/after."""
+
+    t: float
+    particle: str
+    wall: str
+    velocity_before: tuple[float, ...]
+    velocity_after: tuple[float, ...]
+
+    def as_dict(self) -> dict[str, Any]:
+        return {
+            "t": self.t,
+            "particle": self.particle,
+            "wall": self.wall,
+            "velocity_before": list(self.velocity_before),
+            "velocity_after": list(self.velocity_after),
+        }
+
+
+class Recorder:
+    """Preallocated buffers for recorded states; grows by doubling if a run
+    (adaptive, or ended early) needs more rows than estimated.
+
+    Parameters
+    ----------
+    n, d : int
+        Particles and dimensions.
+    capacity : int
+        Initial number of rows.
+    """
+
+    def __init__(self, n: int, d: int, capacity: int) -> None:
+        cap = max(int(capacity), 2)
+        self.t = np.empty(cap)
+        self.x = np.empty((cap, n, d))
+        self.v = np.empty((cap, n, d))
+        self.kinetic = np.empty(cap)
+        self.potential = np.empty(cap)
+        self.size = 0
+
+    def _grow(self) -> None:
+        for name in ("t", "x", "v", "kinetic", "potential"):
+            arr = getattr(self, name)
+            new = np.empty((2 * arr.shape[0], *arr.shape[1:]))
+            new[: self.size] = arr[: self.size]
+            setattr(self, name, new)
+
+    def append(self, t: float, x: FloatArray, v: FloatArray, ke: float, pe: float) -> None:
+        if self.size == self.t.shape[0]:
+            self._grow()
+        i = self.size
+        self.t[i] = t
+        self.x[i] = x
+        self.v[i] = v
+        self.kinetic[i] = ke
+        self.potential[i] = pe
+        self.size += 1
+
+
+def _num(x: float) -> float | None:
+    """JSON-safe float (NaN/inf become null)."""
+    return float(x) if math.isfinite(x) else None
+
+
+def _vec(a: FloatArray | float | None) -> Any:
+    if a is None:
+        return None
+    arr = np.asarray(a, dtype=float)
+    if arr.ndim == 0:
+        return _num(float(arr))
+    return [_num(float(v)) for v in arr.ravel()]
+
+
+@dataclass
+class Result:
+    """What a run produced.
+
+    Attributes
+    ----------
+    t : ndarray, shape (k,)
+        Recorded times (s): the start, every ``record_every``-th step, the end.
+    x, v : ndarray, shape (k, n, d)
+        Recorded positions (m) and velocities (m/s).
+    kinetic, potential : ndarray, shape (k,)
+        Energies (J) at the recorded times.
+    names : list of str, length n
+    m : ndarray, shape (n,)
+    status : {"completed", "terminated", "failed"}
+    message : str
+    steps : int
+        Completed steps (contacts and events split steps but do not add any).
+    nfev : int
+        Force evaluations (each evaluates every force once).
+    method : str
+    events, contacts : list
+    work : dict of str to float
+        Work (J) done by each force along the path the integrator took.
+    boundary_work : float
+        Kinetic energy change (J) at wall contacts (zero for restitution 1).
+    """
+
+    t: FloatArray
+    x: FloatArray
+    v: FloatArray
+    kinetic: FloatArray
+    potential: FloatArray
+    names: list[str]
+    m: FloatArray
+    method: str
+    status: str = "completed"
+    message: str = ""
+    steps: int = 0
+    nfev: int = 0
+    events: list[Event] = field(default_factory=list)
+    contacts: list[Contact] = field(default_factory=list)
+    work: dict[str, float] = field(default_factory=dict)
+    boundary_work: float = 0.0
+
+    @property
+    def d(self) -> int:
+        return int(self.x.shape[2])
+
+    @property
+    def total_energy(self) -> FloatArray:
+        """Kinetic plus potential energy, shape (k,)."""
+        return np.asarray(self.kinetic + self.potential)
+
+    @property
+    def work_residual(self) -> float:
+        """``ΔKE − Σ work − boundary work`` (J): the integrator's own energy error."""
+        dke = float(self.kinetic[-1] - self.kinetic[0])
+        return dke - float(sum(self.work.values())) - self.boundary_work
+
+    @property
+    def max_relative_drift(self) -> float:
+        """``max |E − E0| / |E0|`` over recorded states (``/ KE0`` when ``E0 = 0``)."""
+        e = self.total_energy
+        scale = abs(float(e[0]))
+        if scale == 0.0:
+            scale = abs(float(self.kinetic[0]))
+        if scale == 0.0:
+            return 0.0 if np.all(e == e[0]) else math.inf
+        return float(np.max(np.abs(e - e[0])) / scale)
+
+    def momentum(self) -> FloatArray:
+        """Total linear momentum at recorded times, shape (k, d)."""
+        return np.asarray(np.einsum("n,knd->kd", self.m, self.v))
+
+    def angular_momentum(self) -> FloatArray | None:
+        """Total angular momentum about the origin: (k, 3) in 3-D, (k,) z in 2-D, None in 1-D."""
+        if self.d == 1:
+            return None
+        mv = self.m[None, :, None] * self.v
+        if self.d == 2:
+            return np.asarray(
+                np.sum(self.x[..., 0] * mv[..., 1] - self.x[..., 1] * mv[..., 0], axis=1)
+            )
+        return np.asarray(np.sum(np.cross(self.x, mv), axis=1))
+
+    def center_of_mass(self) -> FloatArray:
+        """Centre of mass at recorded times, shape (k, d)."""
+        return np.asarray(np.einsum("n,knd->kd", self.m, self.x) / self.m.sum())
+
+    def particle(self, name: str) -> tuple[FloatArray, FloatArray]:
+        """Recorded ``(x (k, d), v (k, d))`` of one particle."""
+        i = self.names.index(name)
+        return self.x[:, i], self.v[:, i]
+
+    # -- summary and export -----------------------------------------------------
+    def summary(self) -> dict[str, Any]:
+        """The run summary as plain JSON-ready data (the CLI's ``--json``)."""
+        p = self.momentum()
+        am = self.angular_momentum()
+        parts = [
+            {
+                "name": nm,
+                "mass": float(self.m[i]),
+                "position": _vec(self.x[-1, i]),
+                "velocity": _vec(self.v[-1, i]),
+            }
+            for i, nm in enumerate(self.names)
+        ]
+        return {
+            "status": self.status,
+            "message": self.message,
+            "t": _num(float(self.t[-1])),
+            "steps": self.steps,
+            "nfev": self.nfev,
+            "method": self.method,
+            "recorded_points": int(self.t.shape[0]),
+            "particles": parts,
+            "events": [e.as_dict() for e in self.events],
+            "contacts": [c.as_dict() for c in self.contacts],
+            "energy": {
+                "kinetic": {"initial": _num(self.kinetic[0]), "final": _num(self.kinetic[-1])},
+                "potential": {
+                    "initial": _num(self.potential[0]),
+                    "final": _num(self.potential[-1]),
+                },
+                "total": {
+                    "initial": _num(self.total_energy[0]),
+                    "final": _num(self.total_energy[-1]),
+                },
+                "max_relative_drift": _num(self.max_relative_drift),
+            },
+            "momentum": {"initial": _vec(p[0]), "final": _vec(p[-1])},
+            "angular_momentum": (
+                None if am is None else {"initial": _vec(am[0]), "final": _vec(am[-1])}
+            ),
+            "work": {k: _num(w) for k, w in self.work.items()},
+            "boundary_work": _num(self.boundary_work),
+            "work_residual": _num(self.work_residual),
+        }
+
+    def columns(self) -> dict[str, FloatArray | NDArray[Any]]:
+        """Long-format columns ``t, particle, x[, y[, z]], vx[, vy[, vz]]``."""
+        k, n, d = self.x.shape
+        axes = "xyz"[:d]
+        cols: dict[str, FloatArray | NDArray[Any]] = {
+            "t": np.repeat(self.t, n),
+            "particle": np.tile(np.asarray(self.names, dtype=object), k),
+        }
+        for j, a in enumerate(axes):
+            cols[a] = self.x[:, :, j].ravel()
+        for j, a in enumerate(axes):
+            cols[f"v{a}"] = self.v[:, :, j].ravel()
+        return cols
+
+    def to_dataframe(self) -> pd.DataFrame:
+        """The trajectory as a long pandas DataFrame (one row per time per particle)."""
+        import pandas as pd
+
+        return pd.DataFrame(self.columns())
+
+    def to_csv(self, path: str | Path) -> None:
+        """Write the trajectory as CSV, floats in shortest round-trip form."""
+        self.to_dataframe().to_csv(path, index=False)
+
+    def to_npz(self, path: str | Path) -> None:
+        """Write arrays ``t, x, v, m, names, kinetic, potential`` to a NumPy ``.npz``."""
+        np.savez(
+            path, t=self.t, x=self.x, v=self.v, m=self.m,
+            names=np.asarray(self.names), kinetic=self.kinetic, potential=self.potential,
+        )
+

@@ -1,0 +1,470 @@
+"""The driver: one fixed phase order per step.
+
+For each step: forces at the start (reused from the previous step when
+possible) -> integrator trial step -> wall contacts and exact events located
+on the step interpolant, in time order (the system is advanced to a contact
+with the integrator itself, reflected, and the step finished) -> step-rule
+events -> work ledger -> record.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass
+from typing import cast
+
+import numpy as np
+from numpy.typing import NDArray
+
+from .boundaries import Box
+from .errors import SimulationError, ValidationError
+from .events import Plane, hermite_coefficients, transitions
+from .forces import Force, ForceSet
+from .integrators import RK45, Dynamics, Integrator, StepResult, get_integrator
+from .result import Contact, Event, Recorder, Result
+from .system import System, check_positive
+
+__all__ = ["simulate"]
+
+FloatArray = NDArray[np.float64]
+_MAX_SEGMENTS = 100_000  # contacts inside one step before we call it a runaway
+
+
+@dataclass
+class _Hit:
+    s: float
+    kind: int  # 0 contact, 1 event
+    row: int
+    axis: int = 0
+    side: int = 0
+    event: int = -1
+    direction: int = 0
+
+
+def simulate(
+    system: System,
+    forces: Sequence[Force] = (),
+    *,
+    method: str | Integrator = "verlet",
+    dt: float,
+    t_end: float | None = None,
+    max_steps: int | None = None,
+    events: Sequence[Plane] = (),
+    boundary: Box | None = None,
+    record_every: int = 1,
+    rtol: float = 1e-6,
+    atol: float = 1e-9,
+) -> Result:
+    """Integrate a system of point masses.
+
+    Parameters
+    ----------
+    system : System
+        Initial state; it is not modified.
+    forces : sequence of Force
+        Superposed forces.
+    method : str or Integrator
+        ``euler``, ``euler-cromer``, ``verlet``, ``rk4`` or ``rk45``.
+    dt : float
+        Step (s); for ``rk45`` the first trial step.
+    t_end : float, optional
+        End time (s). At least one of ``t_end`` and ``max_steps`` is required;
+        the run completes at whichever comes first.
+    max_steps : int, optional
+    events : sequence of Plane
+    boundary : Box, optional
+    record_every : int
+        Record every n-th step; the initial and final states are always recorded.
+    rtol, atol : float
+        Tolerances of ``rk45``.
+
+    Returns
+    -------
+    Result
+
+    Raises
+    ------
+    ValidationError
+        Invalid input, before any step is taken.
+    SimulationError
+        A non-finite state or a step size collapse; ``err.result`` holds what was
+        recorded up to the last good state.
+    """
+    return _Run(system, forces, method, dt, t_end, max_steps, events, boundary, record_every,
+                rtol, atol).run()
+
+
+class _Run:
+    def __init__(
+        self,
+        system: System,
+        forces: Sequence[Force],
+        method: str | Integrator,
+        dt: float,
+        t_end: float | None,
+        max_steps: int | None,
+        events: Sequence[Plane],
+        boundary: Box | None,
+        record_every: int,
+        rtol: float,
+        atol: float,
+    ) -> None:
+        if not isinstance(system, System):
+            raise ValidationError("system", f"must be a System, got {type(system).__name__}")
+        if system.n == 0:
+            raise ValidationError("particles", "the system is empty: add at least one particle")
+        self.dt = check_positive(dt, "dt")
+        if t_end is None and max_steps is None:
+            raise ValidationError("t_end", "give `t_end`, `max_steps` or both")
+        self.t_end = math.inf if t_end is None else check_positive(t_end, "t_end", allow_zero=True)
+        if max_steps is not None and (int(max_steps) != max_steps or max_steps < 0):
+            raise ValidationError("max_steps", f"must be a non-negative integer, got {max_steps}")
+        self.max_steps = math.inf if max_steps is None else int(max_steps)
+        if int(record_every) != record_every or record_every < 1:
+            raise ValidationError("record_every", f"must be a positive integer, got {record_every}")
+        self.record_every = int(record_every)
+        self.integ = get_integrator(method, rtol=rtol, atol=atol)
+        self.sys = system.copy()
+        self.fs = ForceSet(forces, self.sys)
+        self.dyn = Dynamics(self.fs, self.sys.m)
+        self.events = list(events)
+        for i, ev in enumerate(self.events):
+            if not isinstance(ev, Plane):
+                raise ValidationError(f"events[{i}]", f"must be a Plane, got {type(ev).__name__}")
+            ev.bind(self.sys, f"events[{i}]")
+        self.box = boundary
+        if boundary is not None:
+            boundary.bind(self.sys)
+        n, d = self.sys.n, self.sys.d
+        self.t = 0.0
+        self.x = self.sys.x.copy()
+        self.v = self.sys.v.copy()
+        self.frozen = np.zeros(n, dtype=bool)
+        self.resting = np.full((n, d), -1, dtype=np.int8)
+        self.work = np.zeros(len(self.fs))
+        self.boundary_work = 0.0
+        self.event_log: list[Event] = []
+        self.contact_log: list[Contact] = []
+        self.steps = 0
+        est = self.max_steps if not self.integ.adaptive else 1000
+        if math.isfinite(self.t_end) and not self.integ.adaptive:
+            est = min(est, math.ceil(self.t_end / self.dt) + 1)
+        cap = 2 + (int(est) // self.record_every if math.isfinite(est) else 1000)
+        self.rec = Recorder(n, d, min(cap, 1_000_000))
+        self.status = "completed"
+        self.message = ""
+
+    # -- helpers ----------------------------------------------------------------
+    def _energy(self, x: FloatArray, v: FloatArray) -> tuple[float, float]:
+        ke = float(0.5 * np.sum(self.sys.m * np.sum(v * v, axis=1)))
+        return ke, self.fs.potential(x, self.sys.m)
+
+    def _record(self) -> None:
+        ke, pe = self._energy(self.x, self.v)
+        self.rec.append(self.t, self.x, self.v, ke, pe)
+
+    def _eval(self, t: float, x: FloatArray, v: FloatArray) -> FloatArray:
+        try:
+            return self.dyn.per_force(t, x, v)
+        except SimulationError as err:
+            raise self._fail(str(err).split(" at t =")[0], err.particle) from None
+
+    def _fail(self, message: str, particle: str | None = None) -> SimulationError:
+        err = SimulationError(message, t=self.t, step=self.steps, particle=particle)
+        if self.rec.size == 0 or self.rec.t[self.rec.size - 1] != self.t:
+            self._record()
+        self.status, self.message = "failed", str(err)
+        err.result = self._result()
+        return err
+
+    def _constrain(self, x1: FloatArray, v1: FloatArray, x0: FloatArray, v0: FloatArray) -> bool:
+        """Hold frozen particles and particles resting on walls; True if anything changed."""
+        changed = False
+        if self.frozen.any():
+            x1[self.frozen] = x0[self.frozen]
+            v1[self.frozen] = v0[self.frozen]
+            changed = True
+        if self.box is not None:
+            rp, rk = np.nonzero(self.resting >= 0)
+            if rp.size:
+                side = self.resting[rp, rk]
+                x1[rp, rk] = np.where(side == 0, self.box.lo[rk], self.box.hi[rk])
+                v1[rp, rk] = 0.0
+                changed = True
+        return changed
+
+    def _trial(self, t: float, x: FloatArray, v: FloatArray, h: float,
+               F: FloatArray) -> StepResult:
+        try:
+            r = self.integ.step(self.dyn, t, x, v, h, F)
+        except SimulationError as err:
+            raise self._fail(str(err).split(" at t =")[0], err.particle) from None
+        if self._constrain(r.x, r.v, x, v):
+            r.F1 = None
+        return r
+
+    def _release(self, F: FloatArray) -> None:
+        """Let go of resting particles whose net force pulls them off the wall."""
+        if self.box is None or not np.any(self.resting >= 0):
+            return
+        a = self.dyn.accel(F)
+        rp, rk = np.nonzero(self.resting >= 0)
+        side = self.resting[rp, rk]
+        away = np.where(side == 0, a[rp, rk] > 0, a[rp, rk] < 0)
+        self.resting[rp[away], rk[away]] = -1
+
+    def _ledger(self, x0: FloatArray, F0: FloatArray, x1: FloatArray, F1: FloatArray) -> None:
+        dx = x1 - x0
+        self.work += 0.5 * np.einsum("nd,knd->k", dx, F0 + F1)[: len(self.fs)]
+
+    # -- location ---------------------------------------------------------------
+    def _hits(self, x0: FloatArray, v0: FloatArray, x1: FloatArray, v1: FloatArray, h: float,
+              first: bool) -> list[_Hit]:
+        hits: list[_Hit] = []
+        live = ~self.frozen
+        if self.box is not None:
+            for k in range(self.sys.d):
+                for side, wall in ((0, self.box.lo[k]), (1, self.box.hi[k])):
+                    if not math.isfinite(wall):
+                        continue
+                    rows = np.nonzero(live & (self.resting[:, k] != side))[0]
+                    if rows.size == 0:
+                        continue
+                    sign = 1.0 if side == 0 else -1.0  # g >= 0 inside
+                    g0 = sign * (x0[rows, k] - wall)
+                    g1 = sign * (x1[rows, k] - wall)
+                    c = sign * hermite_coefficients(x0[rows, k] - wall, v0[rows, k],
+                                                    x1[rows, k] - wall, v1[rows, k], h)
+                    for r, s, _ in transitions(c, g0, g1, zero_above=True, want_down=True,
+                                               want_up=False):
+                        hits.append(_Hit(s, 0, int(rows[r]), k, side))
+        for j, ev in enumerate(self.events):
+            if ev.locate != "exact":
+                continue
+            rows = ev.rows[live[ev.rows]]
+            if rows.size == 0:
+                continue
+            k = ev.axis_index
+            c = hermite_coefficients(x0[rows, k] - ev.value, v0[rows, k],
+                                     x1[rows, k] - ev.value, v1[rows, k], h)
+            g0 = x0[rows, k] - ev.value
+            if first:
+                g0 = _start_side(g0, c)
+            down, up = ev.wants
+            for r, s, dirn in transitions(c, g0, x1[rows, k] - ev.value, zero_above=False,
+                                          want_down=down, want_up=up):
+                hits.append(_Hit(s, 1, int(rows[r]), k, event=j, direction=dirn))
+        hits.sort(key=lambda hh: (hh.s, hh.kind))
+        return hits
+
+    def _log_event(self, j: int, row: int, t: float, x: FloatArray, v: FloatArray,
+                   direction: int) -> None:
+        self.event_log.append(Event(
+            self.events[j].name, float(t), self.sys.names[row], tuple(map(float, x[row])),
+            tuple(map(float, v[row])), "up" if direction > 0 else "down",
+        ))
+
+    # -- one step -----------------------------------------------------------------
+    def _advance(self, h: float, F: FloatArray, trial: StepResult) -> tuple[FloatArray, bool]:
+        """Finish a step of size ``h`` from the current state, given its trial.
+
+        Returns the per-force array at the new state and whether the run terminated.
+        """
+        t0, x0, v0 = self.t, self.x, self.v
+        xs, vs, Fs, ts = x0, v0, F, t0  # start of the current segment
+        remaining = h
+        first = self.steps == 0
+        for _ in range(_MAX_SEGMENTS):
+            x1, v1 = trial.x, trial.v
+            contact: list[_Hit] = []
+            for hit in self._hits(xs, vs, x1, v1, remaining, first):
+                if self.frozen[hit.row]:
+                    continue
+                if contact:
+                    if hit.kind == 0 and hit.s <= contact[0].s * (1 + 1e-12) + 1e-15:
+                        contact.append(hit)
+                    continue
+                if hit.kind == 0:
+                    contact.append(hit)
+                    continue
+                ev = self.events[hit.event]
+                tau = hit.s * remaining
+                xe, ve = self._restep(ts, xs, vs, Fs, tau)
+                xe[hit.row, ev.axis_index] = ev.value
+                self._log_event(hit.event, hit.row, ts + tau, xe, ve, hit.direction)
+                if ev.terminal:
+                    Fe = self._eval(ts + tau, xe, ve)
+                    self._ledger(xs, Fs, xe, Fe)
+                    self.t, self.x, self.v = ts + tau, xe, ve
+                    self.status = "terminated"
+                    self.message = (f"terminal event {ev.name!r} ({self.sys.names[hit.row]}) "
+                                    f"at t = {ts + tau:.9g} s")
+                    return Fe, True
+                if ev.freeze:
+                    self.frozen[hit.row] = True
+                    x1[hit.row], v1[hit.row] = xe[hit.row], ve[hit.row]
+                    trial.F1 = None
+            if not contact:
+                F1 = trial.F1 if trial.F1 is not None else self._eval(ts + remaining, x1, v1)
+                self._ledger(xs, Fs, x1, F1)
+                self.x, self.v = x1, v1
+                return F1, False
+            box = cast(Box, self.box)  # contacts exist only with a box
+            tau = contact[0].s * remaining
+            xc, vc = self._restep(ts, xs, vs, Fs, tau)
+            for hit in contact:
+                xc[hit.row, hit.axis] = box.lo[hit.axis] if hit.side == 0 else box.hi[hit.axis]
+            Fpre = self._eval(ts + tau, xc, vc)
+            self._ledger(xs, Fs, xc, Fpre)
+            before = vc.copy()
+            e = box.restitution
+            for hit in contact:
+                un = abs(vc[hit.row, hit.axis])
+                vc[hit.row, hit.axis] = e * un if hit.side == 0 else -e * un
+            a = self.dyn.accel(Fpre)
+            for hit in contact:
+                r, k = hit.row, hit.axis
+                an = a[r, k] if hit.side == 0 else -a[r, k]  # > 0 pulls off the wall
+                un = abs(vc[r, k])
+                if an < 0 and 2.0 * un <= -an * box.rest_fraction * self.dt:
+                    vc[r, k] = 0.0  # the Zeno cascade has converged: rest on the wall
+                    self.resting[r, k] = hit.side
+                self.contact_log.append(Contact(
+                    float(ts + tau), self.sys.names[r], Box.wall_name(k, hit.side),
+                    tuple(map(float, before[r])), tuple(map(float, vc[r])),
+                ))
+            ke = np.sum(vc * vc, axis=1) - np.sum(before * before, axis=1)
+            self.boundary_work += float(0.5 * np.sum(self.sys.m * ke))
+            Fpost = self._eval(ts + tau, xc, vc) if self.dyn.velocity_dependent else Fpre
+            xs, vs, Fs, ts = xc, vc, Fpost, ts + tau
+            remaining -= tau
+            first = False
+            if remaining <= 1e-14 * h:
+                self.x, self.v = xs, vs
+                return Fs, False
+            trial = self._trial(ts, xs, vs, remaining, Fs)
+        raise self._fail(f"more than {_MAX_SEGMENTS} contacts inside one step")
+
+    def _restep(self, t: float, x: FloatArray, v: FloatArray, F: FloatArray,
+                tau: float) -> tuple[FloatArray, FloatArray]:
+        """State of the whole system advanced by ``tau`` with the integrator itself."""
+        if tau <= 0.0:
+            return x.copy(), v.copy()
+        r = self._trial(t, x, v, tau, F)
+        return r.x, r.v
+
+    def _step_rule_events(self, x0: FloatArray, x1: FloatArray, v1: FloatArray) -> bool:
+        first = self.steps == 1
+        for j, ev in enumerate(self.events):
+            if ev.locate != "step":
+                continue
+            rows = ev.rows[~self.frozen[ev.rows]]
+            k = ev.axis_index
+            g0 = x0[rows, k] - ev.value
+            g1 = x1[rows, k] - ev.value
+            down, up = ev.wants
+            fired = np.zeros(rows.shape, dtype=bool)
+            if down:
+                fired |= (g0 > 0) & (g1 <= 0)
+            if up:
+                fired |= (g0 <= 0) & (g1 > 0)
+            if first:
+                fired &= g0 != 0
+            for r in rows[fired]:
+                self._log_event(j, int(r), self.t, x1, v1, 1 if x1[r, k] > ev.value else -1)
+                if ev.freeze:
+                    self.frozen[r] = True
+            if ev.terminal and fired.any():
+                self.status = "terminated"
+                self.message = (f"terminal event {ev.name!r} "
+                                f"({self.sys.names[int(rows[fired][0])]}) at t = {self.t:.9g} s "
+                                "(first step past the plane)")
+                return True
+        return False
+
+    # -- main loop ----------------------------------------------------------------
+    def run(self) -> Result:
+        self._record()
+        F = self._eval(self.t, self.x, self.v)
+        self._release(F)
+        h = self.dt
+        adaptive = isinstance(self.integ, RK45)
+        rk = cast(RK45, self.integ)
+        done = self.steps >= self.max_steps or self.t >= self.t_end
+        if done:
+            self.message = "nothing to do: t_end or max_steps already reached"
+        while not done:
+            if adaptive:
+                h_try = min(h, self.t_end - self.t)
+            else:
+                t_next = min((self.steps + 1) * self.dt, self.t_end)
+                h_try = t_next - self.t
+            while True:
+                trial = self._trial(self.t, self.x, self.v, h_try, F)
+                if not adaptive:
+                    break
+                err = trial.error
+                if math.isfinite(err) and err <= 1.0:
+                    h = rk.next_step(h_try, err)
+                    break
+                h_try = rk.next_step(h_try, err if math.isfinite(err) else 1e10)
+                if h_try < 1e-14 * max(abs(self.t), self.dt):
+                    raise self._fail(
+                        f"adaptive step size fell below {h_try:.3g} s: the problem is too stiff "
+                        "or singular for rk45 at these tolerances"
+                    )
+            x_start, v_start, t_start = self.x, self.v, self.t
+            t_target = self.t + h_try
+            F, stop = self._advance(h_try, F, trial)
+            if not stop:
+                self.t = t_target if adaptive else min((self.steps + 1) * self.dt, self.t_end)
+            self.steps += 1
+            bad = ~(np.all(np.isfinite(self.x), axis=1) & np.all(np.isfinite(self.v), axis=1))
+            if bad.any():
+                name = self.sys.names[int(np.nonzero(bad)[0][0])]
+                self.x, self.v, self.t = x_start, v_start, t_start  # last good state
+                self.steps -= 1
+                raise self._fail("the state became non-finite (NaN or inf)", name)
+            if not stop:
+                stop = self._step_rule_events(x_start, self.x, self.v)
+            self._release(F)
+            if stop:
+                break
+            if self.frozen.all():
+                self.message = "every particle was frozen by an event"
+                break
+            if self.steps >= self.max_steps:
+                self.message = f"max_steps = {self.steps} reached at t = {self.t:.9g} s"
+                break
+            if self.t >= self.t_end:
+                self.message = f"t_end = {self.t_end:.9g} s reached after {self.steps} steps"
+                break
+            if self.steps % self.record_every == 0:
+                self._record()
+        if self.steps > 0:
+            self._record()  # the final state; the loop leaves it unrecorded on every exit
+        return self._result()
+
+    def _result(self) -> Result:
+        k = self.rec.size
+        return Result(
+            t=self.rec.t[:k].copy(), x=self.rec.x[:k].copy(), v=self.rec.v[:k].copy(),
+            kinetic=self.rec.kinetic[:k].copy(), potential=self.rec.potential[:k].copy(),
+            names=list(self.sys.names), m=self.sys.m.copy(), method=self.integ.name,
+            status=self.status, message=self.message, steps=self.steps, nfev=self.fs.nfev,
+            events=list(self.event_log), contacts=list(self.contact_log),
+            work=dict(zip(self.fs.names, map(float, self.work), strict=True)),
+            boundary_work=self.boundary_work,
+        )
+
+
+def _start_side(g0: FloatArray, c: FloatArray) -> FloatArray:
+    """At the very start, a particle exactly on an event plane counts as on the side
+    it moves into, so nothing fires at t = 0."""
+    out = g0.copy()
+    on = g0 == 0.0
+    if on.any():
+        lead = np.where(c[:, 1] != 0, c[:, 1], np.where(c[:, 2] != 0, c[:, 2], c[:, 3]))
+        out[on] = np.sign(lead[on]) * np.finfo(float).tiny
+    return out

@@ -1,0 +1,267 @@
+"""The state of a system of point masses, kept as a struct of arrays.
+
+A :class:`System` owns ``x (n, d)``, ``v (n, d)``, ``m (n,)`` and the particle
+names. It is built particle by particle (:meth:`System.add_particle`) or in bulk
+(:meth:`System.from_arrays`); :meth:`System.particle` gives a read-only view of
+one particle for inspection. The integrators never touch these views: they work
+on the arrays.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterator, Sequence
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from .errors import ValidationError
+
+__all__ = ["ParticleView", "System"]
+
+FloatArray = NDArray[np.float64]
+
+
+def check_vector(value: ArrayLike, d: int, field: str) -> FloatArray:
+    """Return ``value`` as a finite float vector of length ``d`` or raise."""
+    arr = np.asarray(value, dtype=np.float64)
+    if arr.shape != (d,):
+        raise ValidationError(
+            field, f"must be a vector of {d} numbers (dimensions = {d}), got {np.shape(value)}"
+        )
+    if not np.all(np.isfinite(arr)):
+        raise ValidationError(field, f"must contain only finite numbers, got {arr.tolist()}")
+    return arr
+
+
+def check_positive(value: float, field: str, *, allow_zero: bool = False) -> float:
+    """Return ``value`` as a float if finite and positive (or zero) or raise."""
+    try:
+        f = float(value)
+    except (TypeError, ValueError):
+        raise ValidationError(field, f"must be a number, got {value!r}") from None
+    if not np.isfinite(f):
+        raise ValidationError(field, f"must be a finite number, got {f}")
+    if f < 0 or (f == 0 and not allow_zero):
+        what = "non-negative" if allow_zero else "positive"
+        raise ValidationError(field, f"must be {what}, got {f}")
+    return f
+
+
+def check_finite(value: float, field: str) -> float:
+    """Return ``value`` as a finite float or raise."""
+    try:
+        f = float(value)
+    except (TypeError, ValueError):
+        raise ValidationError(field, f"must be a number, got {value!r}") from None
+    if not np.isfinite(f):
+        raise ValidationError(field, f"must be a finite number, got {f}")
+    return f
+
+
+@dataclass(frozen=True)
+class ParticleView:
+    """Read-only view of one particle of a :class:`System`.
+
+    ``position`` and ``velocity`` are read-only views into the system arrays,
+    shape ``(d,)``.
+    """
+
+    system: System
+    index: int
+
+    @property
+    def name(self) -> str:
+        return self.system.names[self.index]
+
+    @property
+    def mass(self) -> float:
+        return float(self.system.m[self.index])
+
+    @property
+    def position(self) -> FloatArray:
+        out = self.system.x[self.index]
+        out.flags.writeable = False
+        return out
+
+    @property
+    def velocity(self) -> FloatArray:
+        out = self.system.v[self.index]
+        out.flags.writeable = False
+        return out
+
+    def __repr__(self) -> str:
+        return (
+            f"ParticleView({self.name!r}, mass={self.mass}, "
+            f"position={self.position.tolist()}, velocity={self.velocity.tolist()})"
+        )
+
+
+class System:
+    """Point masses in ``d`` dimensions as a struct of arrays.
+
+    Parameters
+    ----------
+    dimensions : int
+        1, 2 or 3.
+
+    Attributes
+    ----------
+    x : ndarray, shape (n, d)
+        Positions (m).
+    v : ndarray, shape (n, d)
+        Velocities (m/s).
+    m : ndarray, shape (n,)
+        Masses (kg), positive.
+    names : list of str, length n
+        Unique particle names.
+    """
+
+    def __init__(self, dimensions: int = 2) -> None:
+        if dimensions not in (1, 2, 3):
+            raise ValidationError("dimensions", f"must be 1, 2 or 3, got {dimensions!r}")
+        self.d = int(dimensions)
+        self.x: FloatArray = np.zeros((0, self.d))
+        self.v: FloatArray = np.zeros((0, self.d))
+        self.m: FloatArray = np.zeros(0)
+        self.names: list[str] = []
+
+    @property
+    def n(self) -> int:
+        """Number of particles."""
+        return len(self.names)
+
+    def __len__(self) -> int:
+        return self.n
+
+    def __iter__(self) -> Iterator[ParticleView]:
+        return (ParticleView(self, i) for i in range(self.n))
+
+    def __repr__(self) -> str:
+        return f"System(dimensions={self.d}, n={self.n})"
+
+    def add_particle(
+        self,
+        name: str | None = None,
+        mass: float = 1.0,
+        position: ArrayLike | None = None,
+        velocity: ArrayLike | None = None,
+    ) -> ParticleView:
+        """Append one particle and return a view of it.
+
+        ``position`` and ``velocity`` default to zero vectors of length ``d``; the
+        name defaults to ``p<index>``.
+        """
+        return self.add_particles(
+            np.zeros((1, self.d)) if position is None else np.asarray([position], dtype=float),
+            np.zeros((1, self.d)) if velocity is None else np.asarray([velocity], dtype=float),
+            np.asarray([mass], dtype=float),
+            names=None if name is None else [name],
+        )[0]
+
+    def add_particles(
+        self,
+        x: ArrayLike,
+        v: ArrayLike,
+        m: ArrayLike,
+        names: Sequence[str] | None = None,
+    ) -> list[ParticleView]:
+        """Append ``k`` particles in bulk.
+
+        Parameters
+        ----------
+        x, v : array_like, shape (k, d)
+        m : array_like, shape (k,) or scalar
+        names : sequence of str, length k, optional
+        """
+        xa = np.asarray(x, dtype=np.float64)
+        k = xa.shape[0] if xa.ndim == 2 else -1
+        if xa.ndim != 2 or xa.shape[1] != self.d:
+            raise ValidationError(
+                "position", f"must have shape (k, {self.d}) for dimensions = {self.d}, "
+                f"got {xa.shape}"
+            )
+        va = np.asarray(v, dtype=np.float64)
+        if va.shape != xa.shape:
+            raise ValidationError("velocity", f"must have shape {xa.shape}, got {va.shape}")
+        ma = np.broadcast_to(np.asarray(m, dtype=np.float64), (k,)).copy()
+        start = self.n
+        if names is None:
+            new_names = [f"p{start + i}" for i in range(k)]
+        else:
+            new_names = [str(s) for s in names]
+            if len(new_names) != k:
+                raise ValidationError("names", f"must have {k} entries, got {len(new_names)}")
+        for i in range(k):
+            label = new_names[i]
+            if not np.all(np.isfinite(xa[i])):
+                raise ValidationError(f"{label}.position", "must contain only finite numbers")
+            if not np.all(np.isfinite(va[i])):
+                raise ValidationError(f"{label}.velocity", "must contain only finite numbers")
+            check_positive(ma[i], f"{label}.mass")
+        seen = set(self.names)
+        for label in new_names:
+            if label in seen:
+                raise ValidationError("names", f"duplicate particle name {label!r}")
+            seen.add(label)
+        self.x = np.concatenate([self.x, xa])
+        self.v = np.concatenate([self.v, va])
+        self.m = np.concatenate([self.m, ma])
+        self.names.extend(new_names)
+        return [ParticleView(self, i) for i in range(start, self.n)]
+
+    @classmethod
+    def from_arrays(
+        cls,
+        x: ArrayLike,
+        v: ArrayLike,
+        m: ArrayLike,
+        names: Sequence[str] | None = None,
+    ) -> System:
+        """Build a system from arrays ``x (n, d)``, ``v (n, d)``, ``m (n,)``."""
+        xa = np.asarray(x, dtype=np.float64)
+        if xa.ndim != 2:
+            raise ValidationError("position", f"must have shape (n, d), got {xa.shape}")
+        s = cls(xa.shape[1])
+        s.add_particles(xa, v, m, names)
+        return s
+
+    def particle(self, key: str | int) -> ParticleView:
+        """Read-only view of one particle, by name or index."""
+        if isinstance(key, str):
+            return ParticleView(self, self.index(key))
+        if not -self.n <= key < self.n:
+            raise IndexError(f"particle index {key} out of range for {self.n} particles")
+        return ParticleView(self, key % self.n)
+
+    def index(self, name: str) -> int:
+        """Index of the particle called ``name``."""
+        try:
+            return self.names.index(name)
+        except ValueError:
+            raise ValidationError("particles", unknown_name(name, self.names)) from None
+
+    def indices(self, names: Sequence[str], field: str) -> NDArray[np.intp]:
+        """Indices of several particles; an unknown name raises naming ``field``."""
+        out = []
+        for j, nm in enumerate(names):
+            if nm not in self.names:
+                raise ValidationError(f"{field}[{j}]", unknown_name(nm, self.names))
+            out.append(self.names.index(nm))
+        return np.asarray(out, dtype=np.intp)
+
+    def copy(self) -> System:
+        """A deep copy."""
+        s = System(self.d)
+        s.x, s.v, s.m, s.names = self.x.copy(), self.v.copy(), self.m.copy(), list(self.names)
+        return s
+
+
+def unknown_name(name: str, known: Sequence[str]) -> str:
+    """Message for an unknown particle name, with a suggestion when one is close."""
+    import difflib
+
+    close = difflib.get_close_matches(name, list(known), n=1)
+    hint = f"; did you mean {close[0]!r}?" if close else ""
+    shown = ", ".join(repr(k) for k in list(known)[:8]) + (", ..." if len(known) > 8 else "")
+    return f"no particle named {name!r} (known: {shown}){hint}"
