@@ -54,15 +54,19 @@ class Box:
         lo = np.asarray(self.min, dtype=np.float64)
         hi = np.asarray(self.max, dtype=np.float64)
         if lo.shape != (d,):
-            raise ValidationError(f"{label}.min", f"must be a vector of {d} numbers, got {lo.shape}")
+            raise ValidationError(
+                f"{label}.min", f"must be a vector of {d} numbers, got {lo.shape}"
+            )
         if hi.shape != (d,):
-            raise ValidationError(f"{label}.max", f"must be a vector of {d} numbers, got {hi.shape}")
+            raise ValidationError(
+                f"{label}.max", f"must be a vector of {d} numbers, got {hi.shape}"
+            )
         if np.any(np.isnan(lo)) or np.any(np.isnan(hi)):
             raise ValidationError(label, "walls must not be NaN")
         if not np.all(lo < hi):
             raise ValidationError(
-                f"{label}.max", f"must exceed `min` on every axis, got min={lo.tolist()}, "
-                f"max={hi.tolist()}"
+                f"{label}.max",
+                f"must exceed `min` on every axis, got min={lo.tolist()}, max={hi.tolist()}",
             )
         e = float(self.restitution)
         if not (0.0 <= e <= 1.0):

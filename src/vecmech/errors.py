@@ -42,9 +42,7 @@ class SimulationError(RuntimeError):
         Everything recorded before the failure.
     """
 
-    def __init__(
-        self, message: str, *, t: float, step: int, particle: str | None = None
-    ) -> None:
+    def __init__(self, message: str, *, t: float, step: int, particle: str | None = None) -> None:
         self.t = t
         self.step = step
         self.particle = particle

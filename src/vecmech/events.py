@@ -199,7 +199,9 @@ class Plane:
         """Check the event against ``system`` and resolve particle names."""
         if isinstance(self.axis, str):
             if self.axis not in AXES:
-                raise ValidationError(f"{label}.axis", f"must be 'x', 'y' or 'z', got {self.axis!r}")
+                raise ValidationError(
+                    f"{label}.axis", f"must be 'x', 'y' or 'z', got {self.axis!r}"
+                )
             ax = AXES[self.axis]
         else:
             ax = int(self.axis)
@@ -215,9 +217,13 @@ class Plane:
                 f"{label}.direction", f"must be 'down', 'up' or 'both', got {self.direction!r}"
             )
         if self.locate not in ("exact", "step"):
-            raise ValidationError(f"{label}.locate", f"must be 'exact' or 'step', got {self.locate!r}")
+            raise ValidationError(
+                f"{label}.locate", f"must be 'exact' or 'step', got {self.locate!r}"
+            )
         if self.terminal and self.freeze:
-            raise ValidationError(f"{label}.freeze", "an event is either terminal or freezing, not both")
+            raise ValidationError(
+                f"{label}.freeze", "an event is either terminal or freezing, not both"
+            )
         self.rows = (
             np.arange(system.n, dtype=np.intp)
             if self.particles is None

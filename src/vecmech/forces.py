@@ -127,8 +127,9 @@ class UniformGravity(Force):
     kind = "uniform_gravity"
     conservative = True
 
-    def __init__(self, g: ArrayLike, name: str | None = None,
-                 particles: Sequence[str] | None = None) -> None:
+    def __init__(
+        self, g: ArrayLike, name: str | None = None, particles: Sequence[str] | None = None
+    ) -> None:
         super().__init__(name, particles)
         self.g = np.asarray(g, dtype=np.float64)
 
@@ -155,8 +156,9 @@ class Constant(Force):
 
     kind = "constant"
 
-    def __init__(self, force: ArrayLike, name: str | None = None,
-                 particles: Sequence[str] | None = None) -> None:
+    def __init__(
+        self, force: ArrayLike, name: str | None = None, particles: Sequence[str] | None = None
+    ) -> None:
         super().__init__(name, particles)
         self.vector = np.asarray(force, dtype=np.float64)
 
@@ -181,15 +183,24 @@ class LinearDrag(Force):
     kind = "linear_drag"
     velocity_dependent = True
 
-    def __init__(self, b: float, wind: ArrayLike | None = None, name: str | None = None,
-                 particles: Sequence[str] | None = None) -> None:
+    def __init__(
+        self,
+        b: float,
+        wind: ArrayLike | None = None,
+        name: str | None = None,
+        particles: Sequence[str] | None = None,
+    ) -> None:
         super().__init__(name, particles)
         self.b = check_positive(b, "b", allow_zero=True)
-        self.wind = None if wind is None else np.asarray(wind, dtype=np.float64)
+        self._wind_in = wind
+        self.wind: FloatArray = np.zeros(0)
 
     def _check(self, system: System, field: str) -> None:
-        self.wind = (np.zeros(system.d) if self.wind is None
-                     else check_vector(self.wind, system.d, f"{field}.wind"))
+        self.wind = (
+            np.zeros(system.d)
+            if self._wind_in is None
+            else check_vector(self._wind_in, system.d, f"{field}.wind")
+        )
 
     def _evaluate(self, t: float, x: FloatArray, v: FloatArray, m: FloatArray) -> FloatArray:
         return -self.b * (v - self.wind)
@@ -209,20 +220,29 @@ class QuadraticDrag(Force):
     kind = "quadratic_drag"
     velocity_dependent = True
 
-    def __init__(self, c: float, wind: ArrayLike | None = None, name: str | None = None,
-                 particles: Sequence[str] | None = None) -> None:
+    def __init__(
+        self,
+        c: float,
+        wind: ArrayLike | None = None,
+        name: str | None = None,
+        particles: Sequence[str] | None = None,
+    ) -> None:
         super().__init__(name, particles)
         self.c = check_positive(c, "c", allow_zero=True)
-        self.wind = None if wind is None else np.asarray(wind, dtype=np.float64)
+        self._wind_in = wind
+        self.wind: FloatArray = np.zeros(0)
 
     def _check(self, system: System, field: str) -> None:
-        self.wind = (np.zeros(system.d) if self.wind is None
-                     else check_vector(self.wind, system.d, f"{field}.wind"))
+        self.wind = (
+            np.zeros(system.d)
+            if self._wind_in is None
+            else check_vector(self._wind_in, system.d, f"{field}.wind")
+        )
 
     def _evaluate(self, t: float, x: FloatArray, v: FloatArray, m: FloatArray) -> FloatArray:
         rel = v - self.wind
         speed = np.sqrt(np.sum(rel * rel, axis=1, keepdims=True))
-        return -self.c * speed * rel
+        return np.asarray(-self.c * speed * rel)
 
 
 class Spring(Force):
@@ -280,7 +300,8 @@ class Spring(Force):
             raise ValidationError(
                 "between", "a spring needs `between = [a, b]` or `particle` and `anchor`"
             )
-        self.anchor = None if anchor is None else np.asarray(anchor, dtype=np.float64)
+        self._anchor_in = anchor
+        self.anchor: FloatArray = np.zeros(0)
         self._ia = 0
         self._ib = -1
 
@@ -290,8 +311,8 @@ class Spring(Force):
         idx = system.indices(self.ends, f"{field}.{label}")
         self._ia = int(idx[0])
         self._ib = int(idx[1]) if len(idx) == 2 else -1
-        if self.anchor is not None:
-            self.anchor = check_vector(self.anchor, system.d, f"{field}.anchor")
+        if self._anchor_in is not None:
+            self.anchor = check_vector(self._anchor_in, system.d, f"{field}.anchor")
 
     def _axis(self, x: FloatArray) -> tuple[FloatArray, float]:
         other = x[self._ib] if self._ib >= 0 else self.anchor
@@ -306,7 +327,9 @@ class Spring(Force):
                 return out  # F = -k r is zero; with L = 0 damping has no axis either
             raise SimulationError(
                 f"spring {self.name!r} has zero length, so its direction is undefined",
-                t=t, step=-1, particle=None,
+                t=t,
+                step=-1,
+                particle=None,
             )
         rhat = r / length
         vrel = v[self._ia] - (v[self._ib] if self._ib >= 0 else 0.0)
@@ -385,7 +408,8 @@ class NewtonianGravity(Force):
         if rmin2 == 0.0:
             raise SimulationError(
                 "two particles met at one point under gravity with zero softening",
-                t=t, step=-1,
+                t=t,
+                step=-1,
             )
         return out
 
@@ -399,9 +423,7 @@ class NewtonianGravity(Force):
         return float(-self.G * np.sum(m[iu] * m[ju] / r))
 
 
-def _gravity_numpy(
-    x: FloatArray, m: FloatArray, G: float, eps2: float
-) -> tuple[FloatArray, float]:
+def _gravity_numpy(x: FloatArray, m: FloatArray, G: float, eps2: float) -> tuple[FloatArray, float]:
     """Reference direct sum in whole-array numpy, ``O(n²)`` memory."""
     n = x.shape[0]
     if n < 2:
@@ -460,7 +482,8 @@ class Custom(Force):
         if out.shape != x.shape:
             raise SimulationError(
                 f"custom force {self.name!r} returned shape {out.shape}, expected {x.shape}",
-                t=t, step=-1,
+                t=t,
+                step=-1,
             )
         return out
 
@@ -516,4 +539,3 @@ quadratic_drag = QuadraticDrag
 spring = Spring
 newtonian_gravity = NewtonianGravity
 custom = Custom
-

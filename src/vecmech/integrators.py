@@ -114,8 +114,9 @@ class Euler(Integrator):
     name = "euler"
     order = 1
 
-    def step(self, dyn: Dynamics, t: float, x: FloatArray, v: FloatArray, h: float,
-             F0: FloatArray) -> StepResult:
+    def step(
+        self, dyn: Dynamics, t: float, x: FloatArray, v: FloatArray, h: float, F0: FloatArray
+    ) -> StepResult:
         return StepResult(x + h * v, v + h * dyn.accel(F0))
 
 
@@ -130,8 +131,9 @@ class EulerCromer(Integrator):
     order = 1
     symplectic = True
 
-    def step(self, dyn: Dynamics, t: float, x: FloatArray, v: FloatArray, h: float,
-             F0: FloatArray) -> StepResult:
+    def step(
+        self, dyn: Dynamics, t: float, x: FloatArray, v: FloatArray, h: float, F0: FloatArray
+    ) -> StepResult:
         v1 = v + h * dyn.accel(F0)
         return StepResult(x + h * v1, v1)
 
@@ -152,8 +154,9 @@ class VelocityVerlet(Integrator):
     order = 2
     symplectic = True
 
-    def step(self, dyn: Dynamics, t: float, x: FloatArray, v: FloatArray, h: float,
-             F0: FloatArray) -> StepResult:
+    def step(
+        self, dyn: Dynamics, t: float, x: FloatArray, v: FloatArray, h: float, F0: FloatArray
+    ) -> StepResult:
         a0 = dyn.accel(F0)
         v_half = v + 0.5 * h * a0
         x1 = x + h * v_half
@@ -170,8 +173,9 @@ class RK4(Integrator):
     name = "rk4"
     order = 4
 
-    def step(self, dyn: Dynamics, t: float, x: FloatArray, v: FloatArray, h: float,
-             F0: FloatArray) -> StepResult:
+    def step(
+        self, dyn: Dynamics, t: float, x: FloatArray, v: FloatArray, h: float, F0: FloatArray
+    ) -> StepResult:
         a1 = dyn.accel(F0)
         v1 = v
         x2, v2 = x + 0.5 * h * v1, v + 0.5 * h * a1
@@ -197,9 +201,7 @@ _DP_A = [
     [9017 / 3168, -355 / 33, 46732 / 5247, 49 / 176, -5103 / 18656],
     [35 / 384, 0.0, 500 / 1113, 125 / 192, -2187 / 6784, 11 / 84],
 ]
-_DP_E = np.array(
-    [71 / 57600, 0.0, -71 / 16695, 71 / 1920, -17253 / 339200, 22 / 525, -1 / 40]
-)
+_DP_E = np.array([71 / 57600, 0.0, -71 / 16695, 71 / 1920, -17253 / 339200, 22 / 525, -1 / 40])
 
 
 class RK45(Integrator):
@@ -230,8 +232,9 @@ class RK45(Integrator):
         self.rtol = float(rtol)
         self.atol = float(atol)
 
-    def step(self, dyn: Dynamics, t: float, x: FloatArray, v: FloatArray, h: float,
-             F0: FloatArray) -> StepResult:
+    def step(
+        self, dyn: Dynamics, t: float, x: FloatArray, v: FloatArray, h: float, F0: FloatArray
+    ) -> StepResult:
         kx: list[FloatArray] = [v]
         kv: list[FloatArray] = [dyn.accel(F0)]
         F = F0
@@ -262,7 +265,7 @@ class RK45(Integrator):
         factor = self.safety * error ** (-1.0 / 5.0)
         if error > 1.0:
             factor = min(factor, 1.0)
-        return h * min(self.max_factor, max(self.min_factor, factor))
+        return float(h * min(self.max_factor, max(self.min_factor, factor)))
 
 
 _REGISTRY: dict[str, type[Integrator]] = {

@@ -14,9 +14,8 @@ from numpy.typing import NDArray
 FloatArray = NDArray[np.float64]
 
 
-@njit(cache=True, error_model="numpy")  # type: ignore[misc]
-def _gravity_pairs(x: FloatArray, m: FloatArray, G: float, eps2: float,
-                   out: FloatArray) -> float:
+@njit(cache=True, error_model="numpy")
+def _gravity_pairs(x: FloatArray, m: FloatArray, G: float, eps2: float, out: FloatArray) -> float:
     n, d = x.shape
     rmin2 = np.inf
     for i in range(n):
@@ -40,9 +39,7 @@ def _gravity_pairs(x: FloatArray, m: FloatArray, G: float, eps2: float,
     return rmin2
 
 
-def gravity_forces(
-    x: FloatArray, m: FloatArray, G: float, eps2: float
-) -> tuple[FloatArray, float]:
+def gravity_forces(x: FloatArray, m: FloatArray, G: float, eps2: float) -> tuple[FloatArray, float]:
     """Direct-sum gravitational forces, shape ``(n, d)``, and the smallest
     softened squared separation (0 means two particles coincide unsoftened).
 

@@ -72,8 +72,9 @@ class Recorder:
         Initial number of rows.
     """
 
-    def __init__(self, n: int, d: int, capacity: int) -> None:
+    def __init__(self, n: int, d: int, nforces: int, capacity: int) -> None:
         cap = max(int(capacity), 2)
+        self.work = np.empty((cap, nforces))
         self.t = np.empty(cap)
         self.x = np.empty((cap, n, d))
         self.v = np.empty((cap, n, d))
@@ -82,13 +83,15 @@ class Recorder:
         self.size = 0
 
     def _grow(self) -> None:
-        for name in ("t", "x", "v", "kinetic", "potential"):
+        for name in ("t", "x", "v", "kinetic", "potential", "work"):
             arr = getattr(self, name)
             new = np.empty((2 * arr.shape[0], *arr.shape[1:]))
             new[: self.size] = arr[: self.size]
             setattr(self, name, new)
 
-    def append(self, t: float, x: FloatArray, v: FloatArray, ke: float, pe: float) -> None:
+    def append(
+        self, t: float, x: FloatArray, v: FloatArray, ke: float, pe: float, work: FloatArray
+    ) -> None:
         if self.size == self.t.shape[0]:
             self._grow()
         i = self.size
@@ -97,6 +100,7 @@ class Recorder:
         self.v[i] = v
         self.kinetic[i] = ke
         self.potential[i] = pe
+        self.work[i] = work
         self.size += 1
 
 
@@ -136,8 +140,13 @@ class Result:
         Force evaluations (each evaluates every force once).
     method : str
     events, contacts : list
-    work : dict of str to float
-        Work (J) done by each force along the path the integrator took.
+    work_history : ndarray, shape (k, nforces)
+        Cumulative work (J) of each force at the recorded times, along the path
+        the integrator took: ``-ΔU`` for conservative velocity-independent forces
+        (exact, by path independence), ``Σ Δx · (F_start + F_end) / 2`` over the
+        steps for the others (exact for constant forces).
+    work_names : list of str
+        Force names, the columns of ``work_history``; ``work`` is its last row.
     boundary_work : float
         Kinetic energy change (J) at wall contacts (zero for restitution 1).
     """
@@ -156,8 +165,16 @@ class Result:
     nfev: int = 0
     events: list[Event] = field(default_factory=list)
     contacts: list[Contact] = field(default_factory=list)
-    work: dict[str, float] = field(default_factory=dict)
+    work_history: FloatArray = field(default_factory=lambda: np.zeros((0, 0)))
+    work_names: list[str] = field(default_factory=list)
     boundary_work: float = 0.0
+
+    @property
+    def work(self) -> dict[str, float]:
+        """Work (J) done by each force from the start to the final state."""
+        if self.work_history.shape[0] == 0:
+            return {nm: 0.0 for nm in self.work_names}
+        return {nm: float(w) for nm, w in zip(self.work_names, self.work_history[-1], strict=True)}
 
     @property
     def d(self) -> int:
@@ -282,7 +299,12 @@ class Result:
     def to_npz(self, path: str | Path) -> None:
         """Write arrays ``t, x, v, m, names, kinetic, potential`` to a NumPy ``.npz``."""
         np.savez(
-            path, t=self.t, x=self.x, v=self.v, m=self.m,
-            names=np.asarray(self.names), kinetic=self.kinetic, potential=self.potential,
+            path,
+            t=self.t,
+            x=self.x,
+            v=self.v,
+            m=self.m,
+            names=np.asarray(self.names),
+            kinetic=self.kinetic,
+            potential=self.potential,
         )
-

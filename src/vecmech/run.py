@@ -91,8 +91,9 @@ def simulate(
         A non-finite state or a step size collapse; ``err.result`` holds what was
         recorded up to the last good state.
     """
-    return _Run(system, forces, method, dt, t_end, max_steps, events, boundary, record_every,
-                rtol, atol).run()
+    return _Run(
+        system, forces, method, dt, t_end, max_steps, events, boundary, record_every, rtol, atol
+    ).run()
 
 
 class _Run:
@@ -142,7 +143,14 @@ class _Run:
         self.v = self.sys.v.copy()
         self.frozen = np.zeros(n, dtype=bool)
         self.resting = np.full((n, d), -1, dtype=np.int8)
-        self.work = np.zeros(len(self.fs))
+        # Work ledger. A conservative, velocity-independent force's work along any path
+        # is exactly -ΔU (its path independence), so it is taken from its potential;
+        # every other force is integrated step by step: Δx · (F_start + F_end) / 2.
+        self.quad = np.asarray(
+            [not (f.conservative and not f.velocity_dependent) for f in self.fs.forces], bool
+        )
+        self.quad_work = np.zeros(len(self.fs))
+        self.U0 = np.asarray([f.potential(self.sys.x, self.sys.m) for f in self.fs.forces])
         self.boundary_work = 0.0
         self.event_log: list[Event] = []
         self.contact_log: list[Contact] = []
@@ -151,18 +159,17 @@ class _Run:
         if math.isfinite(self.t_end) and not self.integ.adaptive:
             est = min(est, math.ceil(self.t_end / self.dt) + 1)
         cap = 2 + (int(est) // self.record_every if math.isfinite(est) else 1000)
-        self.rec = Recorder(n, d, min(cap, 1_000_000))
+        # Preallocate, but start no larger than ~64 MB; the buffer doubles if needed.
+        self.rec = Recorder(n, d, len(self.fs), min(cap, max(2, 4_000_000 // (n * d))))
         self.status = "completed"
         self.message = ""
 
     # -- helpers ----------------------------------------------------------------
-    def _energy(self, x: FloatArray, v: FloatArray) -> tuple[float, float]:
-        ke = float(0.5 * np.sum(self.sys.m * np.sum(v * v, axis=1)))
-        return ke, self.fs.potential(x, self.sys.m)
-
     def _record(self) -> None:
-        ke, pe = self._energy(self.x, self.v)
-        self.rec.append(self.t, self.x, self.v, ke, pe)
+        ke = float(0.5 * np.sum(self.sys.m * np.sum(self.v * self.v, axis=1)))
+        U = np.asarray([f.potential(self.x, self.sys.m) for f in self.fs.forces])
+        work = np.where(self.quad, self.quad_work, self.U0 - U)
+        self.rec.append(self.t, self.x, self.v, ke, float(U.sum()), work)
 
     def _eval(self, t: float, x: FloatArray, v: FloatArray) -> FloatArray:
         try:
@@ -194,8 +201,7 @@ class _Run:
                 changed = True
         return changed
 
-    def _trial(self, t: float, x: FloatArray, v: FloatArray, h: float,
-               F: FloatArray) -> StepResult:
+    def _trial(self, t: float, x: FloatArray, v: FloatArray, h: float, F: FloatArray) -> StepResult:
         try:
             r = self.integ.step(self.dyn, t, x, v, h, F)
         except SimulationError as err:
@@ -215,12 +221,14 @@ class _Run:
         self.resting[rp[away], rk[away]] = -1
 
     def _ledger(self, x0: FloatArray, F0: FloatArray, x1: FloatArray, F1: FloatArray) -> None:
-        dx = x1 - x0
-        self.work += 0.5 * np.einsum("nd,knd->k", dx, F0 + F1)[: len(self.fs)]
+        if self.quad.any():
+            q = self.quad
+            self.quad_work[q] += 0.5 * np.einsum("nd,knd->k", x1 - x0, F0[q] + F1[q])
 
     # -- location ---------------------------------------------------------------
-    def _hits(self, x0: FloatArray, v0: FloatArray, x1: FloatArray, v1: FloatArray, h: float,
-              first: bool) -> list[_Hit]:
+    def _hits(
+        self, x0: FloatArray, v0: FloatArray, x1: FloatArray, v1: FloatArray, h: float, first: bool
+    ) -> list[_Hit]:
         hits: list[_Hit] = []
         live = ~self.frozen
         if self.box is not None:
@@ -234,10 +242,12 @@ class _Run:
                     sign = 1.0 if side == 0 else -1.0  # g >= 0 inside
                     g0 = sign * (x0[rows, k] - wall)
                     g1 = sign * (x1[rows, k] - wall)
-                    c = sign * hermite_coefficients(x0[rows, k] - wall, v0[rows, k],
-                                                    x1[rows, k] - wall, v1[rows, k], h)
-                    for r, s, _ in transitions(c, g0, g1, zero_above=True, want_down=True,
-                                               want_up=False):
+                    c = sign * hermite_coefficients(
+                        x0[rows, k] - wall, v0[rows, k], x1[rows, k] - wall, v1[rows, k], h
+                    )
+                    for r, s, _ in transitions(
+                        c, g0, g1, zero_above=True, want_down=True, want_up=False
+                    ):
                         hits.append(_Hit(s, 0, int(rows[r]), k, side))
         for j, ev in enumerate(self.events):
             if ev.locate != "exact":
@@ -246,24 +256,33 @@ class _Run:
             if rows.size == 0:
                 continue
             k = ev.axis_index
-            c = hermite_coefficients(x0[rows, k] - ev.value, v0[rows, k],
-                                     x1[rows, k] - ev.value, v1[rows, k], h)
+            c = hermite_coefficients(
+                x0[rows, k] - ev.value, v0[rows, k], x1[rows, k] - ev.value, v1[rows, k], h
+            )
             g0 = x0[rows, k] - ev.value
             if first:
                 g0 = _start_side(g0, c)
             down, up = ev.wants
-            for r, s, dirn in transitions(c, g0, x1[rows, k] - ev.value, zero_above=False,
-                                          want_down=down, want_up=up):
+            for r, s, dirn in transitions(
+                c, g0, x1[rows, k] - ev.value, zero_above=False, want_down=down, want_up=up
+            ):
                 hits.append(_Hit(s, 1, int(rows[r]), k, event=j, direction=dirn))
         hits.sort(key=lambda hh: (hh.s, hh.kind))
         return hits
 
-    def _log_event(self, j: int, row: int, t: float, x: FloatArray, v: FloatArray,
-                   direction: int) -> None:
-        self.event_log.append(Event(
-            self.events[j].name, float(t), self.sys.names[row], tuple(map(float, x[row])),
-            tuple(map(float, v[row])), "up" if direction > 0 else "down",
-        ))
+    def _log_event(
+        self, j: int, row: int, t: float, x: FloatArray, v: FloatArray, direction: int
+    ) -> None:
+        self.event_log.append(
+            Event(
+                self.events[j].name,
+                float(t),
+                self.sys.names[row],
+                tuple(map(float, x[row])),
+                tuple(map(float, v[row])),
+                "up" if direction > 0 else "down",
+            )
+        )
 
     # -- one step -----------------------------------------------------------------
     def _advance(self, h: float, F: FloatArray, trial: StepResult) -> tuple[FloatArray, bool]:
@@ -298,8 +317,10 @@ class _Run:
                     self._ledger(xs, Fs, xe, Fe)
                     self.t, self.x, self.v = ts + tau, xe, ve
                     self.status = "terminated"
-                    self.message = (f"terminal event {ev.name!r} ({self.sys.names[hit.row]}) "
-                                    f"at t = {ts + tau:.9g} s")
+                    self.message = (
+                        f"terminal event {ev.name!r} ({self.sys.names[hit.row]}) "
+                        f"at t = {ts + tau:.9g} s"
+                    )
                     return Fe, True
                 if ev.freeze:
                     self.frozen[hit.row] = True
@@ -330,10 +351,15 @@ class _Run:
                 if an < 0 and 2.0 * un <= -an * box.rest_fraction * self.dt:
                     vc[r, k] = 0.0  # the Zeno cascade has converged: rest on the wall
                     self.resting[r, k] = hit.side
-                self.contact_log.append(Contact(
-                    float(ts + tau), self.sys.names[r], Box.wall_name(k, hit.side),
-                    tuple(map(float, before[r])), tuple(map(float, vc[r])),
-                ))
+                self.contact_log.append(
+                    Contact(
+                        float(ts + tau),
+                        self.sys.names[r],
+                        Box.wall_name(k, hit.side),
+                        tuple(map(float, before[r])),
+                        tuple(map(float, vc[r])),
+                    )
+                )
             ke = np.sum(vc * vc, axis=1) - np.sum(before * before, axis=1)
             self.boundary_work += float(0.5 * np.sum(self.sys.m * ke))
             Fpost = self._eval(ts + tau, xc, vc) if self.dyn.velocity_dependent else Fpre
@@ -346,8 +372,9 @@ class _Run:
             trial = self._trial(ts, xs, vs, remaining, Fs)
         raise self._fail(f"more than {_MAX_SEGMENTS} contacts inside one step")
 
-    def _restep(self, t: float, x: FloatArray, v: FloatArray, F: FloatArray,
-                tau: float) -> tuple[FloatArray, FloatArray]:
+    def _restep(
+        self, t: float, x: FloatArray, v: FloatArray, F: FloatArray, tau: float
+    ) -> tuple[FloatArray, FloatArray]:
         """State of the whole system advanced by ``tau`` with the integrator itself."""
         if tau <= 0.0:
             return x.copy(), v.copy()
@@ -377,9 +404,11 @@ class _Run:
                     self.frozen[r] = True
             if ev.terminal and fired.any():
                 self.status = "terminated"
-                self.message = (f"terminal event {ev.name!r} "
-                                f"({self.sys.names[int(rows[fired][0])]}) at t = {self.t:.9g} s "
-                                "(first step past the plane)")
+                self.message = (
+                    f"terminal event {ev.name!r} "
+                    f"({self.sys.names[int(rows[fired][0])]}) at t = {self.t:.9g} s "
+                    "(first step past the plane)"
+                )
                 return True
         return False
 
@@ -449,12 +478,22 @@ class _Run:
     def _result(self) -> Result:
         k = self.rec.size
         return Result(
-            t=self.rec.t[:k].copy(), x=self.rec.x[:k].copy(), v=self.rec.v[:k].copy(),
-            kinetic=self.rec.kinetic[:k].copy(), potential=self.rec.potential[:k].copy(),
-            names=list(self.sys.names), m=self.sys.m.copy(), method=self.integ.name,
-            status=self.status, message=self.message, steps=self.steps, nfev=self.fs.nfev,
-            events=list(self.event_log), contacts=list(self.contact_log),
-            work=dict(zip(self.fs.names, map(float, self.work), strict=True)),
+            t=self.rec.t[:k].copy(),
+            x=self.rec.x[:k].copy(),
+            v=self.rec.v[:k].copy(),
+            kinetic=self.rec.kinetic[:k].copy(),
+            potential=self.rec.potential[:k].copy(),
+            names=list(self.sys.names),
+            m=self.sys.m.copy(),
+            method=self.integ.name,
+            status=self.status,
+            message=self.message,
+            steps=self.steps,
+            nfev=self.fs.nfev,
+            events=list(self.event_log),
+            contacts=list(self.contact_log),
+            work_history=self.rec.work[:k].copy(),
+            work_names=list(self.fs.names),
             boundary_work=self.boundary_work,
         )
 

@@ -80,13 +80,13 @@ class ParticleView:
 
     @property
     def position(self) -> FloatArray:
-        out = self.system.x[self.index]
+        out: FloatArray = self.system.x[self.index]
         out.flags.writeable = False
         return out
 
     @property
     def velocity(self) -> FloatArray:
-        out = self.system.v[self.index]
+        out: FloatArray = self.system.v[self.index]
         out.flags.writeable = False
         return out
 
@@ -178,8 +178,8 @@ class System:
         k = xa.shape[0] if xa.ndim == 2 else -1
         if xa.ndim != 2 or xa.shape[1] != self.d:
             raise ValidationError(
-                "position", f"must have shape (k, {self.d}) for dimensions = {self.d}, "
-                f"got {xa.shape}"
+                "position",
+                f"must have shape (k, {self.d}) for dimensions = {self.d}, got {xa.shape}",
             )
         va = np.asarray(v, dtype=np.float64)
         if va.shape != xa.shape:

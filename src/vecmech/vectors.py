@@ -8,8 +8,6 @@ direction is needed raise :class:`ValueError` instead of producing NaN.
 
 from __future__ import annotations
 
-from collections.abc import Sequence
-
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
@@ -80,7 +78,7 @@ def unit(v: ArrayLike) -> FloatArray:
     return np.asarray(arr / n)
 
 
-def net_force(forces: ArrayLike | Sequence[ArrayLike]) -> FloatArray:
+def net_force(forces: ArrayLike) -> FloatArray:
     """Superposition: the vector sum of several forces.
 
     Parameters
@@ -229,8 +227,9 @@ def angle(a: ArrayLike, b: ArrayLike, *, degrees: bool = False) -> FloatArray:
     bh = unit(_vec(b, "b"))
     _same_dim(ah, bh, "a", "b")
     dot = np.sum(ah * bh, axis=-1)
-    cross = np.linalg.norm(ah[..., :, None] * bh[..., None, :] - bh[..., :, None] * ah[..., None, :],
-                           axis=(-2, -1)) / np.sqrt(2.0)
+    cross = np.linalg.norm(
+        ah[..., :, None] * bh[..., None, :] - bh[..., :, None] * ah[..., None, :], axis=(-2, -1)
+    ) / np.sqrt(2.0)
     out = np.arctan2(cross, dot)
     return np.asarray(np.degrees(out) if degrees else out)
 

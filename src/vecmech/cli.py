@@ -1,0 +1,172 @@
+"""The ``vecmech`` command: a thin shell over the Python API.
+
+Exit status: 0 on success (a terminal event is a success), 1 when the
+simulation fails, 2 on an invalid scenario or invalid arguments (one line on
+stderr, nothing on stdout, no files written).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import sys
+import tempfile
+from collections.abc import Sequence
+from pathlib import Path
+from typing import Any, NoReturn
+
+from . import __version__
+from .errors import SimulationError, ValidationError
+
+__all__ = ["main"]
+
+
+class _Parser(argparse.ArgumentParser):
+    def error(self, message: str) -> NoReturn:
+        sys.stderr.write(f"vecmech: error: {message} (see `vecmech --help`)\n")
+        raise SystemExit(2)
+
+
+def _parser() -> argparse.ArgumentParser:
+    p = _Parser(prog="vecmech", description="Vector mechanics of point masses.")
+    p.add_argument("--version", action="version", version=f"vecmech {__version__}")
+    sub = p.add_subparsers(dest="command", required=True, parser_class=_Parser)
+
+    r = sub.add_parser("run", help="run a scenario file")
+    r.add_argument("file", help="scenario TOML file")
+    r.add_argument("--json", action="store_true", help="print the summary as JSON on stdout")
+    r.add_argument("--out", metavar="DIR", help="write summary.json and trajectory.csv to DIR")
+    r.add_argument("--force", action="store_true", help="allow writing into an existing run DIR")
+
+    e = sub.add_parser("examples", help="list the built-in scenarios, or print one as TOML")
+    e.add_argument("name", nargs="?", help="scenario to print")
+    return p
+
+
+def _fail(message: str, code: int) -> int:
+    sys.stderr.write(f"vecmech: error: {message}\n")
+    return code
+
+
+def _write_atomic(path: Path, text: str) -> None:
+    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
+    try:
+        with os.fdopen(fd, "w", encoding="utf-8") as fh:
+            fh.write(text)
+            fh.flush()
+            os.fsync(fh.fileno())
+        os.replace(tmp, path)
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise
+
+
+def _write_outputs(out: Path, result: Any) -> None:
+    out.mkdir(parents=True, exist_ok=True)
+    result.to_csv(out / "trajectory.csv")
+    _write_atomic(out / "summary.json", json.dumps(result.summary(), indent=2) + "\n")
+
+
+def _fmt(v: Any) -> str:
+    if v is None:
+        return "-"
+    if isinstance(v, list):
+        return "(" + ", ".join(_fmt(x) for x in v) + ")"
+    if isinstance(v, float):
+        return f"{v:.6g}"
+    return str(v)
+
+
+def _print_summary(s: dict[str, Any]) -> None:
+    w = sys.stdout.write
+    w(f"{s['status']}: {s['message']}\n")
+    w(
+        f"  method {s['method']}, {s['steps']} steps, {s['nfev']} force evaluations, "
+        f"{s['recorded_points']} recorded points, t = {_fmt(s['t'])} s\n"
+    )
+    shown = s["particles"][:10]
+    width = max(len(p["name"]) for p in shown)
+    for p in shown:
+        w(f"  {p['name']:<{width}}  x = {_fmt(p['position'])} m   v = {_fmt(p['velocity'])} m/s\n")
+    if len(s["particles"]) > len(shown):
+        w(f"  ... and {len(s['particles']) - len(shown)} more particles\n")
+    en = s["energy"]
+    parts = [
+        f"{key} {_fmt(en[key]['initial'])} -> {_fmt(en[key]['final'])}"
+        for key in ("kinetic", "potential", "total")
+    ]
+    w(f"  energy (J): {', '.join(parts)}, max relative drift {_fmt(en['max_relative_drift'])}\n")
+    works = ", ".join(f"{k} {_fmt(v)}" for k, v in s["work"].items()) or "no forces"
+    w(
+        f"  work (J): {works}; boundary {_fmt(s['boundary_work'])}; "
+        f"residual {_fmt(s['work_residual'])}\n"
+    )
+    for ev in s["events"][:10]:
+        w(
+            f"  event {ev['name']} ({ev['particle']}, {ev['direction']}) at t = {_fmt(ev['t'])} s, "
+            f"x = {_fmt(ev['position'])} m\n"
+        )
+    if len(s["events"]) > 10:
+        w(f"  ... and {len(s['events']) - 10} more events\n")
+    if s["contacts"]:
+        w(f"  {len(s['contacts'])} wall contacts, last at t = {_fmt(s['contacts'][-1]['t'])} s\n")
+
+
+def _cmd_run(args: argparse.Namespace) -> int:
+    from .scenario import Scenario
+
+    out = Path(args.out) if args.out else None
+    if out is not None and (out / "summary.json").exists() and not args.force:
+        return _fail(f"--out {str(out)!r} already holds a run; pass --force to overwrite it", 2)
+    try:
+        scenario = Scenario.from_file(args.file)
+    except ValidationError as exc:
+        return _fail(str(exc), 2)
+    try:
+        result = scenario.run()
+    except ValidationError as exc:
+        return _fail(str(exc), 2)
+    except SimulationError as exc:
+        if out is not None and exc.result is not None:
+            _write_outputs(out, exc.result)
+        return _fail(f"simulation failed: {exc}", 1)
+    if out is not None:
+        _write_outputs(out, result)
+    if args.json:
+        sys.stdout.write(json.dumps(result.summary(), indent=2) + "\n")
+    else:
+        _print_summary(result.summary())
+        if out is not None:
+            sys.stdout.write(f"  wrote {out / 'summary.json'} and {out / 'trajectory.csv'}\n")
+    return 0
+
+
+def _cmd_examples(args: argparse.Namespace) -> int:
+    from .examples import describe, example_names, example_text
+
+    if args.name is None:
+        for name in example_names():
+            sys.stdout.write(f"{name:<18} {describe(name)}\n")
+        return 0
+    if args.name not in example_names():
+        return _fail(f"no example named {args.name!r}; known: {', '.join(example_names())}", 2)
+    sys.stdout.write(example_text(args.name))
+    return 0
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Entry point of the ``vecmech`` command; returns the exit status."""
+    args = _parser().parse_args(argv)
+    try:
+        if args.command == "run":
+            return _cmd_run(args)
+        return _cmd_examples(args)
+    except BrokenPipeError:  # output piped into `head` and the like
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(devnull, sys.stdout.fileno())
+        return 0
+
+
+if __name__ == "__main__":  # pragma: no cover
+    raise SystemExit(main())

@@ -1,0 +1,516 @@
+"""Scenario files: TOML, validated in full before anything runs.
+
+The schema is written with pydantic; every number may be a plain SI number or a
+quantity string with units (see :mod:`vecmech.units`). Every problem is reported
+as a :class:`~vecmech.errors.ValidationError` naming the field, for example
+``particles[2].mass: must be positive, got -1.0``. A loaded scenario builds the
+same objects the Python API takes, so ``Scenario.run()`` and ``simulate(...)``
+give the same :class:`~vecmech.result.Result`.
+"""
+
+from __future__ import annotations
+
+import difflib
+import math
+import tomllib
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Annotated, Any, Literal
+
+import numpy as np
+import pydantic
+from pydantic import BaseModel, BeforeValidator, ConfigDict, Field, model_validator
+
+from .boundaries import Box
+from .errors import ValidationError
+from .events import Plane
+from .forces import (
+    Constant,
+    Force,
+    LinearDrag,
+    NewtonianGravity,
+    QuadraticDrag,
+    Spring,
+    UniformGravity,
+)
+from .integrators import integrator_names
+from .result import Result
+from .run import simulate
+from .system import System
+from .units import to_si
+
+__all__ = ["Scenario", "Setup", "load"]
+
+
+def _conv(kind: str) -> Callable[[Any], float]:
+    def convert(value: Any) -> float:
+        return to_si(value, kind)
+
+    return convert
+
+
+Mass = Annotated[float, BeforeValidator(_conv("mass"))]
+Length = Annotated[float, BeforeValidator(_conv("length"))]
+Time = Annotated[float, BeforeValidator(_conv("time"))]
+Velocity = Annotated[float, BeforeValidator(_conv("velocity"))]
+Accel = Annotated[float, BeforeValidator(_conv("acceleration"))]
+ForceQ = Annotated[float, BeforeValidator(_conv("force"))]
+LinDrag = Annotated[float, BeforeValidator(_conv("linear_drag"))]
+QuadDrag = Annotated[float, BeforeValidator(_conv("quadratic_drag"))]
+Stiffness = Annotated[float, BeforeValidator(_conv("stiffness"))]
+GravConst = Annotated[float, BeforeValidator(_conv("gravitational_constant"))]
+Angle = Annotated[float, BeforeValidator(_conv("angle"))]
+Number = Annotated[float, BeforeValidator(_conv("dimensionless"))]
+
+
+class _Strict(BaseModel):
+    """Rejects unknown keys with a suggestion."""
+
+    model_config = ConfigDict(extra="forbid", populate_by_name=True)
+
+    @classmethod
+    def _allowed(cls, data: Mapping[str, Any]) -> list[str]:
+        out = []
+        for name, f in cls.model_fields.items():
+            out.append(f.alias or name)
+        return out
+
+    @model_validator(mode="before")
+    @classmethod
+    def _check_keys(cls, data: Any) -> Any:
+        if not isinstance(data, Mapping):
+            raise ValueError(f"expected a table, got {type(data).__name__} {data!r}")
+        allowed = cls._allowed(data)
+        for key in data:
+            if key not in allowed:
+                close = difflib.get_close_matches(str(key), allowed, n=1)
+                hint = f"; did you mean {close[0]!r}?" if close else ""
+                raise ValueError(f"unknown key {key!r}{hint} (valid keys: {', '.join(allowed)})")
+        return data
+
+
+class SimulationSpec(_Strict):
+    dimensions: Literal[1, 2, 3] = 2
+    method: str = "verlet"
+    dt: Time
+    t_end: Time | None = None
+    max_steps: int | None = Field(default=None, ge=0)
+    rtol: Number = 1e-6
+    atol: Number = 1e-9
+    record_every: int = Field(default=1, ge=1)
+
+    @model_validator(mode="after")
+    def _check(self) -> SimulationSpec:
+        if self.method not in integrator_names():
+            close = difflib.get_close_matches(self.method, integrator_names(), n=1)
+            hint = f"; did you mean {close[0]!r}?" if close else ""
+            raise ValueError(
+                f"method: unknown method {self.method!r}, expected one of "
+                f"{', '.join(integrator_names())}{hint}"
+            )
+        if not (math.isfinite(self.dt) and self.dt > 0):
+            raise ValueError(f"dt: must be a positive finite number of seconds, got {self.dt}")
+        if self.t_end is None and self.max_steps is None:
+            raise ValueError("t_end: give `t_end`, `max_steps` or both")
+        if self.t_end is not None and not (math.isfinite(self.t_end) and self.t_end >= 0):
+            raise ValueError(f"t_end: must be a non-negative finite time, got {self.t_end}")
+        for name in ("rtol", "atol"):
+            val = getattr(self, name)
+            if not (math.isfinite(val) and val > 0):
+                raise ValueError(f"{name}: must be a positive finite number, got {val}")
+        return self
+
+
+class ParticleSpec(_Strict):
+    name: str | None = None
+    mass: Mass
+    position: list[Length] | None = None
+    velocity: list[Velocity] | None = None
+    speed: Velocity | None = None
+    angle: Angle | None = None
+
+
+class RangeSpec(_Strict):
+    from_: Any = Field(alias="from")
+    to: Any
+    count: int = Field(ge=1)
+
+
+class LaunchSpec(_Strict):
+    name: str = "shot"
+    mass: Mass
+    position: list[Length] | None = None
+    speed: Velocity | RangeSpec
+    angle: Angle | RangeSpec
+
+
+_FORCE_KEYS: dict[str, tuple[set[str], set[str]]] = {
+    # kind: (required, optional) beyond kind/name/particles
+    "uniform_gravity": ({"g"}, set()),
+    "constant": ({"force"}, set()),
+    "linear_drag": ({"b"}, {"wind"}),
+    "quadratic_drag": ({"c"}, {"wind"}),
+    "spring": ({"k"}, {"between", "particle", "anchor", "rest_length", "damping"}),
+    "newtonian_gravity": (set(), {"G", "softening"}),
+}
+
+
+class ForceSpec(_Strict):
+    kind: str
+    name: str | None = None
+    particles: list[str] | None = None
+    g: list[Accel] | None = None
+    force: list[ForceQ] | None = None
+    b: LinDrag | None = None
+    c: QuadDrag | None = None
+    wind: list[Velocity] | None = None
+    k: Stiffness | None = None
+    between: list[str] | None = None
+    particle: str | None = None
+    anchor: list[Length] | None = None
+    rest_length: Length = 0.0
+    damping: LinDrag = 0.0
+    G: GravConst = 6.6743e-11
+    softening: Length = 0.0
+
+    @classmethod
+    def _allowed(cls, data: Mapping[str, Any]) -> list[str]:
+        kind = data.get("kind")
+        if kind not in _FORCE_KEYS:
+            kinds = ", ".join(_FORCE_KEYS)
+            close = difflib.get_close_matches(str(kind), list(_FORCE_KEYS), n=1)
+            hint = f"; did you mean {close[0]!r}?" if close else ""
+            raise ValueError(f"kind: unknown force kind {kind!r}, expected one of {kinds}{hint}")
+        req, opt = _FORCE_KEYS[kind]
+        common = {"kind", "name"} | (set() if kind == "spring" else {"particles"})
+        missing = sorted(req - set(data))
+        if missing:
+            raise ValueError(f"{missing[0]}: is required for a {kind} force")
+        return sorted(common | req | opt)
+
+
+class EventSpec(_Strict):
+    name: str
+    kind: Literal["plane"] = "plane"
+    axis: Literal["x", "y", "z"] = "y"
+    value: Length = 0.0
+    direction: Literal["down", "up", "both"] = "down"
+    terminal: bool = False
+    freeze: bool = False
+    locate: Literal["exact", "step"] = "exact"
+    particles: list[str] | None = None
+
+
+class BoundarySpec(_Strict):
+    kind: Literal["box"] = "box"
+    min: list[Length]
+    max: list[Length]
+    restitution: Number = 1.0
+
+
+class ScenarioSpec(_Strict):
+    simulation: SimulationSpec
+    particles: list[ParticleSpec] = []
+    launches: list[LaunchSpec] = []
+    forces: list[ForceSpec] = []
+    events: list[EventSpec] = []
+    boundary: BoundarySpec | None = None
+
+
+@dataclass
+class Setup:
+    """Everything a scenario describes, as Python API objects."""
+
+    system: System
+    forces: list[Force]
+    events: list[Plane]
+    boundary: Box | None
+    options: dict[str, Any]
+
+    def run(self) -> Result:
+        """Run it: ``simulate(system, forces, events=..., boundary=..., **options)``."""
+        return simulate(
+            self.system, self.forces, events=self.events, boundary=self.boundary, **self.options
+        )
+
+
+def _loc(loc: tuple[int | str, ...]) -> str:
+    out = ""
+    for part in loc:
+        if isinstance(part, int):
+            out += f"[{part}]"
+        elif part in ("function-after", "function-before", "function-plain"):
+            continue
+        elif str(part).startswith(("float", "int", "list", "str", "bool", "RangeSpec")):
+            continue  # union member tags
+        else:
+            out += ("." if out else "") + str(part)
+    return out
+
+
+def _from_pydantic(exc: pydantic.ValidationError) -> ValidationError:
+    errs = exc.errors()
+    # Prefer errors raised by our own validators, then the first one.
+    errs.sort(key=lambda e: 0 if e["type"] == "value_error" else 1)
+    e = errs[0]
+    field = _loc(tuple(e["loc"]))
+    msg = str(e["msg"]).removeprefix("Value error, ")
+    if e["type"] == "missing":
+        msg = "is required"
+    elif e["type"] == "extra_forbidden":
+        msg = "unknown key"
+    if (
+        ": " in msg
+        and msg.split(": ", 1)[0].replace("_", "").isalnum()
+        and " " not in msg.split(": ", 1)[0]
+    ):
+        sub, msg = msg.split(": ", 1)
+        field = f"{field}.{sub}" if field else sub
+    more = len(errs) - 1
+    if more:
+        msg += f" (and {more} more problem{'s' if more > 1 else ''})"
+    return ValidationError(field, msg)
+
+
+def _vector(values: list[float] | None, d: int, field: str, default: float = 0.0) -> np.ndarray:
+    if values is None:
+        return np.full(d, default)
+    if len(values) != d:
+        raise ValidationError(
+            field, f"must have {d} components (dimensions = {d}), got {len(values)}: {values}"
+        )
+    arr = np.asarray(values, dtype=float)
+    if not np.all(np.isfinite(arr)):
+        raise ValidationError(field, f"must contain only finite numbers, got {values}")
+    return arr
+
+
+def _direction(speed: float, angle: float, d: int, field: str) -> np.ndarray:
+    if d == 1:
+        raise ValidationError(
+            field, "speed and angle need at least 2 dimensions; give `velocity` instead"
+        )
+    out = np.zeros(d)
+    out[0] = speed * math.cos(angle)
+    out[1] = speed * math.sin(angle)
+    return out
+
+
+def _range(spec: float | RangeSpec, kind: str, field: str) -> np.ndarray:
+    if isinstance(spec, RangeSpec):
+        try:
+            lo = to_si(spec.from_, kind)
+            hi = to_si(spec.to, kind)
+        except ValueError as exc:
+            raise ValidationError(field, str(exc)) from None
+        return np.linspace(lo, hi, spec.count)
+    return np.asarray([spec])
+
+
+class Scenario:
+    """A validated scenario.
+
+    Build one with :meth:`from_file`, :meth:`from_string` or :meth:`from_dict`;
+    :meth:`build` turns it into Python API objects and :meth:`run` runs it.
+    """
+
+    def __init__(self, spec: ScenarioSpec, source: str = "<dict>") -> None:
+        self.spec = spec
+        self.source = source
+        self._setup = self._build()  # the whole scenario is checked here, before any run
+
+    @classmethod
+    def from_dict(cls, data: Mapping[str, Any], source: str = "<dict>") -> Scenario:
+        try:
+            spec = ScenarioSpec.model_validate(dict(data))
+        except pydantic.ValidationError as exc:
+            raise _from_pydantic(exc) from None
+        return cls(spec, source)
+
+    @classmethod
+    def from_string(cls, text: str, source: str = "<string>") -> Scenario:
+        try:
+            data = tomllib.loads(text)
+        except tomllib.TOMLDecodeError as exc:
+            raise ValidationError("", f"{source}: not valid TOML: {exc}") from None
+        return cls.from_dict(data, source)
+
+    @classmethod
+    def from_file(cls, path: str | Path) -> Scenario:
+        p = Path(path)
+        try:
+            text = p.read_text(encoding="utf-8")
+        except OSError as exc:
+            raise ValidationError("", f"cannot read scenario {str(p)!r}: {exc.strerror}") from None
+        except UnicodeDecodeError:
+            raise ValidationError("", f"scenario {str(p)!r} is not UTF-8 text") from None
+        return cls.from_string(text, str(p))
+
+    def build(self) -> Setup:
+        """Fresh Python API objects for this scenario."""
+        return self._build()
+
+    def run(self) -> Result:
+        """Run the scenario."""
+        return self.build().run()
+
+    def _build(self) -> Setup:
+        spec = self.spec
+        sim = spec.simulation
+        d = sim.dimensions
+        system = System(d)
+        xs: list[np.ndarray] = []
+        vs: list[np.ndarray] = []
+        ms: list[float] = []
+        names: list[str] = []
+        for i, p in enumerate(spec.particles):
+            f = f"particles[{i}]"
+            pos = _vector(p.position, d, f"{f}.position")
+            if p.velocity is not None:
+                if p.speed is not None or p.angle is not None:
+                    raise ValidationError(
+                        f"{f}.velocity", "give `velocity` or `speed` + `angle`, not both"
+                    )
+                vel = _vector(p.velocity, d, f"{f}.velocity")
+            elif p.speed is not None or p.angle is not None:
+                if p.speed is None or p.angle is None:
+                    missing = "speed" if p.speed is None else "angle"
+                    raise ValidationError(f"{f}.{missing}", "`speed` and `angle` go together")
+                vel = _direction(p.speed, p.angle, d, f"{f}.angle")
+            else:
+                vel = np.zeros(d)
+            if not (math.isfinite(p.mass) and p.mass > 0):
+                raise ValidationError(f"{f}.mass", f"must be a positive finite mass, got {p.mass}")
+            xs.append(pos)
+            vs.append(vel)
+            ms.append(p.mass)
+            names.append(p.name if p.name is not None else f"p{i}")
+        for i, ln in enumerate(spec.launches):
+            f = f"launches[{i}]"
+            pos = _vector(ln.position, d, f"{f}.position")
+            if not (math.isfinite(ln.mass) and ln.mass > 0):
+                raise ValidationError(f"{f}.mass", f"must be a positive finite mass, got {ln.mass}")
+            speeds = _range(ln.speed, "velocity", f"{f}.speed")
+            angles = _range(ln.angle, "angle", f"{f}.angle")
+            j = 0
+            for s in speeds:
+                for a in angles:
+                    xs.append(pos)
+                    vs.append(_direction(float(s), float(a), d, f"{f}.angle"))
+                    ms.append(ln.mass)
+                    names.append(f"{ln.name}[{j}]")
+                    j += 1
+        for i, nm in enumerate(names):
+            if nm in names[:i]:
+                raise ValidationError("particles", f"duplicate particle name {nm!r}")
+        if not names:
+            raise ValidationError(
+                "particles",
+                "the scenario has no particles: add a [[particles]] or [[launches]] table",
+            )
+        for i, v in enumerate(vs):
+            if not np.all(np.isfinite(v)):
+                raise ValidationError(f"{names[i]}.velocity", "must be finite")
+        system.add_particles(np.asarray(xs), np.asarray(vs), np.asarray(ms), names)
+
+        forces: list[Force] = []
+        kinds = [fs.kind for fs in spec.forces]
+        for i, fs in enumerate(spec.forces):
+            force = _make_force(fs, d, f"forces[{i}]")
+            if fs.name is None and kinds.count(fs.kind) > 1:
+                force.name = f"{fs.kind}_{kinds[:i].count(fs.kind) + 1}"
+            forces.append(force)
+        events = [
+            Plane(e.name, e.axis, e.value, e.direction, e.terminal, e.freeze, e.locate, e.particles)
+            for e in spec.events
+        ]
+        box = None
+        if spec.boundary is not None:
+            b = spec.boundary
+            box = Box(
+                _vector(b.min, d, "boundary.min"), _vector(b.max, d, "boundary.max"), b.restitution
+            )
+        options: dict[str, Any] = {
+            "method": sim.method,
+            "dt": sim.dt,
+            "t_end": sim.t_end,
+            "max_steps": sim.max_steps,
+            "record_every": sim.record_every,
+            "rtol": sim.rtol,
+            "atol": sim.atol,
+        }
+        setup = Setup(system, forces, events, box, options)
+        # Bind everything once now so that every error surfaces before a run.
+        from .run import _Run
+
+        _Run(
+            system,
+            forces,
+            sim.method,
+            sim.dt,
+            sim.t_end,
+            sim.max_steps,
+            events,
+            box,
+            sim.record_every,
+            sim.rtol,
+            sim.atol,
+        )
+        return setup
+
+
+def _make_force(fs: ForceSpec, d: int, f: str) -> Force:
+    def vec(vals: list[float] | None, key: str) -> np.ndarray | None:
+        return None if vals is None else _vector(vals, d, f"{f}.{key}")
+
+    def num(val: float | None, key: str, zero_ok: bool = True) -> float:
+        if val is None or not math.isfinite(val) or val < 0 or (val == 0 and not zero_ok):
+            what = "non-negative" if zero_ok else "positive"
+            raise ValidationError(f"{f}.{key}", f"must be a {what} finite number, got {val}")
+        return val
+
+    kind = fs.kind
+    if kind == "uniform_gravity":
+        return UniformGravity(vec(fs.g, "g"), fs.name, fs.particles)  # type: ignore[arg-type]
+    if kind == "constant":
+        return Constant(vec(fs.force, "force"), fs.name, fs.particles)  # type: ignore[arg-type]
+    if kind == "linear_drag":
+        return LinearDrag(num(fs.b, "b"), vec(fs.wind, "wind"), fs.name, fs.particles)
+    if kind == "quadratic_drag":
+        return QuadraticDrag(num(fs.c, "c"), vec(fs.wind, "wind"), fs.name, fs.particles)
+    if kind == "spring":
+        k = num(fs.k, "k")
+        rl = num(fs.rest_length, "rest_length")
+        damp = num(fs.damping, "damping")
+        if fs.between is not None:
+            if fs.particle is not None or fs.anchor is not None:
+                raise ValidationError(
+                    f"{f}.between", "give `between = [a, b]` or `particle` + `anchor`, not both"
+                )
+            if len(fs.between) != 2 or fs.between[0] == fs.between[1]:
+                raise ValidationError(
+                    f"{f}.between", f"must name two different particles, got {fs.between}"
+                )
+            return Spring(k, fs.between, rest_length=rl, damping=damp, name=fs.name)
+        if fs.particle is None or fs.anchor is None:
+            raise ValidationError(
+                f"{f}.between", "a spring needs `between = [a, b]` or `particle` and `anchor`"
+            )
+        return Spring(
+            k,
+            particle=fs.particle,
+            anchor=vec(fs.anchor, "anchor"),
+            rest_length=rl,
+            damping=damp,
+            name=fs.name,
+        )
+    # newtonian_gravity (kinds were checked by the schema)
+    return NewtonianGravity(
+        num(fs.G, "G", zero_ok=False), num(fs.softening, "softening"), fs.name, fs.particles
+    )
+
+
+def load(path: str | Path) -> Scenario:
+    """Read and validate a scenario file."""
+    return Scenario.from_file(path)
