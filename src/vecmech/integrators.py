@@ -65,9 +65,10 @@ class Dynamics:
         """Acceleration ``(n, d)`` from per-force contributions ``(k, n, d)``."""
         return np.asarray(F.sum(axis=0) * self.inv_m)
 
-    def accel_at(self, t: float, x: FloatArray, v: FloatArray) -> FloatArray:
-        """Acceleration ``(n, d)`` at a state."""
-        return self.accel(self.per_force(t, x, v))
+    @staticmethod
+    def power(F: FloatArray, v: FloatArray) -> FloatArray:
+        """Power of each force on each particle, ``F · v``, shape ``(k, n)``."""
+        return np.asarray(np.einsum("knd,nd->kn", F, v))
 
 
 @dataclass
@@ -82,12 +83,18 @@ class StepResult:
         Per-force contributions at exactly the end state, when the method computed them.
     error : float
         Scaled error norm (adaptive methods; accept when <= 1). 0 for fixed-step methods.
+    work : ndarray, shape (k, n), or None
+        Work of each force on each particle over the step, integrated by the method
+        itself (the power ``F · v`` carried as one more equation, with the method's
+        own weights), so that the work ledger is as accurate as the step. ``None``
+        lets the driver use the trapezoid ``Δx · (F0 + F1) / 2``.
     """
 
     x: FloatArray
     v: FloatArray
     F1: FloatArray | None = None
     error: float = 0.0
+    work: FloatArray | None = None
 
 
 class Integrator:
@@ -117,7 +124,8 @@ class Euler(Integrator):
     def step(
         self, dyn: Dynamics, t: float, x: FloatArray, v: FloatArray, h: float, F0: FloatArray
     ) -> StepResult:
-        return StepResult(x + h * v, v + h * dyn.accel(F0))
+        # displacement h v0 under the start force: work F0 · Δx
+        return StepResult(x + h * v, v + h * dyn.accel(F0), work=h * dyn.power(F0, v))
 
 
 class EulerCromer(Integrator):
@@ -135,7 +143,7 @@ class EulerCromer(Integrator):
         self, dyn: Dynamics, t: float, x: FloatArray, v: FloatArray, h: float, F0: FloatArray
     ) -> StepResult:
         v1 = v + h * dyn.accel(F0)
-        return StepResult(x + h * v1, v1)
+        return StepResult(x + h * v1, v1, work=h * dyn.power(F0, v1))  # F0 · Δx
 
 
 class VelocityVerlet(Integrator):
@@ -177,16 +185,20 @@ class RK4(Integrator):
         self, dyn: Dynamics, t: float, x: FloatArray, v: FloatArray, h: float, F0: FloatArray
     ) -> StepResult:
         a1 = dyn.accel(F0)
-        v1 = v
-        x2, v2 = x + 0.5 * h * v1, v + 0.5 * h * a1
-        a2 = dyn.accel_at(t + 0.5 * h, x2, v2)
+        x2, v2 = x + 0.5 * h * v, v + 0.5 * h * a1
+        F2 = dyn.per_force(t + 0.5 * h, x2, v2)
+        a2 = dyn.accel(F2)
         x3, v3 = x + 0.5 * h * v2, v + 0.5 * h * a2
-        a3 = dyn.accel_at(t + 0.5 * h, x3, v3)
+        F3 = dyn.per_force(t + 0.5 * h, x3, v3)
+        a3 = dyn.accel(F3)
         x4, v4 = x + h * v3, v + h * a3
-        a4 = dyn.accel_at(t + h, x4, v4)
-        xn = x + (h / 6.0) * (v1 + 2.0 * v2 + 2.0 * v3 + v4)
+        F4 = dyn.per_force(t + h, x4, v4)
+        a4 = dyn.accel(F4)
+        xn = x + (h / 6.0) * (v + 2.0 * v2 + 2.0 * v3 + v4)
         vn = v + (h / 6.0) * (a1 + 2.0 * a2 + 2.0 * a3 + a4)
-        return StepResult(xn, vn)
+        P = dyn.power
+        work = (h / 6.0) * (P(F0, v) + 2.0 * P(F2, v2) + 2.0 * P(F3, v3) + P(F4, v4))
+        return StepResult(xn, vn, work=work)
 
 
 # Dormand & Prince (1980), "A family of embedded Runge-Kutta formulae",
@@ -237,6 +249,7 @@ class RK45(Integrator):
     ) -> StepResult:
         kx: list[FloatArray] = [v]
         kv: list[FloatArray] = [dyn.accel(F0)]
+        work = (h * _DP_A[6][0]) * dyn.power(F0, v)
         F = F0
         xs, vs = x, v
         for s in range(1, 7):
@@ -249,6 +262,8 @@ class RK45(Integrator):
             F = dyn.per_force(t + _DP_C[s] * h, xs, vs)
             kx.append(vs)
             kv.append(dyn.accel(F))
+            if s < 6 and _DP_A[6][s] != 0.0:
+                work += (h * _DP_A[6][s]) * dyn.power(F, vs)
         x1, v1 = xs, vs  # the last stage is the fifth-order solution
         ex = sum((h * e) * kx[j] for j, e in enumerate(_DP_E) if e != 0.0)
         ev = sum((h * e) * kv[j] for j, e in enumerate(_DP_E) if e != 0.0)
@@ -256,7 +271,7 @@ class RK45(Integrator):
         sv = self.atol + self.rtol * np.maximum(np.abs(v), np.abs(v1))
         size = x.size + v.size
         err = float(np.sqrt((np.sum((ex / sx) ** 2) + np.sum((ev / sv) ** 2)) / max(size, 1)))
-        return StepResult(x1, v1, F, err)
+        return StepResult(x1, v1, F, err, work)
 
     def next_step(self, h: float, error: float) -> float:
         """Step size to try next after a step of size ``h`` with scaled error ``error``."""

@@ -143,8 +143,10 @@ class Result:
     work_history : ndarray, shape (k, nforces)
         Cumulative work (J) of each force at the recorded times, along the path
         the integrator took: ``-ΔU`` for conservative velocity-independent forces
-        (exact, by path independence), ``Σ Δx · (F_start + F_end) / 2`` over the
-        steps for the others (exact for constant forces).
+        (exact, by path independence); for the others, step by step, the
+        trapezoid ``Δx · (F_start + F_end) / 2`` with the end correction
+        ``h (F_end - F_start) · (v_end - v_start) / 12`` (exact for constant
+        forces, fourth order for smooth ones).
     work_names : list of str
         Force names, the columns of ``work_history``; ``work`` is its last row.
     boundary_work : float

@@ -220,10 +220,28 @@ class _Run:
         away = np.where(side == 0, a[rp, rk] > 0, a[rp, rk] < 0)
         self.resting[rp[away], rk[away]] = -1
 
-    def _ledger(self, x0: FloatArray, F0: FloatArray, x1: FloatArray, F1: FloatArray) -> None:
-        if self.quad.any():
-            q = self.quad
-            self.quad_work[q] += 0.5 * np.einsum("nd,knd->k", x1 - x0, F0[q] + F1[q])
+    def _ledger(self, x0: FloatArray, F0: FloatArray, x1: FloatArray, F1: FloatArray,
+                work: FloatArray | None, held: NDArray[np.bool_]) -> None:
+        """Add one (sub)step to the work of the quadrature-ledger forces.
+
+        ``work (k, n)`` is the integrator's own integral of ``F · v`` over the step
+        (``None`` for methods without one); rows ``held`` by a constraint (frozen,
+        or resting on a wall) and methods without their own integral use the
+        trapezoid ``Δx · (F0 + F1) / 2``, exact for constant forces.
+        """
+        q = self.quad
+        if not q.any():
+            return
+        trap = 0.5 * np.einsum("nd,knd->kn", x1 - x0, F0[q] + F1[q])
+        if work is not None:
+            trap = np.where(held[None, :], trap, work[q])
+        self.quad_work[q] += trap.sum(axis=1)
+
+    def _held(self) -> NDArray[np.bool_]:
+        out = self.frozen.copy()
+        if self.box is not None:
+            out |= np.any(self.resting >= 0, axis=1)
+        return out
 
     # -- location ---------------------------------------------------------------
     def _hits(
@@ -296,6 +314,8 @@ class _Run:
         first = self.steps == 0
         for _ in range(_MAX_SEGMENTS):
             x1, v1 = trial.x, trial.v
+            held = self._held()
+            seg_work = None if trial.work is None else trial.work.copy()
             contact: list[_Hit] = []
             for hit in self._hits(xs, vs, x1, v1, remaining, first):
                 if self.frozen[hit.row]:
@@ -309,12 +329,13 @@ class _Run:
                     continue
                 ev = self.events[hit.event]
                 tau = hit.s * remaining
-                xe, ve = self._restep(ts, xs, vs, Fs, tau)
+                re = self._restep(ts, xs, vs, Fs, tau)
+                xe, ve = re.x, re.v
                 xe[hit.row, ev.axis_index] = ev.value
                 self._log_event(hit.event, hit.row, ts + tau, xe, ve, hit.direction)
                 if ev.terminal:
                     Fe = self._eval(ts + tau, xe, ve)
-                    self._ledger(xs, Fs, xe, Fe)
+                    self._ledger(xs, Fs, xe, Fe, re.work, held)
                     self.t, self.x, self.v = ts + tau, xe, ve
                     self.status = "terminated"
                     self.message = (
@@ -326,18 +347,21 @@ class _Run:
                     self.frozen[hit.row] = True
                     x1[hit.row], v1[hit.row] = xe[hit.row], ve[hit.row]
                     trial.F1 = None
+                    if seg_work is not None and re.work is not None:
+                        seg_work[:, hit.row] = re.work[:, hit.row]
             if not contact:
                 F1 = trial.F1 if trial.F1 is not None else self._eval(ts + remaining, x1, v1)
-                self._ledger(xs, Fs, x1, F1)
+                self._ledger(xs, Fs, x1, F1, seg_work, held)
                 self.x, self.v = x1, v1
                 return F1, False
             box = cast(Box, self.box)  # contacts exist only with a box
             tau = contact[0].s * remaining
-            xc, vc = self._restep(ts, xs, vs, Fs, tau)
+            re = self._restep(ts, xs, vs, Fs, tau)
+            xc, vc = re.x, re.v
             for hit in contact:
                 xc[hit.row, hit.axis] = box.lo[hit.axis] if hit.side == 0 else box.hi[hit.axis]
             Fpre = self._eval(ts + tau, xc, vc)
-            self._ledger(xs, Fs, xc, Fpre)
+            self._ledger(xs, Fs, xc, Fpre, re.work, held)
             before = vc.copy()
             e = box.restitution
             for hit in contact:
@@ -372,14 +396,12 @@ class _Run:
             trial = self._trial(ts, xs, vs, remaining, Fs)
         raise self._fail(f"more than {_MAX_SEGMENTS} contacts inside one step")
 
-    def _restep(
-        self, t: float, x: FloatArray, v: FloatArray, F: FloatArray, tau: float
-    ) -> tuple[FloatArray, FloatArray]:
-        """State of the whole system advanced by ``tau`` with the integrator itself."""
+    def _restep(self, t: float, x: FloatArray, v: FloatArray, F: FloatArray,
+                tau: float) -> StepResult:
+        """The whole system advanced by ``tau`` with the integrator itself."""
         if tau <= 0.0:
-            return x.copy(), v.copy()
-        r = self._trial(t, x, v, tau, F)
-        return r.x, r.v
+            return StepResult(x.copy(), v.copy(), work=np.zeros((len(F), x.shape[0])))
+        return self._trial(t, x, v, tau, F)
 
     def _step_rule_events(self, x0: FloatArray, x1: FloatArray, v1: FloatArray) -> bool:
         first = self.steps == 1
@@ -414,6 +436,12 @@ class _Run:
 
     # -- main loop ----------------------------------------------------------------
     def run(self) -> Result:
+        # Non-finite states are detected after every step and raised as SimulationError,
+        # so numpy's floating-point warnings would only repeat that news.
+        with np.errstate(over="ignore", invalid="ignore", divide="ignore"):
+            return self._loop()
+
+    def _loop(self) -> Result:
         self._record()
         F = self._eval(self.t, self.x, self.v)
         self._release(F)
@@ -449,7 +477,10 @@ class _Run:
             if not stop:
                 self.t = t_target if adaptive else min((self.steps + 1) * self.dt, self.t_end)
             self.steps += 1
-            bad = ~(np.all(np.isfinite(self.x), axis=1) & np.all(np.isfinite(self.v), axis=1))
+            if not math.isfinite(float(np.sum(self.x)) + float(np.sum(self.v))):
+                bad = ~(np.isfinite(self.x).all(axis=1) & np.isfinite(self.v).all(axis=1))
+            else:
+                bad = np.zeros(1, dtype=bool)
             if bad.any():
                 name = self.sys.names[int(np.nonzero(bad)[0][0])]
                 self.x, self.v, self.t = x_start, v_start, t_start  # last good state

@@ -1,0 +1,101 @@
+"""Zero-crossing events: exact location, direction, terminal, freeze, the step rule."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+import vecmech as vm
+
+G = 9.81
+
+
+def ball(y0=0.0, vy=10.0, vx=1.0):
+    s = vm.System(2)
+    s.add_particle("b", 1.0, [0.0, y0], [vx, vy])
+    return s
+
+
+def test_starting_on_the_plane_fires_nothing_at_t0():
+    r = vm.simulate(ball(), [vm.UniformGravity([0, -G])], method="verlet", dt=0.1, t_end=5.0,
+                    events=[vm.Plane("ground", "y", 0.0, "both")])
+    ts = [e.t for e in r.events]
+    assert len(ts) == 1  # only the landing
+    assert ts[0] == pytest.approx(2 * 10.0 / G, rel=1e-12)
+    assert r.events[0].direction == "down"
+
+
+def test_up_and_down_crossings_of_a_raised_plane():
+    # y(t) = 10 t - g t²/2 crosses y = 3 at two times
+    disc = math.sqrt(100 - 2 * G * 3)
+    t_up, t_down = (10 - disc) / G, (10 + disc) / G
+    for direction, want in (("up", [t_up]), ("down", [t_down]), ("both", [t_up, t_down])):
+        r = vm.simulate(ball(), [vm.UniformGravity([0, -G])], method="rk4", dt=0.05, t_end=3.0,
+                        events=[vm.Plane("h3", "y", 3.0, direction)])
+        np.testing.assert_allclose([e.t for e in r.events], want, rtol=1e-12)
+        for e in r.events:
+            assert e.position[1] == 3.0
+
+
+def test_two_crossings_inside_one_step_are_both_found():
+    # a hop above y = 0.1 that lasts less than one step of 1 s
+    s = ball(y0=0.0, vy=2.0)
+    r = vm.simulate(s, [vm.UniformGravity([0, -G])], method="verlet", dt=1.0, max_steps=1,
+                    events=[vm.Plane("bar", "y", 0.1, "both")])
+    disc = math.sqrt(4 - 2 * G * 0.1)
+    np.testing.assert_allclose([e.t for e in r.events], [(2 - disc) / G, (2 + disc) / G],
+                               rtol=1e-12)
+    assert [e.direction for e in r.events] == ["up", "down"]
+
+
+def test_freeze_stops_each_particle_where_it_lands():
+    s = vm.System(2)
+    for i, speed in enumerate((5.0, 10.0, 20.0)):
+        s.add_particle(f"p{i}", 1.0, [0.0, 0.0], [speed, speed])
+    r = vm.simulate(s, [vm.UniformGravity([0, -G])], method="verlet", dt=0.01, t_end=100.0,
+                    events=[vm.Plane("ground", "y", 0.0, "down", freeze=True)])
+    assert r.message.startswith("every particle was frozen")
+    assert r.t[-1] == pytest.approx(2 * 20.0 / G, abs=0.011)  # ends at the step of the last
+    for i, speed in enumerate((5.0, 10.0, 20.0)):
+        T = 2 * speed / G
+        assert r.events[i].t == pytest.approx(T, rel=1e-12)
+        np.testing.assert_allclose(r.x[-1, i], [speed * T, 0.0], rtol=1e-12, atol=1e-12)
+        np.testing.assert_allclose(r.v[-1, i], [speed, -speed], rtol=1e-12)
+
+
+def test_terminal_event_state_is_the_final_state_and_nothing_past_it():
+    r = vm.simulate(ball(), [vm.UniformGravity([0, -G])], method="rk4", dt=0.3, t_end=10,
+                    events=[vm.Plane("ground", "y", 0.0, terminal=True)])
+    assert r.status == "terminated"
+    assert r.x[-1, 0, 1] == 0.0
+    assert np.all(r.x[:, 0, 1] >= 0.0)
+    assert r.t[-1] == r.events[0].t
+
+
+def test_step_rule_reports_the_first_step_past_the_plane():
+    r = vm.simulate(ball(), [vm.UniformGravity([0, -G])], method="euler-cromer", dt=0.1,
+                    t_end=10, events=[vm.Plane("ground", "y", 0.0, terminal=True, locate="step")])
+    assert r.x[-1, 0, 1] < 0.0 <= r.x[-2, 0, 1]
+    assert r.t[-1] == pytest.approx(round(r.t[-1] / 0.1) * 0.1)
+    assert r.events[0].t == r.t[-1]
+
+
+def test_event_on_some_particles_only():
+    s = vm.System(2)
+    s.add_particle("a", 1.0, [0, 0], [1, 5])
+    s.add_particle("b", 1.0, [0, 0], [1, 8])
+    r = vm.simulate(s, [vm.UniformGravity([0, -G])], method="verlet", dt=0.05, t_end=2.5,
+                    events=[vm.Plane("ground", "y", 0.0, particles=["b"])])
+    assert [e.particle for e in r.events] == ["b"]
+
+
+def test_event_validation():
+    s = ball()
+    with pytest.raises(vm.ValidationError, match=r"events\[0\].axis"):
+        vm.simulate(s, [], dt=0.1, t_end=1, events=[vm.Plane("e", "z")])
+    with pytest.raises(vm.ValidationError, match=r"events\[0\].direction"):
+        vm.simulate(s, [], dt=0.1, t_end=1, events=[vm.Plane("e", "y", direction="sideways")])
+    with pytest.raises(vm.ValidationError, match=r"events\[0\].particles\[0\]"):
+        vm.simulate(s, [], dt=0.1, t_end=1, events=[vm.Plane("e", "y", particles=["nobody"])])

@@ -1,0 +1,186 @@
+"""Forces: closed forms, conservation laws, compiled vs numpy paths, potentials."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+import vecmech as vm
+from vecmech.forces import _gravity_numpy
+from vecmech.kernels import gravity_forces
+
+G = 9.81
+
+
+def test_linear_drag_closed_form_with_wind():
+    # m v' = -b (v - w) + m g: v = v_inf + (v0 - v_inf) exp(-b t / m), v_inf = w + m g / b
+    m, b = 2.0, 0.8
+    w = np.array([3.0, 0.0])
+    g = np.array([0.0, -G])
+    v0 = np.array([1.0, 10.0])
+    s = vm.System(2)
+    s.add_particle("p", m, [0.0, 0.0], v0)
+    r = vm.simulate(s, [vm.UniformGravity(g), vm.LinearDrag(b, wind=w)], method="rk4",
+                    dt=0.01, t_end=3.0)
+    v_inf = w + m * g / b
+    tau = m / b
+    t = r.t[:, None]
+    v_exact = v_inf + (v0 - v_inf) * np.exp(-t / tau)
+    x_exact = v_inf * t + (v0 - v_inf) * tau * (1 - np.exp(-t / tau))
+    np.testing.assert_allclose(r.v[:, 0], v_exact, rtol=1e-9, atol=1e-9)
+    np.testing.assert_allclose(r.x[:, 0], x_exact, rtol=1e-9, atol=1e-9)
+    # the drag's work is the energy lost: residual is rk4's own (tiny) error
+    assert r.work["linear_drag"] < 0
+    assert abs(r.work_residual) < 1e-6
+
+
+def test_quadratic_drag_terminal_fall():
+    m, c = 1.5, 0.3
+    vt = math.sqrt(m * G / c)
+    s = vm.System(1)
+    s.add_particle("p", m, [100.0], [0.0])
+    r = vm.simulate(s, [vm.UniformGravity([-G]), vm.QuadraticDrag(c)], method="rk4", dt=0.005,
+                    t_end=4.0)
+    np.testing.assert_allclose(r.v[:, 0, 0], -vt * np.tanh(G * r.t / vt), rtol=1e-8, atol=1e-10)
+    np.testing.assert_allclose(r.x[:, 0, 0], 100.0 - vt**2 / G * np.log(np.cosh(G * r.t / vt)),
+                               rtol=1e-9)
+
+
+def test_damped_spring_closed_form(example):
+    from vecmech.scenario import Scenario
+
+    r = Scenario.from_file(example("damped-spring")).run()
+    m, k, c = 1.0, 4.0, 0.4
+    gamma = c / (2 * m)
+    wd = math.sqrt(k / m - gamma**2)
+    x = np.exp(-gamma * r.t) * (np.cos(wd * r.t) + gamma / wd * np.sin(wd * r.t))
+    np.testing.assert_allclose(r.x[:, 0, 0], x, atol=1e-8)
+    # the energy lost equals minus the work of the damped spring's dissipative part
+    assert r.total_energy[-1] < 0.01 * r.total_energy[0]
+    assert abs(r.work_residual) < 1e-6
+
+
+def test_spring_between_particles_conserves_momentum_and_energy():
+    s = vm.System(3)
+    s.add_particle("a", 1.0, [0.0, 0.0, 0.0], [0.0, 1.0, 0.2])
+    s.add_particle("b", 3.0, [1.5, 0.2, 0.0], [0.0, -0.5, 0.0])
+    f = vm.Spring(10.0, ["a", "b"], rest_length=1.0)
+    r = vm.simulate(s, [f], method="verlet", dt=1e-3, t_end=5.0)
+    p = r.momentum()
+    np.testing.assert_allclose(p, np.broadcast_to(p[0], p.shape), atol=1e-13)
+    assert r.max_relative_drift < 1e-4
+    assert f.potential(s.x, s.m) == pytest.approx(0.5 * 10.0 * (math.hypot(1.5, 0.2) - 1) ** 2)
+
+
+def random_cluster(n, d, seed=1):
+    rng = np.random.default_rng(seed)
+    x = rng.normal(size=(n, d))
+    v = 0.3 * rng.normal(size=(n, d))
+    m = rng.uniform(0.5, 2.0, n)
+    return vm.System.from_arrays(x, v, m)
+
+
+@pytest.mark.parametrize("d", [1, 2, 3])
+def test_compiled_and_numpy_gravity_agree(d):
+    s = random_cluster(50, d)
+    eps2 = 0.1**2
+    fa, ra = gravity_forces(s.x, s.m, 1.0, eps2)
+    fb, rb = _gravity_numpy(s.x, s.m, 1.0, eps2)
+    scale = np.max(np.abs(fb))
+    np.testing.assert_allclose(fa, fb, rtol=1e-12, atol=1e-12 * scale)
+    assert ra == pytest.approx(rb, rel=1e-14)
+    # and whole runs agree too
+    runs = [
+        vm.simulate(s, [vm.NewtonianGravity(1.0, 0.1, backend=bk)], method="rk4", dt=1e-3,
+                    max_steps=20)
+        for bk in ("numba", "numpy")
+    ]
+    np.testing.assert_allclose(runs[0].x, runs[1].x, rtol=1e-12, atol=1e-12)
+
+
+def test_gravity_conserves_momentum_and_angular_momentum():
+    s = random_cluster(8, 3, seed=4)
+    r = vm.simulate(s, [vm.NewtonianGravity(1.0, softening=0.05)], method="verlet", dt=1e-3,
+                    max_steps=2000, record_every=100)
+    p = r.momentum()
+    L = r.angular_momentum()
+    np.testing.assert_allclose(p, np.broadcast_to(p[0], p.shape), atol=1e-13)
+    np.testing.assert_allclose(L, np.broadcast_to(L[0], L.shape), atol=1e-12)
+    com = r.center_of_mass()
+    np.testing.assert_allclose(com[-1], com[0] + p[0] / s.m.sum() * r.t[-1], atol=1e-11)
+
+
+def test_gravity_potential_and_force_against_two_body_formula():
+    s = vm.System(3)
+    s.add_particle("a", 2.0, [0.0, 0.0, 0.0])
+    s.add_particle("b", 3.0, [0.0, 4.0, 3.0])
+    f = vm.NewtonianGravity(G=1.5)
+    f.bind(s)
+    F = f.force(0.0, s.x, s.v, s.m)
+    np.testing.assert_allclose(F[0], 1.5 * 6 / 25 * np.array([0, 0.8, 0.6]), rtol=1e-15)
+    np.testing.assert_array_equal(F[1], -F[0])
+    assert f.potential(s.x, s.m) == pytest.approx(-1.5 * 6 / 5)
+
+
+def test_coincident_bodies_without_softening_are_rejected():
+    s = vm.System(2)
+    s.add_particle("a", 1.0, [1.0, 1.0])
+    s.add_particle("b", 1.0, [1.0, 1.0])
+    with pytest.raises(vm.ValidationError, match=r"forces\[0\].softening.*'a' and 'b'"):
+        vm.simulate(s, [vm.NewtonianGravity(1.0)], dt=0.1, t_end=1.0)
+    # with softening they may share a point
+    vm.simulate(s, [vm.NewtonianGravity(1.0, softening=0.1)], dt=0.1, t_end=1.0)
+
+
+def test_bodies_meeting_without_softening_is_a_simulation_error():
+    s = vm.System(1)
+    s.add_particle("a", 1.0, [-1.0])
+    s.add_particle("b", 1.0, [1.0])
+    f = vm.NewtonianGravity(1.0)
+    f.bind(s)
+    with pytest.raises(vm.SimulationError, match="same point|one point"):
+        f.force(0.0, np.zeros((2, 1)), np.zeros((2, 1)), s.m)
+
+
+def test_non_finite_state_stops_the_run_and_keeps_what_came_before():
+    def blows_up(t, x, v, m):
+        return np.full_like(x, np.inf if t > 0.5 else 1.0)
+
+    s = vm.System(2)
+    s.add_particle("p", 1.0, [0.0, 0.0])
+    with pytest.raises(vm.SimulationError, match=r"non-finite.*t = 0.6 s.*'p'") as info:
+        vm.simulate(s, [vm.Custom(blows_up)], method="euler", dt=0.1, t_end=2.0)
+    res = info.value.result
+    assert res.status == "failed"
+    assert np.all(np.isfinite(res.x)) and res.t[-1] == pytest.approx(0.6)
+
+
+def test_force_on_named_particles_only():
+    s = vm.System(2)
+    s.add_particle("a", 1.0, [0, 0], [0, 0])
+    s.add_particle("b", 1.0, [0, 0], [0, 0])
+    r = vm.simulate(s, [vm.Constant([1.0, 0.0], particles=["b"])], method="verlet", dt=0.1,
+                    t_end=1.0)
+    np.testing.assert_allclose(r.x[-1, 0], [0, 0])
+    np.testing.assert_allclose(r.x[-1, 1], [0.5, 0], rtol=1e-12)
+
+
+def test_custom_force_with_potential():
+    def harmonic(t, x, v, m):
+        return -4.0 * x
+
+    def pot(x, m):
+        return float(2.0 * np.sum(x * x))
+
+    s = vm.System(2)
+    s.add_particle("p", 1.0, [1.0, 0.0], [0.0, 2.0])
+    f = vm.Custom(harmonic, potential=pot, velocity_dependent=False)
+    r = vm.simulate(s, [f], method="rk4", dt=1e-3, t_end=math.pi)  # one period
+    np.testing.assert_allclose(r.x[-1, 0], [1.0, 0.0], atol=1e-9)
+    assert r.max_relative_drift < 1e-9
+    assert r.work["harmonic"] == pytest.approx(pot(s.x, s.m) - pot(r.x[-1], s.m))
+    bad = vm.Custom(lambda t, x, v, m: np.zeros(3))
+    with pytest.raises(vm.SimulationError, match="shape"):
+        vm.simulate(s, [bad], dt=0.1, t_end=1.0)

@@ -1,0 +1,124 @@
+"""Integrators: measured order, long-time energy behaviour, reversibility, bookkeeping."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+import vecmech as vm
+
+
+def oscillator():
+    s = vm.System(1)
+    s.add_particle("bob", 1.0, [1.0], [0.0])
+    return s, [vm.Spring(1.0, particle="bob", anchor=[0.0])]
+
+
+def fitted_order(method, dts, t_end=2.0):
+    s, forces = oscillator()
+    errs = []
+    for dt in dts:
+        r = vm.simulate(s, forces, method=method, dt=dt, t_end=t_end)
+        errs.append(abs(r.x[-1, 0, 0] - math.cos(t_end)) + abs(r.v[-1, 0, 0] + math.sin(t_end)))
+    slope = np.polyfit(np.log(dts), np.log(errs), 1)[0]
+    return slope, errs
+
+
+@pytest.mark.parametrize(
+    ("method", "order"), [("euler", 1), ("euler-cromer", 1), ("verlet", 2), ("rk4", 4)]
+)
+def test_measured_order_on_harmonic_oscillator(method, order):
+    dts = [0.04, 0.02, 0.01, 0.005]
+    slope, errs = fitted_order(method, dts)
+    assert min(errs) > 1e-12  # away from the round-off floor
+    assert slope == pytest.approx(order, abs=0.15)
+    assert vm.get_integrator(method).order == order
+
+
+def test_declared_properties():
+    assert vm.get_integrator("euler-cromer").symplectic
+    assert vm.get_integrator("verlet").symplectic
+    assert not vm.get_integrator("euler").symplectic
+    assert not vm.get_integrator("rk4").symplectic
+    rk45 = vm.get_integrator("rk45")
+    assert rk45.adaptive and rk45.order == 5
+    with pytest.raises(ValueError, match="did you mean 'verlet'"):
+        vm.get_integrator("verlett")
+
+
+def test_rk45_error_follows_tolerance():
+    s, forces = oscillator()
+    errs = []
+    for rtol in (1e-6, 1e-8, 1e-10):
+        r = vm.simulate(s, forces, method="rk45", dt=0.1, t_end=10.0, rtol=rtol, atol=rtol * 1e-3)
+        errs.append(abs(r.x[-1, 0, 0] - math.cos(10.0)))
+        assert r.t[-1] == 10.0
+    assert errs[0] > 30 * errs[1] > 30 * 30 * errs[2] * 0.1
+    assert errs[2] < 1e-8
+
+
+def kepler(e=0.3):
+    # G = M = 1, a = 1: period 2π; start at pericentre
+    s = vm.System(2)
+    s.add_particle("sun", 1.0, [0.0, 0.0], [0.0, 0.0])
+    rp = 1.0 - e
+    s.add_particle("planet", 1e-9, [rp, 0.0], [0.0, math.sqrt((1 + e) / rp)])
+    return s, [vm.NewtonianGravity(G=1.0)]
+
+
+def window_drift(r, frac=0.05):
+    e = r.total_energy
+    rel = np.abs(e - e[0]) / abs(e[0])
+    k = max(int(len(rel) * frac), 1)
+    return rel[:k].max(), rel[-k:].max()
+
+
+def test_symplectic_energy_error_stays_bounded_over_1000_orbits_rk4_drifts():
+    s, forces = kepler()
+    P = 2 * math.pi
+    common = dict(dt=P / 60, t_end=1000 * P, record_every=30)
+    early_v, late_v = window_drift(vm.simulate(s, forces, method="verlet", **common))
+    early_r, late_r = window_drift(vm.simulate(s, forces, method="rk4", **common))
+    # verlet: the error oscillates with the orbit but does not grow
+    assert late_v < 1.5 * early_v
+    assert late_v < 1e-2
+    # rk4: a secular drift, growing with time
+    assert late_r > 20 * early_r
+
+
+def test_verlet_is_time_reversible():
+    s, forces = kepler(e=0.5)
+    fwd = vm.simulate(s, forces, method="verlet", dt=0.01, max_steps=2000)
+    back = vm.System.from_arrays(fwd.x[-1], -fwd.v[-1], s.m, s.names)
+    r = vm.simulate(back, forces, method="verlet", dt=0.01, max_steps=2000)
+    np.testing.assert_allclose(r.x[-1], s.x, atol=1e-11)
+    np.testing.assert_allclose(-r.v[-1], s.v, atol=1e-10)
+
+
+def test_force_evaluation_counts():
+    s, forces = oscillator()
+    n = 100
+    assert vm.simulate(s, forces, method="verlet", dt=0.01, max_steps=n).nfev == n + 1
+    assert vm.simulate(s, forces, method="euler-cromer", dt=0.01, max_steps=n).nfev == n + 1
+    assert vm.simulate(s, forces, method="rk4", dt=0.01, max_steps=n).nfev == 4 * n + 1
+    drag = [*forces, vm.LinearDrag(0.1)]
+    assert vm.simulate(s, drag, method="verlet", dt=0.01, max_steps=n).nfev == 2 * n + 1
+    r = vm.simulate(s, forces, method="rk45", dt=0.01, t_end=1.0)
+    assert r.nfev >= 6 * r.steps + 1
+
+
+def test_verlet_with_drag_is_second_order():
+    # v' = -b v / m from v0: exact v = v0 exp(-b t / m), x = x0 + v0 m/b (1 - exp(-b t/m))
+    s = vm.System(1)
+    s.add_particle("p", 2.0, [0.0], [3.0])
+    b = 0.7
+    errs = []
+    dts = [0.04, 0.02, 0.01]
+    for dt in dts:
+        r = vm.simulate(s, [vm.LinearDrag(b)], method="verlet", dt=dt, t_end=2.0)
+        exact = 3.0 * math.exp(-b * 2.0 / 2.0)
+        errs.append(abs(r.v[-1, 0, 0] - exact))
+    slope = np.polyfit(np.log(dts), np.log(errs), 1)[0]
+    assert slope == pytest.approx(2.0, abs=0.15)
