@@ -15,8 +15,14 @@ G = 9.81
 def box_run(e, t_end, method="verlet", dt=0.03, x0=(0.0, 5.0), v0=(3.5, 4.0)):
     s = vm.System(2)
     s.add_particle("ball", 1.0, x0, v0)
-    return vm.simulate(s, [vm.UniformGravity([0, -G])], method=method, dt=dt, t_end=t_end,
-                       boundary=vm.Box([-5.0, 0.0], [5.0, 8.0], restitution=e))
+    return vm.simulate(
+        s,
+        [vm.UniformGravity([0, -G])],
+        method=method,
+        dt=dt,
+        t_end=t_end,
+        boundary=vm.Box([-5.0, 0.0], [5.0, 8.0], restitution=e),
+    )
 
 
 def test_restitution_one_conserves_energy_through_100_bounces():
@@ -75,8 +81,14 @@ def test_spring_lifts_a_resting_ball_off_the_floor():
     grav = vm.UniformGravity([0, -G])
     # a spring to an anchor 2 m up with k = 20 N/m pulls up with 40 N > 9.81 N
     spring = vm.Spring(20.0, particle="ball", anchor=[0.0, 2.0])
-    r = vm.simulate(s, [grav, spring], method="verlet", dt=0.01, t_end=1.0,
-                    boundary=vm.Box([-5.0, 0.0], [5.0, 8.0], restitution=0.5))
+    r = vm.simulate(
+        s,
+        [grav, spring],
+        method="verlet",
+        dt=0.01,
+        t_end=1.0,
+        boundary=vm.Box([-5.0, 0.0], [5.0, 8.0], restitution=0.5),
+    )
     assert r.x[-1, 0, 1] > 0.5
 
 
@@ -90,5 +102,5 @@ def test_box_validation():
     for e in (-0.1, 1.5):
         with pytest.raises(vm.ValidationError, match="restitution"):
             vm.simulate(s, [], dt=0.1, t_end=1, boundary=vm.Box([-5, 0], [5, 8], e))
-    with pytest.raises(vm.ValidationError, match="boundary.max"):
+    with pytest.raises(vm.ValidationError, match=r"boundary\.max"):
         vm.simulate(s, [], dt=0.1, t_end=1, boundary=vm.Box([-5, 0], [-6, 8]))

@@ -84,14 +84,21 @@ def exact_range(deg, wind=0.0, speed=15.0):
     forces = [vm.UniformGravity([0.0, -G])]
     if wind:
         forces.append(vm.Constant([wind, 0.0]))
-    r = vm.simulate(s, forces, method="verlet", dt=0.02, max_steps=10_000,
-                    events=[vm.Plane("ground", "y", 0.0, "down", terminal=True)])
+    r = vm.simulate(
+        s,
+        forces,
+        method="verlet",
+        dt=0.02,
+        max_steps=10_000,
+        events=[vm.Plane("ground", "y", 0.0, "down", terminal=True)],
+    )
     return r.x[-1, 0, 0]
 
 
 def test_best_angle_without_wind_is_45_degrees():
-    opt = minimize_scalar(lambda a: -exact_range(a), bounds=(30, 60), method="bounded",
-                          options={"xatol": 1e-9})
+    opt = minimize_scalar(
+        lambda a: -exact_range(a), bounds=(30, 60), method="bounded", options={"xatol": 1e-9}
+    )
     assert opt.x == pytest.approx(45.0, abs=1e-6)
     assert -opt.fun == pytest.approx(15.0**2 / G, rel=1e-12)
 
@@ -99,8 +106,12 @@ def test_best_angle_without_wind_is_45_degrees():
 def test_best_angle_with_wind_matches_closed_form():
     w = 2.0  # N on 1 kg: range (2v²/g)(sin θ cos θ + (w/g) sin² θ), best tan 2θ = -g/w
     best = math.degrees(0.5 * (math.pi - math.atan(G / w)))
-    opt = minimize_scalar(lambda a: -exact_range(a, wind=w), bounds=(30, 70), method="bounded",
-                          options={"xatol": 1e-9})
+    opt = minimize_scalar(
+        lambda a: -exact_range(a, wind=w),
+        bounds=(30, 70),
+        method="bounded",
+        options={"xatol": 1e-9},
+    )
     assert opt.x == pytest.approx(best, abs=1e-5)
 
 

@@ -19,8 +19,14 @@ def ball(y0=0.0, vy=10.0, vx=1.0):
 
 
 def test_starting_on_the_plane_fires_nothing_at_t0():
-    r = vm.simulate(ball(), [vm.UniformGravity([0, -G])], method="verlet", dt=0.1, t_end=5.0,
-                    events=[vm.Plane("ground", "y", 0.0, "both")])
+    r = vm.simulate(
+        ball(),
+        [vm.UniformGravity([0, -G])],
+        method="verlet",
+        dt=0.1,
+        t_end=5.0,
+        events=[vm.Plane("ground", "y", 0.0, "both")],
+    )
     ts = [e.t for e in r.events]
     assert len(ts) == 1  # only the landing
     assert ts[0] == pytest.approx(2 * 10.0 / G, rel=1e-12)
@@ -32,8 +38,14 @@ def test_up_and_down_crossings_of_a_raised_plane():
     disc = math.sqrt(100 - 2 * G * 3)
     t_up, t_down = (10 - disc) / G, (10 + disc) / G
     for direction, want in (("up", [t_up]), ("down", [t_down]), ("both", [t_up, t_down])):
-        r = vm.simulate(ball(), [vm.UniformGravity([0, -G])], method="rk4", dt=0.05, t_end=3.0,
-                        events=[vm.Plane("h3", "y", 3.0, direction)])
+        r = vm.simulate(
+            ball(),
+            [vm.UniformGravity([0, -G])],
+            method="rk4",
+            dt=0.05,
+            t_end=3.0,
+            events=[vm.Plane("h3", "y", 3.0, direction)],
+        )
         np.testing.assert_allclose([e.t for e in r.events], want, rtol=1e-12)
         for e in r.events:
             assert e.position[1] == 3.0
@@ -42,11 +54,18 @@ def test_up_and_down_crossings_of_a_raised_plane():
 def test_two_crossings_inside_one_step_are_both_found():
     # a hop above y = 0.1 that lasts less than one step of 1 s
     s = ball(y0=0.0, vy=2.0)
-    r = vm.simulate(s, [vm.UniformGravity([0, -G])], method="verlet", dt=1.0, max_steps=1,
-                    events=[vm.Plane("bar", "y", 0.1, "both")])
+    r = vm.simulate(
+        s,
+        [vm.UniformGravity([0, -G])],
+        method="verlet",
+        dt=1.0,
+        max_steps=1,
+        events=[vm.Plane("bar", "y", 0.1, "both")],
+    )
     disc = math.sqrt(4 - 2 * G * 0.1)
-    np.testing.assert_allclose([e.t for e in r.events], [(2 - disc) / G, (2 + disc) / G],
-                               rtol=1e-12)
+    np.testing.assert_allclose(
+        [e.t for e in r.events], [(2 - disc) / G, (2 + disc) / G], rtol=1e-12
+    )
     assert [e.direction for e in r.events] == ["up", "down"]
 
 
@@ -54,8 +73,14 @@ def test_freeze_stops_each_particle_where_it_lands():
     s = vm.System(2)
     for i, speed in enumerate((5.0, 10.0, 20.0)):
         s.add_particle(f"p{i}", 1.0, [0.0, 0.0], [speed, speed])
-    r = vm.simulate(s, [vm.UniformGravity([0, -G])], method="verlet", dt=0.01, t_end=100.0,
-                    events=[vm.Plane("ground", "y", 0.0, "down", freeze=True)])
+    r = vm.simulate(
+        s,
+        [vm.UniformGravity([0, -G])],
+        method="verlet",
+        dt=0.01,
+        t_end=100.0,
+        events=[vm.Plane("ground", "y", 0.0, "down", freeze=True)],
+    )
     assert r.message.startswith("every particle was frozen")
     assert r.t[-1] == pytest.approx(2 * 20.0 / G, abs=0.011)  # ends at the step of the last
     for i, speed in enumerate((5.0, 10.0, 20.0)):
@@ -66,8 +91,14 @@ def test_freeze_stops_each_particle_where_it_lands():
 
 
 def test_terminal_event_state_is_the_final_state_and_nothing_past_it():
-    r = vm.simulate(ball(), [vm.UniformGravity([0, -G])], method="rk4", dt=0.3, t_end=10,
-                    events=[vm.Plane("ground", "y", 0.0, terminal=True)])
+    r = vm.simulate(
+        ball(),
+        [vm.UniformGravity([0, -G])],
+        method="rk4",
+        dt=0.3,
+        t_end=10,
+        events=[vm.Plane("ground", "y", 0.0, terminal=True)],
+    )
     assert r.status == "terminated"
     assert r.x[-1, 0, 1] == 0.0
     assert np.all(r.x[:, 0, 1] >= 0.0)
@@ -75,8 +106,14 @@ def test_terminal_event_state_is_the_final_state_and_nothing_past_it():
 
 
 def test_step_rule_reports_the_first_step_past_the_plane():
-    r = vm.simulate(ball(), [vm.UniformGravity([0, -G])], method="euler-cromer", dt=0.1,
-                    t_end=10, events=[vm.Plane("ground", "y", 0.0, terminal=True, locate="step")])
+    r = vm.simulate(
+        ball(),
+        [vm.UniformGravity([0, -G])],
+        method="euler-cromer",
+        dt=0.1,
+        t_end=10,
+        events=[vm.Plane("ground", "y", 0.0, terminal=True, locate="step")],
+    )
     assert r.x[-1, 0, 1] < 0.0 <= r.x[-2, 0, 1]
     assert r.t[-1] == pytest.approx(round(r.t[-1] / 0.1) * 0.1)
     assert r.events[0].t == r.t[-1]
@@ -86,8 +123,14 @@ def test_event_on_some_particles_only():
     s = vm.System(2)
     s.add_particle("a", 1.0, [0, 0], [1, 5])
     s.add_particle("b", 1.0, [0, 0], [1, 8])
-    r = vm.simulate(s, [vm.UniformGravity([0, -G])], method="verlet", dt=0.05, t_end=2.5,
-                    events=[vm.Plane("ground", "y", 0.0, particles=["b"])])
+    r = vm.simulate(
+        s,
+        [vm.UniformGravity([0, -G])],
+        method="verlet",
+        dt=0.05,
+        t_end=2.5,
+        events=[vm.Plane("ground", "y", 0.0, particles=["b"])],
+    )
     assert [e.particle for e in r.events] == ["b"]
 
 

@@ -22,8 +22,9 @@ def test_linear_drag_closed_form_with_wind():
     v0 = np.array([1.0, 10.0])
     s = vm.System(2)
     s.add_particle("p", m, [0.0, 0.0], v0)
-    r = vm.simulate(s, [vm.UniformGravity(g), vm.LinearDrag(b, wind=w)], method="rk4",
-                    dt=0.01, t_end=3.0)
+    r = vm.simulate(
+        s, [vm.UniformGravity(g), vm.LinearDrag(b, wind=w)], method="rk4", dt=0.01, t_end=3.0
+    )
     v_inf = w + m * g / b
     tau = m / b
     t = r.t[:, None]
@@ -41,11 +42,13 @@ def test_quadratic_drag_terminal_fall():
     vt = math.sqrt(m * G / c)
     s = vm.System(1)
     s.add_particle("p", m, [100.0], [0.0])
-    r = vm.simulate(s, [vm.UniformGravity([-G]), vm.QuadraticDrag(c)], method="rk4", dt=0.005,
-                    t_end=4.0)
+    r = vm.simulate(
+        s, [vm.UniformGravity([-G]), vm.QuadraticDrag(c)], method="rk4", dt=0.005, t_end=4.0
+    )
     np.testing.assert_allclose(r.v[:, 0, 0], -vt * np.tanh(G * r.t / vt), rtol=1e-8, atol=1e-10)
-    np.testing.assert_allclose(r.x[:, 0, 0], 100.0 - vt**2 / G * np.log(np.cosh(G * r.t / vt)),
-                               rtol=1e-9)
+    np.testing.assert_allclose(
+        r.x[:, 0, 0], 100.0 - vt**2 / G * np.log(np.cosh(G * r.t / vt)), rtol=1e-9
+    )
 
 
 def test_damped_spring_closed_form(example):
@@ -93,8 +96,9 @@ def test_compiled_and_numpy_gravity_agree(d):
     assert ra == pytest.approx(rb, rel=1e-14)
     # and whole runs agree too
     runs = [
-        vm.simulate(s, [vm.NewtonianGravity(1.0, 0.1, backend=bk)], method="rk4", dt=1e-3,
-                    max_steps=20)
+        vm.simulate(
+            s, [vm.NewtonianGravity(1.0, 0.1, backend=bk)], method="rk4", dt=1e-3, max_steps=20
+        )
         for bk in ("numba", "numpy")
     ]
     np.testing.assert_allclose(runs[0].x, runs[1].x, rtol=1e-12, atol=1e-12)
@@ -102,8 +106,14 @@ def test_compiled_and_numpy_gravity_agree(d):
 
 def test_gravity_conserves_momentum_and_angular_momentum():
     s = random_cluster(8, 3, seed=4)
-    r = vm.simulate(s, [vm.NewtonianGravity(1.0, softening=0.05)], method="verlet", dt=1e-3,
-                    max_steps=2000, record_every=100)
+    r = vm.simulate(
+        s,
+        [vm.NewtonianGravity(1.0, softening=0.05)],
+        method="verlet",
+        dt=1e-3,
+        max_steps=2000,
+        record_every=100,
+    )
     p = r.momentum()
     L = r.angular_momentum()
     np.testing.assert_allclose(p, np.broadcast_to(p[0], p.shape), atol=1e-13)
@@ -140,7 +150,7 @@ def test_bodies_meeting_without_softening_is_a_simulation_error():
     s.add_particle("b", 1.0, [1.0])
     f = vm.NewtonianGravity(1.0)
     f.bind(s)
-    with pytest.raises(vm.SimulationError, match="same point|one point"):
+    with pytest.raises(vm.SimulationError, match=r"one point"):
         f.force(0.0, np.zeros((2, 1)), np.zeros((2, 1)), s.m)
 
 
@@ -161,8 +171,9 @@ def test_force_on_named_particles_only():
     s = vm.System(2)
     s.add_particle("a", 1.0, [0, 0], [0, 0])
     s.add_particle("b", 1.0, [0, 0], [0, 0])
-    r = vm.simulate(s, [vm.Constant([1.0, 0.0], particles=["b"])], method="verlet", dt=0.1,
-                    t_end=1.0)
+    r = vm.simulate(
+        s, [vm.Constant([1.0, 0.0], particles=["b"])], method="verlet", dt=0.1, t_end=1.0
+    )
     np.testing.assert_allclose(r.x[-1, 0], [0, 0])
     np.testing.assert_allclose(r.x[-1, 1], [0.5, 0], rtol=1e-12)
 

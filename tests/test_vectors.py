@@ -90,8 +90,12 @@ def test_angle_is_accurate_for_nearly_parallel_vectors():
 
 @pytest.mark.parametrize(
     "fn",
-    [vm.unit, lambda z: vm.angle(z, [1.0, 0.0]), lambda z: vm.component([1.0, 0.0], z),
-     lambda z: vm.projection([1.0, 0.0], z)],
+    [
+        vm.unit,
+        lambda z: vm.angle(z, [1.0, 0.0]),
+        lambda z: vm.component([1.0, 0.0], z),
+        lambda z: vm.projection([1.0, 0.0], z),
+    ],
 )
 def test_zero_vector_direction_is_a_value_error(fn):
     with pytest.raises(ValueError, match="zero vector"):

@@ -220,8 +220,15 @@ class _Run:
         away = np.where(side == 0, a[rp, rk] > 0, a[rp, rk] < 0)
         self.resting[rp[away], rk[away]] = -1
 
-    def _ledger(self, x0: FloatArray, F0: FloatArray, x1: FloatArray, F1: FloatArray,
-                work: FloatArray | None, held: NDArray[np.bool_]) -> None:
+    def _ledger(
+        self,
+        x0: FloatArray,
+        F0: FloatArray,
+        x1: FloatArray,
+        F1: FloatArray,
+        work: FloatArray | None,
+        held: NDArray[np.bool_],
+    ) -> None:
         """Add one (sub)step to the work of the quadrature-ledger forces.
 
         ``work (k, n)`` is the integrator's own integral of ``F · v`` over the step
@@ -396,8 +403,9 @@ class _Run:
             trial = self._trial(ts, xs, vs, remaining, Fs)
         raise self._fail(f"more than {_MAX_SEGMENTS} contacts inside one step")
 
-    def _restep(self, t: float, x: FloatArray, v: FloatArray, F: FloatArray,
-                tau: float) -> StepResult:
+    def _restep(
+        self, t: float, x: FloatArray, v: FloatArray, F: FloatArray, tau: float
+    ) -> StepResult:
         """The whole system advanced by ``tau`` with the integrator itself."""
         if tau <= 0.0:
             return StepResult(x.copy(), v.copy(), work=np.zeros((len(F), x.shape[0])))

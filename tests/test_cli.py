@@ -1,0 +1,170 @@
+"""The `vecmech` command: output contract, exit status, files."""
+
+from __future__ import annotations
+
+import csv
+import json
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+from vecmech.cli import main
+
+
+def run_cli(*args):
+    return subprocess.run(
+        [sys.executable, "-m", "vecmech", *map(str, args)],
+        capture_output=True,
+        text=True,
+        timeout=300,
+    )
+
+
+def test_run_json_summary_has_the_contract_keys(example):
+    p = run_cli("run", example("projectile"), "--json")
+    assert p.returncode == 0, p.stderr
+    s = json.loads(p.stdout)
+    for key in (
+        "status",
+        "message",
+        "t",
+        "steps",
+        "nfev",
+        "method",
+        "recorded_points",
+        "particles",
+        "events",
+        "contacts",
+        "energy",
+        "momentum",
+        "angular_momentum",
+        "work",
+        "work_residual",
+    ):
+        assert key in s
+    assert s["status"] == "terminated"
+    assert s["recorded_points"] == 49
+    assert round(s["energy"]["kinetic"]["final"], 2) == 108.95
+    assert round(s["work"]["wind"], 2) == 10.34
+    assert s["particles"][0]["name"] == "ball"
+    ev = s["events"][0]
+    assert set(ev) >= {"name", "t", "particle", "position", "velocity"}
+    assert isinstance(s["angular_momentum"]["final"], float)  # a scalar z in 2-D
+
+
+def test_run_out_writes_summary_and_trajectory(tmp_path, example):
+    out = tmp_path / "run"
+    assert main(["run", str(example("bouncing-ball")), "--out", str(out)]) == 0
+    summary = json.loads((out / "summary.json").read_text())
+    with open(out / "trajectory.csv", newline="") as fh:
+        rows = list(csv.reader(fh))
+    assert rows[0] == ["t", "particle", "x", "y", "vx", "vy"]
+    assert len(rows) - 1 == summary["recorded_points"]
+    last = rows[-1]
+    # full precision: the last row is exactly the final state of the summary
+    assert [float(v) for v in last[2:4]] == summary["particles"][0]["position"]
+    assert summary["contacts"] and {
+        "t",
+        "particle",
+        "wall",
+        "velocity_before",
+        "velocity_after",
+    } <= set(summary["contacts"][0])
+    # a second run into the same directory is refused unless --force
+    assert main(["run", str(example("bouncing-ball")), "--out", str(out)]) == 2
+    assert main(["run", str(example("bouncing-ball")), "--out", str(out), "--force"]) == 0
+
+
+def test_record_every_and_one_dimension(tmp_path):
+    f = tmp_path / "s.toml"
+    f.write_text("""
+[simulation]
+dimensions = 1
+method = "rk4"
+dt = 0.1
+t_end = 1.05
+record_every = 3
+[[particles]]
+name = "p"
+mass = 1
+position = [0]
+velocity = [1]
+""")
+    p = run_cli("run", f, "--json", "--out", tmp_path / "o")
+    s = json.loads(p.stdout)
+    # t = 0, steps 3, 6, 9, and the final (shortened) step 11 at t = 1.05
+    assert s["recorded_points"] == 5
+    assert s["t"] == pytest.approx(1.05)
+    assert s["angular_momentum"] is None
+    header = (tmp_path / "o" / "trajectory.csv").read_text().splitlines()[0]
+    assert header == "t,particle,x,vx"
+
+
+def test_invalid_scenario_is_one_line_exit_2_nothing_written(tmp_path, example):
+    f = tmp_path / "bad.toml"
+    f.write_text(example("projectile").read_text().replace('mass = "1 kg"', "mass = -1"))
+    out = tmp_path / "out"
+    p = run_cli("run", f, "--json", "--out", out)
+    assert p.returncode == 2
+    assert p.stdout == ""
+    assert p.stderr.count("\n") == 1 and "particles[0].mass" in p.stderr
+    assert "Traceback" not in p.stderr
+    assert not out.exists()
+
+
+def test_bad_arguments_are_one_line_exit_2(tmp_path):
+    p = run_cli("run")
+    assert p.returncode == 2 and p.stderr.count("\n") == 1
+    p = run_cli("run", tmp_path / "missing.toml")
+    assert p.returncode == 2 and "cannot read" in p.stderr and p.stderr.count("\n") == 1
+
+
+def test_simulation_failure_is_exit_1(tmp_path):
+    f = tmp_path / "blowup.toml"
+    # unsoftened head-on fall: the bodies meet exactly and the state turns non-finite
+    f.write_text("""
+[simulation]
+dimensions = 1
+method = "euler"
+dt = 0.25
+max_steps = 100
+[[particles]]
+name = "a"
+mass = 1
+position = [-1]
+velocity = [2]
+[[particles]]
+name = "b"
+mass = 1
+position = [1]
+velocity = [-2]
+[[forces]]
+kind = "spring"
+k = 0
+between = ["a", "b"]
+rest_length = 1
+""")
+    out = tmp_path / "o"
+    p = run_cli("run", f, "--out", out)
+    assert p.returncode == 1
+    assert "simulation failed" in p.stderr and "zero length" in p.stderr
+    s = json.loads((out / "summary.json").read_text())
+    assert s["status"] == "failed"
+
+
+def test_examples_list_and_print(capsys):
+    assert main(["examples"]) == 0
+    listing = capsys.readouterr().out.splitlines()
+    assert len(listing) >= 8 and any(line.startswith("projectile") for line in listing)
+    assert main(["examples", "kepler"]) == 0
+    assert "[simulation]" in capsys.readouterr().out
+    assert main(["examples", "nope"]) == 2
+
+
+def test_printed_summary(capsys, example):
+    assert main(["run", str(example("launch-fan"))]) == 0
+    out = capsys.readouterr().out
+    assert "every particle was frozen" in out and "more particles" in out
+    assert np.isfinite(float(out.split("residual ")[1].split()[0]))
