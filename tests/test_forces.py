@@ -72,7 +72,7 @@ def test_spring_between_particles_conserves_momentum_and_energy():
     f = vm.Spring(10.0, ["a", "b"], rest_length=1.0)
     r = vm.simulate(s, [f], method="verlet", dt=1e-3, t_end=5.0)
     p = r.momentum()
-    np.testing.assert_allclose(p, np.broadcast_to(p[0], p.shape), atol=1e-13)
+    np.testing.assert_allclose(p, np.broadcast_to(p[0], p.shape), rtol=0, atol=1e-13)
     assert r.max_relative_drift < 1e-4
     assert f.potential(s.x, s.m) == pytest.approx(0.5 * 10.0 * (math.hypot(1.5, 0.2) - 1) ** 2)
 
@@ -116,8 +116,8 @@ def test_gravity_conserves_momentum_and_angular_momentum():
     )
     p = r.momentum()
     L = r.angular_momentum()
-    np.testing.assert_allclose(p, np.broadcast_to(p[0], p.shape), atol=1e-13)
-    np.testing.assert_allclose(L, np.broadcast_to(L[0], L.shape), atol=1e-12)
+    np.testing.assert_allclose(p, np.broadcast_to(p[0], p.shape), rtol=0, atol=1e-13)
+    np.testing.assert_allclose(L, np.broadcast_to(L[0], L.shape), rtol=0, atol=1e-12)
     com = r.center_of_mass()
     np.testing.assert_allclose(com[-1], com[0] + p[0] / s.m.sum() * r.t[-1], atol=1e-11)
 
