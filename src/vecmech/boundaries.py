@@ -36,14 +36,20 @@ class Box:
         Corners (m); ``-inf``/``inf`` leave a side open.
     restitution : float
         Ratio of normal speed after and before a contact; 1 is elastic.
+    resolve : {"exact", "clamp"}
+        ``exact`` resolves each contact at its time inside the step. ``clamp`` is
+        the chapter's rule, kept to reproduce it: after a whole step, a particle
+        beyond a wall is put back on it and its normal velocity reflected (the
+        position jump and the late reflection make energy errors of their own).
     rest_fraction : float
         A bounce whose flight time would be below this fraction of ``dt`` ends in
-        rest on the wall.
+        rest on the wall (``exact`` only).
     """
 
     min: ArrayLike
     max: ArrayLike
     restitution: float = 1.0
+    resolve: str = "exact"
     rest_fraction: float = 1e-6
     lo: FloatArray = field(init=False, default_factory=lambda: np.zeros(0))
     hi: FloatArray = field(init=False, default_factory=lambda: np.zeros(0))
@@ -72,6 +78,10 @@ class Box:
         if not (0.0 <= e <= 1.0):
             raise ValidationError(f"{label}.restitution", f"must be in [0, 1], got {e}")
         self.restitution = e
+        if self.resolve not in ("exact", "clamp"):
+            raise ValidationError(
+                f"{label}.resolve", f"must be 'exact' or 'clamp', got {self.resolve!r}"
+            )
         outside = np.nonzero(np.any((system.x < lo) | (system.x > hi), axis=1))[0]
         if outside.size:
             i = int(outside[0])

@@ -75,6 +75,7 @@ class Recorder:
     def __init__(self, n: int, d: int, nforces: int, capacity: int) -> None:
         cap = max(int(capacity), 2)
         self.work = np.empty((cap, nforces))
+        self.boundary = np.empty(cap)
         self.t = np.empty(cap)
         self.x = np.empty((cap, n, d))
         self.v = np.empty((cap, n, d))
@@ -83,14 +84,21 @@ class Recorder:
         self.size = 0
 
     def _grow(self) -> None:
-        for name in ("t", "x", "v", "kinetic", "potential", "work"):
+        for name in ("t", "x", "v", "kinetic", "potential", "work", "boundary"):
             arr = getattr(self, name)
             new = np.empty((2 * arr.shape[0], *arr.shape[1:]))
             new[: self.size] = arr[: self.size]
             setattr(self, name, new)
 
     def append(
-        self, t: float, x: FloatArray, v: FloatArray, ke: float, pe: float, work: FloatArray
+        self,
+        t: float,
+        x: FloatArray,
+        v: FloatArray,
+        ke: float,
+        pe: float,
+        work: FloatArray,
+        boundary: float,
     ) -> None:
         if self.size == self.t.shape[0]:
             self._grow()
@@ -101,6 +109,7 @@ class Recorder:
         self.kinetic[i] = ke
         self.potential[i] = pe
         self.work[i] = work
+        self.boundary[i] = boundary
         self.size += 1
 
 
@@ -149,8 +158,9 @@ class Result:
         forces, fourth order for smooth ones).
     work_names : list of str
         Force names, the columns of ``work_history``; ``work`` is its last row.
-    boundary_work : float
-        Kinetic energy change (J) at wall contacts (zero for restitution 1).
+    boundary_history : ndarray, shape (k,)
+        Cumulative kinetic energy change (J) at wall contacts at the recorded
+        times (zero for restitution 1); ``boundary_work`` is its last value.
     """
 
     t: FloatArray
@@ -169,7 +179,12 @@ class Result:
     contacts: list[Contact] = field(default_factory=list)
     work_history: FloatArray = field(default_factory=lambda: np.zeros((0, 0)))
     work_names: list[str] = field(default_factory=list)
-    boundary_work: float = 0.0
+    boundary_history: FloatArray = field(default_factory=lambda: np.zeros(0))
+
+    @property
+    def boundary_work(self) -> float:
+        """Kinetic energy change (J) at wall contacts up to the final state."""
+        return float(self.boundary_history[-1]) if self.boundary_history.size else 0.0
 
     @property
     def work(self) -> dict[str, float]:
@@ -287,6 +302,28 @@ class Result:
         for j, a in enumerate(axes):
             cols[f"v{a}"] = self.v[:, :, j].ravel()
         return cols
+
+    def ledger(self) -> pd.DataFrame:
+        """Energy and work over the recorded times, one row per time.
+
+        Columns ``t, kinetic, potential, total``, then ``work:<force>`` for each
+        force, ``boundary`` and ``residual`` (``ΔKE − Σ work − boundary``), in J.
+        """
+        import pandas as pd
+
+        cols: dict[str, FloatArray] = {
+            "t": self.t,
+            "kinetic": self.kinetic,
+            "potential": self.potential,
+            "total": self.total_energy,
+        }
+        for j, nm in enumerate(self.work_names):
+            cols[f"work:{nm}"] = self.work_history[:, j]
+        cols["boundary"] = self.boundary_history
+        cols["residual"] = (
+            self.kinetic - self.kinetic[0] - self.work_history.sum(axis=1) - self.boundary_history
+        )
+        return pd.DataFrame(cols)
 
     def to_dataframe(self) -> pd.DataFrame:
         """The trajectory as a long pandas DataFrame (one row per time per particle)."""

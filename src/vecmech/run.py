@@ -10,7 +10,7 @@ events -> work ledger -> record.
 from __future__ import annotations
 
 import math
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from typing import cast
 
@@ -55,6 +55,7 @@ def simulate(
     record_every: int = 1,
     rtol: float = 1e-6,
     atol: float = 1e-9,
+    progress: Callable[[float], None] | None = None,
 ) -> Result:
     """Integrate a system of point masses.
 
@@ -78,6 +79,9 @@ def simulate(
         Record every n-th step; the initial and final states are always recorded.
     rtol, atol : float
         Tolerances of ``rk45``.
+    progress : callable, optional
+        Called now and then with the fraction of the run done (0 to 1), for a
+        progress bar; it must not raise.
 
     Returns
     -------
@@ -91,9 +95,11 @@ def simulate(
         A non-finite state or a step size collapse; ``err.result`` holds what was
         recorded up to the last good state.
     """
-    return _Run(
+    run = _Run(
         system, forces, method, dt, t_end, max_steps, events, boundary, record_every, rtol, atol
-    ).run()
+    )
+    run.progress = progress
+    return run.run()
 
 
 class _Run:
@@ -162,6 +168,7 @@ class _Run:
         # Preallocate, but start no larger than ~64 MB; the buffer doubles if needed.
         self.rec = Recorder(n, d, len(self.fs), min(cap, max(2, 4_000_000 // (n * d))))
         self.status = "completed"
+        self.progress: Callable[[float], None] | None = None
         self.message = ""
 
     # -- helpers ----------------------------------------------------------------
@@ -169,7 +176,7 @@ class _Run:
         ke = float(0.5 * np.sum(self.sys.m * np.sum(self.v * self.v, axis=1)))
         U = np.asarray([f.potential(self.x, self.sys.m) for f in self.fs.forces])
         work = np.where(self.quad, self.quad_work, self.U0 - U)
-        self.rec.append(self.t, self.x, self.v, ke, float(U.sum()), work)
+        self.rec.append(self.t, self.x, self.v, ke, float(U.sum()), work, self.boundary_work)
 
     def _eval(self, t: float, x: FloatArray, v: FloatArray) -> FloatArray:
         try:
@@ -256,7 +263,7 @@ class _Run:
     ) -> list[_Hit]:
         hits: list[_Hit] = []
         live = ~self.frozen
-        if self.box is not None:
+        if self.box is not None and self.box.resolve == "exact":
             for k in range(self.sys.d):
                 for side, wall in ((0, self.box.lo[k]), (1, self.box.hi[k])):
                     if not math.isfinite(wall):
@@ -411,6 +418,45 @@ class _Run:
             return StepResult(x.copy(), v.copy(), work=np.zeros((len(F), x.shape[0])))
         return self._trial(t, x, v, tau, F)
 
+    def _fraction(self) -> float:
+        a = self.t / self.t_end if math.isfinite(self.t_end) and self.t_end > 0 else 0.0
+        b = self.steps / self.max_steps if math.isfinite(self.max_steps) else 0.0
+        return min(1.0, max(a, b))
+
+    def _clamp(self, F: FloatArray) -> FloatArray:
+        """The chapter's wall rule after a whole step: back onto the wall, reflect."""
+        box = cast(Box, self.box)
+        x, v = self.x.copy(), self.v.copy()
+        before = v.copy()
+        hit = False
+        for k in range(self.sys.d):
+            for side, wall in ((0, box.lo[k]), (1, box.hi[k])):
+                out = np.nonzero((x[:, k] < wall) if side == 0 else (x[:, k] > wall))[0]
+                out = out[~self.frozen[out]]
+                for r in out:
+                    hit = True
+                    x[r, k] = wall
+                    un = abs(v[r, k]) * box.restitution
+                    v[r, k] = un if side == 0 else -un
+                    self.contact_log.append(
+                        Contact(
+                            float(self.t),
+                            self.sys.names[r],
+                            Box.wall_name(k, side),
+                            tuple(map(float, before[r])),
+                            tuple(map(float, v[r])),
+                        )
+                    )
+        if not hit:
+            return F
+        # Only the reflection's kinetic-energy change is the walls' doing; the position
+        # jump is the rule's own error and shows in the residual.
+        changed = np.any(v != before, axis=1)
+        ke = np.sum(v[changed] ** 2, axis=1) - np.sum(before[changed] ** 2, axis=1)
+        self.boundary_work += float(0.5 * np.sum(self.sys.m[changed] * ke))
+        self.x, self.v = x, v
+        return self._eval(self.t, x, v)
+
     def _step_rule_events(self, x0: FloatArray, x1: FloatArray, v1: FloatArray) -> bool:
         first = self.steps == 1
         for j, ev in enumerate(self.events):
@@ -494,6 +540,8 @@ class _Run:
                 self.x, self.v, self.t = x_start, v_start, t_start  # last good state
                 self.steps -= 1
                 raise self._fail("the state became non-finite (NaN or inf)", name)
+            if not stop and self.box is not None and self.box.resolve == "clamp":
+                F = self._clamp(F)
             if not stop:
                 stop = self._step_rule_events(x_start, self.x, self.v)
             self._release(F)
@@ -510,6 +558,8 @@ class _Run:
                 break
             if self.steps % self.record_every == 0:
                 self._record()
+            if self.progress is not None and self.steps % 256 == 0:
+                self.progress(self._fraction())
         if self.steps > 0:
             self._record()  # the final state; the loop leaves it unrecorded on every exit
         return self._result()
@@ -533,7 +583,7 @@ class _Run:
             contacts=list(self.contact_log),
             work_history=self.rec.work[:k].copy(),
             work_names=list(self.fs.names),
-            boundary_work=self.boundary_work,
+            boundary_history=self.rec.boundary[:k].copy(),
         )
 
 

@@ -207,6 +207,7 @@ class BoundarySpec(_Strict):
     min: list[Length]
     max: list[Length]
     restitution: Number = 1.0
+    resolve: Literal["exact", "clamp"] = "exact"
 
 
 class ScenarioSpec(_Strict):
@@ -429,7 +430,10 @@ class Scenario:
         if spec.boundary is not None:
             b = spec.boundary
             box = Box(
-                _vector(b.min, d, "boundary.min"), _vector(b.max, d, "boundary.max"), b.restitution
+                _vector(b.min, d, "boundary.min"),
+                _vector(b.max, d, "boundary.max"),
+                b.restitution,
+                b.resolve,
             )
         options: dict[str, Any] = {
             "method": sim.method,
