@@ -168,3 +168,36 @@ def test_printed_summary(capsys, example):
     out = capsys.readouterr().out
     assert "every particle was frozen" in out and "more particles" in out
     assert np.isfinite(float(out.split("residual ")[1].split()[0]))
+
+
+@pytest.mark.parametrize("fmt", ["csv", "npz", "parquet"])
+def test_formats_round_trip_through_plot(tmp_path, example, fmt):
+    from vecmech.result import load_run
+    from vecmech.scenario import Scenario
+
+    out = tmp_path / fmt
+    assert (
+        main(["run", str(example("two-body")), "--out", str(out), "--format", fmt, "--quiet"]) == 0
+    )
+    assert (out / f"trajectory.{fmt}").exists() and (out / "ledger.csv").exists()
+    back = load_run(out)
+    ref = Scenario.from_file(example("two-body")).run()
+    np.testing.assert_array_equal(back.x, ref.x)
+    np.testing.assert_array_equal(back.t, ref.t)
+    assert back.work == pytest.approx(ref.work, rel=1e-15)
+    assert back.work_residual == pytest.approx(ref.work_residual, rel=1e-12, abs=1e-15)
+    assert main(["plot", str(out)]) == 0
+    assert (out / "figures.png").stat().st_size > 10_000
+
+
+def test_run_plot_in_one_go(tmp_path, example):
+    out = tmp_path / "o"
+    p = run_cli("run", example("bouncing-ball"), "--out", out, "--plot")
+    assert p.returncode == 0, p.stderr
+    assert (out / "figures.png").exists()
+    assert main(["run", str(example("bouncing-ball")), "--plot"]) == 2  # needs --out
+
+
+def test_no_progress_bar_when_piped(example):
+    p = run_cli("run", example("kepler"))
+    assert p.returncode == 0 and p.stderr == ""

@@ -36,8 +36,30 @@ def _parser() -> argparse.ArgumentParser:
     r = sub.add_parser("run", help="run a scenario file")
     r.add_argument("file", help="scenario TOML file")
     r.add_argument("--json", action="store_true", help="print the summary as JSON on stdout")
-    r.add_argument("--out", metavar="DIR", help="write summary.json and trajectory.csv to DIR")
+    r.add_argument(
+        "--out", metavar="DIR", help="write summary.json, ledger.csv and the trajectory to DIR"
+    )
+    r.add_argument(
+        "--format",
+        choices=("csv", "parquet", "npz"),
+        default="csv",
+        help="trajectory file format (default csv; parquet needs pyarrow)",
+    )
+    r.add_argument("--plot", action="store_true", help="also draw the standard figures in DIR")
     r.add_argument("--force", action="store_true", help="allow writing into an existing run DIR")
+    r.add_argument("--quiet", action="store_true", help="no progress bar")
+
+    pl = sub.add_parser("plot", help="draw the standard figures of a `run --out` directory")
+    pl.add_argument("dir", help="run directory")
+
+    dm = sub.add_parser("demo", help="the chapter end to end: figures, animations, a page")
+    dm.add_argument(
+        "--out",
+        metavar="DIR",
+        default="vecmech-demo",
+        help="output directory (default ./vecmech-demo)",
+    )
+    dm.add_argument("--quiet", action="store_true", help="print nothing")
 
     e = sub.add_parser("examples", help="list the built-in scenarios, or print one as TOML")
     e.add_argument("name", nargs="?", help="scenario to print")
@@ -62,10 +84,43 @@ def _write_atomic(path: Path, text: str) -> None:
         raise
 
 
-def _write_outputs(out: Path, result: Any) -> None:
+def _write_outputs(out: Path, result: Any, fmt: str = "csv") -> Path:
     out.mkdir(parents=True, exist_ok=True)
-    result.to_csv(out / "trajectory.csv")
+    traj = out / f"trajectory.{fmt}"
+    if fmt == "csv":
+        result.to_csv(traj)
+    elif fmt == "npz":
+        result.to_npz(traj)
+    else:
+        result.to_dataframe().to_parquet(traj, index=False)
+    result.ledger().to_csv(out / "ledger.csv", index=False)
     _write_atomic(out / "summary.json", json.dumps(result.summary(), indent=2) + "\n")
+    return traj
+
+
+class _Progress:
+    """A progress bar on stderr, only when stderr is a terminal."""
+
+    def __init__(self, enabled: bool) -> None:
+        self.bar: Any = None
+        if enabled and sys.stderr.isatty():
+            from tqdm import tqdm
+
+            self.bar = tqdm(
+                total=1000,
+                unit="‰",
+                leave=False,
+                file=sys.stderr,
+                bar_format="{l_bar}{bar}| {elapsed}<{remaining}",
+            )
+
+    def __call__(self, fraction: float) -> None:
+        if self.bar is not None:
+            self.bar.update(int(1000 * fraction) - self.bar.n)
+
+    def close(self) -> None:
+        if self.bar is not None:
+            self.bar.close()
 
 
 def _fmt(v: Any) -> str:
@@ -119,26 +174,72 @@ def _cmd_run(args: argparse.Namespace) -> int:
     out = Path(args.out) if args.out else None
     if out is not None and (out / "summary.json").exists() and not args.force:
         return _fail(f"--out {str(out)!r} already holds a run; pass --force to overwrite it", 2)
+    if args.plot and out is None:
+        return _fail("--plot needs --out DIR to write the figures into", 2)
+    if args.format == "parquet" and out is not None:
+        try:
+            import pyarrow  # type: ignore[import-untyped]  # noqa: F401
+        except ImportError:
+            return _fail("--format parquet needs pyarrow: pip install 'vecmech[parquet]'", 2)
     try:
         scenario = Scenario.from_file(args.file)
     except ValidationError as exc:
         return _fail(str(exc), 2)
+    bar = _Progress(not (args.quiet or args.json))
     try:
-        result = scenario.run()
+        result = scenario.build().run(progress=bar)
     except ValidationError as exc:
         return _fail(str(exc), 2)
     except SimulationError as exc:
         if out is not None and exc.result is not None:
-            _write_outputs(out, exc.result)
+            _write_outputs(out, exc.result, args.format)
         return _fail(f"simulation failed: {exc}", 1)
+    finally:
+        bar.close()
     if out is not None:
-        _write_outputs(out, result)
+        traj = _write_outputs(out, result, args.format)
+        if args.plot:
+            _plot_run(result, out)
     if args.json:
         sys.stdout.write(json.dumps(result.summary(), indent=2) + "\n")
     else:
         _print_summary(result.summary())
         if out is not None:
-            sys.stdout.write(f"  wrote {out / 'summary.json'} and {out / 'trajectory.csv'}\n")
+            sys.stdout.write(f"  wrote {out / 'summary.json'}, {out / 'ledger.csv'} and {traj}\n")
+            if args.plot:
+                sys.stdout.write(f"  drew {out / 'figures.png'}\n")
+    return 0
+
+
+def _plot_run(result: Any, out: Path) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from . import plot
+
+    fig = plot.standard(result)
+    fig.savefig(out / "figures.png", dpi=100)
+    plt.close(fig)
+
+
+def _cmd_plot(args: argparse.Namespace) -> int:
+    from .result import load_run
+
+    try:
+        result = load_run(args.dir)
+    except (OSError, ValueError, KeyError) as exc:
+        return _fail(f"cannot read run directory {args.dir!r}: {exc}", 2)
+    _plot_run(result, Path(args.dir))
+    sys.stdout.write(f"drew {Path(args.dir) / 'figures.png'}\n")
+    return 0
+
+
+def _cmd_demo(args: argparse.Namespace) -> int:
+    from .demo import run_demo
+
+    run_demo(args.out, quiet=args.quiet)
     return 0
 
 
@@ -159,9 +260,13 @@ def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of the ``vecmech`` command; returns the exit status."""
     args = _parser().parse_args(argv)
     try:
-        if args.command == "run":
-            return _cmd_run(args)
-        return _cmd_examples(args)
+        commands = {
+            "run": _cmd_run,
+            "plot": _cmd_plot,
+            "demo": _cmd_demo,
+            "examples": _cmd_examples,
+        }
+        return commands[args.command](args)
     except BrokenPipeError:  # output piped into `head` and the like
         devnull = os.open(os.devnull, os.O_WRONLY)
         os.dup2(devnull, sys.stdout.fileno())

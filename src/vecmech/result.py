@@ -347,3 +347,71 @@ class Result:
             kinetic=self.kinetic,
             potential=self.potential,
         )
+
+
+def load_run(directory: str | Path) -> Result:
+    """Read a ``vecmech run --out`` directory back into a :class:`Result`.
+
+    Reads ``summary.json``, ``ledger.csv`` and ``trajectory.csv`` (or ``.npz``,
+    ``.parquet``).
+    """
+    import json
+
+    import pandas as pd
+
+    d = Path(directory)
+    summary = json.loads((d / "summary.json").read_text(encoding="utf-8"))
+    names = [p["name"] for p in summary["particles"]]
+    m = np.asarray([p["mass"] for p in summary["particles"]], dtype=float)
+    n = len(names)
+    if (d / "trajectory.npz").exists():
+        with np.load(d / "trajectory.npz") as z:
+            t, x, v = z["t"], z["x"], z["v"]
+    else:
+        src = d / "trajectory.parquet"
+        df = pd.read_parquet(src) if src.exists() else pd.read_csv(d / "trajectory.csv")
+        axes = [a for a in "xyz" if a in df.columns]
+        k = len(df) // n
+        t = df["t"].to_numpy()[::n]
+        x = df[axes].to_numpy().reshape(k, n, len(axes))
+        v = df[[f"v{a}" for a in axes]].to_numpy().reshape(k, n, len(axes))
+    led = pd.read_csv(d / "ledger.csv")
+    work_cols = [c for c in led.columns if c.startswith("work:")]
+    return Result(
+        t=np.asarray(t, float),
+        x=np.asarray(x, float),
+        v=np.asarray(v, float),
+        kinetic=led["kinetic"].to_numpy(),
+        potential=led["potential"].to_numpy(),
+        names=names,
+        m=m,
+        method=summary["method"],
+        status=summary["status"],
+        message=summary["message"],
+        steps=summary["steps"],
+        nfev=summary["nfev"],
+        events=[
+            Event(
+                e["name"],
+                e["t"],
+                e["particle"],
+                tuple(e["position"]),
+                tuple(e["velocity"]),
+                e.get("direction", ""),
+            )
+            for e in summary["events"]
+        ],
+        contacts=[
+            Contact(
+                c["t"],
+                c["particle"],
+                c["wall"],
+                tuple(c["velocity_before"]),
+                tuple(c["velocity_after"]),
+            )
+            for c in summary["contacts"]
+        ],
+        work_history=led[work_cols].to_numpy(),
+        work_names=[c[5:] for c in work_cols],
+        boundary_history=led["boundary"].to_numpy(),
+    )

@@ -229,10 +229,15 @@ class Setup:
     boundary: Box | None
     options: dict[str, Any]
 
-    def run(self) -> Result:
+    def run(self, progress: Callable[[float], None] | None = None) -> Result:
         """Run it: ``simulate(system, forces, events=..., boundary=..., **options)``."""
         return simulate(
-            self.system, self.forces, events=self.events, boundary=self.boundary, **self.options
+            self.system,
+            self.forces,
+            events=self.events,
+            boundary=self.boundary,
+            progress=progress,
+            **self.options,
         )
 
 

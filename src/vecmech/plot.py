@@ -1,0 +1,506 @@
+"""Figures: each one call that takes a Result (or plain vectors) and returns matplotlib Axes.
+
+Every function accepts ``ax=`` to draw into an existing Axes; without it a new
+figure is made with pyplot, so the figures show inline in a Jupyter notebook.
+matplotlib is imported here only, and only when a figure is asked for.
+Subscripts are written in mathtext (``$F_1$``), which every font can draw.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping, Sequence
+from pathlib import Path
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from .result import Result
+
+if TYPE_CHECKING:
+    from matplotlib.axes import Axes
+    from matplotlib.figure import Figure
+
+__all__ = [
+    "animate",
+    "convergence",
+    "energy",
+    "energy_error",
+    "forces",
+    "launch_ranges",
+    "momentum",
+    "speed_trajectory",
+    "standard",
+    "trajectory",
+    "work_ledger",
+    "work_paths",
+    "work_projection",
+]
+
+FloatArray = NDArray[np.float64]
+COLORS = ["tab:red", "tab:green", "tab:blue", "tab:orange", "tab:purple", "tab:brown"]
+
+
+def _axes(ax: Axes | None, size: tuple[float, float] = (6.4, 4.8)) -> Axes:
+    if ax is not None:
+        return ax
+    import matplotlib.pyplot as plt
+
+    _, new = plt.subplots(figsize=size, layout="constrained")
+    return new
+
+
+def _arrow(
+    ax: Axes, start: ArrayLike, end: ArrayLike, color: str, lw: float = 2.0, style: str = "-"
+) -> None:
+    ax.annotate(
+        "",
+        xy=tuple(np.asarray(end, float)),
+        xytext=tuple(np.asarray(start, float)),
+        arrowprops={
+            "arrowstyle": "-|>",
+            "color": color,
+            "lw": lw,
+            "linestyle": style,
+            "shrinkA": 0,
+            "shrinkB": 0,
+            "mutation_scale": 14,
+        },
+    )
+
+
+def _fit(ax: Axes, points: FloatArray, pad: float = 0.15) -> None:
+    lo, hi = points.min(axis=0), points.max(axis=0)
+    span = np.maximum(hi - lo, 1e-9)
+    ax.set_xlim(lo[0] - pad * span[0], hi[0] + pad * span[0])
+    ax.set_ylim(lo[1] - pad * span[1], hi[1] + pad * span[1])
+
+
+def forces(
+    vectors: ArrayLike,
+    labels: Sequence[str] | None = None,
+    *,
+    unit: str = "N",
+    ax: Axes | None = None,
+) -> Axes:
+    """Superposition: the forces tip to tail and their net force.
+
+    Parameters
+    ----------
+    vectors : array_like, shape (k, 2)
+    labels : sequence of str, optional
+        Mathtext labels; default ``$F_1$``, ``$F_2$``, ...
+    """
+    from .vectors import magnitude, net_force
+
+    F = np.asarray(vectors, dtype=float)
+    ax = _axes(ax)
+    labels = list(labels) if labels else [f"$F_{{{i + 1}}}$" for i in range(len(F))]
+    net = net_force(F)
+    tip = np.zeros(2)
+    pts = [tip.copy()]
+    for i, f in enumerate(F):
+        c = COLORS[i % len(COLORS)]
+        _arrow(ax, [0, 0], f, c, 1.2, "--")  # from the origin, faint
+        _arrow(ax, tip, tip + f, c, 2.2)  # tip to tail
+        mid = tip + 0.5 * f
+        ax.annotate(labels[i], mid, color=c, fontsize=12, xytext=(6, 6), textcoords="offset points")
+        ax.plot([], [], color=c, lw=2.2, label=f"{labels[i]} = ({f[0]:g}, {f[1]:g}) {unit}")
+        tip = tip + f
+        pts += [tip.copy(), f]
+    _arrow(ax, [0, 0], net, "black", 3.0)
+    ax.plot(
+        [],
+        [],
+        color="black",
+        lw=3,
+        label=(
+            f"$F_{{net}}$ = ({net[0]:.2f}, {net[1]:.2f}) {unit}, |$F_{{net}}$| = "
+            f"{float(magnitude(net)):.2f} {unit}"
+        ),
+    )
+    ax.plot(0, 0, "ko", ms=7)
+    _fit(ax, np.asarray(pts))
+    ax.set_aspect("equal", adjustable="box")
+    ax.axhline(0, color="k", lw=0.5)
+    ax.axvline(0, color="k", lw=0.5)
+    ax.set_xlabel(f"$F_x$ ({unit})")
+    ax.set_ylabel(f"$F_y$ ({unit})")
+    ax.set_title(
+        "Force superposition: $F_{net} = " + " + ".join(lab.strip("$") for lab in labels) + "$"
+    )
+    ax.legend(fontsize=8, loc="best")
+    return ax
+
+
+def work_projection(force: ArrayLike, displacement: ArrayLike, *, ax: Axes | None = None) -> Axes:
+    """Work as a projection: F, d, the component of F along d, W and the angle (2-D)."""
+    from .vectors import angle, component, projection, work
+
+    F = np.asarray(force, dtype=float)
+    d = np.asarray(displacement, dtype=float)
+    ax = _axes(ax)
+    W = float(work(F, d))
+    th = float(angle(F, d, degrees=True))
+    comp = float(component(F, d))
+    P = projection(F, d)
+    _arrow(ax, [0, 0], d, "tab:blue", 2.5)
+    _arrow(ax, [0, 0], F, "tab:red", 2.5)
+    _arrow(ax, [0, 0], P, "tab:orange", 2.0, "--")
+    ax.plot([F[0], P[0]], [F[1], P[1]], "k:", lw=1)
+    ax.plot([], [], color="tab:red", lw=2.5, label=f"F = ({F[0]:g}, {F[1]:g}) N")
+    ax.plot([], [], color="tab:blue", lw=2.5, label=f"d = ({d[0]:g}, {d[1]:g}) m")
+    ax.plot(
+        [],
+        [],
+        color="tab:orange",
+        lw=2,
+        ls="--",
+        label=r"component of F along d: $F\cdot\hat{d}$ = " + f"{comp:.2f} N",
+    )
+    ax.text(
+        0.03,
+        0.97,
+        f"W = F·d = {W:.1f} J\nθ = {th:.1f}°",
+        transform=ax.transAxes,
+        va="top",
+        fontsize=11,
+        bbox={"boxstyle": "round", "fc": "lightyellow", "alpha": 0.9},
+    )
+    _fit(ax, np.vstack([np.zeros(2), F, d, P]))
+    ax.set_aspect("equal", adjustable="box")
+    ax.set_xlabel("x (N or m)")
+    ax.set_ylabel("y (N or m)")
+    ax.set_title("Work = F · d: only the component along d counts")
+    ax.legend(fontsize=8, loc="lower right")
+    return ax
+
+
+def _rows(result: Result, particles: Sequence[str] | None) -> list[int]:
+    if particles is None:
+        return list(range(min(len(result.names), 12)))
+    return [result.names.index(p) for p in particles]
+
+
+def trajectory(
+    result: Result,
+    particles: Sequence[str] | None = None,
+    *,
+    arrows: int = 10,
+    ax: Axes | None = None,
+) -> Axes:
+    """Paths with velocity arrows (x-y plane; position against time in 1-D)."""
+    ax = _axes(ax)
+    rows = _rows(result, particles)
+    if result.d == 1:
+        for i in rows:
+            ax.plot(result.t, result.x[:, i, 0], lw=1.8, label=result.names[i])
+        ax.set_xlabel("t (s)")
+        ax.set_ylabel("x (m)")
+        ax.set_title("Position over time")
+        ax.legend(fontsize=8)
+        return ax
+    skip = max(len(result.t) // max(arrows, 1), 1)
+    for n, i in enumerate(rows):
+        c = COLORS[n % len(COLORS)]
+        x = result.x[:, i]
+        v = result.v[:, i]
+        ax.plot(x[:, 0], x[:, 1], "-", color=c, lw=1.8, label=f"{result.names[i]} path")
+        ax.plot(*x[0, :2], "o", color=c, ms=7)
+        ax.plot(*x[-1, :2], "s", color=c, ms=7)
+        q = ax.quiver(
+            x[::skip, 0],
+            x[::skip, 1],
+            v[::skip, 0],
+            v[::skip, 1],
+            color=c,
+            alpha=0.55,
+            angles="xy",
+            width=0.004,
+        )
+        if n == 0:
+            q.set_label("velocity (arrows)")
+    ax.plot([], [], "ko", ms=6, label="start")
+    ax.plot([], [], "ks", ms=6, label="end")
+    ax.set_xlabel("x (m)")
+    ax.set_ylabel("y (m)")
+    ax.set_title(f"Trajectory ({result.method}), velocity arrows")
+    ax.legend(fontsize=8, loc="best")
+    return ax
+
+
+def energy(result: Result, *, ax: Axes | None = None) -> Axes:
+    """Kinetic, potential and total energy over time."""
+    ax = _axes(ax)
+    ax.plot(result.t, result.kinetic, lw=1.8, label="kinetic")
+    if np.any(result.potential != 0):
+        ax.plot(result.t, result.potential, lw=1.8, label="potential")
+    ax.plot(result.t, result.total_energy, "k", lw=2.2, label="total")
+    ax.set_xlabel("t (s)")
+    ax.set_ylabel("energy (J)")
+    ax.set_title(f"Energy (max relative drift {result.max_relative_drift:.2g})")
+    ax.legend(fontsize=8)
+    return ax
+
+
+def work_ledger(result: Result, *, ax: Axes | None = None) -> Axes:
+    """The work-energy theorem over time: ΔKE, each force's work, walls, residual."""
+    ax = _axes(ax)
+    led = result.ledger()
+    ax.plot(led["t"], led["kinetic"] - led["kinetic"].iloc[0], "k", lw=2.4, label="ΔKE")
+    for name in result.work_names:
+        ax.plot(led["t"], led[f"work:{name}"], lw=1.6, label=f"work by {name}")
+    if np.any(led["boundary"] != 0):
+        ax.plot(led["t"], led["boundary"], lw=1.6, label="walls (restitution)")
+    ax.plot(
+        led["t"],
+        led["residual"],
+        "--",
+        color="tab:gray",
+        lw=1.6,
+        label=f"residual (integrator): {result.work_residual:.3g} J",
+    )
+    ax.set_xlabel("t (s)")
+    ax.set_ylabel("work, energy (J)")
+    ax.set_title("Work ledger: ΔKE = Σ work + walls + residual")
+    ax.legend(fontsize=8)
+    return ax
+
+
+def momentum(result: Result, *, ax: Axes | None = None) -> Axes:
+    """Components of the total linear momentum over time."""
+    ax = _axes(ax)
+    p = result.momentum()
+    for k in range(result.d):
+        ax.plot(result.t, p[:, k], lw=1.8, label=f"$p_{'xyz'[k]}$")
+    ax.set_xlabel("t (s)")
+    ax.set_ylabel("total momentum (kg·m/s)")
+    spread = float(np.max(np.abs(p - p[0]))) if len(p) else 0.0
+    ax.set_title(f"Total momentum (max change {spread:.2g} kg·m/s)")
+    ax.legend(fontsize=8)
+    return ax
+
+
+def standard(result: Result) -> Figure:
+    """Trajectory, energy with work ledger, and momentum side by side."""
+    import matplotlib.pyplot as plt
+
+    fig, axs = plt.subplots(1, 4, figsize=(20, 4.8), layout="constrained")
+    trajectory(result, ax=axs[0])
+    energy(result, ax=axs[1])
+    work_ledger(result, ax=axs[2])
+    momentum(result, ax=axs[3])
+    return fig
+
+
+def launch_ranges(
+    angles_deg: ArrayLike,
+    ranges: Mapping[str, ArrayLike],
+    *,
+    best: Mapping[str, float] | None = None,
+    ax: Axes | None = None,
+) -> Axes:
+    """Range against launch angle for one or more settings, with the best angles marked."""
+    ax = _axes(ax)
+    a = np.asarray(angles_deg, float)
+    for n, (label, r) in enumerate(ranges.items()):
+        c = COLORS[(n + 2) % len(COLORS)]
+        rr = np.asarray(r, float)
+        exact = "exact" in label
+        ax.plot(a, rr, ":" if exact else "-", color=c, lw=1.4 if exact else 2, label=label)
+        if not exact:
+            i = int(np.argmax(rr))
+            ax.plot(a[i], rr[i], "o", color=c, ms=6)
+    for n, (label, angle) in enumerate((best or {}).items()):
+        ax.axvline(
+            angle, color=COLORS[n % len(COLORS)], ls="--", lw=1.2, label=f"{label}: {angle:.4f}°"
+        )
+    ax.set_xlabel("launch angle (deg)")
+    ax.set_ylabel("range (m)")
+    ax.set_title("Range against launch angle")
+    ax.legend(fontsize=8)
+    return ax
+
+
+def work_paths(force: ArrayLike, paths: Mapping[str, ArrayLike], *, ax: Axes | None = None) -> Axes:
+    """Paths between two points, each labelled with the work a constant force does on it."""
+    from .vectors import path_work
+
+    ax = _axes(ax)
+    F = np.asarray(force, float)
+    pts = []
+    for n, (label, p) in enumerate(paths.items()):
+        pp = np.asarray(p, float)
+        pts.append(pp)
+        ax.plot(
+            pp[:, 0],
+            pp[:, 1],
+            "o-",
+            color=COLORS[(n + 2) % len(COLORS)],
+            lw=1.8,
+            ms=4,
+            label=f"{label}: W = {path_work(F, pp):.4f} J",
+        )
+    allp = np.vstack(pts)
+    a, b = allp[0], np.asarray(next(iter(paths.values())), float)[-1]
+    ax.annotate("A", a, xytext=(-12, -12), textcoords="offset points", fontsize=12)
+    ax.annotate("B", b, xytext=(6, 6), textcoords="offset points", fontsize=12)
+    corner = allp.min(axis=0)
+    span = allp.max(axis=0) - corner
+    scale = 0.25 * float(np.max(span)) / float(np.linalg.norm(F))
+    _arrow(ax, corner + 0.05 * span, corner + 0.05 * span + scale * F, "tab:red", 2.5)
+    ax.plot([], [], color="tab:red", lw=2.5, label=f"F = ({F[0]:g}, {F[1]:g}) N (constant)")
+    ax.set_aspect("equal", adjustable="box")
+    ax.set_xlabel("x (m)")
+    ax.set_ylabel("y (m)")
+    ax.set_title("Work of a constant force does not depend on the path")
+    ax.legend(fontsize=8, loc="upper left")
+    return ax
+
+
+def speed_trajectory(
+    result: Result,
+    particle: int | str = 0,
+    *,
+    box: tuple[ArrayLike, ArrayLike] | None = None,
+    title: str | None = None,
+    ax: Axes | None = None,
+) -> Axes:
+    """A 2-D path coloured by speed, inside its box if given (``(min, max)``)."""
+    import matplotlib.pyplot as plt
+    from matplotlib.patches import Rectangle
+
+    ax = _axes(ax)
+    i = result.names.index(particle) if isinstance(particle, str) else int(particle)
+    x = result.x[:, i]
+    speed = np.linalg.norm(result.v[:, i], axis=1)
+    sc = ax.scatter(x[:, 0], x[:, 1], c=speed, cmap="viridis", s=5)
+    plt.colorbar(sc, ax=ax, label="speed (m/s)")
+    if box is not None:
+        lo, hi = (np.asarray(b, float) for b in box)
+        ax.add_patch(
+            Rectangle(
+                (lo[0], lo[1]),
+                hi[0] - lo[0],
+                hi[1] - lo[1],
+                fill=False,
+                ec="tab:blue",
+                lw=2,
+                label="box",
+            )
+        )
+        ax.set_xlim(lo[0] - 0.5, hi[0] + 0.5)
+        ax.set_ylim(lo[1] - 0.5, hi[1] + 0.5)
+        ax.legend(fontsize=8, loc="upper right")
+    ax.set_aspect("equal", adjustable="box")
+    ax.set_xlabel("x (m)")
+    ax.set_ylabel("y (m)")
+    ax.set_title(title or f"Path coloured by speed, {len(result.contacts)} contacts")
+    return ax
+
+
+def energy_error(results: Mapping[str, Result], *, ax: Axes | None = None) -> Axes:
+    """Relative energy error ``|E - E0| / |E0|`` against time for several runs (log scale)."""
+    ax = _axes(ax)
+    for n, (label, r) in enumerate(results.items()):
+        e = r.total_energy
+        rel = np.abs(e - e[0]) / abs(e[0])
+        ax.semilogy(
+            r.t[1:],
+            np.maximum(rel[1:], 1e-17),
+            lw=1.4,
+            color=COLORS[n % len(COLORS)],
+            label=f"{label} ({r.nfev} force evals)",
+        )
+    ax.set_xlabel("t (s)")
+    ax.set_ylabel(r"relative energy error $|E - E_0| / |E_0|$ (1)")
+    ax.set_title("Energy error against time")
+    ax.legend(fontsize=8)
+    return ax
+
+
+def convergence(
+    dts: ArrayLike,
+    errors: Mapping[str, ArrayLike],
+    *,
+    orders: Mapping[str, float] | None = None,
+    ax: Axes | None = None,
+) -> Axes:
+    """Error against step size on log-log axes, with the fitted orders in the legend."""
+    ax = _axes(ax)
+    h = np.asarray(dts, float)
+    for n, (label, err) in enumerate(errors.items()):
+        extra = f", order {orders[label]:.2f}" if orders and label in orders else ""
+        ax.loglog(
+            h,
+            np.asarray(err, float),
+            "o-",
+            color=COLORS[n % len(COLORS)],
+            lw=1.6,
+            label=f"{label}{extra}",
+        )
+    ax.set_xlabel("step dt (s)")
+    ax.set_ylabel("error at t_end (m + m/s)")
+    ax.set_title("Error against step size")
+    ax.legend(fontsize=8)
+    return ax
+
+
+def animate(
+    result: Result,
+    path: str | Path,
+    *,
+    box: tuple[ArrayLike, ArrayLike] | None = None,
+    frames: int = 60,
+    fps: int = 20,
+    title: str = "",
+) -> Path:
+    """Write a GIF of the particles moving (x-y plane), with fading trails.
+
+    Returns the path written.
+    """
+    import matplotlib.pyplot as plt
+    from matplotlib.animation import FuncAnimation, PillowWriter
+    from matplotlib.patches import Rectangle
+
+    out = Path(path)
+    idx = np.unique(np.linspace(0, len(result.t) - 1, frames).astype(int))
+    x = (
+        result.x[:, :, :2]
+        if result.d >= 2
+        else np.stack([result.x[:, :, 0], np.zeros_like(result.x[:, :, 0])], axis=-1)
+    )
+    fig, ax = plt.subplots(figsize=(5, 4), layout="constrained")
+    if box is not None:
+        lo, hi = (np.asarray(b, float) for b in box)
+        ax.add_patch(
+            Rectangle((lo[0], lo[1]), hi[0] - lo[0], hi[1] - lo[1], fill=False, ec="tab:blue", lw=2)
+        )
+        pts = np.vstack([lo[:2], hi[:2]])
+    else:
+        pts = x.reshape(-1, 2)
+    _fit(ax, pts, 0.08)
+    ax.set_aspect("equal", adjustable="box")
+    ax.set_xlabel("x (m)")
+    ax.set_ylabel("y (m)")
+    n = x.shape[1]
+    trails = [
+        ax.plot([], [], "-", lw=1, color=COLORS[i % len(COLORS)], alpha=0.6)[0] for i in range(n)
+    ]
+    dots = ax.scatter(
+        x[0, :, 0], x[0, :, 1], c=[COLORS[i % len(COLORS)] for i in range(n)], s=40, zorder=3
+    )
+    label = ax.set_title(title)
+
+    def draw(k: int) -> list[Any]:
+        j = idx[k]
+        for i, tr in enumerate(trails):
+            tr.set_data(x[: j + 1, i, 0], x[: j + 1, i, 1])
+        dots.set_offsets(x[j])
+        label.set_text(f"{title}  t = {result.t[j]:.2f} s")
+        return [*trails, dots, label]
+
+    anim = FuncAnimation(fig, draw, frames=len(idx), blit=False)
+    anim.save(out, writer=PillowWriter(fps=fps))
+    plt.close(fig)
+    return out

@@ -1,0 +1,115 @@
+"""`vecmech demo`: every figure, the animations, summary.json against the chapter and the
+closed forms, and a page that references only files that exist."""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+import re
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+from PIL import Image
+
+G = 9.81
+
+
+@pytest.fixture(scope="module")
+def demo(tmp_path_factory):
+    out = tmp_path_factory.mktemp("demo")
+    env = {**os.environ, "PYTHONWARNINGS": "error", "MPLBACKEND": "Agg"}
+    p = subprocess.run(
+        [sys.executable, "-W", "error", "-m", "vecmech", "demo", "--out", str(out)],
+        capture_output=True,
+        text=True,
+        timeout=600,
+        env=env,
+    )
+    assert p.returncode == 0, p.stderr
+    return out, p
+
+
+def test_demo_prints_a_table_and_no_warnings(demo):
+    _, p = demo
+    assert p.stderr == ""  # no warnings, no log noise
+    assert "quantity" in p.stdout and "108.95" in p.stdout and "45.5" in p.stdout
+
+
+def test_figures_are_real_pictures(demo):
+    out, _ = demo
+    summary = json.loads((out / "summary.json").read_text())
+    assert len(summary["figures"]) >= 8
+    for name in summary["figures"]:
+        img = np.asarray(Image.open(out / name).convert("L"), dtype=float)
+        assert img.shape[0] > 300 and img.shape[1] > 500, name
+        assert img.std() > 10, f"{name} looks blank"
+        assert (img < 128).mean() > 0.005, f"{name} has almost no ink"
+
+
+def test_three_animations(demo):
+    out, _ = demo
+    for name in ("projectile.gif", "bouncing-ball.gif", "two-body.gif"):
+        with Image.open(out / name) as im:
+            assert im.n_frames >= 20, name
+            assert im.size[0] > 200
+
+
+def test_summary_has_the_chapter_numbers(demo):
+    out, _ = demo
+    s = json.loads((out / "summary.json").read_text())
+    ch = s["projectile"]["chapter_method"]
+    assert ch["trajectory_points"] == 49
+    assert f"{ch['max_height_m']:.2f}" == "7.04"
+    assert f"{ch['max_height_at_x_m']:.2f}" == "9.98"
+    assert f"{ch['final_kinetic_energy_J']:.2f}" == "108.95"
+    assert f"{ch['wind_work_J']:.2f}" == "10.34"
+    nw = s["launch"]["no_wind"]
+    assert f"{nw['grid_best_angle_deg']:.1f}" == "45.5"
+    assert f"{nw['grid_best_range_m']:.2f}" == "22.92"
+    for key in ("straight_J", "via_C_J", "random_waypoints_J"):
+        assert f"{s['work_paths'][key]:.4f}" == "15.0000"
+
+
+def test_summary_exact_numbers_equal_closed_forms(demo):
+    out, _ = demo
+    s = json.loads((out / "summary.json").read_text())
+    ex = s["projectile"]["exact_landing"]
+    T = 2 * 12.0 / G
+    assert ex["closed_form"]["t_s"] == pytest.approx(T, rel=1e-15)
+    assert ex["verlet"]["t_s"] == pytest.approx(T, rel=1e-12)
+    assert ex["verlet"]["range_m"] == pytest.approx(8 * T + 0.25 * T**2, rel=1e-12)
+    assert ex["rk45"]["range_m"] == pytest.approx(8 * T + 0.25 * T**2, rel=1e-9)
+    assert s["launch"]["no_wind"]["exact_best_angle_deg"] == pytest.approx(45.0, abs=1e-6)
+    assert s["launch"]["no_wind"]["exact_best_range_m"] == pytest.approx(15**2 / G, rel=1e-12)
+    w = s["launch"]["wind_2_N"]
+    assert w["closed_form_best_angle_deg"] == pytest.approx(
+        math.degrees(0.5 * (math.pi - math.atan(G / 2.0))), rel=1e-14
+    )
+    assert w["exact_best_angle_deg"] == pytest.approx(w["closed_form_best_angle_deg"], abs=1e-5)
+    ex = s["exercises"]
+    assert ex["easy_1"]["net_force_N"] == [1.0, 2.0]
+    assert ex["easy_2"]["work_J"] == 11.0 and ex["easy_2"]["z_part_sign"] == "negative"
+    assert ex["medium_2"]["torque_Nm"] == [0.0, 0.0, 15.0]
+    assert ex["medium_1"]["max_error_m"]["verlet"] < 1e-12
+    assert ex["hard"]["momentum_max_change"] < 1e-14
+    orders = s["integrators"]["measured_order"]
+    for m, o in {"euler": 1, "euler-cromer": 1, "verlet": 2, "rk4": 4}.items():
+        assert orders[m] == pytest.approx(o, abs=0.1)
+    elastic = s["bouncing_ball"]["1.0"]["Verlet, exact contacts"]
+    assert abs(elastic["energy_final_J"] - elastic["energy_initial_J"]) < 1e-10
+
+
+def test_page_references_only_files_that_exist(demo):
+    out, _ = demo
+    page = (out / "index.html").read_text()
+    refs = re.findall(r'(?:src|href)="([^"]+)"', page)
+    assert len(refs) >= 12
+    for ref in refs:
+        assert (out / ref).is_file(), ref
+    s = json.loads((out / "summary.json").read_text())
+    for name in s["figures"] + s["animations"]:
+        assert name in refs
+    assert "108.95" in page and "22.92" in page

@@ -1,0 +1,86 @@
+"""Plotting API: every figure is one call, returns Axes/Figure, labelled with units."""
+
+from __future__ import annotations
+
+import matplotlib
+
+matplotlib.use("Agg")
+
+import matplotlib.pyplot as plt
+import numpy as np
+import pytest
+
+import vecmech as vm
+from vecmech import plot
+
+
+@pytest.fixture(autouse=True)
+def _close():
+    yield
+    plt.close("all")
+
+
+@pytest.fixture
+def ball():
+    s = vm.System(2)
+    s.add_particle("ball", 1.0, [0.0, 5.0], [3.5, 4.0])
+    return vm.simulate(
+        s,
+        [vm.UniformGravity([0, -9.81], name="gravity"), vm.Constant([0.5, 0], name="wind")],
+        method="verlet",
+        dt=0.03,
+        t_end=6.0,
+        boundary=vm.Box([-5, 0], [5, 8], 0.9),
+    )
+
+
+def labelled(ax, legend=True):
+    assert ax.get_xlabel() and ax.get_ylabel() and ax.get_title()
+    assert "(" in ax.get_xlabel() and "(" in ax.get_ylabel()  # units
+    if legend:
+        assert ax.get_legend() is not None
+    return True
+
+
+def test_result_figures(ball):
+    for fn in (plot.trajectory, plot.energy, plot.work_ledger, plot.momentum):
+        assert labelled(fn(ball))
+    ax = plot.speed_trajectory(ball, box=([-5, 0], [5, 8]))
+    assert labelled(ax)
+    fig = plot.standard(ball)
+    assert len(fig.axes) == 4
+
+
+def test_vector_figures():
+    assert labelled(plot.forces([[3, 1], [-1, 2.5], [0.5, -1.5]]))
+    assert labelled(plot.work_projection([4, 2], [3, 0.5]))
+    assert labelled(
+        plot.work_paths([3, 1.5], {"straight": [[0, 0], [4, 2]], "via C": [[0, 0], [1, 3], [4, 2]]})
+    )
+    a = np.linspace(5, 85, 10)
+    assert labelled(plot.launch_ranges(a, {"r": np.sin(np.radians(2 * a))}, best={"b": 45.0}))
+
+
+def test_comparison_figures(ball):
+    assert labelled(plot.energy_error({"verlet": ball}))
+    assert labelled(plot.convergence([0.1, 0.05], {"x": [1e-2, 2.5e-3]}, orders={"x": 2.0}))
+
+
+def test_draws_into_given_axes(ball):
+    _fig, ax = plt.subplots()
+    assert plot.energy(ball, ax=ax) is ax
+
+
+def test_one_dimensional_trajectory():
+    s = vm.System(1)
+    s.add_particle("p", 1.0, [1.0], [0.0])
+    r = vm.simulate(s, [vm.Spring(1.0, particle="p", anchor=[0.0])], dt=0.1, t_end=2)
+    assert plot.trajectory(r).get_xlabel() == "t (s)"
+
+
+def test_animation(tmp_path, ball):
+    from PIL import Image
+
+    path = plot.animate(ball, tmp_path / "b.gif", box=([-5, 0], [5, 8]), frames=12)
+    with Image.open(path) as im:
+        assert im.n_frames == 12
