@@ -113,3 +113,14 @@ def test_page_references_only_files_that_exist(demo):
     for name in s["figures"] + s["animations"]:
         assert name in refs
     assert "108.95" in page and "22.92" in page
+
+
+def test_readme_figure_exists():
+    from pathlib import Path
+
+    root = Path(__file__).parent.parent
+    readme = (root / "README.md").read_text()
+    images = re.findall(r"!\[[^\]]*\]\(([^)]+)\)", readme)
+    assert images
+    for img in images:
+        assert (root / img).is_file(), img

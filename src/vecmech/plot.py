@@ -354,7 +354,7 @@ def work_paths(force: ArrayLike, paths: Mapping[str, ArrayLike], *, ax: Axes | N
     ax.set_xlabel("x (m)")
     ax.set_ylabel("y (m)")
     ax.set_title("Work of a constant force does not depend on the path")
-    ax.legend(fontsize=8, loc="upper left")
+    ax.legend(fontsize=8, loc="upper left", bbox_to_anchor=(1.02, 1.0))
     return ax
 
 
