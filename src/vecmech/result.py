@@ -3,9 +3,10 @@
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING, Any, overload
 
 import numpy as np
 from numpy.typing import NDArray
@@ -13,7 +14,7 @@ from numpy.typing import NDArray
 if TYPE_CHECKING:
     import pandas as pd
 
-__all__ = ["Contact", "Event", "Recorder", "Result"]
+__all__ = ["Contact", "Event", "EventTable", "Recorder", "Result", "load_run"]
 
 FloatArray = NDArray[np.float64]
 
@@ -58,6 +59,54 @@ class Contact:
             "velocity_before": list(self.velocity_before),
             "velocity_after": list(self.velocity_after),
         }
+
+
+class EventTable(Sequence[Event]):
+    """Events kept as arrays, turned into :class:`Event` objects only when read
+    (a million-particle fan has a million landings).
+
+    Parameters
+    ----------
+    name : str
+        Event name (one event kind per table).
+    t : ndarray, shape (k,)
+    particles : sequence of str, length k
+    x, v : ndarray, shape (k, d)
+    direction : ndarray of int, shape (k,)
+        +1 up, -1 down.
+    """
+
+    def __init__(
+        self,
+        name: str,
+        t: FloatArray,
+        particles: Sequence[str],
+        x: FloatArray,
+        v: FloatArray,
+        direction: NDArray[np.int64],
+    ) -> None:
+        self.name, self.t, self.particles = name, t, particles
+        self.x, self.v, self.direction = x, v, direction
+
+    def __len__(self) -> int:
+        return int(self.t.shape[0])
+
+    @overload
+    def __getitem__(self, i: int) -> Event: ...
+    @overload
+    def __getitem__(self, i: slice) -> list[Event]: ...
+    def __getitem__(self, i: int | slice) -> Event | list[Event]:
+        if isinstance(i, slice):
+            return [self[j] for j in range(*i.indices(len(self)))]
+        j = range(len(self))[i]
+        return Event(
+            self.name,
+            float(self.t[j]),
+            self.particles[j],
+            tuple(map(float, self.x[j])),
+            tuple(map(float, self.v[j])),
+            "up" if self.direction[j] > 0 else "down",
+        )
 
 
 class Recorder:
@@ -175,7 +224,7 @@ class Result:
     message: str = ""
     steps: int = 0
     nfev: int = 0
-    events: list[Event] = field(default_factory=list)
+    events: Sequence[Event] = field(default_factory=list)
     contacts: list[Contact] = field(default_factory=list)
     work_history: FloatArray = field(default_factory=lambda: np.zeros((0, 0)))
     work_names: list[str] = field(default_factory=list)

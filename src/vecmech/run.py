@@ -12,7 +12,7 @@ from __future__ import annotations
 import math
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
-from typing import cast
+from typing import Literal, cast
 
 import numpy as np
 from numpy.typing import NDArray
@@ -56,6 +56,8 @@ def simulate(
     rtol: float = 1e-6,
     atol: float = 1e-9,
     progress: Callable[[float], None] | None = None,
+    record: Literal["steps", "ends"] = "steps",
+    engine: Literal["auto", "numpy"] = "auto",
 ) -> Result:
     """Integrate a system of point masses.
 
@@ -82,6 +84,15 @@ def simulate(
     progress : callable, optional
         Called now and then with the fraction of the run done (0 to 1), for a
         progress bar; it must not raise.
+    record : {"steps", "ends"}
+        ``steps`` records every ``record_every``-th step; ``ends`` only the initial
+        and final states (events and contacts are kept either way), so a large
+        batch allocates no trajectory.
+    engine : {"auto", "numpy"}
+        ``auto`` runs independent particles under fields (uniform gravity,
+        constant, drag; freezing events) in one compiled loop, and everything else
+        with the general driver; ``numpy`` forces the general driver (for checking
+        one against the other).
 
     Returns
     -------
@@ -95,10 +106,39 @@ def simulate(
         A non-finite state or a step size collapse; ``err.result`` holds what was
         recorded up to the last good state.
     """
+    if record not in ("steps", "ends"):
+        raise ValidationError("record", f"must be 'steps' or 'ends', got {record!r}")
+    if engine not in ("auto", "numpy"):
+        raise ValidationError("engine", f"must be 'auto' or 'numpy', got {engine!r}")
     run = _Run(
         system, forces, method, dt, t_end, max_steps, events, boundary, record_every, rtol, atol
     )
     run.progress = progress
+    run.record = record
+    if engine == "auto":
+        from . import fan
+
+        if fan.eligible(run):
+            res = fan.run_fan(run)
+            if np.isfinite(res.x[-1]).all() and np.isfinite(res.v[-1]).all():
+                if progress is not None:
+                    progress(1.0)
+                return res
+            # a state went non-finite: let the general driver find where and say so
+            run = _Run(
+                system,
+                forces,
+                method,
+                dt,
+                t_end,
+                max_steps,
+                events,
+                boundary,
+                record_every,
+                rtol,
+                atol,
+            )
+            run.progress, run.record = progress, record
     return run.run()
 
 
@@ -169,6 +209,7 @@ class _Run:
         self.rec = Recorder(n, d, len(self.fs), min(cap, max(2, 4_000_000 // (n * d))))
         self.status = "completed"
         self.progress: Callable[[float], None] | None = None
+        self.record = "steps"
         self.message = ""
 
     # -- helpers ----------------------------------------------------------------
@@ -556,7 +597,7 @@ class _Run:
             if self.t >= self.t_end:
                 self.message = f"t_end = {self.t_end:.9g} s reached after {self.steps} steps"
                 break
-            if self.steps % self.record_every == 0:
+            if self.record == "steps" and self.steps % self.record_every == 0:
                 self._record()
             if self.progress is not None and self.steps % 256 == 0:
                 self.progress(self._fraction())

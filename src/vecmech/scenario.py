@@ -99,6 +99,7 @@ class SimulationSpec(_Strict):
     rtol: Number = 1e-6
     atol: Number = 1e-9
     record_every: int = Field(default=1, ge=1)
+    record: Literal["steps", "ends"] = "steps"
 
     @model_validator(mode="after")
     def _check(self) -> SimulationSpec:
@@ -446,6 +447,7 @@ class Scenario:
             "t_end": sim.t_end,
             "max_steps": sim.max_steps,
             "record_every": sim.record_every,
+            "record": sim.record,
             "rtol": sim.rtol,
             "atol": sim.atol,
         }

@@ -1,0 +1,108 @@
+"""The compiled path for independent particles agrees with the general numpy driver."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+import vecmech as vm
+from vecmech import fan
+from vecmech.run import _Run
+
+
+def launches(n, d, seed=0):
+    rng = np.random.default_rng(seed)
+    v = np.zeros((n, d))
+    ang = rng.uniform(0.1, 1.45, n)
+    speed = rng.uniform(5, 25, n)
+    if d == 1:
+        v[:, 0] = speed
+    else:
+        v[:, 0] = speed * np.cos(ang)
+        v[:, 1] = speed * np.sin(ang)
+    if d == 3:
+        v[:, 2] = rng.uniform(-2, 2, n)
+    return vm.System.from_arrays(np.zeros((n, d)), v, rng.uniform(0.5, 2.0, n))
+
+
+def fields(d, drag):
+    up = d - 1 if d < 3 else 1
+    g = np.zeros(d)
+    g[up] = -9.81
+    out = [vm.UniformGravity(g, name="gravity")]
+    if drag:
+        w = np.full(d, 0.3)
+        out += [
+            vm.Constant(np.full(d, 0.2), name="wind"),
+            vm.LinearDrag(0.05, wind=w),
+            vm.QuadraticDrag(0.01, wind=w),
+        ]
+    return out, "xyz"[up]
+
+
+@pytest.mark.parametrize("d", [1, 2, 3])
+@pytest.mark.parametrize("method", ["euler", "euler-cromer", "verlet", "rk4"])
+@pytest.mark.parametrize("locate", ["exact", "step"])
+def test_compiled_equals_numpy(d, method, locate):
+    s = launches(40, d)
+    forces, axis = fields(d, drag=(method != "euler"))
+    ev = [vm.Plane("ground", axis, 0.0, "down", freeze=True, locate=locate)]
+    kw = dict(method=method, dt=0.02, max_steps=3000, events=ev, record_every=5)
+    a = vm.simulate(s, forces, **kw)
+    b = vm.simulate(s, forces, engine="numpy", **kw)
+    assert fan.eligible(_Run(s, forces, method, 0.02, None, 3000, ev, None, 5, 1e-6, 1e-9))
+    assert a.x.shape == b.x.shape and a.steps == b.steps and a.message == b.message
+    np.testing.assert_allclose(a.x, b.x, rtol=1e-12, atol=1e-12)
+    np.testing.assert_allclose(a.v, b.v, rtol=1e-12, atol=1e-12)
+    np.testing.assert_allclose([e.t for e in a.events], [e.t for e in b.events], rtol=1e-12)
+    assert [e.particle for e in a.events] == [e.particle for e in b.events]
+    for k, w in b.work.items():
+        assert a.work[k] == pytest.approx(w, rel=1e-12, abs=1e-9)
+    assert a.work_residual == pytest.approx(b.work_residual, rel=1e-9, abs=1e-8)
+
+
+def test_exact_landing_times_unchanged_on_the_compiled_path():
+    n = 50
+    ang = np.radians(np.linspace(10, 80, n))
+    v = 15.0 * np.stack([np.cos(ang), np.sin(ang)], axis=1)
+    s = vm.System.from_arrays(np.zeros((n, 2)), v, np.ones(n))
+    r = vm.simulate(
+        s,
+        [vm.UniformGravity([0, -9.81])],
+        method="verlet",
+        dt=0.02,
+        max_steps=10_000,
+        record="ends",
+        events=[vm.Plane("ground", "y", 0.0, "down", freeze=True)],
+    )
+    T = 2 * v[:, 1] / 9.81
+    got = np.empty(n)
+    for e in r.events:
+        got[int(e.particle[1:])] = e.t
+    np.testing.assert_allclose(got, T, rtol=1e-12)
+    np.testing.assert_allclose(r.x[-1, :, 0], v[:, 0] * T, rtol=1e-12)
+    assert r.x.shape[0] == 2  # record="ends": no trajectory kept
+
+
+def test_parallel_run_equals_serial_run():
+    s = launches(3000, 2, seed=3)
+    forces, axis = fields(2, drag=True)
+    ev = [vm.Plane("ground", axis, 0.0, "down", freeze=True)]
+    out = []
+    for par in (False, True):
+        run = _Run(s, forces, "rk4", 0.01, None, 5000, ev, None, 1, 1e-6, 1e-9)
+        run.record = "ends"
+        out.append(fan.run_fan(run, parallel=par))
+    np.testing.assert_array_equal(out[0].x, out[1].x)
+    np.testing.assert_array_equal(out[0].v, out[1].v)
+    assert [e.t for e in out[0].events] == [e.t for e in out[1].events]
+
+
+def test_not_eligible_falls_back_to_the_general_driver():
+    s = launches(3, 2)
+    run = _Run(
+        s, [vm.NewtonianGravity(1.0, 0.1)], "verlet", 0.01, 1.0, None, [], None, 1, 1e-6, 1e-9
+    )
+    assert not fan.eligible(run)
+    run = _Run(s, [vm.UniformGravity([0, -9.81])], "rk45", 0.01, 1.0, None, [], None, 1, 1e-6, 1e-9)
+    assert not fan.eligible(run)
