@@ -9,12 +9,15 @@ from __future__ import annotations
 
 import argparse
 import json
+import math
 import os
 import sys
 import tempfile
 from collections.abc import Sequence
 from pathlib import Path
 from typing import Any, NoReturn
+
+import numpy as np
 
 from . import __version__
 from .errors import SimulationError, ValidationError
@@ -48,6 +51,16 @@ def _parser() -> argparse.ArgumentParser:
     r.add_argument("--plot", action="store_true", help="also draw the standard figures in DIR")
     r.add_argument("--force", action="store_true", help="allow writing into an existing run DIR")
     r.add_argument("--quiet", action="store_true", help="no progress bar")
+    r.add_argument(
+        "--checkpoint-every",
+        metavar="N|TIME",
+        help='write a checkpoint every N steps, or every simulated TIME such as "10 s"',
+    )
+
+    rs = sub.add_parser("resume", help="finish a checkpointed run in DIR")
+    rs.add_argument("dir", help="the run's --out directory")
+    rs.add_argument("--json", action="store_true", help="print the summary as JSON on stdout")
+    rs.add_argument("--quiet", action="store_true", help="no progress bar")
 
     pl = sub.add_parser("plot", help="draw the standard figures of a `run --out` directory")
     pl.add_argument("dir", help="run directory")
@@ -168,7 +181,176 @@ def _print_summary(s: dict[str, Any]) -> None:
         w(f"  {len(s['contacts'])} wall contacts, last at t = {_fmt(s['contacts'][-1]['t'])} s\n")
 
 
+class _Session:
+    """Output of one run as it goes: trajectory chunks, checkpoints, Ctrl-C.
+
+    With a CSV trajectory, recorded rows are appended in chunks while the run goes,
+    so a killed run leaves every completed chunk readable; checkpoints (optional)
+    make it resumable; Ctrl-C stops at the next step boundary.
+    """
+
+    CHUNK = 512  # recorded rows per appended chunk
+
+    def __init__(
+        self, out: Path | None, fmt: str, scenario_text: str, every: tuple[str, float] | None
+    ) -> None:
+        self.out, self.fmt, self.text, self.every = out, fmt, scenario_text, every
+        self.rows = 0  # recorded instants already in trajectory.csv
+        self.next_t = every[1] if every and every[0] == "time" else math.inf
+        self.interrupted = False
+        self.stream = out is not None and fmt == "csv"
+
+    def start(self, run: Any, resume_meta: dict[str, Any] | None = None) -> None:
+        if self.out is None:
+            return
+        self.out.mkdir(parents=True, exist_ok=True)
+        traj = self.out / "trajectory.csv"
+        if resume_meta is not None:
+            self.rows = int(resume_meta["rows"])
+            self.next_t = float(resume_meta["next_t"])
+            if self.stream:
+                with open(traj, "r+b") as fh:
+                    fh.truncate(int(resume_meta["csv_bytes"]))
+        elif self.stream:
+            names = ["t", "particle", *"xyz"[: run.sys.d], *(f"v{a}" for a in "xyz"[: run.sys.d])]
+            traj.write_text(",".join(names) + "\n")
+
+    def _frame(self, names: list[str], t: Any, x: Any, v: Any) -> Any:
+        import pandas as pd
+
+        k, n, d = x.shape
+        cols: dict[str, Any] = {
+            "t": np.repeat(t, n),
+            "particle": np.tile(np.asarray(names, dtype=object), k),
+        }
+        for j, a in enumerate("xyz"[:d]):
+            cols[a] = x[:, :, j].ravel()
+        for j, a in enumerate("xyz"[:d]):
+            cols[f"v{a}"] = v[:, :, j].ravel()
+        return pd.DataFrame(cols)
+
+    def flush(self, names: list[str], t: Any, x: Any, v: Any) -> None:
+        """Append recorded rows ``[self.rows, len(t))`` to the CSV trajectory."""
+        if not self.stream or self.out is None or len(t) <= self.rows:
+            return
+        sl = slice(self.rows, len(t))
+        frame = self._frame(names, t[sl], x[sl], v[sl])
+        with open(self.out / "trajectory.csv", "a", encoding="utf-8", newline="") as fh:
+            frame.to_csv(fh, header=False, index=False)
+            fh.flush()
+            os.fsync(fh.fileno())
+        self.rows = len(t)
+
+    def _flush_run(self, run: Any) -> None:
+        k = run.rec.size
+        self.flush(run.sys.names, run.rec.t[:k], run.rec.x[:k], run.rec.v[:k])
+
+    def checkpoint(self, run: Any) -> None:
+        from .checkpoint import write_checkpoint
+
+        if self.out is None:
+            return
+        self._flush_run(run)
+        csv_bytes = (self.out / "trajectory.csv").stat().st_size if self.stream else 0
+        meta = {
+            "scenario": self.text,
+            "format": self.fmt,
+            "every": self.every,
+            "rows": self.rows,
+            "csv_bytes": csv_bytes,
+            "next_t": self.next_t,
+        }
+        write_checkpoint(self.out, run.state(), meta)
+
+    def hook(self, run: Any) -> bool:
+        if run.rec.size - self.rows >= self.CHUNK:
+            self._flush_run(run)
+        if self.every is not None:
+            kind, val = self.every
+            due = run.steps % int(val) == 0 if kind == "steps" else run.t >= self.next_t
+            if due:
+                while kind == "time" and self.next_t <= run.t:
+                    self.next_t += val
+                self.checkpoint(run)
+        if self.interrupted and self.every is not None:
+            self.checkpoint(run)  # resumable from exactly here
+        return self.interrupted
+
+    def finish(self, result: Any) -> Path | None:
+        if self.out is None:
+            return None
+        if self.stream:
+            self.flush(result.names, result.t, result.x, result.v)
+            traj = self.out / "trajectory.csv"
+        else:
+            traj = _write_outputs(self.out, result, self.fmt)
+        result.ledger().to_csv(self.out / "ledger.csv", index=False)
+        _write_atomic(self.out / "summary.json", json.dumps(result.summary(), indent=2) + "\n")
+        return traj
+
+
+def _parse_every(text: str | None) -> tuple[str, float] | None:
+    if text is None:
+        return None
+    from .units import to_si
+
+    if not text.strip().isdigit():
+        try:
+            dt = to_si(text, "time")
+        except ValueError as exc:
+            raise ValidationError(
+                "--checkpoint-every",
+                f'{exc}; give a number of steps or a simulated time such as "10 s"',
+            ) from None
+        if not (math.isfinite(dt) and dt > 0):
+            raise ValidationError("--checkpoint-every", f"must be a positive time, got {text!r}")
+        return ("time", dt)
+    n = int(text)
+    if n < 1:
+        raise ValidationError("--checkpoint-every", f"must be a positive number of steps, got {n}")
+    return ("steps", float(n))
+
+
+def _execute(session: _Session, run: Any, args: argparse.Namespace, fast: Any = None) -> int:
+    """Run to the end (or Ctrl-C, or failure) and write and print what there is."""
+    import signal
+
+    def on_sigint(signum: int, frame: Any) -> None:
+        session.interrupted = True
+
+    previous = signal.signal(signal.SIGINT, on_sigint)
+    bar = _Progress(not (args.quiet or args.json))
+    run.progress = bar
+    run.step_hook = session.hook
+    try:
+        result = fast() if fast is not None else run.run()
+    except SimulationError as exc:
+        if exc.result is not None:
+            session.finish(exc.result)
+        return _fail(f"simulation failed: {exc}", 1)
+    finally:
+        bar.close()
+        signal.signal(signal.SIGINT, previous)
+    traj = session.finish(result)
+    out = session.out
+    if out is not None and getattr(args, "plot", False):
+        _plot_run(result, out)
+    if args.json:
+        sys.stdout.write(json.dumps(result.summary(), indent=2) + "\n")
+    else:
+        _print_summary(result.summary())
+        if out is not None:
+            sys.stdout.write(f"  wrote {out / 'summary.json'}, {out / 'ledger.csv'} and {traj}\n")
+            if getattr(args, "plot", False):
+                sys.stdout.write(f"  drew {out / 'figures.png'}\n")
+    if result.status == "interrupted":
+        sys.stderr.write(f"vecmech: {result.message}\n")
+        return 130
+    return 0
+
+
 def _cmd_run(args: argparse.Namespace) -> int:
+    from . import fan
     from .scenario import Scenario
 
     out = Path(args.out) if args.out else None
@@ -176,39 +358,54 @@ def _cmd_run(args: argparse.Namespace) -> int:
         return _fail(f"--out {str(out)!r} already holds a run; pass --force to overwrite it", 2)
     if args.plot and out is None:
         return _fail("--plot needs --out DIR to write the figures into", 2)
+    if args.checkpoint_every is not None and out is None:
+        return _fail("--checkpoint-every needs --out DIR to write checkpoints into", 2)
     if args.format == "parquet" and out is not None:
         try:
             import pyarrow  # type: ignore[import-untyped]  # noqa: F401
         except ImportError:
             return _fail("--format parquet needs pyarrow: pip install 'vecmech[parquet]'", 2)
     try:
+        every = _parse_every(args.checkpoint_every)
         scenario = Scenario.from_file(args.file)
+        setup = scenario.build()
+        run = setup.prepare()
     except ValidationError as exc:
         return _fail(str(exc), 2)
-    bar = _Progress(not (args.quiet or args.json))
+    if out is not None and out.exists() and args.force:
+        for stale in (
+            "summary.json",
+            "ledger.csv",
+            "trajectory.csv",
+            "trajectory.npz",
+            "trajectory.parquet",
+        ):
+            (out / stale).unlink(missing_ok=True)
+    session = _Session(out, args.format, Path(args.file).read_text(encoding="utf-8"), every)
+    session.start(run)
+    fast = None
+    if every is None and run.max_energy_drift is None and run.timeout is None and fan.eligible(run):
+        fast = setup.run  # independent particles: one compiled loop, written at the end
+        session.stream = False
+    return _execute(session, run, args, fast)
+
+
+def _cmd_resume(args: argparse.Namespace) -> int:
+    from .checkpoint import load_latest
+    from .scenario import Scenario
+
+    out = Path(args.dir)
     try:
-        result = scenario.build().run(progress=bar)
+        state, meta, _ = load_latest(out)
+        scenario = Scenario.from_string(meta["scenario"], str(out))
+        run = scenario.build().prepare()
     except ValidationError as exc:
         return _fail(str(exc), 2)
-    except SimulationError as exc:
-        if out is not None and exc.result is not None:
-            _write_outputs(out, exc.result, args.format)
-        return _fail(f"simulation failed: {exc}", 1)
-    finally:
-        bar.close()
-    if out is not None:
-        traj = _write_outputs(out, result, args.format)
-        if args.plot:
-            _plot_run(result, out)
-    if args.json:
-        sys.stdout.write(json.dumps(result.summary(), indent=2) + "\n")
-    else:
-        _print_summary(result.summary())
-        if out is not None:
-            sys.stdout.write(f"  wrote {out / 'summary.json'}, {out / 'ledger.csv'} and {traj}\n")
-            if args.plot:
-                sys.stdout.write(f"  drew {out / 'figures.png'}\n")
-    return 0
+    run.restore(state)
+    every = tuple(meta["every"]) if meta["every"] else None
+    session = _Session(out, meta["format"], meta["scenario"], every)
+    session.start(run, resume_meta=meta)
+    return _execute(session, run, args)
 
 
 def _plot_run(result: Any, out: Path) -> None:
@@ -262,6 +459,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     try:
         commands = {
             "run": _cmd_run,
+            "resume": _cmd_resume,
             "plot": _cmd_plot,
             "demo": _cmd_demo,
             "examples": _cmd_examples,

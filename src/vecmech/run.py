@@ -10,9 +10,10 @@ events -> work ledger -> record.
 from __future__ import annotations
 
 import math
+import time
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
-from typing import Literal, cast
+from typing import Any, Literal, cast
 
 import numpy as np
 from numpy.typing import NDArray
@@ -58,6 +59,8 @@ def simulate(
     progress: Callable[[float], None] | None = None,
     record: Literal["steps", "ends"] = "steps",
     engine: Literal["auto", "numpy"] = "auto",
+    max_energy_drift: float | None = None,
+    timeout: float | None = None,
 ) -> Result:
     """Integrate a system of point masses.
 
@@ -88,6 +91,11 @@ def simulate(
         ``steps`` records every ``record_every``-th step; ``ends`` only the initial
         and final states (events and contacts are kept either way), so a large
         batch allocates no trajectory.
+    max_energy_drift : float, optional
+        Stop with a :class:`SimulationError` as soon as ``|E - E0| / |E0|`` passes
+        this (checked every step; ``/ KE0`` when ``E0 = 0``).
+    timeout : float, optional
+        Wall-clock bound (s) on the run; passing it is a :class:`SimulationError`.
     engine : {"auto", "numpy"}
         ``auto`` runs independent particles under fields (uniform gravity,
         constant, drag; freezing events) in one compiled loop, and everything else
@@ -110,12 +118,24 @@ def simulate(
         raise ValidationError("record", f"must be 'steps' or 'ends', got {record!r}")
     if engine not in ("auto", "numpy"):
         raise ValidationError("engine", f"must be 'auto' or 'numpy', got {engine!r}")
-    run = _Run(
-        system, forces, method, dt, t_end, max_steps, events, boundary, record_every, rtol, atol
+    run = prepare(
+        system,
+        forces,
+        method=method,
+        dt=dt,
+        t_end=t_end,
+        max_steps=max_steps,
+        events=events,
+        boundary=boundary,
+        record_every=record_every,
+        rtol=rtol,
+        atol=atol,
+        progress=progress,
+        record=record,
+        max_energy_drift=max_energy_drift,
+        timeout=timeout,
     )
-    run.progress = progress
-    run.record = record
-    if engine == "auto":
+    if engine == "auto" and max_energy_drift is None and timeout is None:
         from . import fan
 
         if fan.eligible(run):
@@ -125,21 +145,54 @@ def simulate(
                     progress(1.0)
                 return res
             # a state went non-finite: let the general driver find where and say so
-            run = _Run(
+            run = prepare(
                 system,
                 forces,
-                method,
-                dt,
-                t_end,
-                max_steps,
-                events,
-                boundary,
-                record_every,
-                rtol,
-                atol,
+                method=method,
+                dt=dt,
+                t_end=t_end,
+                max_steps=max_steps,
+                events=events,
+                boundary=boundary,
+                record_every=record_every,
+                rtol=rtol,
+                atol=atol,
+                progress=progress,
+                record=record,
             )
-            run.progress, run.record = progress, record
     return run.run()
+
+
+def prepare(
+    system: System,
+    forces: Sequence[Force] = (),
+    *,
+    method: str | Integrator = "verlet",
+    dt: float,
+    t_end: float | None = None,
+    max_steps: int | None = None,
+    events: Sequence[Plane] = (),
+    boundary: Box | None = None,
+    record_every: int = 1,
+    rtol: float = 1e-6,
+    atol: float = 1e-9,
+    progress: Callable[[float], None] | None = None,
+    record: Literal["steps", "ends"] = "steps",
+    max_energy_drift: float | None = None,
+    timeout: float | None = None,
+) -> _Run:
+    """A validated run of the general driver, not started (for checkpointing tools)."""
+    run = _Run(
+        system, forces, method, dt, t_end, max_steps, events, boundary, record_every, rtol, atol
+    )
+    run.progress = progress
+    run.record = record
+    for label, val in (("max_energy_drift", max_energy_drift), ("timeout", timeout)):
+        if val is not None:
+            check_positive(val, label)
+    run.max_energy_drift = None if max_energy_drift is None else float(max_energy_drift)
+    run.timeout = None if timeout is None else float(timeout)
+    return run
 
 
 class _Run:
@@ -210,6 +263,16 @@ class _Run:
         self.status = "completed"
         self.progress: Callable[[float], None] | None = None
         self.record = "steps"
+        # Called after every completed step with the run; returning True stops it
+        # cleanly (status "interrupted"). The CLI uses it for checkpoints, output
+        # chunks and Ctrl-C.
+        self.step_hook: Callable[[_Run], bool] | None = None
+        self.max_energy_drift: float | None = None
+        self.timeout: float | None = None
+        self._resumed = False
+        self._wall_start = 0.0
+        self.F = np.zeros((max(len(self.fs), 1), n, d))
+        self.h = self.dt
         self.message = ""
 
     # -- helpers ----------------------------------------------------------------
@@ -537,18 +600,21 @@ class _Run:
             return self._loop()
 
     def _loop(self) -> Result:
-        self._record()
-        F = self._eval(self.t, self.x, self.v)
-        self._release(F)
-        h = self.dt
+        if not self._resumed:
+            self._record()
+            self.F = self._eval(self.t, self.x, self.v)
+            self._release(self.F)
+            self.h = self.dt
+        self._wall_start = time.monotonic()
         adaptive = isinstance(self.integ, RK45)
         rk = cast(RK45, self.integ)
         done = self.steps >= self.max_steps or self.t >= self.t_end
-        if done:
+        if done and not self._resumed:
             self.message = "nothing to do: t_end or max_steps already reached"
         while not done:
+            F = self.F
             if adaptive:
-                h_try = min(h, self.t_end - self.t)
+                h_try = min(self.h, self.t_end - self.t)
             else:
                 t_next = min((self.steps + 1) * self.dt, self.t_end)
                 h_try = t_next - self.t
@@ -558,7 +624,7 @@ class _Run:
                     break
                 err = trial.error
                 if math.isfinite(err) and err <= 1.0:
-                    h = rk.next_step(h_try, err)
+                    self.h = rk.next_step(h_try, err)
                     break
                 h_try = rk.next_step(h_try, err if math.isfinite(err) else 1e10)
                 if h_try < 1e-14 * max(abs(self.t), self.dt):
@@ -586,6 +652,8 @@ class _Run:
             if not stop:
                 stop = self._step_rule_events(x_start, self.x, self.v)
             self._release(F)
+            self.F = F
+            self._guards()
             if stop:
                 break
             if self.frozen.all():
@@ -601,9 +669,101 @@ class _Run:
                 self._record()
             if self.progress is not None and self.steps % 256 == 0:
                 self.progress(self._fraction())
-        if self.steps > 0:
+            if self.step_hook is not None and self.step_hook(self):
+                self.status = "interrupted"
+                self.message = f"interrupted at t = {self.t:.9g} s after {self.steps} steps"
+                break
+        if self.steps > 0 and not (self._resumed and self.rec.size and done):
             self._record()  # the final state; the loop leaves it unrecorded on every exit
         return self._result()
+
+    def _guards(self) -> None:
+        """The optional bounds on a run: energy drift and wall-clock time."""
+        if self.max_energy_drift is not None:
+            ke = float(0.5 * np.sum(self.sys.m * np.sum(self.v * self.v, axis=1)))
+            e = ke + self.fs.potential(self.x, self.sys.m)
+            e0 = float(self.rec.kinetic[0] + self.rec.potential[0])
+            scale = abs(e0) if e0 != 0.0 else abs(float(self.rec.kinetic[0]))
+            drift = abs(e - e0) / scale if scale > 0 else (0.0 if e == e0 else math.inf)
+            if drift > self.max_energy_drift:
+                self._record()
+                raise self._fail(
+                    f"energy drift |E - E0| / |E0| = {drift:.3g} passed max_energy_drift = "
+                    f"{self.max_energy_drift:.3g}"
+                )
+        if self.timeout is not None and time.monotonic() - self._wall_start > self.timeout:
+            raise self._fail(f"wall-clock timeout of {self.timeout:.6g} s reached")
+
+    # -- checkpoint and resume ----------------------------------------------------
+    def state(self) -> dict[str, Any]:
+        """Everything the loop needs to go on exactly as if it had never stopped."""
+        k = self.rec.size
+        return {
+            "t": self.t,
+            "steps": self.steps,
+            "h": self.h,
+            "nfev": self.fs.nfev,
+            "x": self.x,
+            "v": self.v,
+            "F": self.F,
+            "frozen": self.frozen,
+            "resting": self.resting,
+            "quad_work": self.quad_work,
+            "boundary_work": self.boundary_work,
+            "rec_t": self.rec.t[:k],
+            "rec_x": self.rec.x[:k],
+            "rec_v": self.rec.v[:k],
+            "rec_kinetic": self.rec.kinetic[:k],
+            "rec_potential": self.rec.potential[:k],
+            "rec_work": self.rec.work[:k],
+            "rec_boundary": self.rec.boundary[:k],
+            "events": [e.as_dict() for e in self.event_log],
+            "contacts": [c.as_dict() for c in self.contact_log],
+        }
+
+    def restore(self, st: dict[str, Any]) -> None:
+        """Put the loop back in a state saved by :meth:`state`."""
+        self.t, self.steps, self.h = float(st["t"]), int(st["steps"]), float(st["h"])
+        self.fs.nfev = int(st["nfev"])
+        self.x, self.v, self.F = (np.array(st[k], dtype=float) for k in ("x", "v", "F"))
+        self.frozen = np.array(st["frozen"], dtype=bool)
+        self.resting = np.array(st["resting"], dtype=np.int8)
+        self.quad_work = np.array(st["quad_work"], dtype=float)
+        self.boundary_work = float(st["boundary_work"])
+        k = len(st["rec_t"])
+        self.rec = Recorder(self.sys.n, self.sys.d, len(self.fs), max(k, 2) * 2)
+        for i in range(k):
+            self.rec.append(
+                float(st["rec_t"][i]),
+                st["rec_x"][i],
+                st["rec_v"][i],
+                float(st["rec_kinetic"][i]),
+                float(st["rec_potential"][i]),
+                st["rec_work"][i],
+                float(st["rec_boundary"][i]),
+            )
+        self.event_log = [
+            Event(
+                e["name"],
+                e["t"],
+                e["particle"],
+                tuple(e["position"]),
+                tuple(e["velocity"]),
+                e["direction"],
+            )
+            for e in st["events"]
+        ]
+        self.contact_log = [
+            Contact(
+                c["t"],
+                c["particle"],
+                c["wall"],
+                tuple(c["velocity_before"]),
+                tuple(c["velocity_after"]),
+            )
+            for c in st["contacts"]
+        ]
+        self._resumed = True
 
     def _result(self) -> Result:
         k = self.rec.size

@@ -36,7 +36,7 @@ from .forces import (
 )
 from .integrators import integrator_names
 from .result import Result
-from .run import simulate
+from .run import _Run, simulate
 from .system import System
 from .units import to_si
 
@@ -100,6 +100,8 @@ class SimulationSpec(_Strict):
     atol: Number = 1e-9
     record_every: int = Field(default=1, ge=1)
     record: Literal["steps", "ends"] = "steps"
+    max_energy_drift: Number | None = None
+    timeout: Time | None = None
 
     @model_validator(mode="after")
     def _check(self) -> SimulationSpec:
@@ -116,9 +118,9 @@ class SimulationSpec(_Strict):
             raise ValueError("t_end: give `t_end`, `max_steps` or both")
         if self.t_end is not None and not (math.isfinite(self.t_end) and self.t_end >= 0):
             raise ValueError(f"t_end: must be a non-negative finite time, got {self.t_end}")
-        for name in ("rtol", "atol"):
+        for name in ("rtol", "atol", "max_energy_drift", "timeout"):
             val = getattr(self, name)
-            if not (math.isfinite(val) and val > 0):
+            if val is not None and not (math.isfinite(val) and val > 0):
                 raise ValueError(f"{name}: must be a positive finite number, got {val}")
         return self
 
@@ -229,6 +231,14 @@ class Setup:
     events: list[Plane]
     boundary: Box | None
     options: dict[str, Any]
+
+    def prepare(self) -> _Run:
+        """The general driver's run object, validated and not started."""
+        from .run import prepare
+
+        return prepare(
+            self.system, self.forces, events=self.events, boundary=self.boundary, **self.options
+        )
 
     def run(self, progress: Callable[[float], None] | None = None) -> Result:
         """Run it: ``simulate(system, forces, events=..., boundary=..., **options)``."""
@@ -362,6 +372,10 @@ class Scenario:
         """Run the scenario."""
         return self.build().run()
 
+    def prepare(self) -> _Run:
+        """A fresh, validated, unstarted run of the general driver (for checkpointing)."""
+        return self.build().prepare()
+
     def _build(self) -> Setup:
         spec = self.spec
         sim = spec.simulation
@@ -448,6 +462,8 @@ class Scenario:
             "max_steps": sim.max_steps,
             "record_every": sim.record_every,
             "record": sim.record,
+            "max_energy_drift": sim.max_energy_drift,
+            "timeout": sim.timeout,
             "rtol": sim.rtol,
             "atol": sim.atol,
         }
