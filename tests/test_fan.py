@@ -48,7 +48,7 @@ def test_compiled_equals_numpy(d, method, locate):
     forces, axis = fields(d, drag=(method != "euler"))
     ev = [vm.Plane("ground", axis, 0.0, "down", freeze=True, locate=locate)]
     kw = dict(method=method, dt=0.02, max_steps=3000, events=ev, record_every=5)
-    a = vm.simulate(s, forces, **kw)
+    a = vm.simulate(s, forces, engine="compiled", **kw)
     b = vm.simulate(s, forces, engine="numpy", **kw)
     assert fan.eligible(_Run(s, forces, method, 0.02, None, 3000, ev, None, 5, 1e-6, 1e-9))
     assert a.x.shape == b.x.shape and a.steps == b.steps and a.message == b.message

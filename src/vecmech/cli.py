@@ -62,6 +62,31 @@ def _parser() -> argparse.ArgumentParser:
     rs.add_argument("--json", action="store_true", help="print the summary as JSON on stdout")
     rs.add_argument("--quiet", action="store_true", help="no progress bar")
 
+    sw = sub.add_parser("sweep", help="run a scenario over a grid of parameters")
+    sw.add_argument("file", help="scenario TOML file")
+    sw.add_argument(
+        "--param",
+        action="append",
+        default=[],
+        metavar="PATH=SPEC",
+        help="e.g. particles.ball.angle=5deg:85deg:81 or simulation.dt=0.01,0.02",
+    )
+    sw.add_argument("--zip", action="store_true", help="pair the parameter lists")
+    g = sw.add_mutually_exclusive_group()
+    g.add_argument("--maximize", metavar="METRIC", help="refine the best grid point of METRIC")
+    g.add_argument("--minimize", metavar="METRIC", help="refine the lowest grid point")
+    sw.add_argument("--out", metavar="DIR", help="write runs.parquet, runs.csv, sweep.json")
+    sw.add_argument(
+        "--scheduler",
+        metavar="ADDRESS",
+        help="a running Dask scheduler (default: $DASK_SCHEDULER_ADDRESS, or an "
+        "embedded local cluster)",
+    )
+    sw.add_argument("--serial", action="store_true", help="run every point in this process")
+    sw.add_argument("--chunk-size", type=int, metavar="N", help="runs per Dask task")
+    sw.add_argument("--json", action="store_true", help="print sweep.json's content on stdout")
+    sw.add_argument("--quiet", action="store_true", help="no progress bar")
+
     pl = sub.add_parser("plot", help="draw the standard figures of a `run --out` directory")
     pl.add_argument("dir", help="run directory")
 
@@ -384,10 +409,90 @@ def _cmd_run(args: argparse.Namespace) -> int:
     session = _Session(out, args.format, Path(args.file).read_text(encoding="utf-8"), every)
     session.start(run)
     fast = None
-    if every is None and run.max_energy_drift is None and run.timeout is None and fan.eligible(run):
+    if (
+        every is None
+        and run.max_energy_drift is None
+        and run.timeout is None
+        and fan.eligible(run)
+        and fan.worthwhile(run)
+    ):
         fast = setup.run  # independent particles: one compiled loop, written at the end
         session.stream = False
     return _execute(session, run, args, fast)
+
+
+def _cmd_sweep(args: argparse.Namespace) -> int:
+    from .sweep import sweep
+
+    params: dict[str, str] = {}
+    for item in args.param:
+        if "=" not in item:
+            return _fail(f"--param needs PATH=SPEC, got {item!r}", 2)
+        path, spec = item.split("=", 1)
+        params[path.strip()] = spec
+    if not params:
+        return _fail("give at least one --param PATH=SPEC", 2)
+    if args.chunk_size is not None and args.chunk_size < 1:
+        return _fail(f"--chunk-size must be a positive integer, got {args.chunk_size}", 2)
+    bar: Any = None
+    if not (args.quiet or args.json) and sys.stderr.isatty():
+        from tqdm import tqdm
+
+        bar = tqdm(total=0, unit="run", leave=False, file=sys.stderr)
+
+    def progress(done: int, total: int) -> None:
+        if bar is not None:
+            bar.total = total
+            bar.update(done - bar.n)
+
+    try:
+        df = sweep(
+            args.file,
+            params,
+            zipped=args.zip,
+            maximize=args.maximize,
+            minimize=args.minimize,
+            out=args.out,
+            scheduler=args.scheduler,
+            client="serial" if args.serial else None,
+            chunk_size=args.chunk_size,
+            progress=progress,
+        )
+    except ValidationError as exc:
+        return _fail(str(exc), 2)
+    except SimulationError as exc:
+        return _fail(f"sweep failed: {exc}", 1)
+    except OSError as exc:
+        return _fail(f"{exc}", 2)
+    finally:
+        if bar is not None:
+            bar.close()
+    info = {
+        "runs": len(df),
+        "failed": int((df["status"] == "failed").sum()),
+        "mode": df.attrs.get("mode"),
+        "optimum": df.attrs.get("optimum"),
+    }
+    if args.json:
+        sys.stdout.write(json.dumps(info, indent=2, default=float) + "\n")
+        return 0
+    sys.stdout.write(f"{info['runs']} runs ({info['mode']}), {info['failed']} failed\n")
+    cols = [
+        c
+        for c in df.columns
+        if c in params or c in ("range", "flight_time", "apex_height", "status")
+    ]
+    sys.stdout.write(df[cols].head(10).to_string(index=False) + "\n")
+    opt = info["optimum"]
+    if opt:
+        where = ", ".join(f"{k} = {v:.9g}" for k, v in opt["params"].items())
+        sys.stdout.write(
+            f"{opt['goal']} {opt['metric']}: {opt['value']:.9g} at {where} "
+            f"({opt['evaluations']} evaluations, {opt['method']})\n"
+        )
+    if args.out:
+        sys.stdout.write(f"wrote {args.out}/runs.parquet, runs.csv, sweep.json, sweep.png\n")
+    return 0
 
 
 def _cmd_resume(args: argparse.Namespace) -> int:
@@ -460,6 +565,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         commands = {
             "run": _cmd_run,
             "resume": _cmd_resume,
+            "sweep": _cmd_sweep,
             "plot": _cmd_plot,
             "demo": _cmd_demo,
             "examples": _cmd_examples,

@@ -210,6 +210,10 @@ class Result:
     boundary_history : ndarray, shape (k,)
         Cumulative kinetic energy change (J) at wall contacts at the recorded
         times (zero for restitution 1); ``boundary_work`` is its last value.
+    particle_work : ndarray, shape (n, nforces), or None
+        Work of each force on each particle (independent-particle runs only).
+    particle_steps : ndarray of int, shape (n,), or None
+        Steps each particle took before it stopped (independent-particle runs only).
     """
 
     t: FloatArray
@@ -229,6 +233,8 @@ class Result:
     work_history: FloatArray = field(default_factory=lambda: np.zeros((0, 0)))
     work_names: list[str] = field(default_factory=list)
     boundary_history: FloatArray = field(default_factory=lambda: np.zeros(0))
+    particle_work: FloatArray | None = None
+    particle_steps: NDArray[np.int64] | None = None
 
     @property
     def boundary_work(self) -> float:

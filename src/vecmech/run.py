@@ -58,7 +58,7 @@ def simulate(
     atol: float = 1e-9,
     progress: Callable[[float], None] | None = None,
     record: Literal["steps", "ends"] = "steps",
-    engine: Literal["auto", "numpy"] = "auto",
+    engine: Literal["auto", "numpy", "compiled"] = "auto",
     max_energy_drift: float | None = None,
     timeout: float | None = None,
 ) -> Result:
@@ -96,11 +96,12 @@ def simulate(
         this (checked every step; ``/ KE0`` when ``E0 = 0``).
     timeout : float, optional
         Wall-clock bound (s) on the run; passing it is a :class:`SimulationError`.
-    engine : {"auto", "numpy"}
-        ``auto`` runs independent particles under fields (uniform gravity,
-        constant, drag; freezing events) in one compiled loop, and everything else
-        with the general driver; ``numpy`` forces the general driver (for checking
-        one against the other).
+    engine : {"auto", "numpy", "compiled"}
+        ``auto`` runs large batches of independent particles under fields (uniform
+        gravity, constant, drag; freezing events) in one compiled loop, and
+        everything else with the general driver; ``numpy`` always uses the general
+        driver, ``compiled`` the compiled loop whenever the problem allows (the two
+        agree to rounding; these are for checking one against the other).
 
     Returns
     -------
@@ -116,8 +117,8 @@ def simulate(
     """
     if record not in ("steps", "ends"):
         raise ValidationError("record", f"must be 'steps' or 'ends', got {record!r}")
-    if engine not in ("auto", "numpy"):
-        raise ValidationError("engine", f"must be 'auto' or 'numpy', got {engine!r}")
+    if engine not in ("auto", "numpy", "compiled"):
+        raise ValidationError("engine", f"must be 'auto', 'numpy' or 'compiled', got {engine!r}")
     run = prepare(
         system,
         forces,
@@ -135,10 +136,10 @@ def simulate(
         max_energy_drift=max_energy_drift,
         timeout=timeout,
     )
-    if engine == "auto" and max_energy_drift is None and timeout is None:
+    if engine != "numpy" and max_energy_drift is None and timeout is None:
         from . import fan
 
-        if fan.eligible(run):
+        if fan.eligible(run) and (engine == "compiled" or fan.worthwhile(run)):
             res = fan.run_fan(run)
             if np.isfinite(res.x[-1]).all() and np.isfinite(res.v[-1]).all():
                 if progress is not None:

@@ -332,9 +332,15 @@ class Scenario:
     :meth:`build` turns it into Python API objects and :meth:`run` runs it.
     """
 
-    def __init__(self, spec: ScenarioSpec, source: str = "<dict>") -> None:
+    def __init__(
+        self, spec: ScenarioSpec, source: str = "<dict>", data: Mapping[str, Any] | None = None
+    ) -> None:
         self.spec = spec
         self.source = source
+        #: The plain data the scenario was read from (what sweeps edit).
+        self.data: dict[str, Any] = (
+            dict(data) if data is not None else spec.model_dump(by_alias=True, exclude_none=True)
+        )
         self._setup = self._build()  # the whole scenario is checked here, before any run
 
     @classmethod
@@ -343,7 +349,7 @@ class Scenario:
             spec = ScenarioSpec.model_validate(dict(data))
         except pydantic.ValidationError as exc:
             raise _from_pydantic(exc) from None
-        return cls(spec, source)
+        return cls(spec, source, data)
 
     @classmethod
     def from_string(cls, text: str, source: str = "<string>") -> Scenario:
