@@ -195,3 +195,28 @@ def test_custom_force_with_potential():
     bad = vm.Custom(lambda t, x, v, m: np.zeros(3))
     with pytest.raises(vm.SimulationError, match="shape"):
         vm.simulate(s, [bad], dt=0.1, t_end=1.0)
+
+
+@pytest.mark.parametrize("d", [2, 3])
+def test_parallel_row_kernel_agrees_with_pairwise_and_numpy(d):
+    from vecmech.kernels import PARALLEL_MIN_BODIES, _gravity_pairs
+
+    s = random_cluster(PARALLEL_MIN_BODIES + 10, d, seed=7)
+    eps2 = 1e-3**2
+    fa, _ = gravity_forces(s.x, s.m, 1.0, eps2)  # the parallel one at this size
+    fb = np.empty_like(s.x)
+    _gravity_pairs(s.x, s.m, 1.0, eps2, fb)
+    fc, _ = _gravity_numpy(s.x, s.m, 1.0, eps2)
+    scale = np.max(np.abs(fc))
+    np.testing.assert_allclose(fa, fc, rtol=1e-12, atol=1e-13 * scale)
+    np.testing.assert_allclose(fb, fc, rtol=1e-12, atol=1e-13 * scale)
+    # momentum: reaction symmetry holds to rounding in the sum
+    assert np.abs(fa.sum(axis=0)).max() < 1e-12 * scale * len(s.m)
+
+
+def test_compiled_gravity_potential_agrees_with_numpy():
+    s = random_cluster(60, 3, seed=9)
+    a, b = (vm.NewtonianGravity(1.3, 0.01, backend=k) for k in ("auto", "numpy"))
+    for f in (a, b):
+        f.bind(s)
+    assert a.potential(s.x, s.m) == pytest.approx(b.potential(s.x, s.m), rel=1e-13)

@@ -383,21 +383,23 @@ class NewtonianGravity(Force):
     def _check(self, system: System, field: str) -> None:
         if self.softening > 0:
             return
-        x = system.x if self._idx is None else system.x[self._idx]
+        x = np.ascontiguousarray(system.x if self._idx is None else system.x[self._idx])
         names = system.names if self._idx is None else [system.names[i] for i in self._idx]
-        n = x.shape[0]
-        if n > 1:
-            diff = x[:, None, :] - x[None, :, :]
-            r2 = np.sum(diff * diff, axis=-1)
-            r2[np.diag_indices(n)] = np.inf
-            i, j = np.unravel_index(int(np.argmin(r2)), r2.shape)
-            if r2[i, j] == 0.0:
-                raise ValidationError(
-                    f"{field}.softening",
-                    f"particles {names[i]!r} and {names[j]!r} start at the same point, where "
-                    "gravity with zero softening is infinite; move them apart or set a positive "
-                    "softening",
-                )
+        if x.shape[0] < 2:
+            return
+        _, rmin2 = kernels.gravity_forces(x, np.ones(x.shape[0]), 1.0, 0.0)
+        if rmin2 > 0.0:
+            return
+        order = np.lexsort(x.T[::-1])  # coincident rows end up next to each other
+        same = np.all(x[order[1:]] == x[order[:-1]], axis=1)
+        k = int(np.argmax(same))
+        i, j = sorted((int(order[k]), int(order[k + 1])))
+        raise ValidationError(
+            f"{field}.softening",
+            f"particles {names[i]!r} and {names[j]!r} start at the same point, where "
+            "gravity with zero softening is infinite; move them apart or set a positive "
+            "softening",
+        )
 
     def _evaluate(self, t: float, x: FloatArray, v: FloatArray, m: FloatArray) -> FloatArray:
         x = np.ascontiguousarray(x)
@@ -414,6 +416,8 @@ class NewtonianGravity(Force):
         return out
 
     def _potential(self, x: FloatArray, m: FloatArray) -> float:
+        if self.backend != "numpy":
+            return kernels.gravity_potential(x, m, self.G, self.softening**2)
         n = x.shape[0]
         if n < 2:
             return 0.0

@@ -463,7 +463,8 @@ def sweep(
             workers = max(len(cl.scheduler_info().get("workers", {})), 1)
             size = chunk_size or max(1, math.ceil(len(todo) / (4 * workers)))
             chunks = [todo[k : k + size] for k in range(0, len(todo), size)]
-            base_f = cl.scatter(base, broadcast=True)
+            base_f = base  # small: shipped with each task (a scattered copy can be reused across
+            # sweeps by content key and released under a later one)
             futures = [
                 cl.submit(_run_chunk, base_f, paths, [(i, grid[i]) for i in ch], extra, pure=False)
                 for ch in chunks

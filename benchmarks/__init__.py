@@ -1,0 +1,1 @@
+"""Side-by-side speed comparisons for vecmech (``python -m benchmarks``)."""

@@ -1,0 +1,452 @@
+# ruff: noqa: B023  (each closure is called within the loop iteration that defines it)
+"""``python -m benchmarks [--quick] [--json FILE]``: vecmech side by side with the chapter's
+loop, REBOUND and SciPy, and its own scaling. Prints medians, min-max and ratios.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import os
+import platform
+import statistics
+import sys
+import time
+from collections.abc import Callable
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+import vecmech as vm
+
+from .chapter_loop import launch_experiment
+
+G = 9.81
+RESULTS = Path(__file__).parent / "results"
+
+
+def timed(fn: Callable[[], Any]) -> float:
+    t = time.perf_counter()
+    fn()
+    return time.perf_counter() - t
+
+
+def pair(
+    a: Callable[[], Any], b: Callable[[], Any], repeats: int
+) -> tuple[list[float], list[float]]:
+    """Round-robin A B A B ..., after one warm-up of each."""
+    a()
+    b()
+    ta, tb = [], []
+    for _ in range(repeats):
+        ta.append(timed(a))
+        tb.append(timed(b))
+    return ta, tb
+
+
+def stats(ts: list[float]) -> dict[str, float]:
+    return {"median": statistics.median(ts), "min": min(ts), "max": max(ts)}
+
+
+ROWS: list[dict[str, Any]] = []
+
+
+def row(
+    name: str,
+    a_label: str,
+    ta: list[float],
+    b_label: str | None = None,
+    tb: list[float] | None = None,
+    rate: tuple[float, str] | None = None,
+    note: str = "",
+) -> None:
+    r: dict[str, Any] = {"name": name, "a": a_label, "a_s": stats(ta), "note": note}
+    if tb is not None:
+        r["b"] = b_label
+        r["b_s"] = stats(tb)
+        ratios = [y / x for x, y in zip(ta, tb, strict=True)]
+        r["ratio_b_over_a"] = stats(ratios)
+    if rate is not None:
+        r["rate"] = {"value": rate[0] / statistics.median(ta), "unit": rate[1]}
+    ROWS.append(r)
+    line = (
+        f"{name:<44} {a_label}: {r['a_s']['median']:.4g} s [{r['a_s']['min']:.3g}-"
+        f"{r['a_s']['max']:.3g}]"
+    )
+    if tb is not None:
+        line += (
+            f" | {b_label}: {r['b_s']['median']:.4g} s | ratio {r['ratio_b_over_a']['median']:.3g}x"
+        )
+    if rate is not None:
+        line += f" | {r['rate']['value']:.3g} {rate[1]}"
+    print(line + (f"  ({note})" if note else ""), flush=True)
+
+
+def fan_system(n: int, seed: int = 0) -> vm.System:
+    rng = np.random.default_rng(seed)
+    sp = rng.uniform(5, 25, n)
+    an = np.radians(rng.uniform(5, 85, n))
+    v = np.stack([sp * np.cos(an), sp * np.sin(an)], axis=1)
+    return vm.System.from_arrays(np.zeros((n, 2)), v, np.ones(n))
+
+
+def bench_chapter(repeats: int) -> None:
+    angles = np.linspace(5, 85, 80)
+
+    def ours(engine: str) -> np.ndarray:
+        th = np.radians(angles)
+        s = vm.System(2)
+        s.add_particles(
+            np.zeros((80, 2)), 15.0 * np.stack([np.cos(th), np.sin(th)], 1), np.ones(80)
+        )
+        r = vm.simulate(
+            s,
+            [vm.UniformGravity([0.0, -G])],
+            method="euler-cromer",
+            dt=0.02,
+            max_steps=2000,
+            engine=engine,  # type: ignore[arg-type]
+            events=[vm.Plane("ground", "y", 0.0, freeze=True, locate="step")],
+        )
+        return r.x[-1, :, 0]
+
+    assert np.allclose(ours("auto"), launch_experiment(), rtol=1e-12)
+    for engine in ("auto", "compiled"):
+        ta, tb = pair(lambda: ours(engine), launch_experiment, repeats)
+        row(f"1. chapter launch experiment ({engine})", "vecmech", ta, "chapter loop", tb)
+
+
+def bench_fan(n: int, repeats: int) -> None:
+    s = fan_system(n)
+    ev = [vm.Plane("ground", "y", 0.0, "down", freeze=True)]
+    for label, forces, method, dt in (
+        (
+            "2a. fan, gravity, euler-cromer dt 0.02",
+            [vm.UniformGravity([0, -G])],
+            "euler-cromer",
+            0.02,
+        ),
+        (
+            "2b. fan, gravity + quadratic drag, rk4 dt 0.01",
+            [vm.UniformGravity([0, -G]), vm.QuadraticDrag(0.005)],
+            "rk4",
+            0.01,
+        ),
+    ):
+        res: list[Any] = []
+
+        def go(forces: list[Any] = forces, method: str = method, dt: float = dt) -> None:
+            res.append(
+                vm.simulate(
+                    s, forces, method=method, dt=dt, max_steps=100_000, events=ev, record="ends"
+                )
+            )
+
+        go()
+        steps = float(np.sum(res[-1].particle_steps))
+        ts = [timed(go) for _ in range(repeats)]
+        row(
+            label,
+            f"vecmech {n} launches",
+            ts,
+            rate=(steps, "particle-steps/s"),
+            note=f"{os.cpu_count()} cores, exact landing, summaries only",
+        )
+
+
+def bench_gravity(repeats: int, sizes: tuple[int, ...]) -> list[tuple[int, float]]:
+    try:
+        import rebound
+    except ImportError:
+        print("3. direct-sum gravity: REBOUND not installed (pip install '.[bench]'); skipped")
+        return []
+    out = []
+    for n in sizes:
+        rng = np.random.default_rng(n)
+        x = rng.normal(size=(n, 3))
+        v = 0.1 * rng.normal(size=(n, 3))
+        m = np.full(n, 1.0 / n)
+        eps = 1e-3
+        steps = max(10, int(2e8 / n**2))
+        s = vm.System.from_arrays(x, v, m)
+        f = [vm.NewtonianGravity(1.0, softening=eps)]
+
+        def ours() -> None:
+            vm.simulate(s, f, method="verlet", dt=1e-4, max_steps=steps, record="ends")
+
+        def theirs() -> None:
+            sim = rebound.Simulation()
+            sim.G = 1.0
+            sim.softening = eps
+            sim.integrator = "leapfrog"
+            sim.gravity = "basic"
+            sim.dt = 1e-4
+            for i in range(n):
+                sim.add(m=m[i], x=x[i, 0], y=x[i, 1], z=x[i, 2], vx=v[i, 0], vy=v[i, 1], vz=v[i, 2])
+            sim.steps(steps) if hasattr(sim, "steps") else sim.integrate(steps * 1e-4)
+
+        # accelerations against REBOUND's at its drift-kick-drift midpoint
+        sim = rebound.Simulation()
+        sim.G, sim.softening, sim.integrator, sim.gravity, sim.dt = (
+            1.0,
+            eps,
+            "leapfrog",
+            "basic",
+            1e-4,
+        )
+        for i in range(n):
+            sim.add(m=m[i], x=x[i, 0], y=x[i, 1], z=x[i, 2], vx=v[i, 0], vy=v[i, 1], vz=v[i, 2])
+        sim.integrate(1e-4)
+        a_reb = np.array([[p.ax, p.ay, p.az] for p in sim.particles])
+        fmid, _ = vm.kernels.gravity_forces(x + 0.5e-4 * v, m, 1.0, eps**2)
+        rel = float(np.max(np.abs(fmid / m[:, None] - a_reb)) / np.max(np.abs(a_reb)))
+        pairs = n * (n - 1) / 2 * steps
+        ta, tb = pair(ours, theirs, repeats)
+        row(
+            f"3. direct sum N={n}, verlet",
+            "vecmech",
+            ta,
+            "REBOUND leapfrog",
+            tb,
+            rate=(pairs, "pairs/s"),
+            note=f"accel rel. diff {rel:.1e}, {steps} steps",
+        )
+        out.append((n, statistics.median(ta) / steps))
+    return out
+
+
+def bench_solve_ivp(n: int, repeats: int) -> None:
+    from scipy.integrate import solve_ivp
+
+    rng = np.random.default_rng(4)
+    sp = rng.uniform(5, 25, n)
+    an = np.radians(rng.uniform(5, 85, n))
+    v0 = np.stack([sp * np.cos(an), sp * np.sin(an)], 1)
+    c = 0.005
+
+    def rhs(t: float, y: np.ndarray) -> list[float]:
+        vx, vy = y[2], y[3]
+        s = math.hypot(vx, vy)
+        return [vx, vy, -c * s * vx, -G - c * s * vy]
+
+    def ground(t: float, y: np.ndarray) -> float:
+        return y[1]
+
+    ground.terminal, ground.direction = True, -1  # type: ignore[attr-defined]
+    sub = min(n, 300)
+
+    def theirs(rtol: float = 1e-6, k: int = sub) -> np.ndarray:
+        out = []
+        for i in range(k):
+            r = solve_ivp(
+                rhs,
+                (0, 100),
+                [0, 0, *v0[i]],
+                rtol=rtol,
+                atol=rtol * 1e-3,
+                events=ground,
+                first_step=1e-3,
+            )
+            out.append(r.y_events[0][0][0] if r.y_events[0].size else r.y[0, -1])
+        return np.asarray(out)
+
+    s = vm.System.from_arrays(np.zeros((n, 2)), v0, np.ones(n))
+    forces = [vm.UniformGravity([0, -G]), vm.QuadraticDrag(c)]
+    ev = [vm.Plane("ground", "y", 0.0, "down", freeze=True)]
+
+    def ours() -> np.ndarray:
+        r = vm.simulate(
+            s,
+            forces,
+            method="rk4",
+            dt=0.01,
+            max_steps=100_000,
+            events=ev,
+            record="ends",
+            engine="compiled",
+        )
+        return r.x[-1, :sub, 0]
+
+    ref = theirs(1e-12)
+    err_ours = float(np.max(np.abs(ours() - ref)))
+    err_theirs = float(np.max(np.abs(theirs() - ref)))
+    ta, tb = pair(ours, theirs, repeats)
+    tb_scaled = [t * n / sub for t in tb]
+    row(
+        f"4. quadratic drag, {n} trajectories",
+        "vecmech rk4 dt 0.01",
+        ta,
+        "solve_ivp RK45 rtol 1e-6",
+        tb_scaled,
+        note=f"landing error vs rtol 1e-12 reference: ours {err_ours:.1e} m, "
+        f"solve_ivp {err_theirs:.1e} m; solve_ivp timed on {sub} and scaled",
+    )
+
+
+def bench_scaling(grav: list[tuple[int, float]], repeats: int, quick: bool) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fan = []
+    for n in (10_000, 100_000) if quick else (10_000, 100_000, 1_000_000):
+        s = fan_system(n, 1)
+        ev = [vm.Plane("ground", "y", 0.0, "down", freeze=True)]
+
+        def go(s: vm.System = s) -> None:
+            vm.simulate(
+                s,
+                [vm.UniformGravity([0, -G])],
+                method="euler-cromer",
+                dt=0.02,
+                max_steps=100,
+                events=ev,
+                record="ends",
+                engine="compiled",
+            )
+
+        go()
+        fan.append((n, statistics.median([timed(go) for _ in range(repeats)]) / 100))
+    fig, axs = plt.subplots(1, 2, figsize=(11, 4.2), layout="constrained")
+    if grav:
+        n, t = zip(*grav, strict=True)
+        axs[0].loglog(n, t, "o-", label="vecmech direct sum")
+        axs[0].loglog(n, t[0] * (np.asarray(n) / n[0]) ** 2, "k:", label="∝ N²")
+    axs[0].set_xlabel("bodies N")
+    axs[0].set_ylabel("time per step (s)")
+    axs[0].set_title("Direct-sum gravity")
+    axs[0].legend()
+    n, t = zip(*fan, strict=True)
+    axs[1].loglog(n, t, "o-", label="vecmech fan")
+    axs[1].loglog(n, t[0] * np.asarray(n) / n[0], "k:", label="∝ n")
+    axs[1].set_xlabel("particles n")
+    axs[1].set_ylabel("time per step (s)")
+    axs[1].set_title("Independent particles (euler-cromer, exact landing)")
+    axs[1].legend()
+    RESULTS.mkdir(exist_ok=True)
+    fig.savefig(RESULTS / "scaling.png", dpi=100)
+    plt.close(fig)
+    print(f"5. scaling: fan {fan}, direct sum {grav} -> benchmarks/results/scaling.png")
+
+
+def bench_sweeps(repeats: int, quick: bool) -> None:
+    from dask.distributed import Client, LocalCluster
+
+    from vecmech.sweep import sweep
+
+    spring = {
+        "simulation": {
+            "dimensions": 1,
+            "method": "rk4",
+            "dt": 0.01,
+            "t_end": 10.0,
+            "record": "ends",
+        },
+        "particles": [{"name": "bob", "mass": 1.0, "position": [1.0]}],
+        "forces": [
+            {
+                "kind": "spring",
+                "name": "spring",
+                "particle": "bob",
+                "anchor": [0.0],
+                "k": 4.0,
+                "damping": 0.1,
+            }
+        ],
+    }
+    runs = 400 if quick else 2000
+    times = {}
+    for workers in (1, 2):
+        with (
+            LocalCluster(
+                n_workers=workers, threads_per_worker=1, processes=True, dashboard_address=None
+            ) as cl,
+            Client(cl) as client,
+        ):
+            sweep(spring, {"forces.spring.damping": [0.1, 0.2]}, client=client)  # warm up
+            times[workers] = [
+                timed(
+                    lambda: sweep(
+                        spring,
+                        {"forces.spring.damping": f"0:1:{runs}"},
+                        client=client,
+                    )
+                )
+                for _ in range(repeats)
+            ]
+    row(f"6a. sweep, {runs} damped-spring runs", "2 workers", times[2], "1 worker", times[1])
+    launch = {
+        "simulation": {"dimensions": 2, "method": "verlet", "dt": 0.02, "max_steps": 10000},
+        "particles": [{"name": "ball", "mass": 1.0, "speed": "15 m/s", "angle": "45 deg"}],
+        "forces": [{"kind": "uniform_gravity", "name": "gravity", "g": [0.0, -G]}],
+        "events": [{"name": "ground", "axis": "y", "terminal": True}],
+    }
+    n = 200 if quick else 1000
+    with (
+        LocalCluster(
+            n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None
+        ) as cl,
+        Client(cl) as client,
+    ):
+        spec = {"particles.ball.angle": f"5deg:85deg:{n}"}
+        ta, tb = pair(
+            lambda: sweep(launch, spec),
+            lambda: sweep(launch, spec, client=client, batch=False, chunk_size=1),
+            repeats,
+        )
+    row(f"6b. launch sweep, {n} angles", "one compiled batch", ta, "one Dask task per run", tb)
+
+
+def main(argv: list[str] | None = None) -> int:
+    p = argparse.ArgumentParser(prog="python -m benchmarks")
+    p.add_argument("--quick", action="store_true", help="smaller problems")
+    p.add_argument("--repeats", type=int, default=3)
+    p.add_argument("--json", metavar="FILE")
+    p.add_argument("--only", nargs="*", help="run only these comparisons (1 2 3 4 5 6)")
+    a = p.parse_args(argv)
+    import numba
+    import scipy
+
+    machine = {
+        "python": platform.python_version(),
+        "platform": platform.platform(),
+        "processor": platform.processor() or platform.machine(),
+        "cores": os.cpu_count(),
+        "numba_threads": numba.get_num_threads(),
+        "numpy": np.__version__,
+        "numba": numba.__version__,
+        "scipy": scipy.__version__,
+        "vecmech": vm.__version__,
+    }
+    try:
+        import rebound
+
+        machine["rebound"] = rebound.__version__
+    except ImportError:
+        pass
+    print("machine:", json.dumps(machine))
+    only = set(a.only or "123456")
+    r = a.repeats
+    if "1" in only:
+        bench_chapter(r)
+    if "2" in only:
+        bench_fan(100_000 if a.quick else 1_000_000, r)
+    grav: list[tuple[int, float]] = []
+    if "3" in only or "5" in only:
+        grav = bench_gravity(r, (250, 500, 1000) if a.quick else (500, 1000, 2000, 4000))
+    if "4" in only:
+        bench_solve_ivp(1000 if a.quick else 10_000, r)
+    if "5" in only:
+        bench_scaling(grav, r, a.quick)
+    if "6" in only:
+        bench_sweeps(r, a.quick)
+    if a.json:
+        Path(a.json).write_text(json.dumps({"machine": machine, "rows": ROWS}, indent=2))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
