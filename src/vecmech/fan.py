@@ -15,7 +15,7 @@ the problem is not of this family and the general driver runs instead.
 from __future__ import annotations
 
 import math
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
 import numba
 import numpy as np
@@ -153,6 +153,10 @@ def run_fan(run: _Run, parallel: bool | None = None) -> Result:
     (_parallel if parallel else _serial)(nblocks, *args)
     return _assemble(
         run,
+        rec_every,
+        rec_x,
+        rec_v,
+        rec_w,
         out_x,
         out_v,
         out_w,
@@ -162,29 +166,17 @@ def run_fan(run: _Run, parallel: bool | None = None) -> Result:
         ev_dir,
         steps,
         nfev,
-        rec_every,
-        rec_x,
-        rec_v,
-        rec_w,
     )
 
 
 def _assemble(
     run: _Run,
-    out_x: FloatArray,
-    out_v: FloatArray,
-    out_w: FloatArray,
-    ev_t: FloatArray,
-    ev_x: FloatArray,
-    ev_v: FloatArray,
-    ev_dir: NDArray[np.int64],
-    steps: NDArray[np.int64],
-    nfev: NDArray[np.int64],
     rec_every: int,
-    rec_x: FloatArray,
-    rec_v: FloatArray,
-    rec_w: FloatArray,
+    *arrays: NDArray[Any],
 ) -> Result:
+    """Turn the kernel's output arrays (in the kernel's argument order, from ``rec_x``
+    to ``nfev``) into a Result with the general driver's conventions."""
+    rec_x, rec_v, rec_w, out_x, out_v, out_w, ev_t, ev_x, ev_v, ev_dir, steps, nfev = arrays
     sysm = run.sys
     m = sysm.m
     U0_particles = _per_particle_potential(run, sysm.x)
