@@ -97,18 +97,21 @@ def run_fan(run: _Run, parallel: bool | None = None) -> Result:
         nrec_cap = int(cap_steps) // rec_every + 2
     else:
         nrec_cap = 1
-    rec_x = np.zeros((nrec_cap, n, d))
-    rec_v = np.zeros((nrec_cap, n, d))
-    rec_w = np.zeros((nrec_cap, n, nf))
-    out_x = np.empty((n, d))
-    out_v = np.empty((n, d))
-    out_w = np.empty((n, nf))
-    ev_t = np.full(n, np.nan)
-    ev_x = np.full((n, d), np.nan)
-    ev_v = np.full((n, d), np.nan)
-    ev_dir = np.zeros(n, dtype=np.int64)
-    steps = np.zeros(n, dtype=np.int64)
-    nfev = np.zeros(n, dtype=np.int64)
+    # The kernel's outputs, in its argument order (from rec_x to nfev).
+    outputs = (
+        np.zeros((nrec_cap, n, d)),  # rec_x
+        np.zeros((nrec_cap, n, d)),  # rec_v
+        np.zeros((nrec_cap, n, nf)),  # rec_w
+        np.empty((n, d)),  # out_x
+        np.empty((n, d)),  # out_v
+        np.empty((n, nf)),  # out_w
+        np.full(n, np.nan),  # ev_t
+        np.full((n, d), np.nan),  # ev_x
+        np.full((n, d), np.nan),  # ev_v
+        np.zeros(n, dtype=np.int64),  # ev_dir
+        np.zeros(n, dtype=np.int64),  # steps
+        np.zeros(n, dtype=np.int64),  # nfev
+    )
     x0 = np.ascontiguousarray(sysm.x)
     v0 = np.ascontiguousarray(sysm.v)
     args = (
@@ -133,40 +136,14 @@ def run_fan(run: _Run, parallel: bool | None = None) -> Result:
         ev_rows,
         run.quad.copy(),
         rec_every,
-        rec_x,
-        rec_v,
-        rec_w,
-        out_x,
-        out_v,
-        out_w,
-        ev_t,
-        ev_x,
-        ev_v,
-        ev_dir,
-        steps,
-        nfev,
+        *outputs,
     )
     if parallel is None:
         est = n * (max_steps if math.isfinite(max_steps) else t_end / run.dt)
         parallel = numba.get_num_threads() > 1 and est >= PARALLEL_MIN_WORK
     nblocks = (n + BLOCK - 1) // BLOCK
     (_parallel if parallel else _serial)(nblocks, *args)
-    return _assemble(
-        run,
-        rec_every,
-        rec_x,
-        rec_v,
-        rec_w,
-        out_x,
-        out_v,
-        out_w,
-        ev_t,
-        ev_x,
-        ev_v,
-        ev_dir,
-        steps,
-        nfev,
-    )
+    return _assemble(run, rec_every, *outputs)
 
 
 def _assemble(
