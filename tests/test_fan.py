@@ -106,3 +106,11 @@ def test_not_eligible_falls_back_to_the_general_driver():
     assert not fan.eligible(run)
     run = _Run(s, [vm.UniformGravity([0, -9.81])], "rk45", 0.01, 1.0, None, [], None, 1, 1e-6, 1e-9)
     assert not fan.eligible(run)
+
+
+def test_non_finite_state_on_the_compiled_path_is_reported_by_the_general_driver():
+    s = vm.System.from_arrays(np.zeros((300, 2)), np.full((300, 2), 1e200), np.ones(300))
+    with pytest.raises(vm.SimulationError, match=r"non-finite.*'p0'"):
+        vm.simulate(
+            s, [vm.QuadraticDrag(1.0)], method="euler", dt=0.1, max_steps=5, engine="compiled"
+        )

@@ -21,6 +21,7 @@ import numpy as np
 
 from . import __version__
 from .errors import SimulationError, ValidationError
+from .result import trajectory_columns
 
 __all__ = ["main"]
 
@@ -122,7 +123,7 @@ def _write_atomic(path: Path, text: str) -> None:
         raise
 
 
-def _write_outputs(out: Path, result: Any, fmt: str = "csv") -> Path:
+def _write_trajectory(out: Path, result: Any, fmt: str = "csv") -> Path:
     out.mkdir(parents=True, exist_ok=True)
     traj = out / f"trajectory.{fmt}"
     if fmt == "csv":
@@ -131,8 +132,6 @@ def _write_outputs(out: Path, result: Any, fmt: str = "csv") -> Path:
         result.to_npz(traj)
     else:
         result.to_dataframe().to_parquet(traj, index=False)
-    result.ledger().to_csv(out / "ledger.csv", index=False)
-    _write_atomic(out / "summary.json", json.dumps(result.summary(), indent=2) + "\n")
     return traj
 
 
@@ -237,29 +236,19 @@ class _Session:
                 with open(traj, "r+b") as fh:
                     fh.truncate(int(resume_meta["csv_bytes"]))
         elif self.stream:
-            names = ["t", "particle", *"xyz"[: run.sys.d], *(f"v{a}" for a in "xyz"[: run.sys.d])]
+            d = run.sys.d
+            empty = np.zeros((0, run.sys.n, d))
+            names = list(trajectory_columns(run.sys.names, np.zeros(0), empty, empty))
             traj.write_text(",".join(names) + "\n")
-
-    def _frame(self, names: list[str], t: Any, x: Any, v: Any) -> Any:
-        import pandas as pd
-
-        k, n, d = x.shape
-        cols: dict[str, Any] = {
-            "t": np.repeat(t, n),
-            "particle": np.tile(np.asarray(names, dtype=object), k),
-        }
-        for j, a in enumerate("xyz"[:d]):
-            cols[a] = x[:, :, j].ravel()
-        for j, a in enumerate("xyz"[:d]):
-            cols[f"v{a}"] = v[:, :, j].ravel()
-        return pd.DataFrame(cols)
 
     def flush(self, names: list[str], t: Any, x: Any, v: Any) -> None:
         """Append recorded rows ``[self.rows, len(t))`` to the CSV trajectory."""
+        import pandas as pd
+
         if not self.stream or self.out is None or len(t) <= self.rows:
             return
         sl = slice(self.rows, len(t))
-        frame = self._frame(names, t[sl], x[sl], v[sl])
+        frame = pd.DataFrame(trajectory_columns(names, t[sl], x[sl], v[sl]))
         with open(self.out / "trajectory.csv", "a", encoding="utf-8", newline="") as fh:
             frame.to_csv(fh, header=False, index=False)
             fh.flush()
@@ -308,7 +297,7 @@ class _Session:
             self.flush(result.names, result.t, result.x, result.v)
             traj = self.out / "trajectory.csv"
         else:
-            traj = _write_outputs(self.out, result, self.fmt)
+            traj = _write_trajectory(self.out, result, self.fmt)
         result.ledger().to_csv(self.out / "ledger.csv", index=False)
         _write_atomic(self.out / "summary.json", json.dumps(result.summary(), indent=2) + "\n")
         return traj

@@ -162,6 +162,23 @@ class Recorder:
         self.size += 1
 
 
+def trajectory_columns(
+    names: Sequence[str], t: FloatArray, x: FloatArray, v: FloatArray
+) -> dict[str, FloatArray | NDArray[Any]]:
+    """Long-format columns ``t, particle, x[, y[, z]], vx[, vy[, vz]]``: one row per
+    recorded time per particle, for ``t (k,)`` and ``x, v (k, n, d)``."""
+    k, n, d = x.shape
+    cols: dict[str, FloatArray | NDArray[Any]] = {
+        "t": np.repeat(t, n),
+        "particle": np.tile(np.asarray(names, dtype=object), k),
+    }
+    for j, a in enumerate("xyz"[:d]):
+        cols[a] = x[:, :, j].ravel()
+    for j, a in enumerate("xyz"[:d]):
+        cols[f"v{a}"] = v[:, :, j].ravel()
+    return cols
+
+
 def _num(x: float) -> float | None:
     """JSON-safe float (NaN/inf become null)."""
     return float(x) if math.isfinite(x) else None
@@ -346,17 +363,7 @@ class Result:
 
     def columns(self) -> dict[str, FloatArray | NDArray[Any]]:
         """Long-format columns ``t, particle, x[, y[, z]], vx[, vy[, vz]]``."""
-        k, n, d = self.x.shape
-        axes = "xyz"[:d]
-        cols: dict[str, FloatArray | NDArray[Any]] = {
-            "t": np.repeat(self.t, n),
-            "particle": np.tile(np.asarray(self.names, dtype=object), k),
-        }
-        for j, a in enumerate(axes):
-            cols[a] = self.x[:, :, j].ravel()
-        for j, a in enumerate(axes):
-            cols[f"v{a}"] = self.v[:, :, j].ravel()
-        return cols
+        return trajectory_columns(self.names, self.t, self.x, self.v)
 
     def ledger(self) -> pd.DataFrame:
         """Energy and work over the recorded times, one row per time.

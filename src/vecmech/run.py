@@ -140,27 +140,14 @@ def simulate(
         from . import fan
 
         if fan.eligible(run) and (engine == "compiled" or fan.worthwhile(run)):
-            res = fan.run_fan(run)
+            with np.errstate(over="ignore", invalid="ignore"):  # checked just below
+                res = fan.run_fan(run)
             if np.isfinite(res.x[-1]).all() and np.isfinite(res.v[-1]).all():
                 if progress is not None:
                     progress(1.0)
                 return res
-            # a state went non-finite: let the general driver find where and say so
-            run = prepare(
-                system,
-                forces,
-                method=method,
-                dt=dt,
-                t_end=t_end,
-                max_steps=max_steps,
-                events=events,
-                boundary=boundary,
-                record_every=record_every,
-                rtol=rtol,
-                atol=atol,
-                progress=progress,
-                record=record,
-            )
+            # a state went non-finite: the general driver (run_fan left `run` untouched)
+            # finds where and says so
     return run.run()
 
 
