@@ -2,8 +2,9 @@
 
 When every force is a field that acts on each particle alone (uniform gravity,
 constant force, linear and quadratic drag), particles do not interact, so each
-one is integrated to its end in one compiled loop, particle by particle, in
-parallel over particles when the batch is large enough to pay for the threads.
+one is integrated to its end in one compiled loop, sixteen at a time in SIMD
+lanes (see :mod:`vecmech.fan_kernels`), in parallel over chunks of particles when
+the batch is large enough to pay for the threads.
 The arithmetic is the general driver's, step for step: the same step times, the
 same interpolant and root finding for events, the same re-step to the event,
 the same work quadrature; results agree with the numpy path to rounding.
@@ -15,13 +16,14 @@ the problem is not of this family and the general driver runs instead.
 from __future__ import annotations
 
 import math
-from typing import TYPE_CHECKING, Any
+from collections.abc import Sequence
+from typing import TYPE_CHECKING, Any, overload
 
 import numba
 import numpy as np
 from numpy.typing import NDArray
 
-from .fan_kernels import BLOCK, _parallel, _serial
+from .fan_kernels import _parallel, _serial
 from .forces import Constant, LinearDrag, QuadraticDrag, UniformGravity
 from .result import EventTable, Result
 
@@ -33,26 +35,54 @@ FloatArray = NDArray[np.float64]
 # Parallel regions cost microseconds to milliseconds on small machines: below this
 # many particle-steps the serial loop wins.
 PARALLEL_MIN_WORK = 200_000
-# The kernels take tens of seconds to compile the first time (then they are cached
-# on disk), so small problems, where the numpy driver takes milliseconds, stay there.
+# Each kernel variant takes seconds to compile the first time (then it is cached on
+# disk and loads in a fraction of a second), so the smallest problems, where the
+# numpy driver takes milliseconds, stay there unless the variant is already loaded.
 MIN_PARTICLES = 256
-MIN_WORK = 5_000_000
+MIN_WORK = 100_000
 
-_KIND = {UniformGravity: 0, Constant: 1, LinearDrag: 2, QuadraticDrag: 3}
+_GRAVITY = UniformGravity
+_SLOT = {Constant: 1, LinearDrag: 2, QuadraticDrag: 3}
 _METHOD = {"euler": 0, "euler-cromer": 1, "verlet": 2, "rk4": 3}
 
 
 def worthwhile(run: _Run) -> bool:
     """Whether a batch is large enough to be worth the compiled loop."""
     steps = run.max_steps if math.isfinite(run.max_steps) else run.t_end / run.dt
-    return run.sys.n >= MIN_PARTICLES or run.sys.n * steps >= MIN_WORK
+    return run.sys.n >= MIN_PARTICLES or run.sys.n * steps >= MIN_WORK or _loaded(run)
+
+
+def _loaded(run: _Run) -> bool:
+    """Whether this run's kernel variant is already loaded in this process."""
+    lay = _layout(run.fs.forces)
+    if lay is None or run.integ.name not in _METHOD:
+        return False
+    kinds = [_SLOT[type(run.fs.forces[k])] for k in lay[1]] + [0, 0, 0]
+    ev = run.events[0] if run.events else None
+    ev_kind = 0 if ev is None else (1 if ev.locate == "exact" else 2)
+    lits = (_METHOD[run.integ.name], *kinds[:3], ev_kind)
+    return (False, *lits) in _ENTRY or (True, *lits) in _ENTRY
+
+
+def _layout(forces: list[Any]) -> tuple[list[int], list[int]] | None:
+    """Indices of the gravity forces and of the work slots, or None when the forces
+    do not fit the kernel's ``F = FC + S1 + S2 + S3`` (summed in list order)."""
+    grav = [k for k, f in enumerate(forces) if type(f) is _GRAVITY]
+    slots = [k for k, f in enumerate(forces) if type(f) in _SLOT]
+    if not forces or len(grav) + len(slots) != len(forces) or len(slots) > 3:
+        return None
+    # the kernel adds the gravity forces first; the driver adds in list order, which is
+    # the same sum when the gravities come first (or when there are only two terms)
+    if len(forces) > 2 and grav and slots and max(grav) > min(slots):
+        return None
+    return grav, slots
 
 
 def eligible(run: _Run) -> bool:
     """Whether a run is of the independent-particles-under-fields family."""
     if run.box is not None or run.integ.name not in _METHOD:
         return False
-    if any(type(f) not in _KIND for f in run.fs.forces) or not run.fs.forces:
+    if _layout(run.fs.forces) is None:
         return False
     if len(run.events) > 1:
         return False
@@ -63,48 +93,87 @@ def eligible(run: _Run) -> bool:
     return True
 
 
+def _mask(f: Any, n: int) -> NDArray[np.bool_]:
+    out = np.ones(n, dtype=bool)
+    if f._idx is not None:
+        out[:] = False
+        out[f._idx] = True
+    return out
+
+
+# Compiled entry points by (parallel, compile-time constants). The dispatcher finds
+# a literal-specialised kernel by re-typing the call each time, which costs
+# milliseconds; once a kernel exists its entry point is called directly. (The
+# argument tuple always has the same types: run_fan builds every array itself.)
+_ENTRY: dict[tuple[Any, ...], Any] = {}
+
+
+def _launch(parallel: bool, lits: tuple[int, ...], nchunks: int, args: tuple[Any, ...]) -> None:
+    kernel: Any = _parallel if parallel else _serial
+    key = (parallel, *lits)
+    fn = _ENTRY.get(key)
+    if fn is not None:
+        fn(*lits, nchunks, args)
+        return
+    kernel(*lits, nchunks, args)
+    for sig, cres in kernel.overloads.items():
+        if all(getattr(t, "literal_value", None) == v for t, v in zip(sig[:5], lits, strict=False)):
+            _ENTRY[key] = cres.entry_point
+            break
+
+
 def run_fan(run: _Run, parallel: bool | None = None) -> Result:
     """Integrate an eligible run with the compiled per-particle loop."""
     sysm = run.sys
     n, d = sysm.n, sysm.d
     forces = run.fs.forces
     nf = len(forces)
-    kinds = np.asarray([_KIND[type(f)] for f in forces], dtype=np.int64)
-    vecs = np.zeros((nf, d))
-    scal = np.zeros(nf)
-    mask = np.zeros((nf, n), dtype=bool)
-    for k, f in enumerate(forces):
-        if isinstance(f, UniformGravity):
-            vecs[k] = f.g
-        elif isinstance(f, Constant):
-            vecs[k] = f.vector
+    layout = _layout(forces)
+    assert layout is not None
+    grav, slots = layout
+    m = sysm.m
+    # the gravity forces' sum, as the driver adds it (zero where a force does not act)
+    fc = np.zeros((n, d))
+    for i, k in enumerate(grav):
+        g = forces[k].force(0.0, sysm.x, sysm.v, m)
+        fc = g if i == 0 else fc + g
+    kinds = [0, 0, 0]
+    on = np.zeros((3, n))
+    sv = np.zeros((3, 3))  # three components always; unused ones zero
+    sc = np.zeros(3)
+    for q, k in enumerate(slots):
+        f = forces[k]
+        kinds[q] = _SLOT[type(f)]
+        on[q] = _mask(f, n)
+        if isinstance(f, Constant):
+            sv[q, :d] = f.vector
         elif isinstance(f, LinearDrag):
-            vecs[k], scal[k] = f.wind, f.b
+            sv[q, :d], sc[q] = f.wind, f.b
         elif isinstance(f, QuadraticDrag):
-            vecs[k], scal[k] = f.wind, f.c
-        mask[k] = True if f._idx is None else np.isin(np.arange(n), f._idx)
-    veldep = bool(run.fs.velocity_dependent)
+            sv[q, :d], sc[q] = f.wind, f.c
     ev = run.events[0] if run.events else None
     ev_rows = np.zeros(n, dtype=bool)
     if ev is not None:
         ev_rows[ev.rows] = True
     down, up = ev.wants if ev is not None else (False, False)
+    ev_kind = 0 if ev is None else (1 if ev.locate == "exact" else 2)
     rec_every = run.record_every if run.record == "steps" else 0
     max_steps = float(run.max_steps)
     t_end = float(run.t_end)
     if rec_every:
         cap_steps = max_steps if math.isfinite(max_steps) else math.ceil(t_end / run.dt)
-        nrec_cap = int(cap_steps) // rec_every + 2
+        nrec_cap, nrec_n = int(cap_steps) // rec_every + 2, n
     else:
-        nrec_cap = 1
-    # The kernel's outputs, in its argument order (from rec_x to nfev).
-    outputs = (
-        np.zeros((nrec_cap, n, d)),  # rec_x
-        np.zeros((nrec_cap, n, d)),  # rec_v
-        np.zeros((nrec_cap, n, nf)),  # rec_w
+        nrec_cap, nrec_n = 1, 1
+    rec = (
+        np.zeros((nrec_cap, nrec_n, d)),  # rec_x
+        np.zeros((nrec_cap, nrec_n, d)),  # rec_v
+        np.zeros((nrec_cap, nrec_n, 3)),  # rec_w, per slot
+    )
+    out = (
         np.empty((n, d)),  # out_x
         np.empty((n, d)),  # out_v
-        np.empty((n, nf)),  # out_w
+        np.empty((n, 3)),  # out_w, per slot
         np.full(n, np.nan),  # ev_t
         np.full((n, d), np.nan),  # ev_x
         np.full((n, d), np.nan),  # ev_v
@@ -112,38 +181,41 @@ def run_fan(run: _Run, parallel: bool | None = None) -> Result:
         np.zeros(n, dtype=np.int64),  # steps
         np.zeros(n, dtype=np.int64),  # nfev
     )
-    x0 = np.ascontiguousarray(sysm.x)
-    v0 = np.ascontiguousarray(sysm.v)
-    args = (
-        x0,
-        v0,
-        sysm.m,
-        kinds,
-        vecs,
-        scal,
-        mask,
-        veldep,
-        _METHOD[run.integ.name],
-        float(run.dt),
-        t_end,
-        max_steps,
-        ev is not None,
-        ev.axis_index if ev else 0,
-        float(ev.value) if ev else 0.0,
-        down,
-        up,
-        bool(ev.locate == "exact") if ev else True,
-        ev_rows,
-        run.quad.copy(),
-        rec_every,
-        *outputs,
-    )
     if parallel is None:
         est = n * (max_steps if math.isfinite(max_steps) else t_end / run.dt)
         parallel = numba.get_num_threads() > 1 and est >= PARALLEL_MIN_WORK
-    nblocks = (n + BLOCK - 1) // BLOCK
-    (_parallel if parallel else _serial)(nblocks, *args)
-    return _assemble(run, rec_every, *outputs)
+    nchunks = min(n, 8 * numba.get_num_threads()) if parallel else 1
+    _launch(
+        parallel,
+        (_METHOD[run.integ.name], *kinds, ev_kind),
+        nchunks,
+        (
+            np.ascontiguousarray(sysm.x),
+            np.ascontiguousarray(sysm.v),
+            m,
+            fc,
+            on,
+            sv,
+            sc,
+            float(run.dt),
+            t_end,
+            max_steps,
+            ev.axis_index if ev else 0,
+            float(ev.value) if ev else 0.0,
+            down,
+            up,
+            ev_rows,
+            rec_every,
+            *rec,
+            *out,
+        ),
+    )
+    # slot columns back to force columns
+    rec_w = np.zeros((nrec_cap, nrec_n, nf))
+    out_w = np.zeros((n, nf))
+    rec_w[:, :, slots] = rec[2][:, :, : len(slots)]
+    out_w[:, slots] = out[2][:, : len(slots)]
+    return _assemble(run, rec_every, rec[0], rec[1], rec_w, out[0], out[1], out_w, *out[3:])
 
 
 def _assemble(
@@ -169,25 +241,29 @@ def _assemble(
     )
     times = [0.0] + [min(k * rec_every * run.dt, run.t_end) for k in rows[1:]] + [t_final]
     k_tot = len(times)
-    X = np.empty((k_tot, sysm.n, sysm.d))
-    V = np.empty_like(X)
-    W = np.zeros((k_tot, sysm.n, out_w.shape[1]))
-    X[0], V[0] = sysm.x, sysm.v
-    for r, k in enumerate(rows[1:], start=1):
-        X[r], V[r], W[r] = rec_x[k], rec_v[k], rec_w[k]
-        late = steps <= k * rec_every  # stopped by this record: it holds the final state
-        X[r, late], V[r, late], W[r, late] = out_x[late], out_v[late], out_w[late]
-    X[-1], V[-1], W[-1] = out_x, out_v, out_w
+    # row r > 0 holds record rows[r], or the final state of particles stopped by then
+    kk = np.asarray(rows[1:], dtype=np.int64)
+    late = (steps[None, :] <= (kk * rec_every)[:, None])[:, :, None]  # (k, n, 1)
+    X = np.concatenate(
+        [sysm.x[None], np.where(late, out_x[None], rec_x[kk]), out_x[None]]
+    )  # fmt: skip
+    V = np.concatenate([sysm.v[None], np.where(late, out_v[None], rec_v[kk]), out_v[None]])
+    W = np.concatenate(
+        [np.zeros((1, *out_w.shape)), np.where(late, out_w[None], rec_w[kk]), out_w[None]]
+    )  # fmt: skip
     ke = 0.5 * np.einsum("n,knd->k", m, V * V)
-    U = np.stack([np.asarray([f.potential(X[r], m) for f in run.fs.forces]) for r in range(k_tot)])
+    U = np.zeros((k_tot, len(run.fs.forces)))
+    for j, f in enumerate(run.fs.forces):
+        if isinstance(f, UniformGravity):  # the only conservative force of this family
+            sel = slice(None) if f._idx is None else f._idx
+            U[:, j] = -np.sum(m[sel] * (X[:, sel] @ f.g), axis=1)
     work = np.where(run.quad[None, :], W.sum(axis=1), run.U0[None, :] - U)
     order = np.nonzero(fired)[0]
     order = order[np.argsort(ev_t[order], kind="stable")]
-    names = sysm.names
     events = EventTable(
         run.events[0].name if run.events else "",
         ev_t[order],
-        [names[i] for i in order],
+        _Names(sysm.names, order),
         ev_x[order],
         ev_v[order],
         ev_dir[order],
@@ -228,6 +304,26 @@ def _assemble(
         ),
         particle_steps=steps.copy(),
     )
+
+
+class _Names(Sequence[str]):
+    """``names[order[j]]``, looked up when read (a million events need no million
+    strings until someone asks)."""
+
+    def __init__(self, names: list[str], order: NDArray[np.intp]) -> None:
+        self._names, self._order = names, order
+
+    def __len__(self) -> int:
+        return int(self._order.shape[0])
+
+    @overload
+    def __getitem__(self, j: int) -> str: ...
+    @overload
+    def __getitem__(self, j: slice) -> list[str]: ...
+    def __getitem__(self, j: int | slice) -> str | list[str]:
+        if isinstance(j, slice):
+            return [self._names[i] for i in self._order[j]]
+        return self._names[int(self._order[j])]
 
 
 def _per_particle_potential(run: _Run, x: FloatArray) -> FloatArray:

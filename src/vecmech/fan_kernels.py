@@ -1,5 +1,27 @@
 """Compiled (numba) kernels of the independent-particle path (see :mod:`vecmech.fan`).
 
+Design: *lanes*. A chunk of particles is integrated ``LANES`` at a time; each lane
+holds one particle, every step advances all lanes in one branch-free loop (which
+the compiler turns into SIMD instructions), and a lane whose particle lands or
+ends is refilled at once with the next particle of the chunk. No particle waits
+for another, nothing is compacted, and the state stays in the first-level cache.
+
+The problem's shape (dimensions, method, the kinds of the forces that need a work
+quadrature, the event rule) is passed as compile-time constants
+(:func:`numba.literally`), so each combination gets its own straight-line code
+with no inner loops over forces or components. Each combination compiles in a
+few seconds the first time it is used and is then cached on disk.
+
+The arithmetic is the general driver's, operation for operation (the same
+expressions in the same order, no fused multiply-add, no reassociation): results
+agree with the numpy path to rounding.
+
+Force model per particle: ``F = FC + S1 + S2 + S3`` (summed in that order), where
+``FC`` is the sum of the uniform-gravity forces and ``Sk`` are up to three *work
+slots* (constant force, linear drag or quadratic drag), whose work is integrated
+with the method's own quadrature. Slot kinds: 0 absent, 1 constant, 2 linear
+drag, 3 quadratic drag.
+
 Kept in a module of their own so that numba's on-disk cache survives edits to the
 Python around them.
 """
@@ -9,162 +31,161 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import njit, prange
+from numba import literally, njit, prange  # type: ignore[attr-defined]
 from numpy.typing import NDArray
 
 FloatArray = NDArray[np.float64]
 
-
-@njit(cache=True, error_model="numpy", inline="always")
-def _forces(
-    x: FloatArray,
-    v: FloatArray,
-    m: float,
-    kinds: NDArray[np.int64],
-    vecs: FloatArray,
-    scal: FloatArray,
-    on: NDArray[np.bool_],
-    F: FloatArray,
-) -> None:
-    nf, d = F.shape
-    for k in range(nf):
-        kind = kinds[k]
-        if not on[k]:
-            for j in range(d):
-                F[k, j] = 0.0
-        elif kind == 0:
-            for j in range(d):
-                F[k, j] = m * vecs[k, j]
-        elif kind == 1:
-            for j in range(d):
-                F[k, j] = vecs[k, j]
-        elif kind == 2:
-            for j in range(d):
-                F[k, j] = -scal[k] * (v[j] - vecs[k, j])
-        else:
-            s = 0.0
-            for j in range(d):
-                r = v[j] - vecs[k, j]
-                s += r * r
-            s = math.sqrt(s)
-            for j in range(d):
-                F[k, j] = -scal[k] * s * (v[j] - vecs[k, j])
-
-
-@njit(cache=True, error_model="numpy", inline="always")
-def _accel(F: FloatArray, invm: float, a: FloatArray) -> None:
-    nf, d = F.shape
-    for j in range(d):
-        s = F[0, j]
-        for k in range(1, nf):
-            s += F[k, j]
-        a[j] = s * invm
-
-
-@njit(cache=True, error_model="numpy", inline="always")
-def _power(F: FloatArray, v: FloatArray, scale: float, out: FloatArray) -> None:
-    nf, d = F.shape
-    for k in range(nf):
-        s = 0.0
-        for j in range(d):
-            s += F[k, j] * v[j]
-        out[k] += scale * s
+LANES = 16
 
 
 @njit(cache=True, error_model="numpy")
-def _step(
-    method: int,
-    x: FloatArray,
-    v: FloatArray,
-    F0: FloatArray,
-    h: float,
-    m: float,
-    invm: float,
-    kinds: NDArray[np.int64],
-    vecs: FloatArray,
-    scal: FloatArray,
-    on: NDArray[np.bool_],
-    veldep: bool,
-    x1: FloatArray,
-    v1: FloatArray,
-    F1: FloatArray,
-    work: FloatArray,
-    tmp: FloatArray,
-    F: FloatArray,
-) -> int:
-    """One step; returns 1 when ``work`` holds the method's own quadrature, 0 when the
-    caller must use the trapezoid. ``F1`` is always the force at the end state.
-    ``tmp (13, d)`` and ``F (nf, d)`` are scratch space."""
-    nf, d = F0.shape
-    a = tmp[0]
-    _accel(F0, invm, a)
-    for k in range(nf):
-        work[k] = 0.0
-    if method == 0:  # euler
-        for j in range(d):
-            x1[j] = x[j] + h * v[j]
-            v1[j] = v[j] + h * a[j]
-        _power(F0, v, h, work)
-        _forces(x1, v1, m, kinds, vecs, scal, on, F1)
-        return 1
-    if method == 1:  # euler-cromer
-        for j in range(d):
-            v1[j] = v[j] + h * a[j]
-            x1[j] = x[j] + h * v1[j]
-        _power(F0, v1, h, work)
-        _forces(x1, v1, m, kinds, vecs, scal, on, F1)
-        return 1
-    if method == 2:  # velocity verlet
-        vh = tmp[1]
-        for j in range(d):
-            vh[j] = v[j] + 0.5 * h * a[j]
-            x1[j] = x[j] + h * vh[j]
-        a1 = tmp[2]
-        if veldep:
-            vp = tmp[3]
-            for j in range(d):
-                vp[j] = vh[j] + 0.5 * h * a[j]
-            _forces(x1, vp, m, kinds, vecs, scal, on, F1)
-            _accel(F1, invm, a1)
-            for j in range(d):
-                v1[j] = vh[j] + 0.5 * h * a1[j]
-            _forces(x1, v1, m, kinds, vecs, scal, on, F1)
-        else:
-            _forces(x1, vh, m, kinds, vecs, scal, on, F1)
-            _accel(F1, invm, a1)
-            for j in range(d):
-                v1[j] = vh[j] + 0.5 * h * a1[j]
-        return 0
-    # rk4
-    x2, v2, x3, v3, x4, v4 = tmp[4], tmp[5], tmp[6], tmp[7], tmp[8], tmp[9]
-    a2, a3, a4 = tmp[10], tmp[11], tmp[12]
-    for j in range(d):
-        x2[j] = x[j] + 0.5 * h * v[j]
-        v2[j] = v[j] + 0.5 * h * a[j]
-    _power(F0, v, h / 6.0, work)
-    _forces(x2, v2, m, kinds, vecs, scal, on, F)
-    _accel(F, invm, a2)
-    _power(F, v2, h / 6.0 * 2.0, work)
-    for j in range(d):
-        x3[j] = x[j] + 0.5 * h * v2[j]
-        v3[j] = v[j] + 0.5 * h * a2[j]
-    _forces(x3, v3, m, kinds, vecs, scal, on, F)
-    _accel(F, invm, a3)
-    _power(F, v3, h / 6.0 * 2.0, work)
-    for j in range(d):
-        x4[j] = x[j] + h * v3[j]
-        v4[j] = v[j] + h * a3[j]
-    _forces(x4, v4, m, kinds, vecs, scal, on, F)
-    _accel(F, invm, a4)
-    _power(F, v4, h / 6.0, work)
-    for j in range(d):
-        x1[j] = x[j] + (h / 6.0) * (v[j] + 2.0 * v2[j] + 2.0 * v3[j] + v4[j])
-        v1[j] = v[j] + (h / 6.0) * (a[j] + 2.0 * a2[j] + 2.0 * a3[j] + a4[j])
-    _forces(x1, v1, m, kinds, vecs, scal, on, F1)
-    return 1
+def _slot(K, P, vx, vy, vz):  # type: ignore[no-untyped-def]
+    """Force of a slot of kind ``K`` at velocity ``v``; ``P = (on, wx, wy, wz, c)``:
+    the mask (1 or 0), the constant force or the drag's wind, the drag coefficient."""
+    K = literally(K)
+    on, wx, wy, wz, c = P
+    if K == 1:
+        return on * wx, on * wy, on * wz
+    if K == 2:
+        return on * (-c * (vx - wx)), on * (-c * (vy - wy)), on * (-c * (vz - wz))
+    if K == 3:
+        rx = vx - wx
+        ry = vy - wy
+        rz = vz - wz
+        s = math.sqrt(rx * rx + ry * ry + rz * rz)
+        return on * (-c * s * rx), on * (-c * s * ry), on * (-c * s * rz)
+    return 0.0, 0.0, 0.0
+
+
+@njit(cache=True, error_model="numpy")
+def _forces(K1, K2, K3, P1, P2, P3, vx, vy, vz):  # type: ignore[no-untyped-def]
+    """The three slots' forces at velocity ``v``, as one 9-tuple."""
+    K1, K2, K3 = literally(K1), literally(K2), literally(K3)
+    a = _slot(K1, P1, vx, vy, vz)
+    b = _slot(K2, P2, vx, vy, vz)
+    c = _slot(K3, P3, vx, vy, vz)
+    return a[0], a[1], a[2], b[0], b[1], b[2], c[0], c[1], c[2]
+
+
+@njit(cache=True, error_model="numpy")
+def _accel(K1, K2, K3, fc, im, F):  # type: ignore[no-untyped-def]
+    """``(FC + S1 + S2 + S3) / m`` in the driver's order, present slots only."""
+    K1, K2, K3 = literally(K1), literally(K2), literally(K3)
+    ax, ay, az = fc
+    if K1 > 0:
+        ax, ay, az = ax + F[0], ay + F[1], az + F[2]
+    if K2 > 0:
+        ax, ay, az = ax + F[3], ay + F[4], az + F[5]
+    if K3 > 0:
+        ax, ay, az = ax + F[6], ay + F[7], az + F[8]
+    return ax * im, ay * im, az * im
+
+
+@njit(cache=True, error_model="numpy")
+def _power(F, vx, vy, vz, scale):  # type: ignore[no-untyped-def]
+    """``scale * F_k · v`` for the three slots."""
+    return (
+        scale * (F[0] * vx + F[1] * vy + F[2] * vz),
+        scale * (F[3] * vx + F[4] * vy + F[5] * vz),
+        scale * (F[6] * vx + F[7] * vy + F[8] * vz),
+    )
+
+
+@njit(cache=True, error_model="numpy")
+def _trap(F0, F1, dx, dy, dz):  # type: ignore[no-untyped-def]
+    """Trapezoid work ``Δx · (F0 + F1) / 2`` for the three slots."""
+    return (
+        0.5 * (dx * (F0[0] + F1[0]) + dy * (F0[1] + F1[1]) + dz * (F0[2] + F1[2])),
+        0.5 * (dx * (F0[3] + F1[3]) + dy * (F0[4] + F1[4]) + dz * (F0[5] + F1[5])),
+        0.5 * (dx * (F0[6] + F1[6]) + dy * (F0[7] + F1[7]) + dz * (F0[8] + F1[8])),
+    )
 
 
 @njit(cache=True, error_model="numpy", inline="always")
+def _step(METHOD, K1, K2, K3, h, x, y, z, vx, vy, vz, fc, im, P1, P2, P3):  # type: ignore[no-untyped-def]
+    """One step from ``(x, v)`` (three components; unused ones stay zero) of size
+    ``h``; returns ``(x1, y1, z1, vx1, vy1, vz1, w1, w2, w3)``, ``wk`` the work of
+    slot ``k`` over the step by the method's own quadrature (the trapezoid for
+    verlet). ``fc``: the gravity force, a 3-tuple; ``im``: ``1 / m``."""
+    veldep = K1 >= 2 or K2 >= 2 or K3 >= 2
+    F0 = _forces(K1, K2, K3, P1, P2, P3, vx, vy, vz)
+    ax, ay, az = _accel(K1, K2, K3, fc, im, F0)
+    if METHOD == 0:  # euler
+        w = _power(F0, vx, vy, vz, h)
+        return (
+            x + h * vx, y + h * vy, z + h * vz, vx + h * ax, vy + h * ay, vz + h * az,
+            w[0], w[1], w[2],
+        )  # fmt: skip
+    if METHOD == 1:  # euler-cromer
+        vx1 = vx + h * ax
+        vy1 = vy + h * ay
+        vz1 = vz + h * az
+        w = _power(F0, vx1, vy1, vz1, h)
+        return x + h * vx1, y + h * vy1, z + h * vz1, vx1, vy1, vz1, w[0], w[1], w[2]
+    if METHOD == 2:  # velocity verlet (kick-drift-kick)
+        hx = vx + 0.5 * h * ax
+        hy = vy + 0.5 * h * ay
+        hz = vz + 0.5 * h * az
+        x1 = x + h * hx
+        y1 = y + h * hy
+        z1 = z + h * hz
+        if veldep:
+            px = hx + 0.5 * h * ax
+            py = hy + 0.5 * h * ay
+            pz = hz + 0.5 * h * az
+            Fp = _forces(K1, K2, K3, P1, P2, P3, px, py, pz)
+            bx, by, bz = _accel(K1, K2, K3, fc, im, Fp)
+            vx1 = hx + 0.5 * h * bx
+            vy1 = hy + 0.5 * h * by
+            vz1 = hz + 0.5 * h * bz
+            F1 = _forces(K1, K2, K3, P1, P2, P3, vx1, vy1, vz1)
+        else:
+            F1 = _forces(K1, K2, K3, P1, P2, P3, hx, hy, hz)
+            bx, by, bz = _accel(K1, K2, K3, fc, im, F1)
+            vx1 = hx + 0.5 * h * bx
+            vy1 = hy + 0.5 * h * by
+            vz1 = hz + 0.5 * h * bz
+        w = _trap(F0, F1, x1 - x, y1 - y, z1 - z)
+        return x1, y1, z1, vx1, vy1, vz1, w[0], w[1], w[2]
+    # classical rk4 (these forces depend on velocity only)
+    h6 = h / 6.0
+    w1, w2, w3 = _power(F0, vx, vy, vz, h6)
+    v2x = vx + 0.5 * h * ax
+    v2y = vy + 0.5 * h * ay
+    v2z = vz + 0.5 * h * az
+    F = _forces(K1, K2, K3, P1, P2, P3, v2x, v2y, v2z)
+    a2x, a2y, a2z = _accel(K1, K2, K3, fc, im, F)
+    p = _power(F, v2x, v2y, v2z, h6 * 2.0)
+    w1, w2, w3 = w1 + p[0], w2 + p[1], w3 + p[2]
+    v3x = vx + 0.5 * h * a2x
+    v3y = vy + 0.5 * h * a2y
+    v3z = vz + 0.5 * h * a2z
+    F = _forces(K1, K2, K3, P1, P2, P3, v3x, v3y, v3z)
+    a3x, a3y, a3z = _accel(K1, K2, K3, fc, im, F)
+    p = _power(F, v3x, v3y, v3z, h6 * 2.0)
+    w1, w2, w3 = w1 + p[0], w2 + p[1], w3 + p[2]
+    v4x = vx + h * a3x
+    v4y = vy + h * a3y
+    v4z = vz + h * a3z
+    F = _forces(K1, K2, K3, P1, P2, P3, v4x, v4y, v4z)
+    a4x, a4y, a4z = _accel(K1, K2, K3, fc, im, F)
+    p = _power(F, v4x, v4y, v4z, h6)
+    w1, w2, w3 = w1 + p[0], w2 + p[1], w3 + p[2]
+    return (
+        x + h6 * (vx + 2.0 * v2x + 2.0 * v3x + v4x),
+        y + h6 * (vy + 2.0 * v2y + 2.0 * v3y + v4y),
+        z + h6 * (vz + 2.0 * v2z + 2.0 * v3z + v4z),
+        vx + h6 * (ax + 2.0 * a2x + 2.0 * a3x + a4x),
+        vy + h6 * (ay + 2.0 * a2y + 2.0 * a3y + a4y),
+        vz + h6 * (az + 2.0 * a2z + 2.0 * a3z + a4z),
+        w1,
+        w2,
+        w3,
+    )
+
+
+@njit(cache=True, error_model="numpy")
 def _cubic(c0: float, c1: float, c2: float, c3: float, s: float) -> float:
     return c0 + s * (c1 + s * (c2 + s * c3))
 
@@ -220,540 +241,279 @@ def _crossing(
     return -1.0, 0
 
 
-@njit(cache=True, error_model="numpy")
-def _forces_b(
-    x: FloatArray,
-    v: FloatArray,
-    m: FloatArray,
-    kinds: NDArray[np.int64],
-    vecs: FloatArray,
-    scal: FloatArray,
-    on: FloatArray,
-    F: FloatArray,
-    nb: int,
-    tmp: FloatArray,
-) -> None:
-    """Per-force forces on a block, ``F (nf, d, B)``; loops run over particles innermost."""
-    nf, d, _ = F.shape
-    for k in range(nf):
-        kind = kinds[k]
-        if kind == 0:
-            for j in range(d):
-                g = vecs[k, j]
-                for p in range(nb):
-                    F[k, j, p] = on[k, p] * (m[p] * g)
-        elif kind == 1:
-            for j in range(d):
-                c = vecs[k, j]
-                for p in range(nb):
-                    F[k, j, p] = on[k, p] * c
-        elif kind == 2:
-            b = scal[k]
-            for j in range(d):
-                w = vecs[k, j]
-                for p in range(nb):
-                    F[k, j, p] = on[k, p] * (-b * (v[j, p] - w))
-        else:
-            c = scal[k]
-            for p in range(nb):
-                tmp[p] = 0.0
-            for j in range(d):
-                w = vecs[k, j]
-                for p in range(nb):
-                    r = v[j, p] - w
-                    tmp[p] += r * r
-            for p in range(nb):
-                tmp[p] = math.sqrt(tmp[p])
-            for j in range(d):
-                w = vecs[k, j]
-                for p in range(nb):
-                    F[k, j, p] = on[k, p] * (-c * tmp[p] * (v[j, p] - w))
+# Rows of a chunk's lane table (one array, so that the compiler sees that the rows
+# do not overlap and vectorises the step loop): the state at the step's start
+# (x, v), at its end (x1, v1), the gravity force, 1/m, the slot masks, the work so
+# far and over the step, steps taken, the step of the next record, whether the
+# event watches the lane, whether the lane holds a particle, whether the step
+# needs a closer look (a possible event, the end, a record).
+_X, _V, _X1, _V1, _FC, _ON, _W, _DW = 0, 3, 6, 9, 12, 15, 18, 21
+_IM, _S, _NR, _WAT, _LIVE, _FLAG = 24, 25, 26, 27, 28, 29
+_NROWS = 30
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def _load(d, ln, i, x0, v0, m, FCn, ONn, ev_rows, T, ID, rec):  # type: ignore[no-untyped-def]
+    """Put particle ``i`` into lane ``ln`` as its end-of-step state (``i < 0``:
+    empty the lane); the commit copies it to the start-of-step rows."""
+    ID[ln] = i
+    T[_S, ln] = 0.0
+    T[_NR, ln] = rec if rec > 0 else math.inf
+    T[_WAT, ln] = 1.0 if i >= 0 and ev_rows[i] else 0.0
+    T[_LIVE, ln] = 1.0 if i >= 0 else 0.0
+    T[_IM, ln] = 1.0 if i < 0 else 1.0 / m[i]
+    for k in range(3):
+        T[_W + k, ln] = 0.0
+        T[_DW + k, ln] = 0.0
+        T[_ON + k, ln] = 0.0 if i < 0 else ONn[k, i]
+        T[_X1 + k, ln] = 0.0
+        T[_V1 + k, ln] = 0.0
+        T[_FC + k, ln] = 0.0
+    if i >= 0:
+        for j in range(d):
+            T[_X1 + j, ln] = x0[i, j]
+            T[_V1 + j, ln] = v0[i, j]
+            T[_FC + j, ln] = FCn[i, j]
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def _commit(T):  # type: ignore[no-untyped-def]
+    """End of a step: the end state becomes the start state; the work is added."""
+    for ln in range(LANES):
+        for k in range(3):
+            T[_X + k, ln] = T[_X1 + k, ln]
+            T[_V + k, ln] = T[_V1 + k, ln]
+            T[_W + k, ln] += T[_DW + k, ln]
+            T[_DW + k, ln] = 0.0
 
 
 @njit(cache=True, error_model="numpy")
-def _accel_b(F: FloatArray, invm: FloatArray, a: FloatArray, nb: int) -> None:
-    nf, d, _ = F.shape
-    for j in range(d):
-        for p in range(nb):
-            a[j, p] = F[0, j, p]
-        for k in range(1, nf):
-            for p in range(nb):
-                a[j, p] += F[k, j, p]
-        for p in range(nb):
-            a[j, p] *= invm[p]
+def _chunk(METHOD, K1, K2, K3, EV, lo, hi, a):  # type: ignore[no-untyped-def]
+    """Integrate particles ``lo .. hi - 1`` to their ends, ``LANES`` at a time.
 
-
-@njit(cache=True, error_model="numpy")
-def _power_b(
-    F: FloatArray,
-    v: FloatArray,
-    scale: float,
-    out: FloatArray,
-    nb: int,
-    tmp: FloatArray,
-    quad: NDArray[np.bool_],
-) -> None:
-    nf, d, _ = F.shape
-    for k in range(nf):
-        if not quad[k]:
-            continue
-        for p in range(nb):
-            tmp[p] = F[k, 0, p] * v[0, p]
-        for j in range(1, d):
-            for p in range(nb):
-                tmp[p] += F[k, j, p] * v[j, p]
-        for p in range(nb):
-            out[k, p] += scale * tmp[p]
-
-
-@njit(cache=True, error_model="numpy")
-def _trap_b(
-    x0: FloatArray,
-    x1: FloatArray,
-    F0: FloatArray,
-    F1: FloatArray,
-    out: FloatArray,
-    nb: int,
-    tmp: FloatArray,
-    quad: NDArray[np.bool_],
-) -> None:
-    nf, d, _ = F0.shape
-    for k in range(nf):
-        if not quad[k]:
-            continue
-        for p in range(nb):
-            tmp[p] = (x1[0, p] - x0[0, p]) * (F0[k, 0, p] + F1[k, 0, p])
-        for j in range(1, d):
-            for p in range(nb):
-                tmp[p] += (x1[j, p] - x0[j, p]) * (F0[k, j, p] + F1[k, j, p])
-        for p in range(nb):
-            out[k, p] = 0.5 * tmp[p]
-
-
-@njit(cache=True, error_model="numpy")
-def _step_b(
-    method: int,
-    x: FloatArray,
-    v: FloatArray,
-    F0: FloatArray,
-    h: float,
-    m: FloatArray,
-    invm: FloatArray,
-    kinds: NDArray[np.int64],
-    vecs: FloatArray,
-    scal: FloatArray,
-    on: FloatArray,
-    veldep: bool,
-    x1: FloatArray,
-    v1: FloatArray,
-    F1: FloatArray,
-    work: FloatArray,
-    S: FloatArray,
-    F: FloatArray,
-    tmp: FloatArray,
-    nb: int,
-    quad: NDArray[np.bool_],
-) -> None:
-    """One step of a block (the arithmetic of :func:`_step`, particle-innermost).
-
-    ``work`` receives each force's work; ``S (13, d, B)``, ``F``, ``tmp`` are scratch.
+    ``EV``: 0 no event, 1 exact crossing, 2 the step rule (the first step end past
+    the plane). Outputs are written at each particle's own index. ``a`` holds the
+    arrays and parameters, in the order unpacked below (see :func:`vecmech.fan.run_fan`).
     """
-    nf, d, _ = F0.shape
-    a = S[0]
-    _accel_b(F0, invm, a, nb)
-    for k in range(nf):
-        if quad[k]:
-            for p in range(nb):
-                work[k, p] = 0.0
-    if method == 0:
-        for j in range(d):
-            for p in range(nb):
-                x1[j, p] = x[j, p] + h * v[j, p]
-                v1[j, p] = v[j, p] + h * a[j, p]
-        _power_b(F0, v, h, work, nb, tmp, quad)
-        _forces_b(x1, v1, m, kinds, vecs, scal, on, F1, nb, tmp)
-    elif method == 1:
-        for j in range(d):
-            for p in range(nb):
-                v1[j, p] = v[j, p] + h * a[j, p]
-                x1[j, p] = x[j, p] + h * v1[j, p]
-        _power_b(F0, v1, h, work, nb, tmp, quad)
-        _forces_b(x1, v1, m, kinds, vecs, scal, on, F1, nb, tmp)
-    elif method == 2:
-        vh, a1, vp = S[1], S[2], S[3]
-        for j in range(d):
-            for p in range(nb):
-                vh[j, p] = v[j, p] + 0.5 * h * a[j, p]
-                x1[j, p] = x[j, p] + h * vh[j, p]
-        if veldep:
-            for j in range(d):
-                for p in range(nb):
-                    vp[j, p] = vh[j, p] + 0.5 * h * a[j, p]
-            _forces_b(x1, vp, m, kinds, vecs, scal, on, F1, nb, tmp)
-            _accel_b(F1, invm, a1, nb)
-            for j in range(d):
-                for p in range(nb):
-                    v1[j, p] = vh[j, p] + 0.5 * h * a1[j, p]
-            _forces_b(x1, v1, m, kinds, vecs, scal, on, F1, nb, tmp)
-        else:
-            _forces_b(x1, vh, m, kinds, vecs, scal, on, F1, nb, tmp)
-            _accel_b(F1, invm, a1, nb)
-            for j in range(d):
-                for p in range(nb):
-                    v1[j, p] = vh[j, p] + 0.5 * h * a1[j, p]
-        _trap_b(x, x1, F0, F1, work, nb, tmp, quad)
-    else:
-        x2, v2, x3, v3, x4, v4 = S[4], S[5], S[6], S[7], S[8], S[9]
-        a2, a3, a4 = S[10], S[11], S[12]
-        for j in range(d):
-            for p in range(nb):
-                x2[j, p] = x[j, p] + 0.5 * h * v[j, p]
-                v2[j, p] = v[j, p] + 0.5 * h * a[j, p]
-        _power_b(F0, v, h / 6.0, work, nb, tmp, quad)
-        _forces_b(x2, v2, m, kinds, vecs, scal, on, F, nb, tmp)
-        _accel_b(F, invm, a2, nb)
-        _power_b(F, v2, h / 6.0 * 2.0, work, nb, tmp, quad)
-        for j in range(d):
-            for p in range(nb):
-                x3[j, p] = x[j, p] + 0.5 * h * v2[j, p]
-                v3[j, p] = v[j, p] + 0.5 * h * a2[j, p]
-        _forces_b(x3, v3, m, kinds, vecs, scal, on, F, nb, tmp)
-        _accel_b(F, invm, a3, nb)
-        _power_b(F, v3, h / 6.0 * 2.0, work, nb, tmp, quad)
-        for j in range(d):
-            for p in range(nb):
-                x4[j, p] = x[j, p] + h * v3[j, p]
-                v4[j, p] = v[j, p] + h * a3[j, p]
-        _forces_b(x4, v4, m, kinds, vecs, scal, on, F, nb, tmp)
-        _accel_b(F, invm, a4, nb)
-        _power_b(F, v4, h / 6.0, work, nb, tmp, quad)
-        for j in range(d):
-            for p in range(nb):
-                x1[j, p] = x[j, p] + (h / 6.0) * (
-                    v[j, p] + 2.0 * v2[j, p] + 2.0 * v3[j, p] + v4[j, p]
-                )
-                v1[j, p] = v[j, p] + (h / 6.0) * (
-                    a[j, p] + 2.0 * a2[j, p] + 2.0 * a3[j, p] + a4[j, p]
-                )
-        _forces_b(x1, v1, m, kinds, vecs, scal, on, F1, nb, tmp)
-
-
-BLOCK = 512
-
-
-@njit(cache=True, error_model="numpy")
-def _block(
-    b: int,
-    x0: FloatArray,
-    v0: FloatArray,
-    m: FloatArray,
-    kinds: NDArray[np.int64],
-    vecs: FloatArray,
-    scal: FloatArray,
-    mask: NDArray[np.bool_],
-    veldep: bool,
-    method: int,
-    dt: float,
-    t_end: float,
-    max_steps: float,
-    ev_on: bool,
-    ev_axis: int,
-    ev_value: float,
-    ev_down: bool,
-    ev_up: bool,
-    ev_exact: bool,
-    ev_rows: NDArray[np.bool_],
-    quad: NDArray[np.bool_],
-    rec_every: int,
-    rec_x: FloatArray,
-    rec_v: FloatArray,
-    rec_w: FloatArray,
-    out_x: FloatArray,
-    out_v: FloatArray,
-    out_w: FloatArray,
-    ev_t: FloatArray,
-    ev_x: FloatArray,
-    ev_v: FloatArray,
-    ev_dir: NDArray[np.int64],
-    steps: NDArray[np.int64],
-    nfev: NDArray[np.int64],
-) -> None:
-    """Integrate particles ``[b * BLOCK, (b + 1) * BLOCK)`` to their ends.
-
-    The block's state is kept particle-innermost and compacted whenever particles
-    freeze, so every pass runs over live particles only and vectorises.
-    """
-    n, d = x0.shape
-    nf = kinds.shape[0]
-    i0 = b * BLOCK
-    nb = min(BLOCK, n - i0)
-    idx = np.arange(i0, i0 + nb)
-    x = np.empty((d, nb))
-    v = np.empty((d, nb))
-    for j in range(d):
-        for p in range(nb):
-            x[j, p] = x0[i0 + p, j]
-            v[j, p] = v0[i0 + p, j]
-    mm = m[i0 : i0 + nb].copy()
-    invm = 1.0 / mm
-    on = np.empty((nf, nb))
-    for k in range(nf):
-        for p in range(nb):
-            on[k, p] = 1.0 if mask[k, i0 + p] else 0.0
-    watch = np.zeros(nb, dtype=np.bool_)
-    if ev_on:
-        for p in range(nb):
-            watch[p] = ev_rows[i0 + p]
-    xo = np.empty((d, nb))
-    vo = np.empty((d, nb))
-    F = np.empty((nf, d, nb))
-    Fo = np.empty((nf, d, nb))
-    Fs = np.empty((nf, d, nb))
-    work = np.zeros((nf, nb))
-    wtot = np.zeros((nf, nb))
-    S = np.empty((13, d, nb))
-    tmp = np.empty(nb)
-    # scalar scratch for re-steps to an event
-    xs = np.empty(d)
-    vs = np.empty(d)
-    xe = np.empty(d)
-    ve = np.empty(d)
-    Fp = np.empty((nf, d))
-    Fe = np.empty((nf, d))
-    Fq = np.empty((nf, d))
-    we = np.empty(nf)
-    tq = np.empty((13, d))
-    on1 = np.empty(nf, dtype=np.bool_)
-    done = np.zeros(nb, dtype=np.bool_)
-    cand = np.zeros(nb, dtype=np.int64)
-    _forces_b(x, v, mm, kinds, vecs, scal, on, F, nb, tmp)
-    per_step = 4 if method == 3 else (2 if (method == 2 and veldep) else 1)
-    evals = 1
-    s = 0
-    t = 0.0
-    ndone = 0  # frozen particles not yet compacted away (still integrated, ignored)
-    while nb > ndone and s < max_steps and t < t_end:
-        t_next = min((s + 1) * dt, t_end)
-        h = t_next - t
-        for j in range(d):
-            for p in range(nb):
-                xo[j, p] = x[j, p]
-                vo[j, p] = v[j, p]
-        for k in range(nf):
-            for j in range(d):
-                for p in range(nb):
-                    Fo[k, j, p] = F[k, j, p]
-        # the step reads the copies of the start state and writes the live arrays
-        _step_b(
-            method,
-            xo,
-            vo,
-            Fo,
-            h,
-            mm,
-            invm,
-            kinds,
-            vecs,
-            scal,
-            on,
-            veldep,
-            x,
-            v,
-            F,
-            work,
-            S,
-            Fs,
-            tmp,
-            nb,
-            quad,
-        )
-        evals += per_step
-        if ev_on:
-            # Branch-free, division-free pass: which particles could have crossed in
-            # this step: a sign change at the ends, or a turning point of the step's
-            # cubic inside it (conservative at the edges; the exact test follows).
-            first = s == 0
-            ncand = 0
-            for p in range(nb):
-                g0 = xo[ev_axis, p] - ev_value
-                g1 = x[ev_axis, p] - ev_value
-                va = vo[ev_axis, p]
-                vb = v[ev_axis, p]
-                c1 = h * va
-                c2 = 3.0 * (g1 - g0) - h * (2.0 * va + vb)
-                t3 = 3.0 * (2.0 * (g0 - g1) + h * (va + vb))
-                inside = ((t3 > 0.0) & (c2 <= 0.0) & (-c2 <= t3)) | (
-                    (t3 < 0.0) & (c2 >= 0.0) & (-c2 >= t3)
-                )
-                turns = inside & (t3 * (t3 * c1 - c2 * c2) * c1 <= 0.0)
-                c = ((g0 > 0.0) != (g1 > 0.0)) | (va * vb <= 0.0) | turns | first
-                cand[ncand] = p  # branch-free append of the candidates
-                ncand += 1 if (c & watch[p] & (not done[p])) else 0
-            for q in range(ncand):
-                p = cand[q]
-                g0 = xo[ev_axis, p] - ev_value
-                g1 = x[ev_axis, p] - ev_value
-                if not ev_exact:
-                    fired = (ev_down and g0 > 0 and g1 <= 0) or (ev_up and g0 <= 0 and g1 > 0)
-                    if s == 0 and g0 == 0.0:
-                        fired = False
-                    if fired:
-                        i = idx[p]
-                        ev_t[i] = t_next
-                        ev_dir[i] = 1 if g1 > 0 else -1
-                        for j in range(d):
-                            ev_x[i, j] = x[j, p]
-                            ev_v[i, j] = v[j, p]
-                            out_x[i, j] = x[j, p]
-                            out_v[i, j] = v[j, p]
-                        for k in range(nf):
-                            out_w[i, k] = wtot[k, p] + work[k, p]
-                        steps[i] = s + 1
-                        nfev[i] = evals
-                        done[p] = True
-                        ndone += 1
-                    continue
-                va = vo[ev_axis, p]
-                vb = v[ev_axis, p]
-                c0 = g0
-                c1 = h * va
-                c2 = 3.0 * (g1 - g0) - h * (2.0 * va + vb)
-                c3 = 2.0 * (g0 - g1) + h * (va + vb)
-                gs = g0
-                if s == 0 and g0 == 0.0:
-                    lead = c1 if c1 != 0 else (c2 if c2 != 0 else c3)
-                    gs = math.copysign(2.2250738585072014e-308, lead) if lead != 0 else 0.0
-                # A crossing needs a sign change at the ends or a turning point inside.
-                if (gs > 0.0) == (g1 > 0.0) and va * vb > 0.0:
-                    if c3 == 0.0:
-                        continue
-                    sv = -c2 / (3.0 * c3)
-                    if not (sv > 0.0 and sv < 1.0) or (c1 - c2 * c2 / (3.0 * c3)) * c1 > 0.0:
-                        continue
-                sstar, dirn = _crossing(c0, c1, c2, c3, gs, g1, ev_down, ev_up)
-                if dirn == 0:
-                    continue
-                tau = sstar * h
-                for j in range(d):
-                    xs[j] = xo[j, p]
-                    vs[j] = vo[j, p]
-                for k in range(nf):
-                    on1[k] = on[k, p] > 0.0
-                    for j in range(d):
-                        Fp[k, j] = Fo[k, j, p]
-                if tau > 0.0:
-                    owne = _step(
-                        method,
-                        xs,
-                        vs,
-                        Fp,
-                        tau,
-                        mm[p],
-                        invm[p],
-                        kinds,
-                        vecs,
-                        scal,
-                        on1,
-                        veldep,
-                        xe,
-                        ve,
-                        Fe,
-                        we,
-                        tq,
-                        Fq,
-                    )
+    (x0, v0, m, FCn, ONn, SV, SC, dt, t_end, max_steps, ev_axis, ev_value, ev_down, ev_up,
+     ev_rows, rec_every, rec_x, rec_v, rec_w, out_x, out_v, out_w, ev_t, ev_x, ev_v, ev_dir,
+     steps, nfev) = a  # fmt: skip
+    METHOD = literally(METHOD)
+    K1 = literally(K1)
+    K2 = literally(K2)
+    K3 = literally(K3)
+    EV = literally(EV)
+    L = LANES
+    d = x0.shape[1]
+    veldep = K1 >= 2 or K2 >= 2 or K3 >= 2
+    per_step = 4 if METHOD == 3 else (2 if (METHOD == 2 and veldep) else 1)
+    T = np.zeros((_NROWS, L))
+    ID = np.full(L, -1, dtype=np.int64)
+    s1x, s1y, s1z, c1 = SV[0, 0], SV[0, 1], SV[0, 2], SC[0]
+    s2x, s2y, s2z, c2 = SV[1, 0], SV[1, 1], SV[1, 2], SC[1]
+    s3x, s3y, s3z, c3 = SV[2, 0], SV[2, 1], SV[2, 2], SC[2]
+    ga = _X + ev_axis
+    gva = _V + ev_axis
+    gb = _X1 + ev_axis
+    gvb = _V1 + ev_axis
+    nxt = lo
+    live = 0
+    for ln in range(L):
+        i = -1
+        if nxt < hi:
+            i = nxt
+            nxt += 1
+            live += 1
+        _load(d, ln, i, x0, v0, m, FCn, ONn, ev_rows, T, ID, rec_every)
+    _commit(T)
+    while live > 0:
+        flag = False
+        for ln in range(L):
+            ts = min(T[_S, ln] * dt, t_end)
+            tn = min((T[_S, ln] + 1.0) * dt, t_end)
+            h = tn - ts
+            r = _step(
+                METHOD, K1, K2, K3, h,
+                T[_X, ln], T[_X + 1, ln], T[_X + 2, ln], T[_V, ln], T[_V + 1, ln], T[_V + 2, ln],
+                (T[_FC, ln], T[_FC + 1, ln], T[_FC + 2, ln]), T[_IM, ln],
+                (T[_ON, ln], s1x, s1y, s1z, c1),
+                (T[_ON + 1, ln], s2x, s2y, s2z, c2),
+                (T[_ON + 2, ln], s3x, s3y, s3z, c3),
+            )  # fmt: skip
+            T[_X1, ln] = r[0]
+            T[_X1 + 1, ln] = r[1]
+            T[_X1 + 2, ln] = r[2]
+            T[_V1, ln] = r[3]
+            T[_V1 + 1, ln] = r[4]
+            T[_V1 + 2, ln] = r[5]
+            T[_DW, ln] = r[6]
+            T[_DW + 1, ln] = r[7]
+            T[_DW + 2, ln] = r[8]
+            s1 = T[_S, ln] + 1.0
+            T[_S, ln] = s1
+            f = (s1 >= max_steps) | (tn >= t_end) | (s1 == T[_NR, ln])
+            if EV > 0:
+                # Could the particle have crossed in this step? Branch-free bounds on
+                # the step's cubic p(s) = g0 + q1 s + q2 s² + q3 s³ on [0, 1]: every
+                # term q_k s^k lies between min(0, q_k) and max(0, q_k). A downward
+                # crossing needs p to reach <= 0 (and to be > 0 somewhere first), an
+                # upward one the reverse. Conservative (a small margin for rounding);
+                # the exact test follows in the scalar pass.
+                # (the rows are picked by value, not by a computed index, so that
+                # the compiler can still vectorise the loop)
+                if ev_axis == 0:
+                    xa, xb, va, vb = T[_X, ln], r[0], T[_V, ln], r[3]
+                elif ev_axis == 1:
+                    xa, xb, va, vb = T[_X + 1, ln], r[1], T[_V + 1, ln], r[4]
                 else:
-                    owne = 1
-                    for j in range(d):
-                        xe[j] = xs[j]
-                        ve[j] = vs[j]
-                    for k in range(nf):
-                        we[k] = 0.0
-                        for j in range(d):
-                            Fe[k, j] = Fp[k, j]
-                evals += per_step
-                xe[ev_axis] = ev_value
-                if owne == 0:
-                    for k in range(nf):
-                        sk = 0.0
-                        for j in range(d):
-                            sk += (xe[j] - xs[j]) * (Fp[k, j] + Fe[k, j])
-                        we[k] = 0.5 * sk
-                i = idx[p]
-                ev_t[i] = t + tau
-                ev_dir[i] = dirn
-                for j in range(d):
-                    ev_x[i, j] = xe[j]
-                    ev_v[i, j] = ve[j]
-                    out_x[i, j] = xe[j]
-                    out_v[i, j] = ve[j]
-                for k in range(nf):
-                    out_w[i, k] = wtot[k, p] + we[k]
-                steps[i] = s + 1
-                nfev[i] = evals
-                done[p] = True
-                ndone += 1
-        for k in range(nf):
-            if quad[k]:
-                for p in range(nb):
-                    wtot[k, p] += work[k, p]
-        s += 1
-        t = t_next
-        # Compacting costs more than a step, so it waits until a quarter is frozen.
-        if ndone > 0 and (4 * ndone >= nb or ndone == nb):
-            q = 0
-            for p in range(nb):
-                if done[p]:
+                    xa, xb, va, vb = T[_X + 2, ln], r[2], T[_V + 2, ln], r[5]
+                g0 = xa - ev_value
+                g1 = xb - ev_value
+                q1 = h * va
+                q2 = 3.0 * (g1 - g0) - h * (2.0 * va + vb)
+                q3 = 2.0 * (g0 - g1) + h * (va + vb)
+                tol = 1e-12 * (abs(g0) + abs(q1) + abs(q2) + abs(q3))
+                lb = g0 + min(0.0, q1) + min(0.0, q2) + min(0.0, q3)
+                ub = g0 + max(0.0, q1) + max(0.0, q2) + max(0.0, q3)
+                may_dn = (lb <= tol) & ((g0 > 0.0) | (ub > -tol))
+                may_up = (ub > -tol) & ((g0 <= 0.0) | (lb <= tol))
+                c = (ev_down & may_dn) | (ev_up & may_up)
+                f = f | (c & (T[_WAT, ln] > 0.0))
+            f = f & (T[_LIVE, ln] > 0.0)
+            T[_FLAG, ln] = 1.0 if f else 0.0
+            flag |= f
+        if flag:
+            for ln in range(L):
+                i = ID[ln]
+                if T[_FLAG, ln] == 0.0:
                     continue
-                if q != p:
-                    idx[q] = idx[p]
-                    mm[q] = mm[p]
-                    invm[q] = invm[p]
-                    watch[q] = watch[p]
+                s1 = T[_S, ln]
+                ts = min((s1 - 1.0) * dt, t_end)
+                tn = min(s1 * dt, t_end)
+                h = tn - ts
+                done = False
+                if EV > 0 and T[_WAT, ln] > 0.0:
+                    g0 = T[ga, ln] - ev_value
+                    g1 = T[gb, ln] - ev_value
+                    if EV == 2:
+                        fired = (ev_down and g0 > 0 and g1 <= 0) or (ev_up and g0 <= 0 and g1 > 0)
+                        if s1 == 1.0 and g0 == 0.0:
+                            fired = False
+                        if fired:
+                            ev_t[i] = tn
+                            ev_dir[i] = 1 if g1 > 0 else -1
+                            for j in range(d):
+                                ev_x[i, j] = T[_X1 + j, ln]
+                                ev_v[i, j] = T[_V1 + j, ln]
+                            done = True
+                    else:
+                        va = T[gva, ln]
+                        vb = T[gvb, ln]
+                        q0 = g0
+                        q1 = h * va
+                        q2 = 3.0 * (g1 - g0) - h * (2.0 * va + vb)
+                        q3 = 2.0 * (g0 - g1) + h * (va + vb)
+                        gs = g0
+                        if s1 == 1.0 and g0 == 0.0:
+                            lead = q1 if q1 != 0 else (q2 if q2 != 0 else q3)
+                            gs = math.copysign(2.2250738585072014e-308, lead) if lead != 0 else 0.0
+                        maybe = True
+                        if (gs > 0.0) == (g1 > 0.0) and va * vb > 0.0:
+                            # no sign change at the ends: a crossing needs a turning
+                            # point of the cubic inside the step, below the plane
+                            if q3 == 0.0:
+                                maybe = False
+                            else:
+                                sv = -q2 / (3.0 * q3)
+                                if (
+                                    not (sv > 0.0 and sv < 1.0)
+                                    or (q1 - q2 * q2 / (3.0 * q3)) * q1 > 0.0
+                                ):
+                                    maybe = False
+                        dirn = 0
+                        sstar = -1.0
+                        if maybe:
+                            sstar, dirn = _crossing(q0, q1, q2, q3, gs, g1, ev_down, ev_up)
+                        if dirn != 0:
+                            # re-step to the event with the method itself
+                            tau = sstar * h
+                            xa = (T[_X, ln], T[_X + 1, ln], T[_X + 2, ln])
+                            vs = (T[_V, ln], T[_V + 1, ln], T[_V + 2, ln])
+                            P1 = (T[_ON, ln], s1x, s1y, s1z, c1)
+                            P2 = (T[_ON + 1, ln], s2x, s2y, s2z, c2)
+                            P3 = (T[_ON + 2, ln], s3x, s3y, s3z, c3)
+                            e = (xa[0], xa[1], xa[2], vs[0], vs[1], vs[2], 0.0, 0.0, 0.0)
+                            if tau > 0.0:
+                                e = _step(
+                                    METHOD, K1, K2, K3, tau, xa[0], xa[1], xa[2],
+                                    vs[0], vs[1], vs[2],
+                                    (T[_FC, ln], T[_FC + 1, ln], T[_FC + 2, ln]), T[_IM, ln],
+                                    P1, P2, P3,
+                                )  # fmt: skip
+                            ex, ey, ez = e[0], e[1], e[2]
+                            if ev_axis == 0:
+                                ex = ev_value
+                            elif ev_axis == 1:
+                                ey = ev_value
+                            else:
+                                ez = ev_value
+                            we = (e[6], e[7], e[8])
+                            if METHOD == 2 and tau > 0.0:
+                                # verlet's trapezoid, to the event position itself
+                                Fa = _forces(K1, K2, K3, P1, P2, P3, vs[0], vs[1], vs[2])
+                                Fb = _forces(K1, K2, K3, P1, P2, P3, e[3], e[4], e[5])
+                                we = _trap(Fa, Fb, ex - xa[0], ey - xa[1], ez - xa[2])
+                            T[_X1, ln], T[_X1 + 1, ln], T[_X1 + 2, ln] = ex, ey, ez
+                            T[_V1, ln], T[_V1 + 1, ln], T[_V1 + 2, ln] = e[3], e[4], e[5]
+                            T[_DW, ln], T[_DW + 1, ln], T[_DW + 2, ln] = we[0], we[1], we[2]
+                            ev_t[i] = ts + tau
+                            ev_dir[i] = dirn
+                            for j in range(d):
+                                ev_x[i, j] = T[_X1 + j, ln]
+                                ev_v[i, j] = T[_V1 + j, ln]
+                            nfev[i] = per_step
+                            done = True
+                if done or s1 >= max_steps or tn >= t_end:
                     for j in range(d):
-                        x[j, q] = x[j, p]
-                        v[j, q] = v[j, p]
-                    for k in range(nf):
-                        on[k, q] = on[k, p]
-                        wtot[k, q] = wtot[k, p]
-                        for j in range(d):
-                            F[k, j, q] = F[k, j, p]
-                q += 1
-            for p in range(nb):
-                done[p] = False
-            nb = q
-            ndone = 0
-        if rec_every > 0 and s % rec_every == 0 and s < max_steps and t < t_end:
-            r = s // rec_every
-            for p in range(nb):
-                if done[p]:
-                    continue
-                i = idx[p]
-                for j in range(d):
-                    rec_x[r, i, j] = x[j, p]
-                    rec_v[r, i, j] = v[j, p]
-                for k in range(nf):
-                    rec_w[r, i, k] = wtot[k, p]
-    for p in range(nb):
-        if done[p]:
-            continue
-        i = idx[p]
-        for j in range(d):
-            out_x[i, j] = x[j, p]
-            out_v[i, j] = v[j, p]
-        for k in range(nf):
-            out_w[i, k] = wtot[k, p]
-        steps[i] = s
-        nfev[i] = evals
+                        out_x[i, j] = T[_X1 + j, ln]
+                        out_v[i, j] = T[_V1 + j, ln]
+                    for k in range(3):
+                        out_w[i, k] = T[_W + k, ln] + T[_DW + k, ln]
+                    steps[i] = int(s1)
+                    nfev[i] += 1 + per_step * int(s1)
+                    # the lane takes the chunk's next particle
+                    inext = -1
+                    if nxt < hi:
+                        inext = nxt
+                        nxt += 1
+                    else:
+                        live -= 1
+                    _load(d, ln, inext, x0, v0, m, FCn, ONn, ev_rows, T, ID, rec_every)
+                elif s1 == T[_NR, ln]:
+                    rr = int(s1) // rec_every
+                    for j in range(d):
+                        rec_x[rr, i, j] = T[_X1 + j, ln]
+                        rec_v[rr, i, j] = T[_V1 + j, ln]
+                    for k in range(3):
+                        rec_w[rr, i, k] = T[_W + k, ln] + T[_DW + k, ln]
+                    T[_NR, ln] += rec_every
+        _commit(T)
 
 
 @njit(cache=True, error_model="numpy")
-def _serial(nblocks: int, *args):  # type: ignore[no-untyped-def]
-    for b in range(nblocks):
-        _block(b, *args)
+def _serial(METHOD, K1, K2, K3, EV, nchunks, a):  # type: ignore[no-untyped-def]
+    """Every particle on this thread, as one chunk (``nchunks`` is not used)."""
+    METHOD, K1, K2, K3 = literally(METHOD), literally(K1), literally(K2), literally(K3)
+    EV = literally(EV)
+    _chunk(METHOD, K1, K2, K3, EV, 0, a[0].shape[0], a)
 
 
 @njit(cache=True, error_model="numpy", parallel=True)
-def _parallel(nblocks: int, *args):  # type: ignore[no-untyped-def]
-    for b in prange(nblocks):
-        _block(b, *args)
+def _parallel(METHOD, K1, K2, K3, EV, nchunks, a):  # type: ignore[no-untyped-def]
+    """The particles in ``nchunks`` contiguous chunks, run in parallel."""
+    METHOD, K1, K2, K3 = literally(METHOD), literally(K1), literally(K2), literally(K3)
+    EV = literally(EV)
+    n = a[0].shape[0]
+    per = (n + nchunks - 1) // nchunks
+    for c in prange(nchunks):
+        _chunk(METHOD, K1, K2, K3, EV, c * per, min(n, (c + 1) * per), a)

@@ -159,21 +159,14 @@ class System:
             names=None if name is None else [name],
         )[0]
 
-    def add_particles(
+    def _append(
         self,
         x: ArrayLike,
         v: ArrayLike,
         m: ArrayLike,
         names: Sequence[str] | None = None,
-    ) -> list[ParticleView]:
-        """Append ``k`` particles in bulk.
-
-        Parameters
-        ----------
-        x, v : array_like, shape (k, d)
-        m : array_like, shape (k,) or scalar
-        names : sequence of str, length k, optional
-        """
+    ) -> int:
+        """Validate and append ``k`` particles; returns the index of the first."""
         xa = np.asarray(x, dtype=np.float64)
         k = xa.shape[0] if xa.ndim == 2 else -1
         if xa.ndim != 2 or xa.shape[1] != self.d:
@@ -192,13 +185,16 @@ class System:
             new_names = [str(s) for s in names]
             if len(new_names) != k:
                 raise ValidationError("names", f"must have {k} entries, got {len(new_names)}")
-        for i in range(k):
-            label = new_names[i]
-            if not np.all(np.isfinite(xa[i])):
-                raise ValidationError(f"{label}.position", "must contain only finite numbers")
-            if not np.all(np.isfinite(va[i])):
-                raise ValidationError(f"{label}.velocity", "must contain only finite numbers")
-            check_positive(ma[i], f"{label}.mass")
+        # checked in bulk; the first bad particle is the one reported
+        for arr, what in ((xa, "position"), (va, "velocity")):
+            bad = ~np.isfinite(arr).all(axis=1)
+            if bad.any():
+                label = new_names[int(np.argmax(bad))]
+                raise ValidationError(f"{label}.{what}", "must contain only finite numbers")
+        bad = ~(np.isfinite(ma) & (ma > 0))
+        if bad.any():
+            i = int(np.argmax(bad))
+            check_positive(ma[i], f"{new_names[i]}.mass")
         seen = set(self.names)
         for label in new_names:
             if label in seen:
@@ -208,6 +204,24 @@ class System:
         self.v = np.concatenate([self.v, va])
         self.m = np.concatenate([self.m, ma])
         self.names.extend(new_names)
+        return start
+
+    def add_particles(
+        self,
+        x: ArrayLike,
+        v: ArrayLike,
+        m: ArrayLike,
+        names: Sequence[str] | None = None,
+    ) -> list[ParticleView]:
+        """Append ``k`` particles in bulk.
+
+        Parameters
+        ----------
+        x, v : array_like, shape (k, d)
+        m : array_like, shape (k,) or scalar
+        names : sequence of str, length k, optional
+        """
+        start = self._append(x, v, m, names)
         return [ParticleView(self, i) for i in range(start, self.n)]
 
     @classmethod
@@ -223,7 +237,7 @@ class System:
         if xa.ndim != 2:
             raise ValidationError("position", f"must have shape (n, d), got {xa.shape}")
         s = cls(xa.shape[1])
-        s.add_particles(xa, v, m, names)
+        s._append(xa, v, m, names)
         return s
 
     def particle(self, key: str | int) -> ParticleView:
