@@ -114,3 +114,27 @@ def test_non_finite_state_on_the_compiled_path_is_reported_by_the_general_driver
         vm.simulate(
             s, [vm.QuadraticDrag(1.0)], method="euler", dt=0.1, max_steps=5, engine="compiled"
         )
+
+
+@pytest.mark.parametrize("method", ["euler-cromer", "rk4"])
+def test_dip_below_the_plane_inside_one_step_is_found_on_the_compiled_path(method):
+    # Moving down at 10 m/s 1 cm above the ground under a strong upward force: the
+    # step ends above the ground, but its interpolant dips below it inside the step.
+    n = 20
+    x = np.zeros((n, 2))
+    x[:, 1] = 0.01
+    v = np.zeros((n, 2))
+    v[:, 0] = np.linspace(1.0, 2.0, n)
+    v[:, 1] = -10.0
+    s = vm.System.from_arrays(x, v, np.ones(n))
+    forces = [vm.Constant([0.0, 1000.0], name="push")]
+    ev = [vm.Plane("ground", "y", 0.0, "down", freeze=True)]
+    kw = dict(method=method, dt=0.02, max_steps=5, events=ev, record="ends")
+    a = vm.simulate(s, forces, engine="compiled", **kw)
+    b = vm.simulate(s, forces, engine="numpy", **kw)
+    one = vm.simulate(s, forces, method=method, dt=0.02, max_steps=1, engine="numpy")
+    assert (one.x[-1, :, 1] > 0.0).all()  # no step end is below the ground
+    assert len(b.events) == n and all(e.t < 0.02 for e in b.events)
+    assert len(a.events) == n
+    np.testing.assert_allclose([e.t for e in a.events], [e.t for e in b.events], rtol=1e-12)
+    np.testing.assert_allclose(a.x[-1], b.x[-1], rtol=1e-12, atol=1e-12)

@@ -220,3 +220,25 @@ def test_compiled_gravity_potential_agrees_with_numpy():
     for f in (a, b):
         f.bind(s)
     assert a.potential(s.x, s.m) == pytest.approx(b.potential(s.x, s.m), rel=1e-13)
+
+
+@pytest.mark.parametrize(
+    "bad, field",
+    [
+        ({"x": (1, 0, np.nan), "v": (0, 1, np.inf)}, "p0.velocity"),
+        ({"x": (0, 0, np.nan), "v": (0, 0, np.inf)}, "p0.position"),
+        ({"m": (0, -1.0), "v": (1, 0, np.nan)}, "p0.mass"),
+        ({"m": (2, 0.0)}, "p2.mass"),
+    ],
+)
+def test_bulk_validation_reports_the_first_bad_particle(bad, field):
+    x, v, m = np.zeros((4, 2)), np.zeros((4, 2)), np.ones(4)
+    arrays = {"x": x, "v": v, "m": m}
+    for key, (i, *rest) in bad.items():
+        if key == "m":
+            m[i] = rest[0]
+        else:
+            arrays[key][i, rest[0]] = rest[1]
+    with pytest.raises(vm.ValidationError) as err:
+        vm.System.from_arrays(x, v, m)
+    assert err.value.field == field

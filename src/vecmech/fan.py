@@ -9,8 +9,8 @@ The arithmetic is the general driver's, step for step: the same step times, the
 same interpolant and root finding for events, the same re-step to the event,
 the same work quadrature; results agree with the numpy path to rounding.
 
-:func:`try_fan` is called by :func:`vecmech.simulate`; it returns ``None`` when
-the problem is not of this family and the general driver runs instead.
+:func:`vecmech.simulate` calls :func:`run_fan` when :func:`eligible` (and, for
+``engine="auto"``, :func:`worthwhile`) say so; otherwise the general driver runs.
 """
 
 from __future__ import annotations
@@ -54,14 +54,20 @@ def worthwhile(run: _Run) -> bool:
 
 def _loaded(run: _Run) -> bool:
     """Whether this run's kernel variant is already loaded in this process."""
+    lits = _variant(run)
+    return lits is not None and ((False, *lits) in _ENTRY or (True, *lits) in _ENTRY)
+
+
+def _variant(run: _Run) -> tuple[int, ...] | None:
+    """The kernel's compile-time constants for this run (method, the three slot
+    kinds, event rule), or None when the run does not fit the kernel."""
     lay = _layout(run.fs.forces)
     if lay is None or run.integ.name not in _METHOD:
-        return False
+        return None
     kinds = [_SLOT[type(run.fs.forces[k])] for k in lay[1]] + [0, 0, 0]
     ev = run.events[0] if run.events else None
     ev_kind = 0 if ev is None else (1 if ev.locate == "exact" else 2)
-    lits = (_METHOD[run.integ.name], *kinds[:3], ev_kind)
-    return (False, *lits) in _ENTRY or (True, *lits) in _ENTRY
+    return (_METHOD[run.integ.name], *kinds[:3], ev_kind)
 
 
 def _layout(forces: list[Any]) -> tuple[list[int], list[int]] | None:
@@ -93,12 +99,9 @@ def eligible(run: _Run) -> bool:
     return True
 
 
-def _mask(f: Any, n: int) -> NDArray[np.bool_]:
-    out = np.ones(n, dtype=bool)
-    if f._idx is not None:
-        out[:] = False
-        out[f._idx] = True
-    return out
+def _rows(f: Any) -> slice | NDArray[np.intp]:
+    """The particles a bound force acts on, as an index."""
+    return slice(None) if f._idx is None else f._idx
 
 
 # Compiled entry points by (parallel, compile-time constants). The dispatcher finds
@@ -128,8 +131,9 @@ def run_fan(run: _Run, parallel: bool | None = None) -> Result:
     n, d = sysm.n, sysm.d
     forces = run.fs.forces
     nf = len(forces)
-    layout = _layout(forces)
-    assert layout is not None
+    layout, lits = _layout(forces), _variant(run)
+    if layout is None or lits is None:
+        raise ValueError("run_fan needs a run that fan.eligible accepts")
     grav, slots = layout
     m = sysm.m
     # the gravity forces' sum, as the driver adds it (zero where a force does not act)
@@ -137,14 +141,12 @@ def run_fan(run: _Run, parallel: bool | None = None) -> Result:
     for i, k in enumerate(grav):
         g = forces[k].force(0.0, sysm.x, sysm.v, m)
         fc = g if i == 0 else fc + g
-    kinds = [0, 0, 0]
     on = np.zeros((3, n))
     sv = np.zeros((3, 3))  # three components always; unused ones zero
     sc = np.zeros(3)
     for q, k in enumerate(slots):
         f = forces[k]
-        kinds[q] = _SLOT[type(f)]
-        on[q] = _mask(f, n)
+        on[q, _rows(f)] = 1.0
         if isinstance(f, Constant):
             sv[q, :d] = f.vector
         elif isinstance(f, LinearDrag):
@@ -156,7 +158,6 @@ def run_fan(run: _Run, parallel: bool | None = None) -> Result:
     if ev is not None:
         ev_rows[ev.rows] = True
     down, up = ev.wants if ev is not None else (False, False)
-    ev_kind = 0 if ev is None else (1 if ev.locate == "exact" else 2)
     rec_every = run.record_every if run.record == "steps" else 0
     max_steps = float(run.max_steps)
     t_end = float(run.t_end)
@@ -187,7 +188,7 @@ def run_fan(run: _Run, parallel: bool | None = None) -> Result:
     nchunks = min(n, 8 * numba.get_num_threads()) if parallel else 1
     _launch(
         parallel,
-        (_METHOD[run.integ.name], *kinds, ev_kind),
+        lits,
         nchunks,
         (
             np.ascontiguousarray(sysm.x),
@@ -255,7 +256,7 @@ def _assemble(
     U = np.zeros((k_tot, len(run.fs.forces)))
     for j, f in enumerate(run.fs.forces):
         if isinstance(f, UniformGravity):  # the only conservative force of this family
-            sel = slice(None) if f._idx is None else f._idx
+            sel = _rows(f)
             U[:, j] = -np.sum(m[sel] * (X[:, sel] @ f.g), axis=1)
     work = np.where(run.quad[None, :], W.sum(axis=1), run.U0[None, :] - U)
     order = np.nonzero(fired)[0]
@@ -331,10 +332,6 @@ def _per_particle_potential(run: _Run, x: FloatArray) -> FloatArray:
     out = np.zeros((x.shape[0], len(run.fs.forces)))
     for k, f in enumerate(run.fs.forces):
         if isinstance(f, UniformGravity):
-            sel = (
-                np.ones(x.shape[0], bool)
-                if f._idx is None
-                else np.isin(np.arange(x.shape[0]), f._idx)
-            )
-            out[:, k] = np.where(sel, -run.sys.m * (x @ f.g), 0.0)
+            sel = _rows(f)
+            out[sel, k] = -run.sys.m[sel] * (x[sel] @ f.g)
     return out

@@ -6,10 +6,11 @@ the compiler turns into SIMD instructions), and a lane whose particle lands or
 ends is refilled at once with the next particle of the chunk. No particle waits
 for another, nothing is compacted, and the state stays in the first-level cache.
 
-The problem's shape (dimensions, method, the kinds of the forces that need a work
+The problem's shape (the method, the kinds of the forces that need a work
 quadrature, the event rule) is passed as compile-time constants
 (:func:`numba.literally`), so each combination gets its own straight-line code
-with no inner loops over forces or components. Each combination compiles in a
+with no inner loops over forces. Every particle has three components in the
+kernel (unused ones stay zero, which adds exact zeros to every sum). Each combination compiles in a
 few seconds the first time it is used and is then cached on disk.
 
 The arithmetic is the general driver's, operation for operation (the same

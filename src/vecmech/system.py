@@ -185,16 +185,19 @@ class System:
             new_names = [str(s) for s in names]
             if len(new_names) != k:
                 raise ValidationError("names", f"must have {k} entries, got {len(new_names)}")
-        # checked in bulk; the first bad particle is the one reported
-        for arr, what in ((xa, "position"), (va, "velocity")):
-            bad = ~np.isfinite(arr).all(axis=1)
-            if bad.any():
-                label = new_names[int(np.argmax(bad))]
-                raise ValidationError(f"{label}.{what}", "must contain only finite numbers")
-        bad = ~(np.isfinite(ma) & (ma > 0))
+        # checked in bulk; the first bad particle is reported, its position before
+        # its velocity before its mass
+        bad_x = np.asarray(~np.isfinite(xa).all(axis=1))
+        bad_v = np.asarray(~np.isfinite(va).all(axis=1))
+        bad = bad_x | bad_v | ~(np.isfinite(ma) & (ma > 0))
         if bad.any():
             i = int(np.argmax(bad))
-            check_positive(ma[i], f"{new_names[i]}.mass")
+            label = new_names[i]
+            if bad_x[i]:
+                raise ValidationError(f"{label}.position", "must contain only finite numbers")
+            if bad_v[i]:
+                raise ValidationError(f"{label}.velocity", "must contain only finite numbers")
+            check_positive(ma[i], f"{label}.mass")
         seen = set(self.names)
         for label in new_names:
             if label in seen:
