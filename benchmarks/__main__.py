@@ -157,6 +157,9 @@ def bench_fan(n: int, repeats: int) -> None:
 
 
 def bench_gravity(repeats: int, sizes: tuple[int, ...]) -> list[tuple[int, float]]:
+    """REBOUND's ``basic`` gravity is one thread; ours runs on one thread, then on all."""
+    import numba
+
     try:
         import rebound
     except ImportError:
@@ -176,20 +179,10 @@ def bench_gravity(repeats: int, sizes: tuple[int, ...]) -> list[tuple[int, float
         def ours() -> None:
             vm.simulate(s, f, method="verlet", dt=1e-4, max_steps=steps, record="ends")
 
-        def theirs() -> None:
-            sim = rebound.Simulation()
-            sim.G = 1.0
-            sim.softening = eps
-            sim.integrator = "leapfrog"
-            sim.gravity = "basic"
-            sim.dt = 1e-4
-            for i in range(n):
-                sim.add(m=m[i], x=x[i, 0], y=x[i, 1], z=x[i, 2], vx=v[i, 0], vy=v[i, 1], vz=v[i, 2])
-            sim.steps(steps) if hasattr(sim, "steps") else sim.integrate(steps * 1e-4)
-
-        # accelerations against REBOUND's at its drift-kick-drift midpoint
-        sim = rebound.Simulation()
-        sim.G, sim.softening, sim.integrator, sim.gravity, sim.dt = (
+        # one REBOUND simulation is built once and copied for each timed run, as our
+        # System is built once outside the timing
+        base = rebound.Simulation()
+        base.G, base.softening, base.integrator, base.gravity, base.dt = (
             1.0,
             eps,
             "leapfrog",
@@ -197,22 +190,34 @@ def bench_gravity(repeats: int, sizes: tuple[int, ...]) -> list[tuple[int, float
             1e-4,
         )
         for i in range(n):
-            sim.add(m=m[i], x=x[i, 0], y=x[i, 1], z=x[i, 2], vx=v[i, 0], vy=v[i, 1], vz=v[i, 2])
-        sim.integrate(1e-4)
+            base.add(m=m[i], x=x[i, 0], y=x[i, 1], z=x[i, 2], vx=v[i, 0], vy=v[i, 1], vz=v[i, 2])
+
+        def theirs() -> None:
+            base.copy().steps(steps)
+
+        # accelerations against REBOUND's at its drift-kick-drift midpoint
+        sim = base.copy()
+        sim.steps(1)
         a_reb = np.array([[p.ax, p.ay, p.az] for p in sim.particles])
         fmid, _ = vm.kernels.gravity_forces(x + 0.5e-4 * v, m, 1.0, eps**2)
         rel = float(np.max(np.abs(fmid / m[:, None] - a_reb)) / np.max(np.abs(a_reb)))
         pairs = n * (n - 1) / 2 * steps
-        ta, tb = pair(ours, theirs, repeats)
-        row(
-            f"3. direct sum N={n}, verlet",
-            "vecmech",
-            ta,
-            "REBOUND leapfrog",
-            tb,
-            rate=(pairs, "pairs/s"),
-            note=f"accel rel. diff {rel:.1e}, {steps} steps",
-        )
+        threads = numba.get_num_threads()
+        for nt in sorted({1, threads}):
+            numba.set_num_threads(nt)
+            try:
+                ta, tb = pair(ours, theirs, repeats)
+            finally:
+                numba.set_num_threads(threads)
+            row(
+                f"3. direct sum N={n}, verlet, {nt} thread{'s' if nt > 1 else ''}",
+                "vecmech",
+                ta,
+                "REBOUND leapfrog",
+                tb,
+                rate=(pairs, "pairs/s"),
+                note=f"accel rel. diff {rel:.1e}, {steps} steps",
+            )
         out.append((n, statistics.median(ta) / steps))
     return out
 
@@ -400,6 +405,16 @@ def bench_sweeps(repeats: int, quick: bool) -> None:
     row(f"6b. launch sweep, {n} angles", "one compiled batch", ta, "one Dask task per run", tb)
 
 
+def cpu_model() -> str:
+    try:
+        for line in Path("/proc/cpuinfo").read_text().splitlines():
+            if line.startswith("model name"):
+                return line.split(":", 1)[1].strip()
+    except OSError:
+        pass
+    return platform.processor() or platform.machine()
+
+
 def main(argv: list[str] | None = None) -> int:
     p = argparse.ArgumentParser(prog="python -m benchmarks")
     p.add_argument("--quick", action="store_true", help="smaller problems")
@@ -413,7 +428,7 @@ def main(argv: list[str] | None = None) -> int:
     machine = {
         "python": platform.python_version(),
         "platform": platform.platform(),
-        "processor": platform.processor() or platform.machine(),
+        "processor": cpu_model(),
         "cores": os.cpu_count(),
         "numba_threads": numba.get_num_threads(),
         "numpy": np.__version__,

@@ -138,3 +138,30 @@ def test_dip_below_the_plane_inside_one_step_is_found_on_the_compiled_path(metho
     assert len(a.events) == n
     np.testing.assert_allclose([e.t for e in a.events], [e.t for e in b.events], rtol=1e-12)
     np.testing.assert_allclose(a.x[-1], b.x[-1], rtol=1e-12, atol=1e-12)
+
+
+@pytest.mark.parametrize("parallel", [False, True])
+def test_record_buffers_that_run_out_are_grown_and_the_run_repeated(monkeypatch, parallel):
+    s = launches(200, 2, seed=5)
+    s.x[:3, 1], s.v[:3, 1] = 0.01, -1.0  # these land in the first step, before any record
+    forces, axis = fields(2, drag=True)
+    ev = [vm.Plane("ground", axis, 0.0, "down", freeze=True)]
+    kw = dict(method="rk4", dt=0.01, max_steps=5000, events=ev, record_every=3)
+    b = vm.simulate(s, forces, engine="numpy", **kw)
+    calls = []
+    launch = fan._launch
+    monkeypatch.setattr(fan, "_launch", lambda *a: calls.append(a[3][16].shape) or launch(*a))
+    monkeypatch.setattr(fan, "RECORD_BYTES", 0)
+    monkeypatch.setattr(fan, "RECORD_ROWS_MIN", 4)
+    run = _Run(s, forces, "rk4", 0.01, None, 5000, ev, None, 3, 1e-6, 1e-9)
+    a = fan.run_fan(run, parallel=parallel)
+    # 4 rows, then 16, 64, 256: the longest flight takes 448 steps, 151 rows of 3 steps
+    assert [c[0] for c in calls] == [4, 16, 64, 256]
+    assert a.x.shape == b.x.shape == (b.t.size, 200, 2) and a.steps == b.steps
+    np.testing.assert_array_equal(a.t, b.t)
+    np.testing.assert_allclose(a.x, b.x, rtol=1e-12, atol=1e-12)
+    np.testing.assert_allclose(a.v, b.v, rtol=1e-12, atol=1e-12)
+    for k, w in b.work.items():
+        assert a.work[k] == pytest.approx(w, rel=1e-12, abs=1e-9)
+    np.testing.assert_allclose(a.work_history, b.work_history, rtol=1e-10, atol=1e-9)
+    np.testing.assert_allclose(a.kinetic, b.kinetic, rtol=1e-12)

@@ -93,7 +93,7 @@ def test_compiled_and_numpy_gravity_agree(d):
     fb, rb = _gravity_numpy(s.x, s.m, 1.0, eps2)
     scale = np.max(np.abs(fb))
     np.testing.assert_allclose(fa, fb, rtol=1e-12, atol=1e-12 * scale)
-    assert ra == pytest.approx(rb, rel=1e-14)
+    assert ra is rb is False
     # and whole runs agree too
     runs = [
         vm.simulate(
@@ -152,6 +152,35 @@ def test_bodies_meeting_without_softening_is_a_simulation_error():
     f.bind(s)
     with pytest.raises(vm.SimulationError, match=r"one point"):
         f.force(0.0, np.zeros((2, 1)), np.zeros((2, 1)), s.m)
+
+
+@pytest.mark.parametrize("n", [5, 40, 300])  # pairwise, serial rows, parallel rows
+@pytest.mark.parametrize("d", [1, 2, 3])
+def test_every_gravity_kernel_reports_two_bodies_at_one_point(n, d):
+    from vecmech import kernels
+
+    assert 5 < kernels.ROWS_MIN_BODIES <= 40 < kernels.PARALLEL_MIN_BODIES <= 300
+    s = random_cluster(n, d, seed=n)
+    x = s.x.copy()
+    f, met = gravity_forces(x, s.m, 1.0, 0.0)
+    assert not met and np.all(np.isfinite(f))
+    x[n - 1] = x[n // 2]
+    f, met = gravity_forces(x, s.m, 1.0, 0.0)
+    assert met
+    # only that pair is left out of the sum: a third body feels the two as one body of
+    # their summed mass, and each of the two feels all the others
+    keep, k = np.arange(n) != n - 1, n // 2
+    merged = s.m[keep].copy()
+    merged[k] += s.m[n - 1]
+    ref, _ = _gravity_numpy(x[keep], merged, 1.0, 0.0)
+    others = np.arange(n - 1) != k
+    np.testing.assert_allclose(f[:-1][others], ref[others], rtol=1e-11, atol=1e-12)
+    ref, _ = _gravity_numpy(x[keep], s.m[keep], 1.0, 0.0)
+    np.testing.assert_allclose(f[k], ref[k], rtol=1e-11, atol=1e-12)
+    np.testing.assert_allclose(f[n - 1], ref[k] * s.m[n - 1] / s.m[k], rtol=1e-11, atol=1e-12)
+    # softened, the same point is allowed and the forces stay finite
+    f, met = gravity_forces(x, s.m, 1.0, 1e-4)
+    assert not met and np.all(np.isfinite(f))
 
 
 def test_non_finite_state_stops_the_run_and_keeps_what_came_before():

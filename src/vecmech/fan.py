@@ -23,7 +23,7 @@ import numba
 import numpy as np
 from numpy.typing import NDArray
 
-from .fan_kernels import _parallel, _serial
+from .fan_kernels import _fill_records, _parallel, _serial, _totals
 from .forces import Constant, LinearDrag, QuadraticDrag, UniformGravity
 from .result import EventTable, Result
 
@@ -40,6 +40,13 @@ PARALLEL_MIN_WORK = 200_000
 # numpy driver takes milliseconds, stay there unless the variant is already loaded.
 MIN_PARTICLES = 256
 MIN_WORK = 100_000
+# Record buffers: the first try holds at most this many bytes (and at least this
+# many rows); a run that needs more rows runs again with four times as many. A
+# run that overflows stops as soon as its first particles reach the last row, so
+# a retry costs little; buffers sized by max_steps instead would cost their page
+# faults and clearing in every short run.
+RECORD_BYTES = 1 << 20
+RECORD_ROWS_MIN = 16
 
 _GRAVITY = UniformGravity
 _SLOT = {Constant: 1, LinearDrag: 2, QuadraticDrag: 3}
@@ -130,7 +137,6 @@ def run_fan(run: _Run, parallel: bool | None = None) -> Result:
     sysm = run.sys
     n, d = sysm.n, sysm.d
     forces = run.fs.forces
-    nf = len(forces)
     layout, lits = _layout(forces), _variant(run)
     if layout is None or lits is None:
         raise ValueError("run_fan needs a run that fan.eligible accepts")
@@ -161,104 +167,114 @@ def run_fan(run: _Run, parallel: bool | None = None) -> Result:
     rec_every = run.record_every if run.record == "steps" else 0
     max_steps = float(run.max_steps)
     t_end = float(run.t_end)
-    if rec_every:
-        cap_steps = max_steps if math.isfinite(max_steps) else math.ceil(t_end / run.dt)
-        nrec_cap, nrec_n = int(cap_steps) // rec_every + 2, n
-    else:
-        nrec_cap, nrec_n = 1, 1
-    rec = (
-        np.zeros((nrec_cap, nrec_n, d)),  # rec_x
-        np.zeros((nrec_cap, nrec_n, d)),  # rec_v
-        np.zeros((nrec_cap, nrec_n, 3)),  # rec_w, per slot
-    )
-    out = (
-        np.empty((n, d)),  # out_x
-        np.empty((n, d)),  # out_v
-        np.empty((n, 3)),  # out_w, per slot
-        np.full(n, np.nan),  # ev_t
-        np.full((n, d), np.nan),  # ev_x
-        np.full((n, d), np.nan),  # ev_v
-        np.zeros(n, dtype=np.int64),  # ev_dir
-        np.zeros(n, dtype=np.int64),  # steps
-        np.zeros(n, dtype=np.int64),  # nfev
-    )
     if parallel is None:
         est = n * (max_steps if math.isfinite(max_steps) else t_end / run.dt)
         parallel = numba.get_num_threads() > 1 and est >= PARALLEL_MIN_WORK
     nchunks = min(n, 8 * numba.get_num_threads()) if parallel else 1
-    _launch(
-        parallel,
-        lits,
-        nchunks,
-        (
-            np.ascontiguousarray(sysm.x),
-            np.ascontiguousarray(sysm.v),
-            m,
-            fc,
-            on,
-            sv,
-            sc,
-            float(run.dt),
-            t_end,
-            max_steps,
-            ev.axis_index if ev else 0,
-            float(ev.value) if ev else 0.0,
-            down,
-            up,
-            ev_rows,
-            rec_every,
-            *rec,
-            *out,
-        ),
-    )
-    # slot columns back to force columns
-    rec_w = np.zeros((nrec_cap, nrec_n, nf))
-    out_w = np.zeros((n, nf))
-    rec_w[:, :, slots] = rec[2][:, :, : len(slots)]
-    out_w[:, slots] = out[2][:, : len(slots)]
-    return _assemble(run, rec_every, rec[0], rec[1], rec_w, out[0], out[1], out_w, *out[3:])
+    if rec_every:
+        cap_steps = max_steps if math.isfinite(max_steps) else math.ceil(t_end / run.dt)
+        need = int(cap_steps) // rec_every + 2
+        rows = min(need, max(RECORD_ROWS_MIN, RECORD_BYTES // (n * 16 * d)))
+    else:
+        need = rows = 1
+    while True:
+        # not cleared: every row the result keeps is written (by the kernel, or by
+        # _fill_records for particles that stopped), and the rest are never touched
+        rec = (
+            np.empty((rows, n if rec_every else 1, d)),  # rec_x
+            np.empty((rows, n if rec_every else 1, d)),  # rec_v
+            np.zeros((nchunks, rows, 3)),  # rec_w: per chunk, row and slot
+        )
+        out = (
+            np.empty((n, d)),  # out_x
+            np.empty((n, d)),  # out_v
+            np.empty((n, 3)),  # out_w, per slot
+            np.full(n, np.nan),  # ev_t
+            np.full((n, d), np.nan),  # ev_x
+            np.full((n, d), np.nan),  # ev_v
+            np.zeros(n, dtype=np.int64),  # ev_dir
+            np.zeros(n, dtype=np.int64),  # steps
+            np.zeros(n, dtype=np.int64),  # nfev
+        )
+        full = np.zeros(1, dtype=np.int64)
+        _launch(
+            parallel,
+            lits,
+            nchunks,
+            (
+                np.ascontiguousarray(sysm.x),
+                np.ascontiguousarray(sysm.v),
+                m,
+                fc,
+                on,
+                sv,
+                sc,
+                float(run.dt),
+                t_end,
+                max_steps,
+                ev.axis_index if ev else 0,
+                float(ev.value) if ev else 0.0,
+                down,
+                up,
+                ev_rows,
+                rec_every,
+                *rec,
+                *out,
+                full,
+            ),
+        )
+        if not full[0]:
+            break
+        rows = min(need, 4 * rows)
+    return _assemble(run, rec_every, slots, *rec, *out)
 
 
 def _assemble(
     run: _Run,
     rec_every: int,
+    slots: list[int],
     *arrays: NDArray[Any],
 ) -> Result:
     """Turn the kernel's output arrays (in the kernel's argument order, from ``rec_x``
-    to ``nfev``) into a Result with the general driver's conventions."""
+    to ``nfev``) into a Result with the general driver's conventions. The record
+    buffers become the result's arrays (no copy)."""
     rec_x, rec_v, rec_w, out_x, out_v, out_w, ev_t, ev_x, ev_v, ev_dir, steps, nfev = arrays
     sysm = run.sys
     m = sysm.m
-    U0_particles = _per_particle_potential(run, sysm.x)
+    n, nf, ns = sysm.n, len(run.fs.forces), len(slots)
     fired = ev_dir != 0
     S = int(steps.max())
     frozen_all = bool(run.events) and bool(fired.all())
     t_final = min(S * run.dt, run.t_end)
     if run.events and run.events[0].terminal:
         t_final = float(ev_t[0]) if fired[0] else t_final
-    # recorded rows: 0, every rec_every-th step before the end, and the end
-    rows = [0] + (
-        [k for k in range(1, S // rec_every + 1) if k * rec_every < S] if rec_every else []
-    )
-    times = [0.0] + [min(k * rec_every * run.dt, run.t_end) for k in rows[1:]] + [t_final]
-    k_tot = len(times)
-    # row r > 0 holds record rows[r], or the final state of particles stopped by then
-    kk = np.asarray(rows[1:], dtype=np.int64)
-    late = (steps[None, :] <= (kk * rec_every)[:, None])[:, :, None]  # (k, n, 1)
-    X = np.concatenate(
-        [sysm.x[None], np.where(late, out_x[None], rec_x[kk]), out_x[None]]
-    )  # fmt: skip
-    V = np.concatenate([sysm.v[None], np.where(late, out_v[None], rec_v[kk]), out_v[None]])
-    W = np.concatenate(
-        [np.zeros((1, *out_w.shape)), np.where(late, out_w[None], rec_w[kk]), out_w[None]]
-    )  # fmt: skip
-    ke = 0.5 * np.einsum("n,knd->k", m, V * V)
-    U = np.zeros((k_tot, len(run.fs.forces)))
+    # rows: 0, every rec_every-th step before the end, and the end
+    mid = (S - 1) // rec_every if rec_every and S > 0 else 0
+    k_tot = mid + 2
+    times = np.empty(k_tot)
+    times[0] = 0.0
+    times[1:-1] = np.minimum(np.arange(1, mid + 1) * rec_every * run.dt, run.t_end)
+    times[-1] = t_final
+    if rec_every:
+        # a row at or past a particle's last step holds its final state
+        rec_x[0], rec_v[0] = sysm.x, sysm.v
+        _fill_records(rec_every, steps, out_x, out_v, out_w, rec_x, rec_v, rec_w, k_tot)
+        X, V = rec_x[:k_tot], rec_v[:k_tot]
+        wsum = rec_w[:, :k_tot].sum(axis=0)
+    else:
+        X, V = np.stack([sysm.x, out_x]), np.stack([sysm.v, out_v])
+        wsum = np.stack([np.zeros(3), out_w.sum(axis=0)])
+    ke, mx = _totals(m, X, V)
+    W = np.zeros((k_tot, nf))  # summed over particles
+    W[:, slots] = wsum[:, :ns]
+    U = np.zeros((k_tot, nf))
     for j, f in enumerate(run.fs.forces):
         if isinstance(f, UniformGravity):  # the only conservative force of this family
-            sel = _rows(f)
-            U[:, j] = -np.sum(m[sel] * (X[:, sel] @ f.g), axis=1)
-    work = np.where(run.quad[None, :], W.sum(axis=1), run.U0[None, :] - U)
+            if f._idx is None:
+                U[:, j] = -(mx @ f.g)
+            else:
+                U[:, j] = -np.sum(m[f._idx] * (X[:, f._idx] @ f.g), axis=1)
+    work = np.where(run.quad[None, :], W, run.U0[None, :] - U)
     order = np.nonzero(fired)[0]
     order = order[np.argsort(ev_t[order], kind="stable")]
     events = EventTable(
@@ -282,11 +298,18 @@ def _assemble(
         message = "nothing to do: t_end or max_steps already reached"
         X, V, ke, U, work = X[:1], V[:1], ke[:1], U[:1], work[:1]
         times = times[:1]
+    # each particle's work: the slots' quadrature, and -ΔU for the gravity forces
+    pw = np.zeros((n, nf))
+    pw[:, slots] = out_w[:, :ns]
+    for j, f in enumerate(run.fs.forces):
+        if isinstance(f, UniformGravity):
+            sel = _rows(f)
+            pw[sel, j] = m[sel] * (out_x[sel] @ f.g) - m[sel] * (sysm.x[sel] @ f.g)
     return Result(
-        t=np.asarray(times),
+        t=times,
         x=X,
         v=V,
-        kinetic=np.asarray(ke),
+        kinetic=ke,
         potential=U.sum(axis=1),
         names=list(sysm.names),
         m=m.copy(),
@@ -297,12 +320,10 @@ def _assemble(
         nfev=int(nfev.max()),
         events=events,
         contacts=[],
-        work_history=np.asarray(work),
+        work_history=work,
         work_names=list(run.fs.names),
         boundary_history=np.zeros(len(times)),
-        particle_work=np.where(
-            run.quad[None, :], out_w, U0_particles - _per_particle_potential(run, out_x)
-        ),
+        particle_work=pw,
         particle_steps=steps.copy(),
     )
 
@@ -325,13 +346,3 @@ class _Names(Sequence[str]):
         if isinstance(j, slice):
             return [self._names[i] for i in self._order[j]]
         return self._names[int(self._order[j])]
-
-
-def _per_particle_potential(run: _Run, x: FloatArray) -> FloatArray:
-    """Potential of each field force on each particle, shape (n, nforces)."""
-    out = np.zeros((x.shape[0], len(run.fs.forces)))
-    for k, f in enumerate(run.fs.forces):
-        if isinstance(f, UniformGravity):
-            sel = _rows(f)
-            out[sel, k] = -run.sys.m[sel] * (x[sel] @ f.g)
-    return out

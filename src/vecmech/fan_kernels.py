@@ -247,7 +247,7 @@ def _crossing(
 # (x, v), at its end (x1, v1), the gravity force, 1/m, the slot masks, the work so
 # far and over the step, steps taken, the step of the next record, whether the
 # event watches the lane, whether the lane holds a particle, whether the step
-# needs a closer look (a possible event, the end, a record).
+# needs a closer look (a possible event, the end).
 _X, _V, _X1, _V1, _FC, _ON, _W, _DW = 0, 3, 6, 9, 12, 15, 18, 21
 _IM, _S, _NR, _WAT, _LIVE, _FLAG = 24, 25, 26, 27, 28, 29
 _NROWS = 30
@@ -289,16 +289,20 @@ def _commit(T):  # type: ignore[no-untyped-def]
 
 
 @njit(cache=True, error_model="numpy")
-def _chunk(METHOD, K1, K2, K3, EV, lo, hi, a):  # type: ignore[no-untyped-def]
-    """Integrate particles ``lo .. hi - 1`` to their ends, ``LANES`` at a time.
+def _chunk(METHOD, K1, K2, K3, EV, chunk, lo, hi, a):  # type: ignore[no-untyped-def]
+    """Integrate particles ``lo .. hi - 1`` (chunk ``chunk``) to their ends, ``LANES`` at a time.
 
     ``EV``: 0 no event, 1 exact crossing, 2 the step rule (the first step end past
     the plane). Outputs are written at each particle's own index. ``a`` holds the
     arrays and parameters, in the order unpacked below (see :func:`vecmech.fan.run_fan`).
+    Record row ``k`` holds the state after step ``k * rec_every``, and
+    ``rec_w[chunk, k]`` the chunk's work summed over its particles still running then;
+    when a row would take the buffers' last row (kept for the final state) the
+    chunk stops and sets ``full[0]``.
     """
     (x0, v0, m, FCn, ONn, SV, SC, dt, t_end, max_steps, ev_axis, ev_value, ev_down, ev_up,
      ev_rows, rec_every, rec_x, rec_v, rec_w, out_x, out_v, out_w, ev_t, ev_x, ev_v, ev_dir,
-     steps, nfev) = a  # fmt: skip
+     steps, nfev, full) = a  # fmt: skip
     METHOD = literally(METHOD)
     K1 = literally(K1)
     K2 = literally(K2)
@@ -352,7 +356,7 @@ def _chunk(METHOD, K1, K2, K3, EV, lo, hi, a):  # type: ignore[no-untyped-def]
             T[_DW + 2, ln] = r[8]
             s1 = T[_S, ln] + 1.0
             T[_S, ln] = s1
-            f = (s1 >= max_steps) | (tn >= t_end) | (s1 == T[_NR, ln])
+            f = (s1 >= max_steps) | (tn >= t_end)
             if EV > 0:
                 # Could the particle have crossed in this step? Branch-free bounds on
                 # the step's cubic p(s) = g0 + q1 s + q2 s² + q3 s³ on [0, 1]: every
@@ -490,13 +494,21 @@ def _chunk(METHOD, K1, K2, K3, EV, lo, hi, a):  # type: ignore[no-untyped-def]
                     else:
                         live -= 1
                     _load(d, ln, inext, x0, v0, m, FCn, ONn, ev_rows, T, ID, rec_every)
-                elif s1 == T[_NR, ln]:
-                    rr = int(s1) // rec_every
+        if rec_every > 0:
+            # the lanes still running at a record step (a lane whose particle ended
+            # this step holds the next particle, at step 0, or is empty)
+            for ln in range(L):
+                if T[_LIVE, ln] > 0.0 and T[_S, ln] == T[_NR, ln]:
+                    i = ID[ln]
+                    rr = int(T[_S, ln]) // rec_every
+                    if rr >= rec_x.shape[0] - 1:  # (the last row is for the end)
+                        full[0] = 1  # the record buffers are too short: run again
+                        return
                     for j in range(d):
                         rec_x[rr, i, j] = T[_X1 + j, ln]
                         rec_v[rr, i, j] = T[_V1 + j, ln]
                     for k in range(3):
-                        rec_w[rr, i, k] = T[_W + k, ln] + T[_DW + k, ln]
+                        rec_w[chunk, rr, k] += T[_W + k, ln] + T[_DW + k, ln]
                     T[_NR, ln] += rec_every
         _commit(T)
 
@@ -506,7 +518,7 @@ def _serial(METHOD, K1, K2, K3, EV, nchunks, a):  # type: ignore[no-untyped-def]
     """Every particle on this thread, as one chunk (``nchunks`` is not used)."""
     METHOD, K1, K2, K3 = literally(METHOD), literally(K1), literally(K2), literally(K3)
     EV = literally(EV)
-    _chunk(METHOD, K1, K2, K3, EV, 0, a[0].shape[0], a)
+    _chunk(METHOD, K1, K2, K3, EV, 0, 0, a[0].shape[0], a)
 
 
 @njit(cache=True, error_model="numpy", parallel=True)
@@ -517,4 +529,50 @@ def _parallel(METHOD, K1, K2, K3, EV, nchunks, a):  # type: ignore[no-untyped-de
     n = a[0].shape[0]
     per = (n + nchunks - 1) // nchunks
     for c in prange(nchunks):
-        _chunk(METHOD, K1, K2, K3, EV, c * per, min(n, (c + 1) * per), a)
+        _chunk(METHOD, K1, K2, K3, EV, c, c * per, min(n, (c + 1) * per), a)
+
+
+@njit(cache=True, error_model="numpy")
+def _fill_records(every, steps, out_x, out_v, out_w, rec_x, rec_v, rec_w, rows):  # type: ignore[no-untyped-def]
+    """Record rows ``1 .. rows - 1`` at or past a particle's last step (row ``k``
+    stands for step ``k * every``) hold its final state, as the general driver
+    records a stopped particle; its final work joins those rows' sums in
+    ``rec_w[0]``."""
+    n, d = out_x.shape
+    for i in range(n):
+        k0 = max(1, (steps[i] + every - 1) // every)
+        for k in range(k0, rows):
+            for j in range(d):
+                rec_x[k, i, j] = out_x[i, j]
+                rec_v[k, i, j] = out_v[i, j]
+            for q in range(3):
+                rec_w[0, k, q] += out_w[i, q]
+
+
+@njit(cache=True, error_model="numpy", fastmath={"reassoc", "contract", "nsz"})
+def _totals(m, X, V):  # type: ignore[no-untyped-def]
+    """Per record row: kinetic energy ``(k,)`` and mass-weighted position sum
+    ``Σ m x`` ``(k, d)``, for ``X, V (k, n, d)``. Three scalar accumulators (the
+    missing components read as zero), so the particle loop needs no inner loop."""
+    k, n, d = X.shape
+    ke = np.zeros(k)
+    mx = np.zeros((k, 3))
+    for r in range(k):
+        e = 0.0
+        a0 = 0.0
+        a1 = 0.0
+        a2 = 0.0
+        for i in range(n):
+            mi = m[i]
+            v0, x0 = V[r, i, 0], X[r, i, 0]
+            v1 = V[r, i, 1] if d > 1 else 0.0
+            x1 = X[r, i, 1] if d > 1 else 0.0
+            v2 = V[r, i, 2] if d > 2 else 0.0
+            x2 = X[r, i, 2] if d > 2 else 0.0
+            e += mi * (v0 * v0 + v1 * v1 + v2 * v2)
+            a0 += mi * x0
+            a1 += mi * x1
+            a2 += mi * x2
+        ke[r] = 0.5 * e
+        mx[r, 0], mx[r, 1], mx[r, 2] = a0, a1, a2
+    return ke, mx[:, :d]

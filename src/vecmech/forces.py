@@ -387,8 +387,8 @@ class NewtonianGravity(Force):
         names = system.names if self._idx is None else [system.names[i] for i in self._idx]
         if x.shape[0] < 2:
             return
-        _, rmin2 = kernels.gravity_forces(x, np.ones(x.shape[0]), 1.0, 0.0)
-        if rmin2 > 0.0:
+        _, met = kernels.gravity_forces(x, np.ones(x.shape[0]), 1.0, 0.0)
+        if not met:
             return
         order = np.lexsort(x.T[::-1])  # coincident rows end up next to each other
         same = np.all(x[order[1:]] == x[order[:-1]], axis=1)
@@ -404,10 +404,10 @@ class NewtonianGravity(Force):
     def _evaluate(self, t: float, x: FloatArray, v: FloatArray, m: FloatArray) -> FloatArray:
         x = np.ascontiguousarray(x)
         if self.backend == "numpy":
-            out, rmin2 = _gravity_numpy(x, m, self.G, self.softening**2)
+            out, met = _gravity_numpy(x, m, self.G, self.softening**2)
         else:
-            out, rmin2 = kernels.gravity_forces(x, m, self.G, self.softening**2)
-        if rmin2 == 0.0:
+            out, met = kernels.gravity_forces(x, m, self.G, self.softening**2)
+        if met:
             raise SimulationError(
                 "two particles met at one point under gravity with zero softening",
                 t=t,
@@ -427,23 +427,23 @@ class NewtonianGravity(Force):
         return float(-self.G * np.sum(m[iu] * m[ju] / r))
 
 
-def _gravity_numpy(x: FloatArray, m: FloatArray, G: float, eps2: float) -> tuple[FloatArray, float]:
-    """Reference direct sum in whole-array numpy, ``O(n²)`` memory."""
+def _gravity_numpy(x: FloatArray, m: FloatArray, G: float, eps2: float) -> tuple[FloatArray, bool]:
+    """Reference direct sum in whole-array numpy, ``O(n²)`` memory; also whether two
+    particles sit at zero softened distance (then the forces are not computed)."""
     n = x.shape[0]
     if n < 2:
-        return np.zeros_like(x), np.inf
+        return np.zeros_like(x), False
     iu, ju = np.triu_indices(n, 1)
     d = x[ju] - x[iu]  # (p, d), from i to j
     r2 = np.sum(d * d, axis=1) + eps2
-    rmin2 = float(r2.min())
-    if rmin2 == 0.0:
-        return np.zeros_like(x), 0.0
+    if r2.min() == 0.0:
+        return np.zeros_like(x), True
     inv3 = G / (r2 * np.sqrt(r2))
     pair = d * (m[iu] * m[ju] * inv3)[:, None]
     out = np.zeros_like(x)
     for k in range(x.shape[1]):
         out[:, k] = np.bincount(iu, pair[:, k], n) - np.bincount(ju, pair[:, k], n)
-    return out, rmin2
+    return out, False
 
 
 class Custom(Force):

@@ -13,11 +13,19 @@ from numpy.typing import NDArray
 
 FloatArray = NDArray[np.float64]
 
+#: The fast-math flags of the row kernels: reassociation (so the sums vectorise) and
+#: fused multiply-adds; no assumptions about infinities or NaNs, no approximate
+#: reciprocals.
+_FAST = {"reassoc", "contract", "nsz"}
+
 
 @njit(cache=True, error_model="numpy")
-def _gravity_pairs(x: FloatArray, m: FloatArray, G: float, eps2: float, out: FloatArray) -> float:
+def _gravity_pairs(x: FloatArray, m: FloatArray, G: float, eps2: float, out: FloatArray) -> int:
+    """Each pair once, ``out[i] += f``, ``out[j] -= f``: momentum is conserved to the
+    last bit of each sum. For a few bodies, where the row kernels' setup dominates.
+    Returns how many pairs sit at zero softened distance (they are skipped)."""
     n, d = x.shape
-    rmin2 = np.inf
+    met = 0
     for i in range(n):
         for k in range(d):
             out[i, k] = 0.0
@@ -27,42 +35,46 @@ def _gravity_pairs(x: FloatArray, m: FloatArray, G: float, eps2: float, out: Flo
             for k in range(d):
                 dx = x[j, k] - x[i, k]
                 r2 += dx * dx
-            if r2 < rmin2:
-                rmin2 = r2
             if r2 == 0.0:
+                met += 1
                 continue
             s = G * m[i] * m[j] / (r2 * np.sqrt(r2))
             for k in range(d):
                 f = (x[j, k] - x[i, k]) * s
                 out[i, k] += f
                 out[j, k] -= f
-    return rmin2
+    return met
 
 
-@njit(cache=True, error_model="numpy", parallel=True, fastmath=True)
-def _gravity_rows(xt: FloatArray, m: FloatArray, G: float, eps2: float, out: FloatArray) -> float:
-    """Every row in parallel: each body sums over all others (each pair twice, no
-    write conflicts). ``xt`` is ``(3, n)`` (2-D and 1-D input padded with zeros) so
-    the inner loop runs over contiguous coordinates and vectorises; the self term
-    is masked rather than branched on. ``fastmath`` only reorders those sums
-    (checked against the pairwise kernel and the numpy reference in the tests)."""
+@njit(inline="always", error_model="numpy")
+def _rows(xt: FloatArray, m: FloatArray, G: float, eps2: float, out: FloatArray) -> int:
+    """Each body sums over all bodies (each pair twice, no write conflicts), so the
+    rows run in parallel. ``xt`` is ``(3, n)`` (2-D and 1-D input padded with zeros)
+    and the inner loop is branch-free over contiguous coordinates, so it vectorises
+    (a running minimum in it does not; counting zero distances does). The self term
+    needs no mask: its offsets are 0, so it adds exactly 0 at any positive softening,
+    and with zero softening its distance is 0 and it is skipped like a coincident
+    pair. Returns the number of (ordered) zero-distance pairs, self terms included.
+    The fast-math flags (``_FAST``) only reorder and fuse the sums (checked against
+    the pairwise kernel and the numpy reference in the tests)."""
     n = xt.shape[1]
     px, py, pz = xt[0], xt[1], xt[2]
-    rmin = np.empty(n)
+    zeros = np.empty(n, np.int64)
     for i in prange(n):
         xi, yi, zi = px[i], py[i], pz[i]
         ax = 0.0
         ay = 0.0
         az = 0.0
-        best = np.inf
+        nz = 0
         for j in range(n):
             dx = px[j] - xi
             dy = py[j] - yi
             dz = pz[j] - zi
             r2 = eps2 + dx * dx + dy * dy + dz * dz
-            other = j != i
-            best = min(best, r2 if other else np.inf)
-            s = m[j] / (r2 * np.sqrt(r2)) if (other and r2 > 0.0) else 0.0
+            inv = 1.0 / (r2 * np.sqrt(r2))
+            z = r2 == 0.0
+            nz += z
+            s = 0.0 if z else m[j] * inv
             ax += dx * s
             ay += dy * s
             az += dz * s
@@ -71,56 +83,90 @@ def _gravity_rows(xt: FloatArray, m: FloatArray, G: float, eps2: float, out: Flo
             out[i, 1] = G * m[i] * ay
         if out.shape[1] > 2:
             out[i, 2] = G * m[i] * az
-        rmin[i] = best
-    return float(rmin.min())
+        zeros[i] = nz
+    return int(zeros.sum())
 
 
-#: Above this many bodies the parallel all-rows kernel replaces the pairwise one.
-PARALLEL_MIN_BODIES = 512
+# The serial and the parallel kernel are two functions (one body, inlined into each):
+# numba's disk cache is keyed by the function, so one function jitted twice with
+# different flags would load one variant's machine code for the other.
+@njit(cache=True, error_model="numpy", fastmath=_FAST)
+def _gravity_rows_serial(
+    xt: FloatArray, m: FloatArray, G: float, eps2: float, out: FloatArray
+) -> int:
+    return _rows(xt, m, G, eps2, out)
 
 
-def gravity_forces(x: FloatArray, m: FloatArray, G: float, eps2: float) -> tuple[FloatArray, float]:
-    """Direct-sum gravitational forces, shape ``(n, d)``, and the smallest
-    softened squared separation (0 means two particles coincide unsoftened).
+@njit(cache=True, error_model="numpy", fastmath=_FAST, parallel=True)
+def _gravity_rows(xt: FloatArray, m: FloatArray, G: float, eps2: float, out: FloatArray) -> int:
+    return _rows(xt, m, G, eps2, out)
+
+
+#: From this many bodies the vectorised row kernel replaces the pairwise one.
+ROWS_MIN_BODIES = 32
+#: From this many bodies the row kernel runs in parallel.
+PARALLEL_MIN_BODIES = 128
+
+
+def gravity_forces(x: FloatArray, m: FloatArray, G: float, eps2: float) -> tuple[FloatArray, bool]:
+    """Direct-sum gravitational forces, shape ``(n, d)``, and whether two distinct
+    particles sit at zero softened distance (they are left out of the sum; the
+    caller raises).
 
     Parameters
     ----------
     x : ndarray, shape (n, d), C-contiguous
     m : ndarray, shape (n,)
     """
+    n = x.shape[0]
     out = np.empty_like(x)
-    if x.shape[0] < 2:
+    if n < 2:
         out[:] = 0.0
-        return out, float("inf")
-    if x.shape[0] >= PARALLEL_MIN_BODIES:
-        xt = np.zeros((3, x.shape[0]))
-        xt[: x.shape[1]] = x.T
-        rmin2 = _gravity_rows(xt, np.ascontiguousarray(m), float(G), float(eps2), out)
-        if rmin2 == 0.0:
-            return out, 0.0
-        return out, float(rmin2)
-    rmin2 = _gravity_pairs(x, np.ascontiguousarray(m), float(G), float(eps2), out)
-    return out, float(rmin2)
+        return out, False
+    m = np.ascontiguousarray(m)
+    if n < ROWS_MIN_BODIES:
+        return out, _gravity_pairs(x, m, float(G), float(eps2), out) > 0
+    xt = np.zeros((3, n))
+    xt[: x.shape[1]] = x.T
+    kernel = _gravity_rows if n >= PARALLEL_MIN_BODIES else _gravity_rows_serial
+    zeros = kernel(xt, m, float(G), float(eps2), out)
+    return out, zeros > (n if eps2 == 0.0 else 0)
 
 
-@njit(cache=True, error_model="numpy")
-def _gravity_energy(x: FloatArray, m: FloatArray, eps2: float) -> float:
-    n, d = x.shape
-    total = 0.0
-    for i in range(n):
+@njit(inline="always", error_model="numpy")
+def _energy(xt: FloatArray, m: FloatArray, eps2: float) -> float:
+    """``Σ_{i<j} m_i m_j / sqrt(r² + ε²)`` over ``xt (3, n)``; the inner loop vectorises."""
+    n = xt.shape[1]
+    px, py, pz = xt[0], xt[1], xt[2]
+    rows = np.empty(n)
+    for i in prange(n):
+        xi, yi, zi = px[i], py[i], pz[i]
         acc = 0.0
         for j in range(i + 1, n):
-            r2 = eps2
-            for k in range(d):
-                dx = x[j, k] - x[i, k]
-                r2 += dx * dx
-            acc += m[j] / np.sqrt(r2)
-        total += m[i] * acc
-    return total
+            dx = px[j] - xi
+            dy = py[j] - yi
+            dz = pz[j] - zi
+            acc += m[j] / np.sqrt(eps2 + dx * dx + dy * dy + dz * dz)
+        rows[i] = m[i] * acc
+    return float(rows.sum())
+
+
+@njit(cache=True, error_model="numpy", fastmath=_FAST)
+def _gravity_energy_serial(xt: FloatArray, m: FloatArray, eps2: float) -> float:
+    return _energy(xt, m, eps2)
+
+
+@njit(cache=True, error_model="numpy", fastmath=_FAST, parallel=True)
+def _gravity_energy(xt: FloatArray, m: FloatArray, eps2: float) -> float:
+    return _energy(xt, m, eps2)
 
 
 def gravity_potential(x: FloatArray, m: FloatArray, G: float, eps2: float) -> float:
     """``-Σ_{i<j} G m_i m_j / sqrt(r² + ε²)`` for ``x (n, d)``, ``m (n,)``."""
-    if x.shape[0] < 2:
+    n = x.shape[0]
+    if n < 2:
         return 0.0
-    return -G * float(_gravity_energy(np.ascontiguousarray(x), np.ascontiguousarray(m), eps2))
+    xt = np.zeros((3, n))
+    xt[: x.shape[1]] = x.T
+    kernel = _gravity_energy if n >= PARALLEL_MIN_BODIES else _gravity_energy_serial
+    return -G * kernel(xt, np.ascontiguousarray(m), float(eps2))

@@ -247,7 +247,9 @@ class _Run:
             est = min(est, math.ceil(self.t_end / self.dt) + 1)
         cap = 2 + (int(est) // self.record_every if math.isfinite(est) else 1000)
         # Preallocate, but start no larger than ~64 MB; the buffer doubles if needed.
-        self.rec = Recorder(n, d, len(self.fs), min(cap, max(2, 4_000_000 // (n * d))))
+        # (Made on first use: the compiled path records on its own.)
+        self._rec_rows = min(cap, max(2, 4_000_000 // (n * d)))
+        self._rec: Recorder | None = None
         self.status = "completed"
         self.progress: Callable[[float], None] | None = None
         self.record = "steps"
@@ -262,6 +264,13 @@ class _Run:
         self.F = np.zeros((max(len(self.fs), 1), n, d))
         self.h = self.dt
         self.message = ""
+
+    @property
+    def rec(self) -> Recorder:
+        """The general driver's record buffers."""
+        if self._rec is None:
+            self._rec = Recorder(self.sys.n, self.sys.d, len(self.fs), self._rec_rows)
+        return self._rec
 
     # -- helpers ----------------------------------------------------------------
     def _record(self) -> None:
@@ -719,7 +728,7 @@ class _Run:
         self.quad_work = np.array(st["quad_work"], dtype=float)
         self.boundary_work = float(st["boundary_work"])
         k = len(st["rec_t"])
-        self.rec = Recorder(self.sys.n, self.sys.d, len(self.fs), max(k, 2) * 2)
+        self._rec = Recorder(self.sys.n, self.sys.d, len(self.fs), max(k, 2) * 2)
         for i in range(k):
             self.rec.append(
                 float(st["rec_t"][i]),

@@ -11,6 +11,7 @@ from __future__ import annotations
 
 from collections.abc import Iterator, Sequence
 from dataclasses import dataclass
+from typing import overload
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -95,6 +96,28 @@ class ParticleView:
             f"ParticleView({self.name!r}, mass={self.mass}, "
             f"position={self.position.tolist()}, velocity={self.velocity.tolist()})"
         )
+
+
+class _Views(Sequence[ParticleView]):
+    """Views of the particles ``indices`` of a system, each made when read."""
+
+    def __init__(self, system: System, indices: range) -> None:
+        self._system, self._indices = system, indices
+
+    def __len__(self) -> int:
+        return len(self._indices)
+
+    @overload
+    def __getitem__(self, j: int) -> ParticleView: ...
+    @overload
+    def __getitem__(self, j: slice) -> list[ParticleView]: ...
+    def __getitem__(self, j: int | slice) -> ParticleView | list[ParticleView]:
+        if isinstance(j, slice):
+            return [ParticleView(self._system, i) for i in self._indices[j]]
+        return ParticleView(self._system, self._indices[j])
+
+    def __repr__(self) -> str:
+        return repr(list(self))
 
 
 class System:
@@ -199,10 +222,11 @@ class System:
                 raise ValidationError(f"{label}.velocity", "must contain only finite numbers")
             check_positive(ma[i], f"{label}.mass")
         seen = set(self.names)
-        for label in new_names:
-            if label in seen:
-                raise ValidationError("names", f"duplicate particle name {label!r}")
-            seen.add(label)
+        if len(set(new_names)) != k or not seen.isdisjoint(new_names):
+            for label in new_names:  # the first name seen twice
+                if label in seen:
+                    raise ValidationError("names", f"duplicate particle name {label!r}")
+                seen.add(label)
         self.x = np.concatenate([self.x, xa])
         self.v = np.concatenate([self.v, va])
         self.m = np.concatenate([self.m, ma])
@@ -215,8 +239,8 @@ class System:
         v: ArrayLike,
         m: ArrayLike,
         names: Sequence[str] | None = None,
-    ) -> list[ParticleView]:
-        """Append ``k`` particles in bulk.
+    ) -> Sequence[ParticleView]:
+        """Append ``k`` particles in bulk; returns views of them (made when read).
 
         Parameters
         ----------
@@ -225,7 +249,7 @@ class System:
         names : sequence of str, length k, optional
         """
         start = self._append(x, v, m, names)
-        return [ParticleView(self, i) for i in range(start, self.n)]
+        return _Views(self, range(start, self.n))
 
     @classmethod
     def from_arrays(
