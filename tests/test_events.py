@@ -142,3 +142,36 @@ def test_event_validation():
         vm.simulate(s, [], dt=0.1, t_end=1, events=[vm.Plane("e", "y", direction="sideways")])
     with pytest.raises(vm.ValidationError, match=r"events\[0\].particles\[0\]"):
         vm.simulate(s, [], dt=0.1, t_end=1, events=[vm.Plane("e", "y", particles=["nobody"])])
+
+
+def _monotone_brackets(m=20000, seed=0):
+    from vecmech.events import _poly, _turning_points
+
+    rng = np.random.default_rng(seed)
+    c = rng.normal(size=(m, 4)) * rng.choice([1e-3, 1.0, 1e3], size=(m, 1))
+    f0, f1 = _poly(c, np.zeros(m)), _poly(c, np.ones(m))
+    ok = ((f0 > 0) != (f1 > 0)) & (_turning_points(c)[:, 0] >= 1.0)
+    return c[ok], f0[ok], f1[ok]
+
+
+def test_bracket_refinement_finds_the_crossing_to_rounding_and_the_kernel_agrees():
+    from vecmech import fan_kernels
+    from vecmech.events import _poly, _refine
+
+    c, f0, f1 = _monotone_brackets()
+    assert len(c) > 4000
+    start = f0 > 0
+    k = len(c)
+    s = _refine(c, np.zeros(k), np.ones(k), f0, f1, start, lambda v: v > 0)
+    assert np.all((_poly(c, s) > 0) != start)  # on the new side
+    # against plain bisection to 2**-60 (the refinement it replaced)
+    lo, hi = np.zeros(k), np.ones(k)
+    for _ in range(60):
+        mid = 0.5 * (lo + hi)
+        same = (_poly(c, mid) > 0) == start
+        lo, hi = np.where(same, mid, lo), np.where(same, hi, mid)
+    assert np.max(np.abs(s - hi)) < 2e-15
+    # the compiled twin does the same arithmetic, bit for bit
+    for j in range(0, k, 97):
+        got = fan_kernels._refine(*c[j], 0.0, 1.0, f0[j], f1[j], bool(start[j]))
+        assert got == s[j]

@@ -165,3 +165,21 @@ def test_record_buffers_that_run_out_are_grown_and_the_run_repeated(monkeypatch,
         assert a.work[k] == pytest.approx(w, rel=1e-12, abs=1e-9)
     np.testing.assert_allclose(a.work_history, b.work_history, rtol=1e-10, atol=1e-9)
     np.testing.assert_allclose(a.kinetic, b.kinetic, rtol=1e-12)
+
+
+def test_compiled_events_are_put_in_time_order_when_first_read():
+    s = launches(300, 2, seed=8)
+    forces, axis = fields(2, drag=False)
+    ev = [vm.Plane("ground", axis, 0.0, "down", freeze=True)]
+    r = vm.simulate(s, forces, method="verlet", dt=0.02, max_steps=3000, events=ev, record="ends")
+    tab = r.events
+    assert tab._cols is None and len(tab) == 300  # counted, not yet sorted
+    assert np.all(np.diff(tab.t) >= 0) and tab._cols is not None
+    i = np.array([int(p[1:]) for p in tab.particles])
+    assert sorted(i) == list(range(300))
+    # each row is that particle's own landing: at the ground, moving down, when the
+    # particle's step count says it stopped
+    np.testing.assert_array_equal(tab.x[:, 1], 0.0)
+    assert np.all(tab.v[:, 1] < 0) and np.all(tab.direction == -1)
+    np.testing.assert_allclose(tab.x[:, 0], r.x[-1, i, 0], rtol=0, atol=0)
+    assert np.all(np.ceil(tab.t / 0.02 - 1e-9) == r.particle_steps[i])

@@ -12,7 +12,7 @@ crossing ``down`` goes from ``g > 0`` to ``g <= 0``, ``up`` the other way.
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from typing import Literal
 
@@ -88,6 +88,57 @@ def _turning_points(c: FloatArray) -> FloatArray:
     return out
 
 
+#: Brackets are refined until they are this narrow (2**-60) or their ends are
+#: neighbouring floats: the first point on the new side, to the last bit.
+BRACKET = 2.0**-60
+
+
+def _refine(
+    c: FloatArray,
+    lo: FloatArray,
+    hi: FloatArray,
+    flo: FloatArray,
+    fhi: FloatArray,
+    start_above: NDArray[np.bool_],
+    above: Callable[[FloatArray], NDArray[np.bool_]],
+) -> FloatArray:
+    """Shrink brackets ``[lo, hi]`` of the cubics ``c (m, 4)`` (``lo`` on the start
+    side, ``hi`` on the other; ``flo``, ``fhi`` their values) to :data:`BRACKET`
+    and return ``hi``, shape ``(m,)``.
+
+    The Illinois variant of regula falsi (Dowell & Jarratt, BIT 11, 1971): the
+    secant through the bracket ends, with the value at an end that is kept twice
+    in a row halved. A step that fails to halve the bracket is followed by a
+    bisection, so the bracket at least halves every two steps (at most 128 steps;
+    about 10 for a simple root, where bisection alone takes 60). The compiled
+    twin :func:`vecmech.fan_kernels._refine` does the same arithmetic, row by row.
+    """
+    lo, hi, flo, fhi = lo.copy(), hi.copy(), flo.astype(float), fhi.astype(float)
+    side = np.zeros(lo.shape, dtype=np.int8)
+    bis = np.zeros(lo.shape, dtype=bool)
+    live = np.ones(lo.shape, dtype=bool)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        for _ in range(200):
+            w = hi - lo
+            live &= w > BRACKET
+            mid = 0.5 * (lo + hi)
+            x = np.where(bis, mid, (lo * fhi - hi * flo) / (fhi - flo))
+            x = np.where((x > lo) & (x < hi), x, mid)
+            live &= (x > lo) & (x < hi)
+            if not live.any():
+                break
+            fx = _poly(c, x)
+            keep_lo = above(fx) == start_above  # x is on the start side: it is the new lo
+            to_lo, to_hi = live & keep_lo, live & ~keep_lo
+            fhi = np.where(to_lo & (side == -1), 0.5 * fhi, fhi)
+            flo = np.where(to_hi & (side == 1), 0.5 * flo, flo)
+            lo, flo = np.where(to_lo, x, lo), np.where(to_lo, fx, flo)
+            hi, fhi = np.where(to_hi, x, hi), np.where(to_hi, fx, fhi)
+            side = np.where(to_lo, -1, np.where(to_hi, 1, side)).astype(np.int8)
+            bis = np.where(live, hi - lo > 0.5 * w, bis)
+    return hi
+
+
 def transitions(
     c: FloatArray,
     g0: FloatArray,
@@ -149,12 +200,7 @@ def transitions(
         lo = brk[rows, k].copy()
         hi = brk[rows, k + 1].copy()
         start_above = ga[rows]
-        cr = c[rows]
-        for _ in range(60):
-            mid = 0.5 * (lo + hi)
-            same = above(_poly(cr, mid)) == start_above
-            lo = np.where(same, mid, lo)
-            hi = np.where(same, hi, mid)
+        hi = _refine(c[rows], lo, hi, g[rows, k], g[rows, k + 1], start_above, above)
         for r, s, up in zip(rows, hi, ~start_above, strict=True):
             found.append((int(r), float(s), 1 if up else -1))
     found.sort()

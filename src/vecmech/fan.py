@@ -23,7 +23,7 @@ import numba
 import numpy as np
 from numpy.typing import NDArray
 
-from .fan_kernels import _fill_records, _parallel, _serial, _totals
+from .fan_kernels import _colsum, _field_work, _fill_records, _parallel, _serial, _totals
 from .forces import Constant, LinearDrag, QuadraticDrag, UniformGravity
 from .result import EventTable, Result
 
@@ -185,13 +185,16 @@ def run_fan(run: _Run, parallel: bool | None = None) -> Result:
             np.empty((rows, n if rec_every else 1, d)),  # rec_v
             np.zeros((nchunks, rows, 3)),  # rec_w: per chunk, row and slot
         )
+        # with record="ends" the final states go straight into the result's arrays
+        k_ends = 0 if rec_every else n
+        ends = (np.empty((2, k_ends, d)), np.empty((2, k_ends, d)))
         out = (
-            np.empty((n, d)),  # out_x
-            np.empty((n, d)),  # out_v
+            ends[0][1] if not rec_every else np.empty((n, d)),  # out_x
+            ends[1][1] if not rec_every else np.empty((n, d)),  # out_v
             np.empty((n, 3)),  # out_w, per slot
-            np.full(n, np.nan),  # ev_t
-            np.full((n, d), np.nan),  # ev_x
-            np.full((n, d), np.nan),  # ev_v
+            np.empty(n),  # ev_t (read only where ev_dir says an event fired)
+            np.empty((n, d)),  # ev_x
+            np.empty((n, d)),  # ev_v
             np.zeros(n, dtype=np.int64),  # ev_dir
             np.zeros(n, dtype=np.int64),  # steps
             np.zeros(n, dtype=np.int64),  # nfev
@@ -226,18 +229,20 @@ def run_fan(run: _Run, parallel: bool | None = None) -> Result:
         if not full[0]:
             break
         rows = min(need, 4 * rows)
-    return _assemble(run, rec_every, slots, *rec, *out)
+    return _assemble(run, rec_every, slots, ends, *rec, *out)
 
 
 def _assemble(
     run: _Run,
     rec_every: int,
     slots: list[int],
+    ends: tuple[FloatArray, FloatArray],
     *arrays: NDArray[Any],
 ) -> Result:
     """Turn the kernel's output arrays (in the kernel's argument order, from ``rec_x``
     to ``nfev``) into a Result with the general driver's conventions. The record
-    buffers become the result's arrays (no copy)."""
+    buffers (or, with record="ends", ``ends``: ``x`` and ``v``, shape ``(2, n, d)``,
+    whose row 1 the kernel wrote) become the result's arrays, with no copy."""
     rec_x, rec_v, rec_w, out_x, out_v, out_w, ev_t, ev_x, ev_v, ev_dir, steps, nfev = arrays
     sysm = run.sys
     m = sysm.m
@@ -262,8 +267,9 @@ def _assemble(
         X, V = rec_x[:k_tot], rec_v[:k_tot]
         wsum = rec_w[:, :k_tot].sum(axis=0)
     else:
-        X, V = np.stack([sysm.x, out_x]), np.stack([sysm.v, out_v])
-        wsum = np.stack([np.zeros(3), out_w.sum(axis=0)])
+        X, V = ends
+        X[0], V[0] = sysm.x, sysm.v
+        wsum = np.stack([np.zeros(3), _colsum(out_w)])
     ke, mx = _totals(m, X, V)
     W = np.zeros((k_tot, nf))  # summed over particles
     W[:, slots] = wsum[:, :ns]
@@ -275,15 +281,15 @@ def _assemble(
             else:
                 U[:, j] = -np.sum(m[f._idx] * (X[:, f._idx] @ f.g), axis=1)
     work = np.where(run.quad[None, :], W, run.U0[None, :] - U)
-    order = np.nonzero(fired)[0]
-    order = order[np.argsort(ev_t[order], kind="stable")]
-    events = EventTable(
-        run.events[0].name if run.events else "",
-        ev_t[order],
-        _Names(sysm.names, order),
-        ev_x[order],
-        ev_v[order],
-        ev_dir[order],
+    names = sysm.names
+
+    def in_time_order() -> tuple[Any, ...]:
+        order = np.nonzero(fired)[0]
+        order = order[np.argsort(ev_t[order], kind="stable")]
+        return ev_t[order], _Names(names, order), ev_x[order], ev_v[order], ev_dir[order]
+
+    events = EventTable.deferred(
+        run.events[0].name if run.events else "", int(np.count_nonzero(fired)), in_time_order
     )
     if run.events and run.events[0].terminal and fired.any():
         status = "terminated"
@@ -302,8 +308,10 @@ def _assemble(
     pw = np.zeros((n, nf))
     pw[:, slots] = out_w[:, :ns]
     for j, f in enumerate(run.fs.forces):
-        if isinstance(f, UniformGravity):
-            sel = _rows(f)
+        if isinstance(f, UniformGravity) and f._idx is None:
+            _field_work(m, sysm.x, out_x, f.g, pw, j)
+        elif isinstance(f, UniformGravity):
+            sel = f._idx
             pw[sel, j] = m[sel] * (out_x[sel] @ f.g) - m[sel] * (sysm.x[sel] @ f.g)
     return Result(
         t=times,
@@ -311,7 +319,7 @@ def _assemble(
         v=V,
         kinetic=ke,
         potential=U.sum(axis=1),
-        names=list(sysm.names),
+        names=sysm.names,  # the run's own copy
         m=m.copy(),
         method=run.integ.name,
         status=status,

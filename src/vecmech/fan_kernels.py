@@ -230,16 +230,38 @@ def _crossing(
         gb = gv[k + 1] > 0.0
         if ga == gb or (ga and not down) or ((not ga) and not up):
             continue
-        lo = brk[k]
-        hi = brk[k + 1]
-        for _ in range(60):
-            mid = 0.5 * (lo + hi)
-            if (_cubic(c0, c1, c2, c3, mid) > 0.0) == ga:
-                lo = mid
-            else:
-                hi = mid
+        hi = _refine(c0, c1, c2, c3, brk[k], brk[k + 1], gv[k], gv[k + 1], ga)
         return hi, (-1 if ga else 1)
     return -1.0, 0
+
+
+@njit(cache=True, error_model="numpy")
+def _refine(c0, c1, c2, c3, lo, hi, flo, fhi, ga):  # type: ignore[no-untyped-def]
+    """One bracket of :func:`vecmech.events._refine`, with the same arithmetic
+    (events: zero counts as below); returns the refined ``hi``."""
+    side = 0
+    bis = False
+    for _ in range(200):
+        w = hi - lo
+        if w <= 8.673617379884035e-19:  # events.BRACKET, 2**-60
+            break
+        mid = 0.5 * (lo + hi)
+        x = mid if bis else (lo * fhi - hi * flo) / (fhi - flo)
+        if not (x > lo and x < hi):
+            x = mid
+            if not (x > lo and x < hi):
+                break
+        fx = _cubic(c0, c1, c2, c3, x)
+        if (fx > 0.0) == ga:
+            if side == -1:
+                fhi = 0.5 * fhi
+            lo, flo, side = x, fx, -1
+        else:
+            if side == 1:
+                flo = 0.5 * flo
+            hi, fhi, side = x, fx, 1
+        bis = hi - lo > 0.5 * w
+    return hi
 
 
 # Rows of a chunk's lane table (one array, so that the compiler sees that the rows
@@ -576,3 +598,31 @@ def _totals(m, X, V):  # type: ignore[no-untyped-def]
         ke[r] = 0.5 * e
         mx[r, 0], mx[r, 1], mx[r, 2] = a0, a1, a2
     return ke, mx[:, :d]
+
+
+@njit(cache=True, error_model="numpy")
+def _colsum(a):  # type: ignore[no-untyped-def]
+    """``a.sum(axis=0)`` for ``a (n, 3)``, row by row."""
+    s0 = 0.0
+    s1 = 0.0
+    s2 = 0.0
+    for i in range(a.shape[0]):
+        s0 += a[i, 0]
+        s1 += a[i, 1]
+        s2 += a[i, 2]
+    return np.array([s0, s1, s2])
+
+
+@njit(cache=True, error_model="numpy")
+def _field_work(m, x0, x1, g, out, j):  # type: ignore[no-untyped-def]
+    """``out[:, j] = m (x1 · g) - m (x0 · g)``: the work of a uniform field on each
+    particle (minus the change of its potential), shapes ``(n,)``, ``(n, d)``,
+    ``(d,)``, ``(n, nforces)``."""
+    n, d = x0.shape
+    for i in range(n):
+        u0 = 0.0
+        u1 = 0.0
+        for k in range(d):
+            u0 += x0[i, k] * g[k]
+            u1 += x1[i, k] * g[k]
+        out[i, j] = m[i] * u1 - m[i] * u0

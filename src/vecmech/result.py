@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 import math
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import TYPE_CHECKING, Any, overload
@@ -74,6 +74,8 @@ class EventTable(Sequence[Event]):
     x, v : ndarray, shape (k, d)
     direction : ndarray of int, shape (k,)
         +1 up, -1 down.
+
+    :meth:`deferred` builds a table whose columns are computed when first read.
     """
 
     def __init__(
@@ -85,11 +87,53 @@ class EventTable(Sequence[Event]):
         v: FloatArray,
         direction: NDArray[np.int64],
     ) -> None:
-        self.name, self.t, self.particles = name, t, particles
-        self.x, self.v, self.direction = x, v, direction
+        self.name = name
+        self._n = int(t.shape[0])
+        self._cols: _EventColumns | None = (t, particles, x, v, direction)
+        self._make: Callable[[], _EventColumns] | None = None
+
+    @classmethod
+    def deferred(cls, name: str, n: int, make: Callable[[], _EventColumns]) -> EventTable:
+        """A table of ``n`` events whose columns ``make()`` returns, in the
+        constructor's order, the first time any is read (a large batch's events
+        are put in time order only if someone looks at them)."""
+        tab = cls.__new__(cls)
+        tab.name, tab._n, tab._cols, tab._make = name, int(n), None, make
+        return tab
+
+    def _columns(self) -> _EventColumns:
+        if self._cols is None:
+            assert self._make is not None
+            self._cols, self._make = self._make(), None
+        return self._cols
+
+    @property
+    def t(self) -> FloatArray:
+        """Event times, shape (k,), in order."""
+        return self._columns()[0]
+
+    @property
+    def particles(self) -> Sequence[str]:
+        """Particle names, length k."""
+        return self._columns()[1]
+
+    @property
+    def x(self) -> FloatArray:
+        """Positions at the events, shape (k, d)."""
+        return self._columns()[2]
+
+    @property
+    def v(self) -> FloatArray:
+        """Velocities at the events, shape (k, d)."""
+        return self._columns()[3]
+
+    @property
+    def direction(self) -> NDArray[np.int64]:
+        """+1 up, -1 down, shape (k,)."""
+        return self._columns()[4]
 
     def __len__(self) -> int:
-        return int(self.t.shape[0])
+        return self._n
 
     @overload
     def __getitem__(self, i: int) -> Event: ...
@@ -99,14 +143,18 @@ class EventTable(Sequence[Event]):
         if isinstance(i, slice):
             return [self[j] for j in range(*i.indices(len(self)))]
         j = range(len(self))[i]
+        t, particles, x, v, direction = self._columns()
         return Event(
             self.name,
-            float(self.t[j]),
-            self.particles[j],
-            tuple(map(float, self.x[j])),
-            tuple(map(float, self.v[j])),
-            "up" if self.direction[j] > 0 else "down",
+            float(t[j]),
+            particles[j],
+            tuple(map(float, x[j])),
+            tuple(map(float, v[j])),
+            "up" if direction[j] > 0 else "down",
         )
+
+
+_EventColumns = tuple[FloatArray, Sequence[str], FloatArray, FloatArray, NDArray[np.int64]]
 
 
 class Recorder:
