@@ -241,7 +241,10 @@ def _refine(c0, c1, c2, c3, lo, hi, flo, fhi, ga):  # type: ignore[no-untyped-de
     (events: zero counts as below); returns the refined ``hi``."""
     side = 0
     bis = False
-    for _ in range(200):
+    w3 = hi - lo
+    w2 = w3
+    w1 = w3
+    for _ in range(256):
         w = hi - lo
         if w <= 8.673617379884035e-19:  # events.BRACKET, 2**-60
             break
@@ -260,7 +263,9 @@ def _refine(c0, c1, c2, c3, lo, hi, flo, fhi, ga):  # type: ignore[no-untyped-de
             if side == 1:
                 flo = 0.5 * flo
             hi, fhi, side = x, fx, 1
-        bis = hi - lo > 0.5 * w
+        wn = hi - lo
+        bis = wn > 0.5 * w3
+        w3, w2, w1 = w2, w1, wn
     return hi
 
 
