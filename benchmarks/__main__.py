@@ -147,13 +147,66 @@ def bench_fan(n: int, repeats: int) -> None:
         go()
         steps = float(np.sum(res[-1].particle_steps))
         ts = [timed(go) for _ in range(repeats)]
+        peak = peak_bytes(go)
+        res.clear()
+        trajectory = 2 * 8 * n * 2 * (steps / n)  # x and v at every step, (k, n, 2)
         row(
             label,
             f"vecmech {n} launches",
             ts,
             rate=(steps, "particle-steps/s"),
-            note=f"{os.cpu_count()} cores, exact landing, summaries only",
+            note=f"{os.cpu_count()} cores, exact landing, summaries only; peak memory "
+            f"{peak / 2**20:.0f} MiB (a recorded trajectory would take "
+            f"{trajectory / 2**30:.1f} GiB)",
         )
+
+
+def peak_bytes(fn: Callable[[], Any]) -> int:
+    """Peak traced allocation of one (untimed) call; numpy reports its buffers."""
+    import tracemalloc
+
+    tracemalloc.start()
+    try:
+        fn()
+        return tracemalloc.get_traced_memory()[1]
+    finally:
+        tracemalloc.stop()
+
+
+def bench_latency(repeats: int) -> None:
+    """Import time and first-call latency in fresh processes (kernels load from the
+    disk cache, compiled by the warm-up before), against the warm call."""
+    import subprocess
+
+    code = (
+        "import time; t0 = time.perf_counter(); import vecmech as vm, numpy as np; "
+        "t1 = time.perf_counter(); s = vm.System.from_arrays(np.zeros((1000, 2)), "
+        "np.full((1000, 2), 10.0), np.ones(1000)); "
+        "go = lambda: vm.simulate(s, [vm.UniformGravity([0, -9.81])], "
+        "method='euler-cromer', dt=0.02, max_steps=10_000, record='ends', "
+        "events=[vm.Plane('ground', 'y', 0.0, freeze=True)], engine='compiled'); "
+        "t2 = time.perf_counter(); go(); t3 = time.perf_counter(); go(); "
+        "t4 = time.perf_counter(); print(t1 - t0, t3 - t2, t4 - t3)"
+    )
+
+    def fresh() -> list[float]:
+        out = subprocess.run(
+            [sys.executable, "-c", code], check=True, capture_output=True, text=True
+        ).stdout
+        return [float(w) for w in out.split()]
+
+    fresh()  # compiles the kernel into the disk cache if it is not there yet
+    runs = [fresh() for _ in range(repeats)]
+    imp, first, warm = ([r[k] for r in runs] for k in range(3))
+    row("0a. import vecmech (fresh process)", "import", imp)
+    row(
+        "0b. first compiled call, 1000 launches",
+        "warm call",
+        warm,
+        "first call in a fresh process",
+        first,
+        note="kernel loaded from the disk cache",
+    )
 
 
 def bench_gravity(repeats: int, sizes: tuple[int, ...]) -> list[tuple[int, float]]:
@@ -420,7 +473,7 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--quick", action="store_true", help="smaller problems")
     p.add_argument("--repeats", type=int, default=3)
     p.add_argument("--json", metavar="FILE")
-    p.add_argument("--only", nargs="*", help="run only these comparisons (1 2 3 4 5 6)")
+    p.add_argument("--only", nargs="*", help="run only these comparisons (0 1 2 3 4 5 6)")
     a = p.parse_args(argv)
     import numba
     import scipy
@@ -443,8 +496,10 @@ def main(argv: list[str] | None = None) -> int:
     except ImportError:
         pass
     print("machine:", json.dumps(machine))
-    only = set(a.only or "123456")
+    only = set(a.only or "0123456")
     r = a.repeats
+    if "0" in only:
+        bench_latency(r)
     if "1" in only:
         bench_chapter(r)
     if "2" in only:

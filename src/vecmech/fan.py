@@ -169,7 +169,7 @@ def run_fan(run: _Run, parallel: bool | None = None) -> Result:
     t_end = float(run.t_end)
     if parallel is None:
         est = n * (max_steps if math.isfinite(max_steps) else t_end / run.dt)
-        parallel = numba.get_num_threads() > 1 and est >= PARALLEL_MIN_WORK
+        parallel = est >= PARALLEL_MIN_WORK and numba.get_num_threads() > 1
     nchunks = min(n, 8 * numba.get_num_threads()) if parallel else 1
     if rec_every:
         cap_steps = max_steps if math.isfinite(max_steps) else math.ceil(t_end / run.dt)
@@ -228,7 +228,8 @@ def run_fan(run: _Run, parallel: bool | None = None) -> Result:
         )
         if not full[0]:
             break
-        rows = min(need, 4 * rows)
+        # (`need` is enough by construction; past it, grow anyway rather than loop)
+        rows = min(need, 4 * rows) if rows < need else 2 * rows
     return _assemble(run, rec_every, slots, ends, *rec, *out)
 
 
