@@ -116,13 +116,16 @@ def test_non_finite_state_on_the_compiled_path_is_reported_by_the_general_driver
         )
 
 
-@pytest.mark.parametrize("method", ["euler-cromer", "rk4"])
-def test_dip_below_the_plane_inside_one_step_is_found_on_the_compiled_path(method):
+@pytest.mark.parametrize("method, y0", [("euler-cromer", 0.01), ("rk4", 0.01), ("rk4", 0.048)])
+def test_dip_below_the_plane_inside_one_step_is_found_on_the_compiled_path(method, y0):
     # Moving down at 10 m/s 1 cm above the ground under a strong upward force: the
     # step ends above the ground, but its interpolant dips below it inside the step.
+    # With rk4 (exact here) from 4.8 cm the step is symmetric, v goes from -10 to
+    # +10 m/s and the dip is y0 - h v / 4 = -2 mm: the bound on the interpolant
+    # must hold with its sharp constant (4/27 per tangent term; 0.1 misses it).
     n = 20
     x = np.zeros((n, 2))
-    x[:, 1] = 0.01
+    x[:, 1] = y0
     v = np.zeros((n, 2))
     v[:, 0] = np.linspace(1.0, 2.0, n)
     v[:, 1] = -10.0

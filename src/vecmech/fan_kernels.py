@@ -385,12 +385,6 @@ def _chunk(METHOD, K1, K2, K3, EV, chunk, lo, hi, a):  # type: ignore[no-untyped
             T[_S, ln] = s1
             f = (s1 >= max_steps) | (tn >= t_end)
             if EV > 0:
-                # Could the particle have crossed in this step? Branch-free bounds on
-                # the step's cubic p(s) = g0 + q1 s + q2 s² + q3 s³ on [0, 1]: every
-                # term q_k s^k lies between min(0, q_k) and max(0, q_k). A downward
-                # crossing needs p to reach <= 0 (and to be > 0 somewhere first), an
-                # upward one the reverse. Conservative (a small margin for rounding);
-                # the exact test follows in the scalar pass.
                 # (the rows are picked by value, not by a computed index, so that
                 # the compiler can still vectorise the loop)
                 if ev_axis == 0:
@@ -401,15 +395,26 @@ def _chunk(METHOD, K1, K2, K3, EV, chunk, lo, hi, a):  # type: ignore[no-untyped
                     xa, xb, va, vb = T[_X + 2, ln], r[2], T[_V + 2, ln], r[5]
                 g0 = xa - ev_value
                 g1 = xb - ev_value
-                q1 = h * va
-                q2 = 3.0 * (g1 - g0) - h * (2.0 * va + vb)
-                q3 = 2.0 * (g0 - g1) + h * (va + vb)
-                tol = 1e-12 * (abs(g0) + abs(q1) + abs(q2) + abs(q3))
-                lb = g0 + min(0.0, q1) + min(0.0, q2) + min(0.0, q3)
-                ub = g0 + max(0.0, q1) + max(0.0, q2) + max(0.0, q3)
-                may_dn = (lb <= tol) & ((g0 > 0.0) | (ub > -tol))
-                may_up = (ub > -tol) & ((g0 <= 0.0) | (lb <= tol))
-                c = (ev_down & may_dn) | (ev_up & may_up)
+                if EV == 2:
+                    # the step rule looks at the step's ends only
+                    c = (ev_down & (g0 > 0.0) & (g1 <= 0.0)) | (ev_up & (g0 <= 0.0) & (g1 > 0.0))
+                else:
+                    # Could the particle have crossed inside this step? Branch-free
+                    # bounds on the step's cubic Hermite interpolant
+                    # p = g0 H00 + g1 H01 + h va H10 + h vb H11 on [0, 1], where
+                    # H00 + H01 = 1, 0 <= H10 <= 4/27 and -4/27 <= H11 <= 0. A
+                    # downward crossing needs p to reach <= 0 (and to be > 0
+                    # somewhere first), an upward one the reverse. Conservative
+                    # (0.15 > 4/27, and a margin for rounding); the exact test
+                    # follows in the scalar pass.
+                    hva = h * va
+                    hvb = h * vb
+                    tol = 1e-12 * (abs(g0) + abs(g1) + abs(hva) + abs(hvb))
+                    lb = min(g0, g1) - 0.15 * (max(0.0, -hva) + max(0.0, hvb))
+                    ub = max(g0, g1) + 0.15 * (max(0.0, hva) + max(0.0, -hvb))
+                    may_dn = (lb <= tol) & ((g0 > 0.0) | (ub > -tol))
+                    may_up = (ub > -tol) & ((g0 <= 0.0) | (lb <= tol))
+                    c = (ev_down & may_dn) | (ev_up & may_up)
                 f = f | (c & (T[_WAT, ln] > 0.0))
             f = f & (T[_LIVE, ln] > 0.0)
             T[_FLAG, ln] = 1.0 if f else 0.0
