@@ -321,7 +321,7 @@ def _assemble(
         kinetic=ke,
         potential=U.sum(axis=1),
         names=sysm.names,  # the run's own copy
-        m=m.copy(),
+        m=m,  # the run's own copy, like the names
         method=run.integ.name,
         status=status,
         message=message,
@@ -333,7 +333,7 @@ def _assemble(
         work_names=list(run.fs.names),
         boundary_history=np.zeros(len(times)),
         particle_work=pw,
-        particle_steps=steps.copy(),
+        particle_steps=steps,
     )
 
 
