@@ -176,8 +176,8 @@ def test_compiled_events_are_put_in_time_order_when_first_read():
     ev = [vm.Plane("ground", axis, 0.0, "down", freeze=True)]
     r = vm.simulate(s, forces, method="verlet", dt=0.02, max_steps=3000, events=ev, record="ends")
     tab = r.events
-    assert tab._cols is None and len(tab) == 300  # counted, not yet sorted
-    assert np.all(np.diff(tab.t) >= 0) and tab._cols is not None
+    assert callable(tab._cols) and len(tab) == 300  # counted, not yet sorted
+    assert np.all(np.diff(tab.t) >= 0) and not callable(tab._cols)
     i = np.array([int(p[1:]) for p in tab.particles])
     assert sorted(i) == list(range(300))
     # each row is that particle's own landing: at the ground, moving down, when the

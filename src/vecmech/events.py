@@ -115,11 +115,11 @@ def _refine(
     the same arithmetic, row by row.
     """
     lo, hi, flo, fhi = lo.copy(), hi.copy(), flo.astype(float), fhi.astype(float)
-    side = np.zeros(lo.shape, dtype=np.int8)
+    side = np.zeros(lo.shape, dtype=np.int64)
     bis = np.zeros(lo.shape, dtype=bool)
     live = np.ones(lo.shape, dtype=bool)
-    w3 = hi - lo  # the widths three, two and one steps back
-    w2, w1 = w3.copy(), w3.copy()
+    w3 = hi - lo  # the widths three and two steps back (w, below: one step back)
+    w2 = w3.copy()
     with np.errstate(divide="ignore", invalid="ignore"):
         for _ in range(256):
             w = hi - lo
@@ -137,10 +137,9 @@ def _refine(
             flo = np.where(to_hi & (side == 1), 0.5 * flo, flo)
             lo, flo = np.where(to_lo, x, lo), np.where(to_lo, fx, flo)
             hi, fhi = np.where(to_hi, x, hi), np.where(to_hi, fx, fhi)
-            side = np.where(to_lo, -1, np.where(to_hi, 1, side)).astype(np.int8)
-            wn = hi - lo
-            bis = np.where(live, wn > 0.5 * w3, bis)
-            w3, w2, w1 = np.where(live, w2, w3), np.where(live, w1, w2), np.where(live, wn, w1)
+            side = np.where(to_lo, -1, np.where(to_hi, 1, side))
+            bis = np.where(live, hi - lo > 0.5 * w3, bis)
+            w3, w2 = np.where(live, w2, w3), np.where(live, w, w2)
     return hi
 
 

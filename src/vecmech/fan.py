@@ -16,8 +16,7 @@ the same work quadrature; results agree with the numpy path to rounding.
 from __future__ import annotations
 
 import math
-from collections.abc import Sequence
-from typing import TYPE_CHECKING, Any, overload
+from typing import TYPE_CHECKING, Any
 
 import numba
 import numpy as np
@@ -26,6 +25,7 @@ from numpy.typing import NDArray
 from .fan_kernels import _colsum, _field_work, _fill_records, _parallel, _serial, _totals
 from .forces import Constant, LinearDrag, QuadraticDrag, UniformGravity
 from .result import EventTable, Result
+from .system import Mapped
 
 if TYPE_CHECKING:
     from .run import _Run
@@ -287,7 +287,8 @@ def _assemble(
     def in_time_order() -> tuple[Any, ...]:
         order = np.nonzero(fired)[0]
         order = order[np.argsort(ev_t[order], kind="stable")]
-        return ev_t[order], _Names(names, order), ev_x[order], ev_v[order], ev_dir[order]
+        particles = Mapped(names.__getitem__, order)
+        return ev_t[order], particles, ev_x[order], ev_v[order], ev_dir[order]
 
     events = EventTable.deferred(
         run.events[0].name if run.events else "", int(np.count_nonzero(fired)), in_time_order
@@ -335,23 +336,3 @@ def _assemble(
         particle_work=pw,
         particle_steps=steps,
     )
-
-
-class _Names(Sequence[str]):
-    """``names[order[j]]``, looked up when read (a million events need no million
-    strings until someone asks)."""
-
-    def __init__(self, names: list[str], order: NDArray[np.intp]) -> None:
-        self._names, self._order = names, order
-
-    def __len__(self) -> int:
-        return int(self._order.shape[0])
-
-    @overload
-    def __getitem__(self, j: int) -> str: ...
-    @overload
-    def __getitem__(self, j: slice) -> list[str]: ...
-    def __getitem__(self, j: int | slice) -> str | list[str]:
-        if isinstance(j, slice):
-            return [self._names[i] for i in self._order[j]]
-        return self._names[int(self._order[j])]

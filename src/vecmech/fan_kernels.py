@@ -35,6 +35,9 @@ import numpy as np
 from numba import literally, njit, prange  # type: ignore[attr-defined]
 from numpy.typing import NDArray
 
+from .events import BRACKET
+from .kernels import SUM_FASTMATH
+
 FloatArray = NDArray[np.float64]
 
 LANES = 16
@@ -241,12 +244,11 @@ def _refine(c0, c1, c2, c3, lo, hi, flo, fhi, ga):  # type: ignore[no-untyped-de
     (events: zero counts as below); returns the refined ``hi``."""
     side = 0
     bis = False
-    w3 = hi - lo
+    w3 = hi - lo  # the widths three and two steps back (w, below: one step back)
     w2 = w3
-    w1 = w3
     for _ in range(256):
         w = hi - lo
-        if w <= 8.673617379884035e-19:  # events.BRACKET, 2**-60
+        if w <= BRACKET:
             break
         mid = 0.5 * (lo + hi)
         x = mid if bis else (lo * fhi - hi * flo) / (fhi - flo)
@@ -263,9 +265,8 @@ def _refine(c0, c1, c2, c3, lo, hi, flo, fhi, ga):  # type: ignore[no-untyped-de
             if side == 1:
                 flo = 0.5 * flo
             hi, fhi, side = x, fx, 1
-        wn = hi - lo
-        bis = wn > 0.5 * w3
-        w3, w2, w1 = w2, w1, wn
+        bis = hi - lo > 0.5 * w3
+        w3, w2 = w2, w
     return hi
 
 
@@ -581,7 +582,7 @@ def _fill_records(every, steps, out_x, out_v, out_w, rec_x, rec_v, rec_w, rows):
                 rec_w[0, k, q] += out_w[i, q]
 
 
-@njit(cache=True, error_model="numpy", fastmath={"reassoc", "contract", "nsz"})
+@njit(cache=True, error_model="numpy", fastmath=SUM_FASTMATH)
 def _totals(m, X, V):  # type: ignore[no-untyped-def]
     """Per record row: kinetic energy ``(k,)`` and mass-weighted position sum
     ``Σ m x`` ``(k, d)``, for ``X, V (k, n, d)``. Three scalar accumulators (the

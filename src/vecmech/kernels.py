@@ -16,7 +16,7 @@ FloatArray = NDArray[np.float64]
 #: The fast-math flags of the row kernels: reassociation (so the sums vectorise) and
 #: fused multiply-adds; no assumptions about infinities or NaNs, no approximate
 #: reciprocals.
-_FAST = {"reassoc", "contract", "nsz"}
+SUM_FASTMATH = {"reassoc", "contract", "nsz"}
 
 
 @njit(cache=True, error_model="numpy")
@@ -55,7 +55,7 @@ def _rows(xt: FloatArray, m: FloatArray, G: float, eps2: float, out: FloatArray)
     needs no mask: its offsets are 0, so it adds exactly 0 at any positive softening,
     and with zero softening its distance is 0 and it is skipped like a coincident
     pair. Returns the number of (ordered) zero-distance pairs, self terms included.
-    The fast-math flags (``_FAST``) only reorder and fuse the sums (checked against
+    The fast-math flags (``SUM_FASTMATH``) only reorder and fuse the sums (checked against
     the pairwise kernel and the numpy reference in the tests)."""
     n = xt.shape[1]
     px, py, pz = xt[0], xt[1], xt[2]
@@ -90,14 +90,14 @@ def _rows(xt: FloatArray, m: FloatArray, G: float, eps2: float, out: FloatArray)
 # The serial and the parallel kernel are two functions (one body, inlined into each):
 # numba's disk cache is keyed by the function, so one function jitted twice with
 # different flags would load one variant's machine code for the other.
-@njit(cache=True, error_model="numpy", fastmath=_FAST)
+@njit(cache=True, error_model="numpy", fastmath=SUM_FASTMATH)
 def _gravity_rows_serial(
     xt: FloatArray, m: FloatArray, G: float, eps2: float, out: FloatArray
 ) -> int:
     return _rows(xt, m, G, eps2, out)
 
 
-@njit(cache=True, error_model="numpy", fastmath=_FAST, parallel=True)
+@njit(cache=True, error_model="numpy", fastmath=SUM_FASTMATH, parallel=True)
 def _gravity_rows(xt: FloatArray, m: FloatArray, G: float, eps2: float, out: FloatArray) -> int:
     return _rows(xt, m, G, eps2, out)
 
@@ -106,6 +106,13 @@ def _gravity_rows(xt: FloatArray, m: FloatArray, G: float, eps2: float, out: Flo
 ROWS_MIN_BODIES = 32
 #: From this many bodies the row kernel runs in parallel.
 PARALLEL_MIN_BODIES = 128
+
+
+def _padded(x: FloatArray) -> FloatArray:
+    """``x (n, d)`` as the row kernels' ``(3, n)``, missing components zero."""
+    xt = np.zeros((3, x.shape[0]))
+    xt[: x.shape[1]] = x.T
+    return xt
 
 
 def gravity_forces(x: FloatArray, m: FloatArray, G: float, eps2: float) -> tuple[FloatArray, bool]:
@@ -126,8 +133,7 @@ def gravity_forces(x: FloatArray, m: FloatArray, G: float, eps2: float) -> tuple
     m = np.ascontiguousarray(m)
     if n < ROWS_MIN_BODIES:
         return out, _gravity_pairs(x, m, float(G), float(eps2), out) > 0
-    xt = np.zeros((3, n))
-    xt[: x.shape[1]] = x.T
+    xt = _padded(x)
     kernel = _gravity_rows if n >= PARALLEL_MIN_BODIES else _gravity_rows_serial
     zeros = kernel(xt, m, float(G), float(eps2), out)
     return out, zeros > (n if eps2 == 0.0 else 0)
@@ -151,12 +157,12 @@ def _energy(xt: FloatArray, m: FloatArray, eps2: float) -> float:
     return float(rows.sum())
 
 
-@njit(cache=True, error_model="numpy", fastmath=_FAST)
+@njit(cache=True, error_model="numpy", fastmath=SUM_FASTMATH)
 def _gravity_energy_serial(xt: FloatArray, m: FloatArray, eps2: float) -> float:
     return _energy(xt, m, eps2)
 
 
-@njit(cache=True, error_model="numpy", fastmath=_FAST, parallel=True)
+@njit(cache=True, error_model="numpy", fastmath=SUM_FASTMATH, parallel=True)
 def _gravity_energy(xt: FloatArray, m: FloatArray, eps2: float) -> float:
     return _energy(xt, m, eps2)
 
@@ -166,7 +172,6 @@ def gravity_potential(x: FloatArray, m: FloatArray, G: float, eps2: float) -> fl
     n = x.shape[0]
     if n < 2:
         return 0.0
-    xt = np.zeros((3, n))
-    xt[: x.shape[1]] = x.T
+    xt = _padded(x)
     kernel = _gravity_energy if n >= PARALLEL_MIN_BODIES else _gravity_energy_serial
     return -G * kernel(xt, np.ascontiguousarray(m), float(eps2))

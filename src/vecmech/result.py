@@ -89,8 +89,7 @@ class EventTable(Sequence[Event]):
     ) -> None:
         self.name = name
         self._n = int(t.shape[0])
-        self._cols: _EventColumns | None = (t, particles, x, v, direction)
-        self._make: Callable[[], _EventColumns] | None = None
+        self._cols: _EventColumns | Callable[[], _EventColumns] = (t, particles, x, v, direction)
 
     @classmethod
     def deferred(cls, name: str, n: int, make: Callable[[], _EventColumns]) -> EventTable:
@@ -98,13 +97,12 @@ class EventTable(Sequence[Event]):
         constructor's order, the first time any is read (a large batch's events
         are put in time order only if someone looks at them)."""
         tab = cls.__new__(cls)
-        tab.name, tab._n, tab._cols, tab._make = name, int(n), None, make
+        tab.name, tab._n, tab._cols = name, int(n), make
         return tab
 
     def _columns(self) -> _EventColumns:
-        if self._cols is None:
-            assert self._make is not None
-            self._cols, self._make = self._make(), None
+        if callable(self._cols):
+            self._cols = self._cols()
         return self._cols
 
     @property

@@ -9,9 +9,9 @@ on the arrays.
 
 from __future__ import annotations
 
-from collections.abc import Iterator, Sequence
+from collections.abc import Callable, Iterator, Sequence
 from dataclasses import dataclass
-from typing import overload
+from typing import TypeVar, overload
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -21,6 +21,7 @@ from .errors import ValidationError
 __all__ = ["ParticleView", "System"]
 
 FloatArray = NDArray[np.float64]
+T = TypeVar("T")
 
 
 def check_vector(value: ArrayLike, d: int, field: str) -> FloatArray:
@@ -98,23 +99,24 @@ class ParticleView:
         )
 
 
-class _Views(Sequence[ParticleView]):
-    """Views of the particles ``indices`` of a system, each made when read."""
+class Mapped(Sequence[T]):
+    """``make(index[j])`` for each ``j``, made when read: a sequence over a million
+    particles needs no million objects until someone asks."""
 
-    def __init__(self, system: System, indices: range) -> None:
-        self._system, self._indices = system, indices
+    def __init__(self, make: Callable[[int], T], index: range | NDArray[np.intp]) -> None:
+        self._make, self._index = make, index
 
     def __len__(self) -> int:
-        return len(self._indices)
+        return len(self._index)
 
     @overload
-    def __getitem__(self, j: int) -> ParticleView: ...
+    def __getitem__(self, j: int) -> T: ...
     @overload
-    def __getitem__(self, j: slice) -> list[ParticleView]: ...
-    def __getitem__(self, j: int | slice) -> ParticleView | list[ParticleView]:
+    def __getitem__(self, j: slice) -> list[T]: ...
+    def __getitem__(self, j: int | slice) -> T | list[T]:
         if isinstance(j, slice):
-            return [ParticleView(self._system, i) for i in self._indices[j]]
-        return ParticleView(self._system, self._indices[j])
+            return [self._make(int(i)) for i in self._index[j]]
+        return self._make(int(self._index[j]))
 
     def __repr__(self) -> str:
         return repr(list(self))
@@ -249,7 +251,7 @@ class System:
         names : sequence of str, length k, optional
         """
         start = self._append(x, v, m, names)
-        return _Views(self, range(start, self.n))
+        return Mapped(lambda i: ParticleView(self, i), range(start, self.n))
 
     @classmethod
     def from_arrays(
