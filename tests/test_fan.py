@@ -43,14 +43,20 @@ def fields(d, drag):
 @pytest.mark.parametrize("d", [1, 2, 3])
 @pytest.mark.parametrize("method", ["euler", "euler-cromer", "verlet", "rk4"])
 @pytest.mark.parametrize("locate", ["exact", "step"])
-def test_compiled_equals_numpy(d, method, locate):
+@pytest.mark.parametrize("every", [5, 64])
+def test_compiled_equals_numpy(d, method, locate, every):
+    # every=5: one step per lane and pass; every=64: fan.BLOCK steps per pass (but
+    # rk4), where lanes stop inside a block at record steps and possible events
     s = launches(40, d)
     forces, axis = fields(d, drag=(method != "euler"))
     ev = [vm.Plane("ground", axis, 0.0, "down", freeze=True, locate=locate)]
-    kw = dict(method=method, dt=0.02, max_steps=3000, events=ev, record_every=5)
+    kw = dict(method=method, dt=0.02, max_steps=3000, events=ev, record_every=every)
     a = vm.simulate(s, forces, engine="compiled", **kw)
     b = vm.simulate(s, forces, engine="numpy", **kw)
-    assert fan.eligible(_Run(s, forces, method, 0.02, None, 3000, ev, None, 5, 1e-6, 1e-9))
+    run = _Run(s, forces, method, 0.02, None, 3000, ev, None, every, 1e-6, 1e-9)
+    assert fan.eligible(run)
+    one = every < fan.BLOCK_EVERY or method == "rk4"
+    assert fan._variant(run)[-1] == (1 if one else fan.BLOCK)
     assert a.x.shape == b.x.shape and a.steps == b.steps and a.message == b.message
     np.testing.assert_allclose(a.x, b.x, rtol=1e-12, atol=1e-12)
     np.testing.assert_allclose(a.v, b.v, rtol=1e-12, atol=1e-12)

@@ -48,6 +48,14 @@ MIN_WORK = 100_000
 RECORD_BYTES = 1 << 20
 RECORD_ROWS_MIN = 16
 
+# Steps per lane per pass of the vector loop (the state stays in registers); a lane
+# stops early at a flagged step, so runs that record more often than every
+# BLOCK_EVERY steps take one step per pass, and so does rk4, whose four stages in
+# eight copies run out of registers (measured: about 10% slower than one step per
+# pass, on a million launches with drag). (The kernel takes at most 8.)
+BLOCK = 8
+BLOCK_EVERY = 64
+
 _GRAVITY = UniformGravity
 _SLOT = {Constant: 1, LinearDrag: 2, QuadraticDrag: 3}
 _METHOD = {"euler": 0, "euler-cromer": 1, "verlet": 2, "rk4": 3}
@@ -67,14 +75,16 @@ def _loaded(run: _Run) -> bool:
 
 def _variant(run: _Run) -> tuple[int, ...] | None:
     """The kernel's compile-time constants for this run (method, the three slot
-    kinds, event rule), or None when the run does not fit the kernel."""
+    kinds, event rule, steps per lane and pass), or None when the run does not fit the kernel."""
     lay = _layout(run.fs.forces)
     if lay is None or run.integ.name not in _METHOD:
         return None
     kinds = [_SLOT[type(run.fs.forces[k])] for k in lay[1]] + [0, 0, 0]
     ev = run.events[0] if run.events else None
     ev_kind = 0 if ev is None else (1 if ev.locate == "exact" else 2)
-    return (_METHOD[run.integ.name], *kinds[:3], ev_kind)
+    often = run.record == "steps" and run.record_every < BLOCK_EVERY
+    one = often or run.integ.name == "rk4"
+    return (_METHOD[run.integ.name], *kinds[:3], ev_kind, 1 if one else BLOCK)
 
 
 def _layout(forces: list[Any]) -> tuple[list[int], list[int]] | None:
@@ -127,7 +137,7 @@ def _launch(parallel: bool, lits: tuple[int, ...], nchunks: int, args: tuple[Any
         return
     kernel(*lits, nchunks, args)
     for sig, cres in kernel.overloads.items():
-        if all(getattr(t, "literal_value", None) == v for t, v in zip(sig[:5], lits, strict=False)):
+        if all(getattr(t, "literal_value", None) == v for t, v in zip(sig[:6], lits, strict=False)):
             _ENTRY[key] = cres.entry_point
             break
 

@@ -1,10 +1,14 @@
 """Compiled (numba) kernels of the independent-particle path (see :mod:`vecmech.fan`).
 
 Design: *lanes*. A chunk of particles is integrated ``LANES`` at a time; each lane
-holds one particle, every step advances all lanes in one branch-free loop (which
-the compiler turns into SIMD instructions), and a lane whose particle lands or
-ends is refilled at once with the next particle of the chunk. No particle waits
-for another, nothing is compacted, and the state stays in the first-level cache.
+holds one particle, and one branch-free loop over the lanes (which the compiler
+turns into SIMD instructions) advances each lane by up to ``BLOCK`` steps (see
+:data:`vecmech.fan.BLOCK`) with its state in registers. A lane stops at the start
+of the first step that needs a closer look (a possible event crossing, its end, a
+record step); a scalar pass then takes each stopped lane's step again with the
+same arithmetic, finds the event, writes the outputs, and refills a lane whose
+particle ended with the next particle of the chunk. Nothing is compacted, and the
+lane table stays in the first-level cache.
 
 The problem's shape (the method, the kinds of the forces that need a work
 quadrature, the event rule) is passed as compile-time constants
@@ -271,11 +275,12 @@ def _refine(c0, c1, c2, c3, lo, hi, flo, fhi, ga):  # type: ignore[no-untyped-de
 
 
 # Rows of a chunk's lane table (one array, so that the compiler sees that the rows
-# do not overlap and vectorises the step loop): the state at the step's start
-# (x, v), at its end (x1, v1), the gravity force, 1/m, the slot masks, the work so
-# far and over the step, steps taken, the step of the next record, whether the
-# event watches the lane, whether the lane holds a particle, whether the step
-# needs a closer look (a possible event, the end).
+# do not overlap and vectorises the step loop): the lane's state (x, v), the end of
+# a flagged step (x1, v1, taken again in the scalar pass), the gravity force, 1/m,
+# the slot masks, the work up to the state and over the flagged step, steps
+# taken, the step of the next record, whether the event watches the lane, whether
+# the lane holds a particle, whether it stopped at a flagged step (a possible
+# event, the end, a record step).
 _X, _V, _X1, _V1, _FC, _ON, _W, _DW = 0, 3, 6, 9, 12, 15, 18, 21
 _IM, _S, _NR, _WAT, _LIVE, _FLAG = 24, 25, 26, 27, 28, 29
 _NROWS = 30
@@ -283,8 +288,7 @@ _NROWS = 30
 
 @njit(cache=True, error_model="numpy", inline="always")
 def _load(d, ln, i, x0, v0, m, FCn, ONn, ev_rows, T, ID, rec):  # type: ignore[no-untyped-def]
-    """Put particle ``i`` into lane ``ln`` as its end-of-step state (``i < 0``:
-    empty the lane); the commit copies it to the start-of-step rows."""
+    """Put particle ``i`` into lane ``ln`` (``i < 0``: empty the lane)."""
     ID[ln] = i
     T[_S, ln] = 0.0
     T[_NR, ln] = rec if rec > 0 else math.inf
@@ -295,33 +299,86 @@ def _load(d, ln, i, x0, v0, m, FCn, ONn, ev_rows, T, ID, rec):  # type: ignore[n
         T[_W + k, ln] = 0.0
         T[_DW + k, ln] = 0.0
         T[_ON + k, ln] = 0.0 if i < 0 else ONn[k, i]
-        T[_X1 + k, ln] = 0.0
-        T[_V1 + k, ln] = 0.0
+        T[_X + k, ln] = 0.0
+        T[_V + k, ln] = 0.0
         T[_FC + k, ln] = 0.0
     if i >= 0:
         for j in range(d):
-            T[_X1 + j, ln] = x0[i, j]
-            T[_V1 + j, ln] = v0[i, j]
+            T[_X + j, ln] = x0[i, j]
+            T[_V + j, ln] = v0[i, j]
             T[_FC + j, ln] = FCn[i, j]
 
 
-@njit(cache=True, error_model="numpy", inline="always")
-def _commit(T):  # type: ignore[no-untyped-def]
-    """End of a step: the end state becomes the start state; the work is added."""
-    for ln in range(LANES):
-        for k in range(3):
-            T[_X + k, ln] = T[_X1 + k, ln]
-            T[_V + k, ln] = T[_V1 + k, ln]
-            T[_W + k, ln] += T[_DW + k, ln]
-            T[_DW + k, ln] = 0.0
+@njit(cache=True, error_model="numpy", forceinline=True)
+def _sub(METHOD, K1, K2, K3, EV, q, st):  # type: ignore[no-untyped-def]
+    """One step of a lane in the vector loop, on its state ``st = (x, y, z, vx, vy,
+    vz, w1, w2, w3, s, stop)`` held in registers. A lane whose step is flagged (a
+    possible event, the end, a record step) keeps the state at that step's start
+    and sets ``stop``; a stopped lane keeps its state (selects, not branches). The
+    scalar pass takes the flagged step again, with the same arithmetic. ``q``: the
+    run's and the lane's parameters. (Compiled once and inlined by the compiler;
+    numba's own inlining of eight copies would take minutes to compile.)"""
+    dt, t_end, max_steps, nr, ev_axis, ev_value, ev_down, ev_up, wat, fc, im, P1, P2, P3 = q
+    x, y, z, vx, vy, vz, w1, w2, w3, s, stop = st
+    ts = min(s * dt, t_end)
+    tn = min((s + 1.0) * dt, t_end)
+    h = tn - ts
+    r = _step(METHOD, K1, K2, K3, h, x, y, z, vx, vy, vz, fc, im, P1, P2, P3)
+    sn = s + 1.0
+    f = (sn >= max_steps) | (tn >= t_end) | (sn == nr)
+    if EV > 0:
+        # (the components are picked by selects, not by a computed index or
+        # branches, so that the compiler can still vectorise the loop)
+        xa = x if ev_axis == 0 else (y if ev_axis == 1 else z)
+        xb = r[0] if ev_axis == 0 else (r[1] if ev_axis == 1 else r[2])
+        g0 = xa - ev_value
+        g1 = xb - ev_value
+        if EV == 2:
+            # the step rule looks at the step's ends only
+            c = (ev_down & (g0 > 0.0) & (g1 <= 0.0)) | (ev_up & (g0 <= 0.0) & (g1 > 0.0))
+        else:
+            # Could the particle have crossed inside this step? A branch-free bound
+            # on the step's cubic Hermite interpolant
+            # p = g0 H00 + g1 H01 + h va H10 + h vb H11 on [0, 1]: H00 + H01 = 1 and
+            # |H10|, |H11| <= 4/27, so p lies within e of [min(g0, g1), max(g0, g1)].
+            # A downward crossing needs p to reach <= 0 (and to be > 0 somewhere
+            # first), an upward one the reverse. Conservative (0.15 > 4/27, and a
+            # relative margin for rounding); the exact test is the scalar pass's.
+            va = vx if ev_axis == 0 else (vy if ev_axis == 1 else vz)
+            vb = r[3] if ev_axis == 0 else (r[4] if ev_axis == 1 else r[5])
+            a = abs(h * va) + abs(h * vb)
+            e = 0.15 * a + 1e-12 * (abs(g0) + abs(g1) + a)
+            lb = min(g0, g1) - e
+            ub = max(g0, g1) + e
+            may_dn = (lb <= 0.0) & ((g0 > 0.0) | (ub > 0.0))
+            may_up = (ub > 0.0) & ((g0 <= 0.0) | (lb <= 0.0))
+            c = (ev_down & may_dn) | (ev_up & may_up)
+        f = f | (c & wat)
+    stop = stop | f
+    x = x if stop else r[0]
+    y = y if stop else r[1]
+    z = z if stop else r[2]
+    vx = vx if stop else r[3]
+    vy = vy if stop else r[4]
+    vz = vz if stop else r[5]
+    # (a work slot that is absent adds nothing: its sum is not carried)
+    if K1 > 0:
+        w1 = w1 if stop else w1 + r[6]
+    if K2 > 0:
+        w2 = w2 if stop else w2 + r[7]
+    if K3 > 0:
+        w3 = w3 if stop else w3 + r[8]
+    s = s if stop else sn
+    return x, y, z, vx, vy, vz, w1, w2, w3, s, stop
 
 
 @njit(cache=True, error_model="numpy")
-def _chunk(METHOD, K1, K2, K3, EV, chunk, lo, hi, a):  # type: ignore[no-untyped-def]
+def _chunk(METHOD, K1, K2, K3, EV, BLOCK, chunk, lo, hi, a):  # type: ignore[no-untyped-def]
     """Integrate particles ``lo .. hi - 1`` (chunk ``chunk``) to their ends, ``LANES`` at a time.
 
     ``EV``: 0 no event, 1 exact crossing, 2 the step rule (the first step end past
-    the plane). Outputs are written at each particle's own index. ``a`` holds the
+    the plane). ``BLOCK``: steps per lane and pass of the vector loop, 1 to 8.
+    Outputs are written at each particle's own index. ``a`` holds the
     arrays and parameters, in the order unpacked below (see :func:`vecmech.fan.run_fan`).
     Record row ``k`` holds the state after step ``k * rec_every``, and
     ``rec_w[chunk, k]`` the chunk's work summed over its particles still running then;
@@ -336,6 +393,7 @@ def _chunk(METHOD, K1, K2, K3, EV, chunk, lo, hi, a):  # type: ignore[no-untyped
     K2 = literally(K2)
     K3 = literally(K3)
     EV = literally(EV)
+    BLOCK = literally(BLOCK)
     L = LANES
     d = x0.shape[1]
     veldep = K1 >= 2 or K2 >= 2 or K3 >= 2
@@ -358,77 +416,73 @@ def _chunk(METHOD, K1, K2, K3, EV, chunk, lo, hi, a):  # type: ignore[no-untyped
             nxt += 1
             live += 1
         _load(d, ln, i, x0, v0, m, FCn, ONn, ev_rows, T, ID, rec_every)
-    _commit(T)
     while live > 0:
         flag = False
         for ln in range(L):
-            ts = min(T[_S, ln] * dt, t_end)
-            tn = min((T[_S, ln] + 1.0) * dt, t_end)
-            h = tn - ts
-            r = _step(
-                METHOD, K1, K2, K3, h,
-                T[_X, ln], T[_X + 1, ln], T[_X + 2, ln], T[_V, ln], T[_V + 1, ln], T[_V + 2, ln],
-                (T[_FC, ln], T[_FC + 1, ln], T[_FC + 2, ln]), T[_IM, ln],
+            # BLOCK steps with the lane's state in registers, up to its first
+            # flagged step
+            live_ln = T[_LIVE, ln] > 0.0
+            q = (
+                dt, t_end, max_steps, T[_NR, ln], ev_axis, ev_value, ev_down, ev_up,
+                T[_WAT, ln] > 0.0, (T[_FC, ln], T[_FC + 1, ln], T[_FC + 2, ln]), T[_IM, ln],
                 (T[_ON, ln], s1x, s1y, s1z, c1),
                 (T[_ON + 1, ln], s2x, s2y, s2z, c2),
                 (T[_ON + 2, ln], s3x, s3y, s3z, c3),
             )  # fmt: skip
-            T[_X1, ln] = r[0]
-            T[_X1 + 1, ln] = r[1]
-            T[_X1 + 2, ln] = r[2]
-            T[_V1, ln] = r[3]
-            T[_V1 + 1, ln] = r[4]
-            T[_V1 + 2, ln] = r[5]
-            T[_DW, ln] = r[6]
-            T[_DW + 1, ln] = r[7]
-            T[_DW + 2, ln] = r[8]
-            s1 = T[_S, ln] + 1.0
-            T[_S, ln] = s1
-            f = (s1 >= max_steps) | (tn >= t_end)
-            if EV > 0:
-                # (the rows are picked by value, not by a computed index, so that
-                # the compiler can still vectorise the loop)
-                if ev_axis == 0:
-                    xa, xb, va, vb = T[_X, ln], r[0], T[_V, ln], r[3]
-                elif ev_axis == 1:
-                    xa, xb, va, vb = T[_X + 1, ln], r[1], T[_V + 1, ln], r[4]
-                else:
-                    xa, xb, va, vb = T[_X + 2, ln], r[2], T[_V + 2, ln], r[5]
-                g0 = xa - ev_value
-                g1 = xb - ev_value
-                if EV == 2:
-                    # the step rule looks at the step's ends only
-                    c = (ev_down & (g0 > 0.0) & (g1 <= 0.0)) | (ev_up & (g0 <= 0.0) & (g1 > 0.0))
-                else:
-                    # Could the particle have crossed inside this step? Branch-free
-                    # bounds on the step's cubic Hermite interpolant
-                    # p = g0 H00 + g1 H01 + h va H10 + h vb H11 on [0, 1], where
-                    # H00 + H01 = 1, 0 <= H10 <= 4/27 and -4/27 <= H11 <= 0. A
-                    # downward crossing needs p to reach <= 0 (and to be > 0
-                    # somewhere first), an upward one the reverse. Conservative
-                    # (0.15 > 4/27, and a margin for rounding); the exact test
-                    # follows in the scalar pass.
-                    hva = h * va
-                    hvb = h * vb
-                    tol = 1e-12 * (abs(g0) + abs(g1) + abs(hva) + abs(hvb))
-                    lb = min(g0, g1) - 0.15 * (max(0.0, -hva) + max(0.0, hvb))
-                    ub = max(g0, g1) + 0.15 * (max(0.0, hva) + max(0.0, -hvb))
-                    may_dn = (lb <= tol) & ((g0 > 0.0) | (ub > -tol))
-                    may_up = (ub > -tol) & ((g0 <= 0.0) | (lb <= tol))
-                    c = (ev_down & may_dn) | (ev_up & may_up)
-                f = f | (c & (T[_WAT, ln] > 0.0))
-            f = f & (T[_LIVE, ln] > 0.0)
-            T[_FLAG, ln] = 1.0 if f else 0.0
-            flag |= f
+            st = (
+                T[_X, ln], T[_X + 1, ln], T[_X + 2, ln], T[_V, ln], T[_V + 1, ln], T[_V + 2, ln],
+                T[_W, ln], T[_W + 1, ln], T[_W + 2, ln], T[_S, ln],
+                not live_ln,
+            )  # fmt: skip
+            # BLOCK copies of the step, written out (a loop would not be unrolled
+            # for the larger steps, and the lanes would not be vectorised)
+            st = _sub(METHOD, K1, K2, K3, EV, q, st)
+            if BLOCK > 1:
+                st = _sub(METHOD, K1, K2, K3, EV, q, st)
+            if BLOCK > 2:
+                st = _sub(METHOD, K1, K2, K3, EV, q, st)
+            if BLOCK > 3:
+                st = _sub(METHOD, K1, K2, K3, EV, q, st)
+            if BLOCK > 4:
+                st = _sub(METHOD, K1, K2, K3, EV, q, st)
+            if BLOCK > 5:
+                st = _sub(METHOD, K1, K2, K3, EV, q, st)
+            if BLOCK > 6:
+                st = _sub(METHOD, K1, K2, K3, EV, q, st)
+            if BLOCK > 7:
+                st = _sub(METHOD, K1, K2, K3, EV, q, st)
+            T[_X, ln], T[_X + 1, ln], T[_X + 2, ln] = st[0], st[1], st[2]
+            T[_V, ln], T[_V + 1, ln], T[_V + 2, ln] = st[3], st[4], st[5]
+            T[_W, ln], T[_W + 1, ln], T[_W + 2, ln] = st[6], st[7], st[8]
+            T[_S, ln] = st[9]
+            ff = st[10] & live_ln
+            T[_FLAG, ln] = 1.0 if ff else 0.0
+            flag |= ff
         if flag:
             for ln in range(L):
                 i = ID[ln]
                 if T[_FLAG, ln] == 0.0:
                     continue
-                s1 = T[_S, ln]
+                # the flagged step again, from its start (the same arithmetic as in
+                # the vector loop, so the same result)
+                s1 = T[_S, ln] + 1.0
                 ts = min((s1 - 1.0) * dt, t_end)
                 tn = min(s1 * dt, t_end)
                 h = tn - ts
+                r = _step(
+                    METHOD, K1, K2, K3, h,
+                    T[_X, ln], T[_X + 1, ln], T[_X + 2, ln],
+                    T[_V, ln], T[_V + 1, ln], T[_V + 2, ln],
+                    (T[_FC, ln], T[_FC + 1, ln], T[_FC + 2, ln]), T[_IM, ln],
+                    (T[_ON, ln], s1x, s1y, s1z, c1),
+                    (T[_ON + 1, ln], s2x, s2y, s2z, c2),
+                    (T[_ON + 2, ln], s3x, s3y, s3z, c3),
+                )  # fmt: skip
+                for k in range(3):
+                    T[_X1 + k, ln] = r[k]
+                    T[_V1 + k, ln] = r[3 + k]
+                T[_DW, ln], T[_DW + 1, ln], T[_DW + 2, ln] = r[6], r[7], r[8]
+                T[_S, ln] = s1
                 done = False
                 if EV > 0 and T[_WAT, ln] > 0.0:
                     g0 = T[ga, ln] - ev_value
@@ -511,7 +565,8 @@ def _chunk(METHOD, K1, K2, K3, EV, chunk, lo, hi, a):  # type: ignore[no-untyped
                                 ev_v[i, j] = T[_V1 + j, ln]
                             nfev[i] = per_step
                             done = True
-                if done or s1 >= max_steps or tn >= t_end:
+                ended = done or s1 >= max_steps or tn >= t_end
+                if ended:
                     for j in range(d):
                         out_x[i, j] = T[_X1 + j, ln]
                         out_v[i, j] = T[_V1 + j, ln]
@@ -527,13 +582,9 @@ def _chunk(METHOD, K1, K2, K3, EV, chunk, lo, hi, a):  # type: ignore[no-untyped
                     else:
                         live -= 1
                     _load(d, ln, inext, x0, v0, m, FCn, ONn, ev_rows, T, ID, rec_every)
-        if rec_every > 0:
-            # the lanes still running at a record step (a lane whose particle ended
-            # this step holds the next particle, at step 0, or is empty)
-            for ln in range(L):
-                if T[_LIVE, ln] > 0.0 and T[_S, ln] == T[_NR, ln]:
-                    i = ID[ln]
-                    rr = int(T[_S, ln]) // rec_every
+                elif s1 == T[_NR, ln]:
+                    # a record step (a particle that ended is recorded by _fill_records)
+                    rr = int(s1) // rec_every
                     if rr >= rec_x.shape[0] - 1:  # (the last row is for the end)
                         full[0] = 1  # the record buffers are too short: run again
                         return
@@ -543,26 +594,33 @@ def _chunk(METHOD, K1, K2, K3, EV, chunk, lo, hi, a):  # type: ignore[no-untyped
                     for k in range(3):
                         rec_w[chunk, rr, k] += T[_W + k, ln] + T[_DW + k, ln]
                     T[_NR, ln] += rec_every
-        _commit(T)
+                if not ended:
+                    # the step is taken: its end is the lane's state
+                    for k in range(3):
+                        T[_X + k, ln] = T[_X1 + k, ln]
+                        T[_V + k, ln] = T[_V1 + k, ln]
+                        T[_W + k, ln] += T[_DW + k, ln]
+                        T[_DW + k, ln] = 0.0
+                T[_FLAG, ln] = 0.0
 
 
 @njit(cache=True, error_model="numpy")
-def _serial(METHOD, K1, K2, K3, EV, nchunks, a):  # type: ignore[no-untyped-def]
+def _serial(METHOD, K1, K2, K3, EV, BLOCK, nchunks, a):  # type: ignore[no-untyped-def]
     """Every particle on this thread, as one chunk (``nchunks`` is not used)."""
     METHOD, K1, K2, K3 = literally(METHOD), literally(K1), literally(K2), literally(K3)
-    EV = literally(EV)
-    _chunk(METHOD, K1, K2, K3, EV, 0, 0, a[0].shape[0], a)
+    EV, BLOCK = literally(EV), literally(BLOCK)
+    _chunk(METHOD, K1, K2, K3, EV, BLOCK, 0, 0, a[0].shape[0], a)
 
 
 @njit(cache=True, error_model="numpy", parallel=True)
-def _parallel(METHOD, K1, K2, K3, EV, nchunks, a):  # type: ignore[no-untyped-def]
+def _parallel(METHOD, K1, K2, K3, EV, BLOCK, nchunks, a):  # type: ignore[no-untyped-def]
     """The particles in ``nchunks`` contiguous chunks, run in parallel."""
     METHOD, K1, K2, K3 = literally(METHOD), literally(K1), literally(K2), literally(K3)
-    EV = literally(EV)
+    EV, BLOCK = literally(EV), literally(BLOCK)
     n = a[0].shape[0]
     per = (n + nchunks - 1) // nchunks
     for c in prange(nchunks):
-        _chunk(METHOD, K1, K2, K3, EV, c, c * per, min(n, (c + 1) * per), a)
+        _chunk(METHOD, K1, K2, K3, EV, BLOCK, c, c * per, min(n, (c + 1) * per), a)
 
 
 @njit(cache=True, error_model="numpy")
