@@ -192,3 +192,17 @@ def test_compiled_events_are_put_in_time_order_when_first_read():
     assert np.all(tab.v[:, 1] < 0) and np.all(tab.direction == -1)
     np.testing.assert_allclose(tab.x[:, 0], r.x[-1, i, 0], rtol=0, atol=0)
     assert np.all(np.ceil(tab.t / 0.02 - 1e-9) == r.particle_steps[i])
+
+
+@pytest.mark.parametrize(("method", "per_step"), [("euler-cromer", 1), ("rk4", 4)])
+def test_compiled_nfev_is_the_most_force_evaluations_of_one_particle(method, per_step):
+    s = launches(200, 2, seed=5)
+    forces, axis = fields(2, drag=False)
+    ev = [vm.Plane("ground", axis, 0.0, "down", freeze=True)]
+    for parallel in (False, True):
+        run = _Run(s, forces, method, 0.02, None, 3000, ev, None, 1, 1e-6, 1e-9)
+        run.record = "ends"
+        r = fan.run_fan(run, parallel=parallel)
+        assert len(r.events) == 200  # every particle lands: one re-step to its event each
+        # the initial evaluation, per_step per step, and per_step for the re-step
+        assert r.nfev == 1 + per_step * int(r.particle_steps.max()) + per_step

@@ -157,7 +157,7 @@ def run_fan(run: _Run, parallel: bool | None = None) -> Result:
     for i, k in enumerate(grav):
         g = forces[k].force(0.0, sysm.x, sysm.v, m)
         fc = g if i == 0 else fc + g
-    on = np.zeros((3, n))
+    on = np.zeros((len(slots), n))  # the slots' masks (the kernel reads zero past them)
     sv = np.zeros((3, 3))  # three components always; unused ones zero
     sc = np.zeros(3)
     for q, k in enumerate(slots):
@@ -201,13 +201,13 @@ def run_fan(run: _Run, parallel: bool | None = None) -> Result:
         out = (
             ends[0][1] if not rec_every else np.empty((n, d)),  # out_x
             ends[1][1] if not rec_every else np.empty((n, d)),  # out_v
-            np.empty((n, 3)),  # out_w, per slot
+            np.empty((n, len(slots))),  # out_w, per slot
             np.empty(n),  # ev_t (read only where ev_dir says an event fired)
             np.empty((n, d)),  # ev_x
             np.empty((n, d)),  # ev_v
             np.zeros(n, dtype=np.int64),  # ev_dir
             np.zeros(n, dtype=np.int64),  # steps
-            np.zeros(n, dtype=np.int64),  # nfev
+            np.zeros(max(nchunks, 1), dtype=np.int64),  # nfev: the most per particle, per chunk
         )
         full = np.zeros(1, dtype=np.int64)
         _launch(

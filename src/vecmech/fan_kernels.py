@@ -298,7 +298,7 @@ def _load(d, ln, i, x0, v0, m, FCn, ONn, ev_rows, T, ID, rec):  # type: ignore[n
     for k in range(3):
         T[_W + k, ln] = 0.0
         T[_DW + k, ln] = 0.0
-        T[_ON + k, ln] = 0.0 if i < 0 else ONn[k, i]
+        T[_ON + k, ln] = ONn[k, i] if i >= 0 and k < ONn.shape[0] else 0.0
         T[_X + k, ln] = 0.0
         T[_V + k, ln] = 0.0
         T[_FC + k, ln] = 0.0
@@ -380,6 +380,7 @@ def _chunk(METHOD, K1, K2, K3, EV, BLOCK, chunk, lo, hi, a):  # type: ignore[no-
     the plane). ``BLOCK``: steps per lane and pass of the vector loop, 1 to 8.
     Outputs are written at each particle's own index. ``a`` holds the
     arrays and parameters, in the order unpacked below (see :func:`vecmech.fan.run_fan`).
+    ``nfev[chunk]``: the most force evaluations of a particle of the chunk.
     Record row ``k`` holds the state after step ``k * rec_every``, and
     ``rec_w[chunk, k]`` the chunk's work summed over its particles still running then;
     when a row would take the buffers' last row (kept for the final state) the
@@ -484,6 +485,7 @@ def _chunk(METHOD, K1, K2, K3, EV, BLOCK, chunk, lo, hi, a):  # type: ignore[no-
                 T[_DW, ln], T[_DW + 1, ln], T[_DW + 2, ln] = r[6], r[7], r[8]
                 T[_S, ln] = s1
                 done = False
+                nf_ev = 0  # the re-step to an event
                 if EV > 0 and T[_WAT, ln] > 0.0:
                     g0 = T[ga, ln] - ev_value
                     g1 = T[gb, ln] - ev_value
@@ -563,17 +565,17 @@ def _chunk(METHOD, K1, K2, K3, EV, BLOCK, chunk, lo, hi, a):  # type: ignore[no-
                             for j in range(d):
                                 ev_x[i, j] = T[_X1 + j, ln]
                                 ev_v[i, j] = T[_V1 + j, ln]
-                            nfev[i] = per_step
+                            nf_ev = per_step
                             done = True
                 ended = done or s1 >= max_steps or tn >= t_end
                 if ended:
                     for j in range(d):
                         out_x[i, j] = T[_X1 + j, ln]
                         out_v[i, j] = T[_V1 + j, ln]
-                    for k in range(3):
+                    for k in range(out_w.shape[1]):
                         out_w[i, k] = T[_W + k, ln] + T[_DW + k, ln]
                     steps[i] = int(s1)
-                    nfev[i] += 1 + per_step * int(s1)
+                    nfev[chunk] = max(nfev[chunk], nf_ev + 1 + per_step * int(s1))
                     # the lane takes the chunk's next particle
                     inext = -1
                     if nxt < hi:
@@ -636,7 +638,7 @@ def _fill_records(every, steps, out_x, out_v, out_w, rec_x, rec_v, rec_w, rows):
             for j in range(d):
                 rec_x[k, i, j] = out_x[i, j]
                 rec_v[k, i, j] = out_v[i, j]
-            for q in range(3):
+            for q in range(out_w.shape[1]):
                 rec_w[0, k, q] += out_w[i, q]
 
 
@@ -671,14 +673,16 @@ def _totals(m, X, V):  # type: ignore[no-untyped-def]
 
 @njit(cache=True, error_model="numpy")
 def _colsum(a):  # type: ignore[no-untyped-def]
-    """``a.sum(axis=0)`` for ``a (n, 3)``, row by row."""
+    """``a.sum(axis=0)`` for ``a (n, k)``, ``k <= 3``, row by row, padded with zeros
+    to three entries."""
     s0 = 0.0
     s1 = 0.0
     s2 = 0.0
+    k = a.shape[1]
     for i in range(a.shape[0]):
-        s0 += a[i, 0]
-        s1 += a[i, 1]
-        s2 += a[i, 2]
+        s0 += a[i, 0] if k > 0 else 0.0
+        s1 += a[i, 1] if k > 1 else 0.0
+        s2 += a[i, 2] if k > 2 else 0.0
     return np.array([s0, s1, s2])
 
 
