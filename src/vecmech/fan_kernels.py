@@ -4,10 +4,11 @@ Design: *lanes*. A chunk of particles is integrated ``LANES`` at a time; each la
 holds one particle, and one branch-free loop over the lanes (which the compiler
 turns into SIMD instructions) advances each lane by up to ``BLOCK`` steps (see
 :data:`vecmech.fan.BLOCK`) with its state in registers. A lane stops at the start
-of the first step that needs a closer look (a possible event crossing, its end, a
-record step); a scalar pass then takes each stopped lane's step again with the
-same arithmetic, finds the event, writes the outputs, and refills a lane whose
-particle ended with the next particle of the chunk. Nothing is compacted, and the
+of the first step that needs a closer look (a possible event crossing, its end),
+or after a record step; a scalar pass then writes the record, or takes the
+stopped lane's step again with the same arithmetic, finds the event, writes the
+outputs, and refills a lane whose particle ended with the next particle of the
+chunk. Nothing is compacted, and the
 lane table stays in the first-level cache.
 
 The problem's shape (the method, the kinds of the forces that need a work
@@ -279,8 +280,8 @@ def _refine(c0, c1, c2, c3, lo, hi, flo, fhi, ga):  # type: ignore[no-untyped-de
 # a flagged step (x1, v1, taken again in the scalar pass), the gravity force, 1/m,
 # the slot masks, the work up to the state and over the flagged step, steps
 # taken, the step of the next record, whether the event watches the lane, whether
-# the lane holds a particle, whether it stopped at a flagged step (a possible
-# event, the end, a record step).
+# the lane holds a particle, whether it stopped: 1 at the start of a flagged step
+# (a possible event, the end), 2 after a record step.
 _X, _V, _X1, _V1, _FC, _ON, _W, _DW = 0, 3, 6, 9, 12, 15, 18, 21
 _IM, _S, _NR, _WAT, _LIVE, _FLAG = 24, 25, 26, 27, 28, 29
 _NROWS = 30
@@ -309,23 +310,41 @@ def _load(d, ln, i, x0, v0, m, FCn, ONn, ev_rows, T, ID, rec):  # type: ignore[n
             T[_FC + j, ln] = FCn[i, j]
 
 
+@njit(cache=True, error_model="numpy", inline="always")
+def _record(d, ln, i, T, every, rec_x, rec_v, rec_w, chunk):  # type: ignore[no-untyped-def]
+    """Write lane ``ln``'s state (particle ``i``, at a record step) to its record row
+    and add its work to the chunk's sum; False when that row would be the buffers'
+    last (kept for the final state): the buffers are too short, run again."""
+    rr = int(T[_S, ln]) // every
+    if rr >= rec_x.shape[0] - 1:
+        return False
+    for j in range(d):
+        rec_x[rr, i, j] = T[_X + j, ln]
+        rec_v[rr, i, j] = T[_V + j, ln]
+    for k in range(3):
+        rec_w[chunk, rr, k] += T[_W + k, ln]
+    T[_NR, ln] += every
+    return True
+
+
 @njit(cache=True, error_model="numpy", forceinline=True)
 def _sub(METHOD, K1, K2, K3, EV, q, st):  # type: ignore[no-untyped-def]
     """One step of a lane in the vector loop, on its state ``st = (x, y, z, vx, vy,
-    vz, w1, w2, w3, s, stop)`` held in registers. A lane whose step is flagged (a
-    possible event, the end, a record step) keeps the state at that step's start
-    and sets ``stop``; a stopped lane keeps its state (selects, not branches). The
-    scalar pass takes the flagged step again, with the same arithmetic. ``q``: the
+    vz, w1, w2, w3, s, stop, after)`` held in registers. A lane whose step is
+    flagged (a possible event, the end) keeps the state at that step's start and
+    sets ``stop``, and the scalar pass takes that step again, with the same
+    arithmetic; a record step is taken and the lane stops after it (``stop`` and
+    ``after``). A stopped lane keeps its state (selects, not branches). ``q``: the
     run's and the lane's parameters. (Compiled once and inlined by the compiler;
     numba's own inlining of eight copies would take minutes to compile.)"""
     dt, t_end, max_steps, nr, ev_axis, ev_value, ev_down, ev_up, wat, fc, im, P1, P2, P3 = q
-    x, y, z, vx, vy, vz, w1, w2, w3, s, stop = st
+    x, y, z, vx, vy, vz, w1, w2, w3, s, stop, after = st
     ts = min(s * dt, t_end)
     tn = min((s + 1.0) * dt, t_end)
     h = tn - ts
     r = _step(METHOD, K1, K2, K3, h, x, y, z, vx, vy, vz, fc, im, P1, P2, P3)
     sn = s + 1.0
-    f = (sn >= max_steps) | (tn >= t_end) | (sn == nr)
+    f = (sn >= max_steps) | (tn >= t_end)
     if EV > 0:
         # (the components are picked by selects, not by a computed index or
         # branches, so that the compiler can still vectorise the loop)
@@ -354,22 +373,26 @@ def _sub(METHOD, K1, K2, K3, EV, q, st):  # type: ignore[no-untyped-def]
             may_up = (ub > 0.0) & ((g0 <= 0.0) | (lb <= 0.0))
             c = (ev_down & may_dn) | (ev_up & may_up)
         f = f | (c & wat)
-    stop = stop | f
-    x = x if stop else r[0]
-    y = y if stop else r[1]
-    z = z if stop else r[2]
-    vx = vx if stop else r[3]
-    vy = vy if stop else r[4]
-    vz = vz if stop else r[5]
+    go = not (stop | f)
+    x = r[0] if go else x
+    y = r[1] if go else y
+    z = r[2] if go else z
+    vx = r[3] if go else vx
+    vy = r[4] if go else vy
+    vz = r[5] if go else vz
     # (a work slot that is absent adds nothing: its sum is not carried)
     if K1 > 0:
-        w1 = w1 if stop else w1 + r[6]
+        w1 = w1 + r[6] if go else w1
     if K2 > 0:
-        w2 = w2 if stop else w2 + r[7]
+        w2 = w2 + r[7] if go else w2
     if K3 > 0:
-        w3 = w3 if stop else w3 + r[8]
-    s = s if stop else sn
-    return x, y, z, vx, vy, vz, w1, w2, w3, s, stop
+        w3 = w3 + r[8] if go else w3
+    s = sn if go else s
+    # a record step that needs nothing else is taken, and the lane stops after it
+    rec = go & (sn == nr)
+    after = after | rec
+    stop = stop | f | rec
+    return x, y, z, vx, vy, vz, w1, w2, w3, s, stop, after
 
 
 @njit(cache=True, error_model="numpy")
@@ -433,7 +456,7 @@ def _chunk(METHOD, K1, K2, K3, EV, BLOCK, chunk, lo, hi, a):  # type: ignore[no-
             st = (
                 T[_X, ln], T[_X + 1, ln], T[_X + 2, ln], T[_V, ln], T[_V + 1, ln], T[_V + 2, ln],
                 T[_W, ln], T[_W + 1, ln], T[_W + 2, ln], T[_S, ln],
-                not live_ln,
+                not live_ln, False,
             )  # fmt: skip
             # BLOCK copies of the step, written out (a loop would not be unrolled
             # for the larger steps, and the lanes would not be vectorised)
@@ -457,12 +480,19 @@ def _chunk(METHOD, K1, K2, K3, EV, BLOCK, chunk, lo, hi, a):  # type: ignore[no-
             T[_W, ln], T[_W + 1, ln], T[_W + 2, ln] = st[6], st[7], st[8]
             T[_S, ln] = st[9]
             ff = st[10] & live_ln
-            T[_FLAG, ln] = 1.0 if ff else 0.0
+            T[_FLAG, ln] = (2.0 if st[11] else 1.0) if ff else 0.0
             flag |= ff
         if flag:
             for ln in range(L):
                 i = ID[ln]
                 if T[_FLAG, ln] == 0.0:
+                    continue
+                if T[_FLAG, ln] == 2.0:
+                    # stopped after a record step: the lane's state is the record
+                    if not _record(d, ln, i, T, rec_every, rec_x, rec_v, rec_w, chunk):
+                        full[0] = 1
+                        return
+                    T[_FLAG, ln] = 0.0
                     continue
                 # the flagged step again, from its start (the same arithmetic as in
                 # the vector loop, so the same result)
@@ -584,25 +614,19 @@ def _chunk(METHOD, K1, K2, K3, EV, BLOCK, chunk, lo, hi, a):  # type: ignore[no-
                     else:
                         live -= 1
                     _load(d, ln, inext, x0, v0, m, FCn, ONn, ev_rows, T, ID, rec_every)
-                elif s1 == T[_NR, ln]:
-                    # a record step (a particle that ended is recorded by _fill_records)
-                    rr = int(s1) // rec_every
-                    if rr >= rec_x.shape[0] - 1:  # (the last row is for the end)
-                        full[0] = 1  # the record buffers are too short: run again
-                        return
-                    for j in range(d):
-                        rec_x[rr, i, j] = T[_X1 + j, ln]
-                        rec_v[rr, i, j] = T[_V1 + j, ln]
-                    for k in range(3):
-                        rec_w[chunk, rr, k] += T[_W + k, ln] + T[_DW + k, ln]
-                    T[_NR, ln] += rec_every
-                if not ended:
+                else:
                     # the step is taken: its end is the lane's state
                     for k in range(3):
                         T[_X + k, ln] = T[_X1 + k, ln]
                         T[_V + k, ln] = T[_V1 + k, ln]
                         T[_W + k, ln] += T[_DW + k, ln]
                         T[_DW + k, ln] = 0.0
+                    # (a particle that ended is recorded by _fill_records)
+                    if s1 == T[_NR, ln] and not _record(
+                        d, ln, i, T, rec_every, rec_x, rec_v, rec_w, chunk
+                    ):
+                        full[0] = 1
+                        return
                 T[_FLAG, ln] = 0.0
 
 
