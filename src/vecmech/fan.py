@@ -75,7 +75,8 @@ def _loaded(run: _Run) -> bool:
 
 def _variant(run: _Run) -> tuple[int, ...] | None:
     """The kernel's compile-time constants for this run (method, the three slot
-    kinds, event rule, steps per lane and pass), or None when the run does not fit the kernel."""
+    kinds, event rule, steps per lane and pass), or None when the run does not fit
+    the kernel."""
     lay = _layout(run.fs.forces)
     if lay is None or run.integ.name not in _METHOD:
         return None

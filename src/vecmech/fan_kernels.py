@@ -8,8 +8,7 @@ of the first step that needs a closer look (a possible event crossing, its end),
 or after a record step; a scalar pass then writes the record, or takes the
 stopped lane's step again with the same arithmetic, finds the event, writes the
 outputs, and refills a lane whose particle ended with the next particle of the
-chunk. Nothing is compacted, and the
-lane table stays in the first-level cache.
+chunk. Nothing is compacted, and the lane table stays in the first-level cache.
 
 The problem's shape (the method, the kinds of the forces that need a work
 quadrature, the event rule) is passed as compile-time constants
