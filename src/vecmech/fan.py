@@ -16,7 +16,7 @@ the same work quadrature; results agree with the numpy path to rounding.
 from __future__ import annotations
 
 import math
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING, Any, cast
 
 import numba
 import numpy as np
@@ -153,11 +153,17 @@ def run_fan(run: _Run, parallel: bool | None = None) -> Result:
         raise ValueError("run_fan needs a run that fan.eligible accepts")
     grav, slots = layout
     m = sysm.m
-    # the gravity forces' sum, as the driver adds it (zero where a force does not act)
-    fc = np.zeros((n, d))
-    for i, k in enumerate(grav):
-        g = forces[k].force(0.0, sysm.x, sysm.v, m)
-        fc = g if i == 0 else fc + g
+    # The gravity forces' sum, as the driver adds it (zero where a force does not
+    # act), per particle; or, for one field on every particle (or none), the field,
+    # which the kernel multiplies by each mass as the force itself does.
+    by_mass = len(grav) == 0 or (len(grav) == 1 and forces[grav[0]]._idx is None)
+    fc = np.zeros((1, d))
+    if by_mass and grav:
+        fc[0] = cast(UniformGravity, forces[grav[0]]).g
+    elif not by_mass:
+        for i, k in enumerate(grav):
+            g = forces[k].force(0.0, sysm.x, sysm.v, m)
+            fc = g if i == 0 else fc + g
     on = np.zeros((len(slots), n))  # the slots' masks (the kernel reads zero past them)
     sv = np.zeros((3, 3))  # three components always; unused ones zero
     sc = np.zeros(3)
@@ -204,8 +210,6 @@ def run_fan(run: _Run, parallel: bool | None = None) -> Result:
             ends[1][1] if not rec_every else np.empty((n, d)),  # out_v
             np.empty((n, len(slots))),  # out_w, per slot
             np.empty(n),  # ev_t (read only where ev_dir says an event fired)
-            np.empty((n, d)),  # ev_x
-            np.empty((n, d)),  # ev_v
             np.zeros(n, dtype=np.int64),  # ev_dir
             np.zeros(n, dtype=np.int64),  # steps
             np.zeros(max(nchunks, 1), dtype=np.int64),  # nfev: the most per particle, per chunk
@@ -220,6 +224,7 @@ def run_fan(run: _Run, parallel: bool | None = None) -> Result:
                 np.ascontiguousarray(sysm.v),
                 m,
                 fc,
+                by_mass,
                 on,
                 sv,
                 sc,
@@ -255,7 +260,7 @@ def _assemble(
     to ``nfev``) into a Result with the general driver's conventions. The record
     buffers (or, with record="ends", ``ends``: ``x`` and ``v``, shape ``(2, n, d)``,
     whose row 1 the kernel wrote) become the result's arrays, with no copy."""
-    rec_x, rec_v, rec_w, out_x, out_v, out_w, ev_t, ev_x, ev_v, ev_dir, steps, nfev = arrays
+    rec_x, rec_v, rec_w, out_x, out_v, out_w, ev_t, ev_dir, steps, nfev = arrays
     sysm = run.sys
     m = sysm.m
     n, nf, ns = sysm.n, len(run.fs.forces), len(slots)
@@ -299,7 +304,8 @@ def _assemble(
         order = np.nonzero(fired)[0]
         order = order[np.argsort(ev_t[order], kind="stable")]
         particles = Mapped(names.__getitem__, order)
-        return ev_t[order], particles, ev_x[order], ev_v[order], ev_dir[order]
+        # (an event ends its particle: the event state is the final state)
+        return ev_t[order], particles, out_x[order], out_v[order], ev_dir[order]
 
     events = EventTable.deferred(
         run.events[0].name if run.events else "", int(np.count_nonzero(fired)), in_time_order

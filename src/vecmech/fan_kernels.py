@@ -287,8 +287,10 @@ _NROWS = 30
 
 
 @njit(cache=True, error_model="numpy", inline="always")
-def _load(d, ln, i, x0, v0, m, FCn, ONn, ev_rows, T, ID, rec):  # type: ignore[no-untyped-def]
-    """Put particle ``i`` into lane ``ln`` (``i < 0``: empty the lane)."""
+def _load(d, ln, i, x0, v0, m, FCn, by_mass, ONn, ev_rows, T, ID, rec):  # type: ignore[no-untyped-def]
+    """Put particle ``i`` into lane ``ln`` (``i < 0``: empty the lane). The gravity
+    force is ``FCn[i]``, or with ``by_mass`` ``m[i] * FCn[0]`` (one field on every
+    particle: the same product as the force's own)."""
     ID[ln] = i
     T[_S, ln] = 0.0
     T[_NR, ln] = rec if rec > 0 else math.inf
@@ -306,21 +308,22 @@ def _load(d, ln, i, x0, v0, m, FCn, ONn, ev_rows, T, ID, rec):  # type: ignore[n
         for j in range(d):
             T[_X + j, ln] = x0[i, j]
             T[_V + j, ln] = v0[i, j]
-            T[_FC + j, ln] = FCn[i, j]
+            T[_FC + j, ln] = m[i] * FCn[0, j] if by_mass else FCn[i, j]
 
 
 @njit(cache=True, error_model="numpy", inline="always")
-def _record(d, ln, i, T, every, rec_x, rec_v, rec_w, chunk):  # type: ignore[no-untyped-def]
+def _record(d, ns, ln, i, T, every, rec_x, rec_v, rec_w, chunk):  # type: ignore[no-untyped-def]
     """Write lane ``ln``'s state (particle ``i``, at a record step) to its record row
-    and add its work to the chunk's sum; False when that row would be the buffers'
-    last (kept for the final state): the buffers are too short, run again."""
+    and add the work of its ``ns`` slots (a compile-time constant) to the chunk's
+    sum; False when that row would be the buffers' last (kept for the final
+    state): the buffers are too short, run again."""
     rr = int(T[_S, ln]) // every
     if rr >= rec_x.shape[0] - 1:
         return False
     for j in range(d):
         rec_x[rr, i, j] = T[_X + j, ln]
         rec_v[rr, i, j] = T[_V + j, ln]
-    for k in range(3):
+    for k in range(ns):
         rec_w[chunk, rr, k] += T[_W + k, ln]
     T[_NR, ln] += every
     return True
@@ -359,18 +362,16 @@ def _sub(METHOD, K1, K2, K3, EV, q, st):  # type: ignore[no-untyped-def]
             # on the step's cubic Hermite interpolant
             # p = g0 H00 + g1 H01 + h va H10 + h vb H11 on [0, 1]: H00 + H01 = 1 and
             # |H10|, |H11| <= 4/27, so p lies within e of [min(g0, g1), max(g0, g1)].
-            # A downward crossing needs p to reach <= 0 (and to be > 0 somewhere
-            # first), an upward one the reverse. Conservative (0.15 > 4/27, and a
+            # A crossing either way needs p to reach both sides: <= 0 somewhere and
+            # > 0 somewhere, so lb = min(g0, g1) - e <= 0 < max(g0, g1) + e. (This
+            # holds for a downward and an upward crossing alike, and every event
+            # watches at least one direction.) Conservative (0.15 > 4/27, and a
             # relative margin for rounding); the exact test is the scalar pass's.
             va = vx if ev_axis == 0 else (vy if ev_axis == 1 else vz)
             vb = r[3] if ev_axis == 0 else (r[4] if ev_axis == 1 else r[5])
-            a = abs(h * va) + abs(h * vb)
-            e = 0.15 * a + 1e-12 * (abs(g0) + abs(g1) + a)
-            lb = min(g0, g1) - e
-            ub = max(g0, g1) + e
-            may_dn = (lb <= 0.0) & ((g0 > 0.0) | (ub > 0.0))
-            may_up = (ub > 0.0) & ((g0 <= 0.0) | (lb <= 0.0))
-            c = (ev_down & may_dn) | (ev_up & may_up)
+            a = h * (abs(va) + abs(vb))
+            e = 0.150000000001 * a + 1e-12 * (abs(g0) + abs(g1))
+            c = (min(g0, g1) <= e) & (max(g0, g1) + e > 0.0)
         f = f | (c & wat)
     go = not (stop | f)
     x = r[0] if go else x
@@ -400,17 +401,20 @@ def _chunk(METHOD, K1, K2, K3, EV, BLOCK, chunk, lo, hi, a):  # type: ignore[no-
 
     ``EV``: 0 no event, 1 exact crossing, 2 the step rule (the first step end past
     the plane). ``BLOCK``: steps per lane and pass of the vector loop, 1 to 8.
-    Outputs are written at each particle's own index. ``a`` holds the
-    arrays and parameters, in the order unpacked below (see :func:`vecmech.fan.run_fan`).
+    Outputs are written at each particle's own index; an event ends its particle
+    (see :func:`vecmech.fan.eligible`), so its state is the particle's final state
+    ``out_x``, ``out_v``, and only its time and direction are kept apart. ``a``
+    holds the arrays and parameters, in the order unpacked below (see
+    :func:`vecmech.fan.run_fan`).
     ``nfev[chunk]``: the most force evaluations of a particle of the chunk.
     Record row ``k`` holds the state after step ``k * rec_every``, and
     ``rec_w[chunk, k]`` the chunk's work summed over its particles still running then;
     when a row would take the buffers' last row (kept for the final state) the
     chunk stops and sets ``full[0]``.
     """
-    (x0, v0, m, FCn, ONn, SV, SC, dt, t_end, max_steps, ev_axis, ev_value, ev_down, ev_up,
-     ev_rows, rec_every, rec_x, rec_v, rec_w, out_x, out_v, out_w, ev_t, ev_x, ev_v, ev_dir,
-     steps, nfev, full) = a  # fmt: skip
+    (x0, v0, m, FCn, by_mass, ONn, SV, SC, dt, t_end, max_steps, ev_axis, ev_value, ev_down,
+     ev_up, ev_rows, rec_every, rec_x, rec_v, rec_w, out_x, out_v, out_w, ev_t, ev_dir, steps,
+     nfev, full) = a  # fmt: skip
     METHOD = literally(METHOD)
     K1 = literally(K1)
     K2 = literally(K2)
@@ -421,6 +425,7 @@ def _chunk(METHOD, K1, K2, K3, EV, BLOCK, chunk, lo, hi, a):  # type: ignore[no-
     d = x0.shape[1]
     veldep = K1 >= 2 or K2 >= 2 or K3 >= 2
     per_step = 4 if METHOD == 3 else (2 if (METHOD == 2 and veldep) else 1)
+    NS = (1 if K1 > 0 else 0) + (1 if K2 > 0 else 0) + (1 if K3 > 0 else 0)
     T = np.zeros((_NROWS, L))
     ID = np.full(L, -1, dtype=np.int64)
     s1x, s1y, s1z, c1 = SV[0, 0], SV[0, 1], SV[0, 2], SC[0]
@@ -438,7 +443,7 @@ def _chunk(METHOD, K1, K2, K3, EV, BLOCK, chunk, lo, hi, a):  # type: ignore[no-
             i = nxt
             nxt += 1
             live += 1
-        _load(d, ln, i, x0, v0, m, FCn, ONn, ev_rows, T, ID, rec_every)
+        _load(d, ln, i, x0, v0, m, FCn, by_mass, ONn, ev_rows, T, ID, rec_every)
     while live > 0:
         flag = False
         for ln in range(L):
@@ -481,17 +486,23 @@ def _chunk(METHOD, K1, K2, K3, EV, BLOCK, chunk, lo, hi, a):  # type: ignore[no-
             ff = st[10] & live_ln
             T[_FLAG, ln] = (2.0 if st[11] else 1.0) if ff else 0.0
             flag |= ff
+        # Lanes that stopped after a record step: the lane's state is the record.
+        # (A loop of its own: with the records written in the loop below, the
+        # chapter's record-every-step run took about twice as long.)
+        step_again = False
         if flag:
             for ln in range(L):
-                i = ID[ln]
-                if T[_FLAG, ln] == 0.0:
-                    continue
                 if T[_FLAG, ln] == 2.0:
-                    # stopped after a record step: the lane's state is the record
-                    if not _record(d, ln, i, T, rec_every, rec_x, rec_v, rec_w, chunk):
+                    if not _record(d, NS, ln, ID[ln], T, rec_every, rec_x, rec_v, rec_w, chunk):
                         full[0] = 1
                         return
                     T[_FLAG, ln] = 0.0
+                else:
+                    step_again |= T[_FLAG, ln] == 1.0
+        if step_again:
+            for ln in range(L):
+                i = ID[ln]
+                if T[_FLAG, ln] == 0.0:
                     continue
                 # the flagged step again, from its start (the same arithmetic as in
                 # the vector loop, so the same result)
@@ -525,9 +536,6 @@ def _chunk(METHOD, K1, K2, K3, EV, BLOCK, chunk, lo, hi, a):  # type: ignore[no-
                         if fired:
                             ev_t[i] = tn
                             ev_dir[i] = 1 if g1 > 0 else -1
-                            for j in range(d):
-                                ev_x[i, j] = T[_X1 + j, ln]
-                                ev_v[i, j] = T[_V1 + j, ln]
                             done = True
                     else:
                         va = T[gva, ln]
@@ -591,9 +599,6 @@ def _chunk(METHOD, K1, K2, K3, EV, BLOCK, chunk, lo, hi, a):  # type: ignore[no-
                             T[_DW, ln], T[_DW + 1, ln], T[_DW + 2, ln] = we[0], we[1], we[2]
                             ev_t[i] = ts + tau
                             ev_dir[i] = dirn
-                            for j in range(d):
-                                ev_x[i, j] = T[_X1 + j, ln]
-                                ev_v[i, j] = T[_V1 + j, ln]
                             nf_ev = per_step
                             done = True
                 ended = done or s1 >= max_steps or tn >= t_end
@@ -612,7 +617,7 @@ def _chunk(METHOD, K1, K2, K3, EV, BLOCK, chunk, lo, hi, a):  # type: ignore[no-
                         nxt += 1
                     else:
                         live -= 1
-                    _load(d, ln, inext, x0, v0, m, FCn, ONn, ev_rows, T, ID, rec_every)
+                    _load(d, ln, inext, x0, v0, m, FCn, by_mass, ONn, ev_rows, T, ID, rec_every)
                 else:
                     # the step is taken: its end is the lane's state
                     for k in range(3):
@@ -622,7 +627,7 @@ def _chunk(METHOD, K1, K2, K3, EV, BLOCK, chunk, lo, hi, a):  # type: ignore[no-
                         T[_DW + k, ln] = 0.0
                     # (a particle that ended is recorded by _fill_records)
                     if s1 == T[_NR, ln] and not _record(
-                        d, ln, i, T, rec_every, rec_x, rec_v, rec_w, chunk
+                        d, NS, ln, i, T, rec_every, rec_x, rec_v, rec_w, chunk
                     ):
                         full[0] = 1
                         return
