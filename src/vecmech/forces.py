@@ -137,7 +137,12 @@ class UniformGravity(Force):
         self.g = check_vector(self.g, system.d, f"{field}.g")
 
     def _evaluate(self, t: float, x: FloatArray, v: FloatArray, m: FloatArray) -> FloatArray:
-        return m[:, None] * self.g
+        # m[:, None] * g, a column at a time: numpy's broadcast over a last axis of
+        # two or three entries is several times slower on large batches
+        out = np.empty(x.shape)
+        for k in range(x.shape[1]):
+            np.multiply(m, self.g[k], out=out[:, k])
+        return out
 
     def _potential(self, x: FloatArray, m: FloatArray) -> float:
         return float(-np.sum(m * (x @ self.g)))

@@ -213,7 +213,9 @@ class _Run:
             raise ValidationError("record_every", f"must be a positive integer, got {record_every}")
         self.record_every = int(record_every)
         self.integ = get_integrator(method, rtol=rtol, atol=atol)
-        self.sys = system.copy()
+        # x and v are the caller's arrays until the driver starts (and takes copies);
+        # the compiled path only reads them
+        self.sys = system._share()
         self.fs = ForceSet(forces, self.sys)
         self.dyn = Dynamics(self.fs, self.sys.m)
         self.events = list(events)
@@ -226,8 +228,8 @@ class _Run:
             boundary.bind(self.sys)
         n, d = self.sys.n, self.sys.d
         self.t = 0.0
-        self.x = self.sys.x.copy()
-        self.v = self.sys.v.copy()
+        self.x = self.sys.x
+        self.v = self.sys.v
         self.frozen = np.zeros(n, dtype=bool)
         self.resting = np.full((n, d), -1, dtype=np.int8)
         # Work ledger. A conservative, velocity-independent force's work along any path
@@ -598,6 +600,7 @@ class _Run:
 
     def _loop(self) -> Result:
         if not self._resumed:
+            self.x, self.v = self.x.copy(), self.v.copy()  # the caller's until now
             self._record()
             self.F = self._eval(self.t, self.x, self.v)
             self._release(self.F)

@@ -299,6 +299,14 @@ class System:
         s.x, s.v, s.m, s.names = self.x.copy(), self.v.copy(), self.m.copy(), list(self.names)
         return s
 
+    def _share(self) -> System:
+        """A copy that shares this system's ``x`` and ``v`` arrays (a run reads them
+        and never writes them) and has its own masses and names: a million-particle
+        run need not copy its initial state before it copies it into its result."""
+        s = System(self.d)
+        s.x, s.v, s.m, s.names = self.x, self.v, self.m.copy(), list(self.names)
+        return s
+
 
 def unknown_name(name: str, known: Sequence[str]) -> str:
     """Message for an unknown particle name, with a suggestion when one is close."""
