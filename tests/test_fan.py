@@ -159,7 +159,8 @@ def test_record_buffers_that_run_out_are_grown_and_the_run_repeated(monkeypatch,
     b = vm.simulate(s, forces, engine="numpy", **kw)
     calls = []
     launch = fan._launch
-    monkeypatch.setattr(fan, "_launch", lambda *a: calls.append(a[3][16].shape) or launch(*a))
+    # (argument 17 of the kernel: rec_x)
+    monkeypatch.setattr(fan, "_launch", lambda *a: calls.append(a[3][17].shape) or launch(*a))
     monkeypatch.setattr(fan, "RECORD_BYTES", 0)
     monkeypatch.setattr(fan, "RECORD_ROWS_MIN", 4)
     run = _Run(s, forces, "rk4", 0.01, None, 5000, ev, None, 3, 1e-6, 1e-9)
