@@ -113,9 +113,23 @@ def bench_chapter(repeats: int) -> None:
         return r.x[-1, :, 0]
 
     assert np.allclose(ours("auto"), launch_experiment(), rtol=1e-12)
+    loop: list[float] = []
     for engine in ("auto", "compiled"):
         ta, tb = pair(lambda: ours(engine), launch_experiment, repeats)
+        loop += tb
         row(f"1. chapter launch experiment ({engine})", "vecmech", ta, "chapter loop", tb)
+    # The same call repeated back to back, as in a loop of many small runs: on the
+    # benchmark machine a call that follows milliseconds of other work runs about
+    # twice as slowly (cold caches and branch predictors, fresh pages), which row 1
+    # includes by design.
+    ts = [timed(lambda: ours("auto")) for _ in range(max(repeats, 1) * 10)]
+    ratio = statistics.median(loop) / statistics.median(ts)
+    row(
+        "1c. the same vecmech call, back to back (auto)",
+        "vecmech",
+        ts,
+        note=f"{ratio:.3g}x the median chapter loop above; informational",
+    )
 
 
 def bench_fan(n: int, repeats: int) -> None:

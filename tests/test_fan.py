@@ -62,9 +62,45 @@ def test_compiled_equals_numpy(d, method, locate, every):
     np.testing.assert_allclose(a.v, b.v, rtol=1e-12, atol=1e-12)
     np.testing.assert_allclose([e.t for e in a.events], [e.t for e in b.events], rtol=1e-12)
     assert [e.particle for e in a.events] == [e.particle for e in b.events]
+    for attr in ("position", "velocity"):
+        np.testing.assert_allclose(
+            [getattr(e, attr) for e in a.events],
+            [getattr(e, attr) for e in b.events],
+            rtol=1e-12,
+            atol=1e-12,
+        )
     for k, w in b.work.items():
         assert a.work[k] == pytest.approx(w, rel=1e-12, abs=1e-9)
     assert a.work_residual == pytest.approx(b.work_residual, rel=1e-9, abs=1e-8)
+
+
+@pytest.mark.parametrize("d", [2, 3])
+def test_compiled_equals_numpy_with_gravity_on_some_particles(d):
+    # two fields, one on named particles only: the kernel takes the gravity force
+    # per particle (one field on every particle is scaled by each mass in the kernel)
+    s = launches(40, d, seed=3)
+    forces, axis = fields(d, drag=True)
+    g = forces[0].g
+    some = vm.UniformGravity(0.5 * g, name="extra", particles=[f"p{i}" for i in range(0, 40, 3)])
+    forces = [some, *forces]
+    ev = [vm.Plane("ground", axis, 0.0, "down", freeze=True)]
+    kw = dict(method="verlet", dt=0.02, max_steps=3000, events=ev, record_every=64)
+    run = _Run(s, forces, "verlet", 0.02, None, 3000, ev, None, 64, 1e-6, 1e-9)
+    assert fan.eligible(run)
+    a = vm.simulate(s, forces, engine="compiled", **kw)
+    b = vm.simulate(s, forces, engine="numpy", **kw)
+    assert a.steps == b.steps
+    np.testing.assert_allclose(a.x, b.x, rtol=1e-12, atol=1e-12)
+    np.testing.assert_allclose(a.v, b.v, rtol=1e-12, atol=1e-12)
+    np.testing.assert_allclose([e.t for e in a.events], [e.t for e in b.events], rtol=1e-12)
+    np.testing.assert_allclose(
+        [e.position for e in a.events], [e.position for e in b.events], rtol=1e-12, atol=1e-12
+    )
+    for k, w in b.work.items():
+        assert a.work[k] == pytest.approx(w, rel=1e-12, abs=1e-9)
+    # each particle's work, summed, is the ledger's
+    for j, name in enumerate(a.work_names):
+        assert a.particle_work[:, j].sum() == pytest.approx(b.work[name], rel=1e-9, abs=1e-9)
 
 
 def test_exact_landing_times_unchanged_on_the_compiled_path():

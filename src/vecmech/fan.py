@@ -197,14 +197,14 @@ def run_fan(run: _Run, parallel: bool | None = None) -> Result:
     while True:
         # not cleared: every row the result keeps is written (by the kernel, or by
         # _fill_records for particles that stopped), and the rest are never touched
-        rec = (
-            np.empty((rows, n if rec_every else 1, d)),  # rec_x
-            np.empty((rows, n if rec_every else 1, d)),  # rec_v
-            np.zeros((nchunks, rows, 3)),  # rec_w: per chunk, row and slot
-        )
+        # (x and v in one block: one allocation, reused by the allocator when a loop
+        # of small runs drops each result, where two were returned to the system)
+        xv = np.empty((2, rows, n if rec_every else 1, d))
+        rec = (xv[0], xv[1], np.zeros((nchunks, rows, 3)))  # rec_x, rec_v, rec_w (per chunk)
         # with record="ends" the final states go straight into the result's arrays
         k_ends = 0 if rec_every else n
-        ends = (np.empty((2, k_ends, d)), np.empty((2, k_ends, d)))
+        ends_xv = np.empty((2, 2, k_ends, d))  # x, v: (2, n, d) each, one block
+        ends = (ends_xv[0], ends_xv[1])
         out = (
             ends[0][1] if not rec_every else np.empty((n, d)),  # out_x
             ends[1][1] if not rec_every else np.empty((n, d)),  # out_v
