@@ -243,3 +243,26 @@ def test_compiled_nfev_is_the_most_force_evaluations_of_one_particle(method, per
         assert len(r.events) == 200  # every particle lands: one re-step to its event each
         # the initial evaluation, per_step per step, and per_step for the re-step
         assert r.nfev == 1 + per_step * int(r.particle_steps.max()) + per_step
+
+
+@pytest.mark.parametrize("engine", ["numpy", "compiled"])
+@pytest.mark.parametrize("record", ["steps", "ends"])
+def test_a_run_neither_changes_nor_shares_the_callers_state(engine, record):
+    # a run reads the caller's x and v without copying them first (the driver takes
+    # its own copies when it starts); the result must own all of its arrays
+    s = launches(40, 2, seed=7)
+    x0, v0, m0 = s.x.copy(), s.v.copy(), s.m.copy()
+    forces, axis = fields(2, drag=True)
+    ev = [vm.Plane("ground", axis, 0.0, "down", freeze=True)]
+    kw = dict(method="verlet", dt=0.02, max_steps=3000, events=ev, record_every=64)
+    r = vm.simulate(s, forces, record=record, engine=engine, **kw)
+    np.testing.assert_array_equal(s.x, x0)
+    np.testing.assert_array_equal(s.v, v0)
+    np.testing.assert_array_equal(s.m, m0)
+    for a in (r.x, r.v, r.m):
+        for b in (s.x, s.v, s.m):
+            assert not np.shares_memory(a, b)
+    s.x[:], s.v[:], s.m[:] = 99.0, 99.0, 99.0  # later changes to the system stay out
+    np.testing.assert_array_equal(r.x[0], x0)
+    np.testing.assert_array_equal(r.v[0], v0)
+    np.testing.assert_array_equal(r.m, m0)
