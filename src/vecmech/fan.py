@@ -264,12 +264,12 @@ def _assemble(
     sysm = run.sys
     m = sysm.m
     n, nf, ns = sysm.n, len(run.fs.forces), len(slots)
-    fired = ev_dir != 0
+    nfired = int(np.count_nonzero(ev_dir))
     S = int(steps.max())
-    frozen_all = bool(run.events) and bool(fired.all())
+    frozen_all = bool(run.events) and nfired == n
     t_final = min(S * run.dt, run.t_end)
     if run.events and run.events[0].terminal:
-        t_final = float(ev_t[0]) if fired[0] else t_final
+        t_final = float(ev_t[0]) if ev_dir[0] != 0 else t_final
     # rows: 0, every rec_every-th step before the end, and the end
     mid = (S - 1) // rec_every if rec_every and S > 0 else 0
     k_tot = mid + 2
@@ -282,14 +282,16 @@ def _assemble(
         rec_x[0], rec_v[0] = sysm.x, sysm.v
         _fill_records(rec_every, steps, out_x, out_v, out_w, rec_x, rec_v, rec_w, k_tot)
         X, V = rec_x[:k_tot], rec_v[:k_tot]
-        wsum = rec_w[:, :k_tot].sum(axis=0)
     else:
         X, V = ends
         X[0], V[0] = sysm.x, sysm.v
-        wsum = np.stack([np.zeros(3), _colsum(out_w)])
     ke, mx = _totals(m, X, V)
     W = np.zeros((k_tot, nf))  # summed over particles
-    W[:, slots] = wsum[:, :ns]
+    if ns:  # (a run of fields alone has no work slots)
+        if rec_every:
+            W[:, slots] = rec_w[:, :k_tot, :ns].sum(axis=0)
+        else:
+            W[1, slots] = _colsum(out_w)[:ns]
     U = np.zeros((k_tot, nf))
     for j, f in enumerate(run.fs.forces):
         if isinstance(f, UniformGravity):  # the only conservative force of this family
@@ -301,16 +303,14 @@ def _assemble(
     names = sysm.names
 
     def in_time_order() -> tuple[Any, ...]:
-        order = np.nonzero(fired)[0]
+        order = np.nonzero(ev_dir)[0]
         order = order[np.argsort(ev_t[order], kind="stable")]
         particles = Mapped(names.__getitem__, order)
         # (an event ends its particle: the event state is the final state)
         return ev_t[order], particles, out_x[order], out_v[order], ev_dir[order]
 
-    events = EventTable.deferred(
-        run.events[0].name if run.events else "", int(np.count_nonzero(fired)), in_time_order
-    )
-    if run.events and run.events[0].terminal and fired.any():
+    events = EventTable.deferred(run.events[0].name if run.events else "", nfired, in_time_order)
+    if run.events and run.events[0].terminal and nfired:
         status = "terminated"
         message = f"terminal event {run.events[0].name!r} ({sysm.names[0]}) at t = {t_final:.9g} s"
     elif frozen_all:
@@ -325,7 +325,8 @@ def _assemble(
         times = times[:1]
     # each particle's work: the slots' quadrature, and -ΔU for the gravity forces
     pw = np.zeros((n, nf))
-    pw[:, slots] = out_w[:, :ns]
+    if ns:
+        pw[:, slots] = out_w[:, :ns]
     for j, f in enumerate(run.fs.forces):
         if isinstance(f, UniformGravity) and f._idx is None:
             _field_work(m, sysm.x, out_x, f.g, pw, j)

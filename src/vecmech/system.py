@@ -212,10 +212,11 @@ class System:
                 raise ValidationError("names", f"must have {k} entries, got {len(new_names)}")
         # checked in bulk; the first bad particle is reported, its position before
         # its velocity before its mass
-        bad_x = np.asarray(~np.isfinite(xa).all(axis=1))
-        bad_v = np.asarray(~np.isfinite(va).all(axis=1))
-        bad = bad_x | bad_v | ~(np.isfinite(ma) & (ma > 0))
-        if bad.any():
+        ok = np.isfinite(xa).all() and np.isfinite(va).all() and (ma > 0).all()
+        if not (ok and np.isfinite(ma).all()):
+            bad_x = np.asarray(~np.isfinite(xa).all(axis=1))
+            bad_v = np.asarray(~np.isfinite(va).all(axis=1))
+            bad = bad_x | bad_v | ~(np.isfinite(ma) & (ma > 0))
             i = int(np.argmax(bad))
             label = new_names[i]
             if bad_x[i]:
@@ -223,8 +224,9 @@ class System:
             if bad_v[i]:
                 raise ValidationError(f"{label}.velocity", "must contain only finite numbers")
             check_positive(ma[i], f"{label}.mass")
+        # (generated names are unique, and can only clash with names already there)
         seen = set(self.names)
-        if len(set(new_names)) != k or not seen.isdisjoint(new_names):
+        if (names is not None and len(set(new_names)) != k) or not seen.isdisjoint(new_names):
             for label in new_names:  # the first name seen twice
                 if label in seen:
                     raise ValidationError("names", f"duplicate particle name {label!r}")
