@@ -261,6 +261,10 @@ class Result:
         Force evaluations (each evaluates every force once).
     method : str
     events, contacts : list
+        (On the compiled path ``events`` is an :class:`EventTable` built when
+        first read, from the run's final states: with ``record="ends"`` those are
+        ``x[-1]`` and ``v[-1]``, so read the events before changing those arrays
+        in place.)
     work_history : ndarray, shape (k, nforces)
         Cumulative work (J) of each force at the recorded times, along the path
         the integrator took: ``-ΔU`` for conservative velocity-independent forces
