@@ -103,6 +103,22 @@ def test_compiled_equals_numpy_with_gravity_on_some_particles(d):
         assert a.particle_work[:, j].sum() == pytest.approx(b.work[name], rel=1e-9, abs=1e-9)
 
 
+def test_compiled_equals_numpy_with_an_event_on_some_particles():
+    s = launches(40, 2, seed=4)
+    forces, axis = fields(2, drag=True)
+    watched = [f"p{i}" for i in range(1, 40, 2)]
+    ev = [vm.Plane("ground", axis, 0.0, "down", freeze=True, particles=watched)]
+    kw = dict(method="verlet", dt=0.02, max_steps=400, events=ev, record_every=64)
+    a = vm.simulate(s, forces, engine="compiled", **kw)
+    b = vm.simulate(s, forces, engine="numpy", **kw)
+    assert sorted(e.particle for e in a.events) == sorted(watched)
+    assert [e.particle for e in a.events] == [e.particle for e in b.events]
+    np.testing.assert_allclose([e.t for e in a.events], [e.t for e in b.events], rtol=1e-12)
+    np.testing.assert_allclose(a.x, b.x, rtol=1e-12, atol=1e-12)
+    np.testing.assert_allclose(a.v, b.v, rtol=1e-12, atol=1e-12)
+    assert (a.x[-1, 0::2, 1] < 0.0).all()  # the others fall through the plane
+
+
 def test_exact_landing_times_unchanged_on_the_compiled_path():
     n = 50
     ang = np.radians(np.linspace(10, 80, n))

@@ -177,9 +177,12 @@ def run_fan(run: _Run, parallel: bool | None = None) -> Result:
         elif isinstance(f, QuadraticDrag):
             sv[q, :d], sc[q] = f.wind, f.c
     ev = run.events[0] if run.events else None
-    ev_rows = np.zeros(n, dtype=bool)
-    if ev is not None:
-        ev_rows[ev.rows] = True
+    if ev is not None and ev.particles is None:  # the event watches every particle
+        ev_rows = np.ones(n, dtype=bool)
+    else:
+        ev_rows = np.zeros(n, dtype=bool)
+        if ev is not None:
+            ev_rows[ev.rows] = True
     down, up = ev.wants if ev is not None else (False, False)
     rec_every = run.record_every if run.record == "steps" else 0
     max_steps = float(run.max_steps)

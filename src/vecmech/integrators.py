@@ -54,8 +54,16 @@ class Dynamics:
     def __init__(self, forces: ForceSet, m: FloatArray) -> None:
         self.forces = forces
         self.m = m
-        self.inv_m = (1.0 / m)[:, None]
+        self._inv_m: FloatArray | None = None
         self.velocity_dependent = forces.velocity_dependent
+
+    @property
+    def inv_m(self) -> FloatArray:
+        """``1 / m`` as a column, shape ``(n, 1)`` (made on first use: the compiled
+        path never needs it)."""
+        if self._inv_m is None:
+            self._inv_m = (1.0 / self.m)[:, None]
+        return self._inv_m
 
     def per_force(self, t: float, x: FloatArray, v: FloatArray) -> FloatArray:
         """Per-force contributions at a state, shape ``(k, n, d)``."""
