@@ -329,6 +329,20 @@ def _record(d, ns, ln, i, T, every, rec_x, rec_v, rec_w, chunk):  # type: ignore
     return True
 
 
+@njit(cache=True, error_model="numpy", inline="always")
+def _lane(T, ln, S):  # type: ignore[no-untyped-def]
+    """Lane ``ln``'s force parameters ``(fc, im, P1, P2, P3)``: the gravity force (a
+    3-tuple), ``1 / m``, and each slot's ``(on, wx, wy, wz, c)``, from the lane's
+    masks and the run's slot parameters ``S = ((wx, wy, wz, c), ...)``."""
+    return (
+        (T[_FC, ln], T[_FC + 1, ln], T[_FC + 2, ln]),
+        T[_IM, ln],
+        (T[_ON, ln], S[0][0], S[0][1], S[0][2], S[0][3]),
+        (T[_ON + 1, ln], S[1][0], S[1][1], S[1][2], S[1][3]),
+        (T[_ON + 2, ln], S[2][0], S[2][1], S[2][2], S[2][3]),
+    )
+
+
 @njit(cache=True, error_model="numpy", forceinline=True)
 def _sub(METHOD, K1, K2, K3, EV, q, st):  # type: ignore[no-untyped-def]
     """One step of a lane in the vector loop, on its state ``st = (x, y, z, vx, vy,
@@ -428,9 +442,11 @@ def _chunk(METHOD, K1, K2, K3, EV, BLOCK, chunk, lo, hi, a):  # type: ignore[no-
     NS = (1 if K1 > 0 else 0) + (1 if K2 > 0 else 0) + (1 if K3 > 0 else 0)
     T = np.zeros((_NROWS, L))
     ID = np.full(L, -1, dtype=np.int64)
-    s1x, s1y, s1z, c1 = SV[0, 0], SV[0, 1], SV[0, 2], SC[0]
-    s2x, s2y, s2z, c2 = SV[1, 0], SV[1, 1], SV[1, 2], SC[1]
-    s3x, s3y, s3z, c3 = SV[2, 0], SV[2, 1], SV[2, 2], SC[2]
+    S = (
+        (SV[0, 0], SV[0, 1], SV[0, 2], SC[0]),
+        (SV[1, 0], SV[1, 1], SV[1, 2], SC[1]),
+        (SV[2, 0], SV[2, 1], SV[2, 2], SC[2]),
+    )
     ga = _X + ev_axis
     gva = _V + ev_axis
     gb = _X1 + ev_axis
@@ -450,12 +466,10 @@ def _chunk(METHOD, K1, K2, K3, EV, BLOCK, chunk, lo, hi, a):  # type: ignore[no-
             # BLOCK steps with the lane's state in registers, up to its first
             # flagged step
             live_ln = T[_LIVE, ln] > 0.0
+            fc, im, P1, P2, P3 = _lane(T, ln, S)
             q = (
                 dt, t_end, max_steps, T[_NR, ln], ev_axis, ev_value, ev_down, ev_up,
-                T[_WAT, ln] > 0.0, (T[_FC, ln], T[_FC + 1, ln], T[_FC + 2, ln]), T[_IM, ln],
-                (T[_ON, ln], s1x, s1y, s1z, c1),
-                (T[_ON + 1, ln], s2x, s2y, s2z, c2),
-                (T[_ON + 2, ln], s3x, s3y, s3z, c3),
+                T[_WAT, ln] > 0.0, fc, im, P1, P2, P3,
             )  # fmt: skip
             st = (
                 T[_X, ln], T[_X + 1, ln], T[_X + 2, ln], T[_V, ln], T[_V + 1, ln], T[_V + 2, ln],
@@ -510,14 +524,12 @@ def _chunk(METHOD, K1, K2, K3, EV, BLOCK, chunk, lo, hi, a):  # type: ignore[no-
                 ts = min((s1 - 1.0) * dt, t_end)
                 tn = min(s1 * dt, t_end)
                 h = tn - ts
+                fc, im, P1, P2, P3 = _lane(T, ln, S)
                 r = _step(
                     METHOD, K1, K2, K3, h,
                     T[_X, ln], T[_X + 1, ln], T[_X + 2, ln],
                     T[_V, ln], T[_V + 1, ln], T[_V + 2, ln],
-                    (T[_FC, ln], T[_FC + 1, ln], T[_FC + 2, ln]), T[_IM, ln],
-                    (T[_ON, ln], s1x, s1y, s1z, c1),
-                    (T[_ON + 1, ln], s2x, s2y, s2z, c2),
-                    (T[_ON + 2, ln], s3x, s3y, s3z, c3),
+                    fc, im, P1, P2, P3,
                 )  # fmt: skip
                 for k in range(3):
                     T[_X1 + k, ln] = r[k]
@@ -570,16 +582,11 @@ def _chunk(METHOD, K1, K2, K3, EV, BLOCK, chunk, lo, hi, a):  # type: ignore[no-
                             tau = sstar * h
                             xa = (T[_X, ln], T[_X + 1, ln], T[_X + 2, ln])
                             vs = (T[_V, ln], T[_V + 1, ln], T[_V + 2, ln])
-                            P1 = (T[_ON, ln], s1x, s1y, s1z, c1)
-                            P2 = (T[_ON + 1, ln], s2x, s2y, s2z, c2)
-                            P3 = (T[_ON + 2, ln], s3x, s3y, s3z, c3)
                             e = (xa[0], xa[1], xa[2], vs[0], vs[1], vs[2], 0.0, 0.0, 0.0)
                             if tau > 0.0:
                                 e = _step(
                                     METHOD, K1, K2, K3, tau, xa[0], xa[1], xa[2],
-                                    vs[0], vs[1], vs[2],
-                                    (T[_FC, ln], T[_FC + 1, ln], T[_FC + 2, ln]), T[_IM, ln],
-                                    P1, P2, P3,
+                                    vs[0], vs[1], vs[2], fc, im, P1, P2, P3,
                                 )  # fmt: skip
                             ex, ey, ez = e[0], e[1], e[2]
                             if ev_axis == 0:

@@ -212,8 +212,8 @@ class System:
                 raise ValidationError("names", f"must have {k} entries, got {len(new_names)}")
         # checked in bulk; the first bad particle is reported, its position before
         # its velocity before its mass
-        ok = np.isfinite(xa).all() and np.isfinite(va).all() and (ma > 0).all()
-        if not (ok and np.isfinite(ma).all()):
+        ok = np.isfinite(xa).all() and np.isfinite(va).all()
+        if not (ok and np.isfinite(ma).all() and (ma > 0).all()):
             bad_x = np.asarray(~np.isfinite(xa).all(axis=1))
             bad_v = np.asarray(~np.isfinite(va).all(axis=1))
             bad = bad_x | bad_v | ~(np.isfinite(ma) & (ma > 0))
@@ -297,8 +297,8 @@ class System:
 
     def copy(self) -> System:
         """A deep copy."""
-        s = System(self.d)
-        s.x, s.v, s.m, s.names = self.x.copy(), self.v.copy(), self.m.copy(), list(self.names)
+        s = self._share()
+        s.x, s.v = self.x.copy(), self.v.copy()
         return s
 
     def _share(self) -> System:
