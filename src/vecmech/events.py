@@ -6,7 +6,8 @@ trajectory of each particle is represented by the cubic Hermite interpolant
 through ``(x0, v0)`` and ``(x1, v1)``, which reproduces constant-acceleration
 motion exactly. Crossings are found on each monotone piece of that cubic
 (between its turning points), so two crossings inside one step are both seen,
-and located by bisection to the last bit. Zero counts as the lower side: a
+and located to the last bit, or to a point where the cubic evaluates to exactly
+zero (see :func:`_refine`). Zero counts as the lower side: a
 crossing ``down`` goes from ``g > 0`` to ``g <= 0``, ``up`` the other way.
 """
 
@@ -88,8 +89,9 @@ def _turning_points(c: FloatArray) -> FloatArray:
     return out
 
 
-#: Brackets are refined until they are this narrow (2**-60) or their ends are
-#: neighbouring floats: the first point on the new side, to the last bit.
+#: Brackets are refined until they are this narrow (2**-60), their ends are
+#: neighbouring floats, or the cubic is exactly zero at a point on the new side:
+#: a point on the new side within the cubic's rounding of the crossing.
 BRACKET = 2.0**-60
 
 
@@ -109,10 +111,21 @@ def _refine(
     The Illinois variant of regula falsi (Dowell & Jarratt, BIT 11, 1971): the
     secant through the bracket ends, with the value at an end that is kept twice
     in a row halved. When three steps have not halved the bracket the next one
-    bisects, so it at least halves every four steps (at most 256 steps; for the
-    random cubics of the tests 12 in the median and 47 at most, where bisection
-    always takes 60). The compiled twin :func:`vecmech.fan_kernels._refine` does
-    the same arithmetic, row by row.
+    bisects, so it at least halves every four steps (at most 256 steps).
+
+    A point where the cubic is exactly zero and that lies on the new side (a
+    zero counts as the side ``above(0.0)`` says) ends its bracket there: it is
+    the crossing to within the cubic's own rounding. Without that stop the
+    secant through a zero end returns that end, and the bracket closes by
+    bisection alone, about 30 more steps that move the result by a few units in
+    the last place at most. (Near a landing's root the evaluated cubic is
+    exactly zero at many points: of a million one-step brackets of Euler-Cromer
+    landings under gravity, 92% end this way, after 6 steps in the median (8 at
+    the 90th percentile), against 10 in the median and 31 at the 90th
+    percentile without the stop.)
+
+    The compiled twin :func:`vecmech.fan_kernels._refine` does the same
+    arithmetic, row by row.
     """
     lo, hi, flo, fhi = lo.copy(), hi.copy(), flo.astype(float), fhi.astype(float)
     side = np.zeros(lo.shape, dtype=np.int64)
@@ -140,6 +153,7 @@ def _refine(
             side = np.where(to_lo, -1, np.where(to_hi, 1, side))
             bis = np.where(live, hi - lo > 0.5 * w3, bis)
             w3, w2 = np.where(live, w2, w3), np.where(live, w, w2)
+            live &= ~(to_hi & (fx == 0.0))  # an exact zero on the new side ends it
     return hi
 
 
@@ -170,7 +184,8 @@ def transitions(
     -------
     list of (row, s, direction)
         ``direction`` is -1 for down, +1 for up; sorted by row then ``s``. ``s``
-        is the first point on the new side, to the last bit.
+        is a point on the new side at the crossing: the first such point to the
+        last bit, or one where the cubic evaluates to exactly zero.
     """
     m = c.shape[0]
     if m == 0:

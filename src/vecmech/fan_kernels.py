@@ -269,6 +269,8 @@ def _refine(c0, c1, c2, c3, lo, hi, flo, fhi, ga):  # type: ignore[no-untyped-de
             if side == 1:
                 flo = 0.5 * flo
             hi, fhi, side = x, fx, 1
+            if fx == 0.0:  # an exact zero on the new side ends the bracket
+                break
         bis = hi - lo > 0.5 * w3
         w3, w2 = w2, w
     return hi
