@@ -104,3 +104,25 @@ def test_box_validation():
             vm.simulate(s, [], dt=0.1, t_end=1, boundary=vm.Box([-5, 0], [5, 8], e))
     with pytest.raises(vm.ValidationError, match=r"boundary\.max"):
         vm.simulate(s, [], dt=0.1, t_end=1, boundary=vm.Box([-5, 0], [-6, 8]))
+
+
+def test_an_event_on_a_ball_resting_on_the_floor_finds_it_on_the_floor():
+    # the ball comes to rest on the floor near x = 2.7 and slides on at 2 m/s; a
+    # plane at x = 4.01 (inside a step) is crossed while it rests: the re-step to
+    # the event holds it on the floor
+    s = vm.System(2)
+    s.add_particle("ball", 1.0, [0.0, 1.0], [2.0, 0.0])
+    r = vm.simulate(
+        s,
+        [vm.UniformGravity([0, -G])],
+        method="verlet",
+        dt=0.02,
+        t_end=4.0,
+        boundary=vm.Box([-5.0, 0.0], [5.0, 8.0], restitution=0.5),
+        events=[vm.Plane("line", "x", 4.01, "up")],
+    )
+    assert len(r.events) == 1
+    e = r.events[0]
+    assert e.position == (4.01, 0.0)
+    assert e.velocity == (2.0, 0.0)
+    assert e.t == pytest.approx(2.005, rel=1e-12)

@@ -311,12 +311,14 @@ class _Run:
                 changed = True
         return changed
 
-    def _trial(self, t: float, x: FloatArray, v: FloatArray, h: float, F: FloatArray) -> StepResult:
+    def _trial(
+        self, t: float, x: FloatArray, v: FloatArray, h: float, F: FloatArray, hold: bool = True
+    ) -> StepResult:
         try:
             r = self.integ.step(self.dyn, t, x, v, h, F)
         except SimulationError as err:
             raise self._fail(str(err).split(" at t =")[0], err.particle) from None
-        if self._constrain(r.x, r.v, x, v):
+        if hold and self._constrain(r.x, r.v, x, v):
             r.F1 = None
         return r
 
@@ -446,7 +448,13 @@ class _Run:
                     continue
                 ev = self.events[hit.event]
                 tau = hit.s * remaining
-                re = self._restep(ts, xs, vs, Fs, tau)
+                # Only the hit particle's row of a re-step to a non-terminal event is
+                # used; unless that particle rests on a wall, the other rows need no
+                # holding (which costs O(n) a re-step, and there is one per event).
+                own_row = not ev.terminal and (
+                    self.box is None or not np.any(self.resting[hit.row] >= 0)
+                )
+                re = self._restep(ts, xs, vs, Fs, tau, hold=not own_row)
                 xe, ve = re.x, re.v
                 xe[hit.row, ev.axis_index] = ev.value
                 self._log_event(hit.event, hit.row, ts + tau, xe, ve, hit.direction)
@@ -514,12 +522,14 @@ class _Run:
         raise self._fail(f"more than {_MAX_SEGMENTS} contacts inside one step")
 
     def _restep(
-        self, t: float, x: FloatArray, v: FloatArray, F: FloatArray, tau: float
+        self, t: float, x: FloatArray, v: FloatArray, F: FloatArray, tau: float, hold: bool = True
     ) -> StepResult:
-        """The whole system advanced by ``tau`` with the integrator itself."""
+        """The whole system advanced by ``tau`` with the integrator itself; with
+        ``hold=False`` frozen and resting particles are not held (for a caller that
+        reads only rows that are neither)."""
         if tau <= 0.0:
             return StepResult(x.copy(), v.copy(), work=np.zeros((len(F), x.shape[0])))
-        return self._trial(t, x, v, tau, F)
+        return self._trial(t, x, v, tau, F, hold)
 
     def _fraction(self) -> float:
         a = self.t / self.t_end if math.isfinite(self.t_end) and self.t_end > 0 else 0.0
