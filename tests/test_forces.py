@@ -271,3 +271,54 @@ def test_bulk_validation_reports_the_first_bad_particle(bad, field):
     with pytest.raises(vm.ValidationError) as err:
         vm.System.from_arrays(x, v, m)
     assert err.value.field == field
+
+
+@pytest.mark.parametrize("method", ["euler-cromer", "verlet", "rk4", "rk45"])
+def test_a_per_particle_custom_force_advances_each_particle_alone_to_its_event(method):
+    # a wind that grows with height, on every particle but one: declared per
+    # particle, each freezing particle is re-stepped to its event by itself (the
+    # force is called with that particle's row); the results are the same as with
+    # the whole system re-stepped for each event
+    calls: list[int] = []
+
+    def wind(t, x, v, m):
+        calls.append(len(x))
+        out = np.zeros_like(x)
+        out[:, 0] = 0.3 * x[:, 1] * m - 0.02 * v[:, 0]
+        return out
+
+    rng = np.random.default_rng(5)
+    n = 30
+    ang = rng.uniform(0.2, 1.4, n)
+    v = 12.0 * np.stack([np.cos(ang), np.sin(ang)], axis=1)
+    s = vm.System.from_arrays(np.zeros((n, 2)), v, rng.uniform(0.5, 2.0, n))
+    names = s.names[1:]
+    ev = [vm.Plane("ground", "y", 0.0, "down", freeze=True)]
+    out = {}
+    for per in (False, True):
+        forces = [vm.UniformGravity([0, -G]), vm.Custom(wind, particles=names, per_particle=per)]
+        calls.clear()
+        out[per] = vm.simulate(s, forces, method=method, dt=0.02, t_end=5.0, events=ev)
+        if method != "euler-cromer":  # (euler-cromer's re-step evaluates no force)
+            assert (1 in calls) == per
+    a, b = out[False], out[True]
+    assert len(a.events) == n
+    np.testing.assert_array_equal(a.x, b.x)
+    np.testing.assert_array_equal(a.v, b.v)
+    assert [(e.particle, e.t, e.position, e.velocity) for e in a.events] == [
+        (e.particle, e.t, e.position, e.velocity) for e in b.events
+    ]
+    assert a.work == b.work
+    assert a.nfev == b.nfev
+
+
+def test_per_particle_must_be_a_bool_and_coupling_forces_have_no_rows():
+    with pytest.raises(vm.ValidationError, match="per_particle"):
+        vm.Custom(lambda t, x, v, m: x, per_particle="yes")  # type: ignore[arg-type]
+    s = vm.System(2)
+    s.add_particle("a", 1.0, [0, 0], [0, 0])
+    s.add_particle("b", 1.0, [1, 0], [0, 0])
+    spring = vm.Spring(1.0, between=["a", "b"])
+    spring.bind(s)
+    with pytest.raises(TypeError, match="couples particles"):
+        spring.force_rows(0.0, s.x[:1], s.v[:1], s.m[:1], np.array([0]))

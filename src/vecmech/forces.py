@@ -62,6 +62,10 @@ class Force:
     kind = "force"
     velocity_dependent = False
     conservative = False
+    #: Whether the force on a particle depends on that particle's own state alone
+    #: (no interaction): then a single particle can be advanced by itself, as the
+    #: driver does to locate that particle's event.
+    per_particle = False
 
     def __init__(self, name: str | None = None, particles: Sequence[str] | None = None) -> None:
         self.name = name or self.kind
@@ -97,6 +101,22 @@ class Force:
         out[i] = self._evaluate(t, x[i], v[i], m[i])
         return out
 
+    def force_rows(
+        self, t: float, x: FloatArray, v: FloatArray, m: FloatArray, rows: NDArray[np.intp]
+    ) -> FloatArray:
+        """Force on the particles ``rows`` (system indices, shape ``(k,)``) from their
+        own states ``x``, ``v (k, d)`` and masses ``m (k,)``, shape ``(k, d)``; for
+        :attr:`per_particle` forces only."""
+        if not self.per_particle:
+            raise TypeError(f"{self.name!r} couples particles: it has no force_rows")
+        if self._idx is None:
+            return self._evaluate(t, x, v, m)
+        on = np.isin(rows, self._idx)
+        out = np.zeros_like(x)
+        if on.any():
+            out[on] = self._evaluate(t, x[on], v[on], m[on])
+        return out
+
     def potential(self, x: FloatArray, m: FloatArray) -> float:
         """Potential energy (J) at positions ``x (n, d)``; 0 for non-conservative forces."""
         if not self.conservative:
@@ -126,6 +146,7 @@ class UniformGravity(Force):
 
     kind = "uniform_gravity"
     conservative = True
+    per_particle = True
 
     def __init__(
         self, g: ArrayLike, name: str | None = None, particles: Sequence[str] | None = None
@@ -160,6 +181,7 @@ class Constant(Force):
     """
 
     kind = "constant"
+    per_particle = True
 
     def __init__(
         self, force: ArrayLike, name: str | None = None, particles: Sequence[str] | None = None
@@ -187,6 +209,7 @@ class LinearDrag(Force):
 
     kind = "linear_drag"
     velocity_dependent = True
+    per_particle = True
 
     def __init__(
         self,
@@ -224,6 +247,7 @@ class QuadraticDrag(Force):
 
     kind = "quadratic_drag"
     velocity_dependent = True
+    per_particle = True
 
     def __init__(
         self,
@@ -465,6 +489,14 @@ class Custom(Force):
     velocity_dependent : bool
         Whether ``fn`` reads ``v`` (velocity Verlet then re-evaluates after the
         drift); default True, the safe choice.
+    per_particle : bool
+        Whether row ``i`` of ``fn``'s result depends on row ``i`` of ``x``, ``v``
+        and ``m`` alone (no interaction, nothing indexed by position in the
+        arrays); default False. Then ``fn`` may also be called with the rows of a
+        few particles, and the driver advances a particle by itself to locate its
+        event, where it otherwise re-steps the whole system: a fan of ``n``
+        particles that each stop at an event then costs O(n) per step instead of
+        O(n) per event.
     """
 
     kind = "custom"
@@ -477,14 +509,18 @@ class Custom(Force):
         *,
         potential: PotentialFn | None = None,
         velocity_dependent: bool = True,
+        per_particle: bool = False,
     ) -> None:
         if not callable(fn):
             raise ValidationError("fn", "must be callable as fn(t, x, v, m)")
+        if not isinstance(per_particle, bool):
+            raise ValidationError("per_particle", f"must be True or False, got {per_particle!r}")
         super().__init__(name or getattr(fn, "__name__", "custom"), particles)
         self.fn = fn
         self.potential_fn = potential
         self.conservative = potential is not None
         self.velocity_dependent = velocity_dependent
+        self.per_particle = per_particle
 
     def _evaluate(self, t: float, x: FloatArray, v: FloatArray, m: FloatArray) -> FloatArray:
         out = np.asarray(self.fn(t, x, v, m), dtype=np.float64)
@@ -519,20 +555,30 @@ class ForceSet:
         self.forces = list(forces)
         self.names = names
         self.velocity_dependent = any(f.velocity_dependent for f in forces)
+        self.per_particle = all(f.per_particle for f in forces)
         self.nfev = 0
 
     def __len__(self) -> int:
         return len(self.forces)
 
-    def evaluate(self, t: float, x: FloatArray, v: FloatArray, m: FloatArray) -> FloatArray:
-        """Per-force contributions, shape ``(k, n, d)`` (``k`` = number of forces)."""
+    def evaluate(
+        self,
+        t: float,
+        x: FloatArray,
+        v: FloatArray,
+        m: FloatArray,
+        rows: NDArray[np.intp] | None = None,
+    ) -> FloatArray:
+        """Per-force contributions, shape ``(k, n, d)`` (``k`` = number of forces).
+        With ``rows`` (system indices, shape ``(n,)``), ``x``, ``v`` and ``m`` are
+        those particles' rows alone (:attr:`per_particle` force sets only)."""
         self.nfev += 1
         out = np.empty((max(len(self.forces), 1), *x.shape))
         if not self.forces:
             out[0] = 0.0
             return out
         for j, f in enumerate(self.forces):
-            out[j] = f.force(t, x, v, m)
+            out[j] = f.force(t, x, v, m) if rows is None else f.force_rows(t, x, v, m, rows)
         return out
 
     def potential(self, x: FloatArray, m: FloatArray) -> float:

@@ -49,11 +49,17 @@ class Dynamics:
     ----------
     forces : ForceSet
     m : ndarray, shape (n,)
+    rows : ndarray of int, shape (n,), optional
+        For a few particles advanced by themselves (a :attr:`ForceSet.per_particle`
+        force set): their indices in the system, whose rows the states are.
     """
 
-    def __init__(self, forces: ForceSet, m: FloatArray) -> None:
+    def __init__(
+        self, forces: ForceSet, m: FloatArray, rows: NDArray[np.intp] | None = None
+    ) -> None:
         self.forces = forces
         self.m = m
+        self.rows = rows
         self._inv_m: FloatArray | None = None
         self.velocity_dependent = forces.velocity_dependent
 
@@ -67,7 +73,7 @@ class Dynamics:
 
     def per_force(self, t: float, x: FloatArray, v: FloatArray) -> FloatArray:
         """Per-force contributions at a state, shape ``(k, n, d)``."""
-        return self.forces.evaluate(t, x, v, self.m)
+        return self.forces.evaluate(t, x, v, self.m, self.rows)
 
     def accel(self, F: FloatArray) -> FloatArray:
         """Acceleration ``(n, d)`` from per-force contributions ``(k, n, d)``."""

@@ -312,10 +312,17 @@ class _Run:
         return changed
 
     def _trial(
-        self, t: float, x: FloatArray, v: FloatArray, h: float, F: FloatArray, hold: bool = True
+        self,
+        t: float,
+        x: FloatArray,
+        v: FloatArray,
+        h: float,
+        F: FloatArray,
+        hold: bool = True,
+        dyn: Dynamics | None = None,
     ) -> StepResult:
         try:
-            r = self.integ.step(self.dyn, t, x, v, h, F)
+            r = self.integ.step(self.dyn if dyn is None else dyn, t, x, v, h, F)
         except SimulationError as err:
             raise self._fail(str(err).split(" at t =")[0], err.particle) from None
         if hold and self._constrain(r.x, r.v, x, v):
@@ -410,13 +417,14 @@ class _Run:
     def _log_event(
         self, j: int, row: int, t: float, x: FloatArray, v: FloatArray, direction: int
     ) -> None:
+        """Log event ``j`` of particle ``row`` at its state ``x``, ``v (d,)``."""
         self.event_log.append(
             Event(
                 self.events[j].name,
                 float(t),
                 self.sys.names[row],
-                tuple(map(float, x[row])),
-                tuple(map(float, v[row])),
+                tuple(map(float, x)),
+                tuple(map(float, v)),
                 "up" if direction > 0 else "down",
             )
         )
@@ -450,14 +458,21 @@ class _Run:
                 tau = hit.s * remaining
                 # Only the hit particle's row of a re-step to a non-terminal event is
                 # used; unless that particle rests on a wall, the other rows need no
-                # holding (which costs O(n) a re-step, and there is one per event).
+                # holding (which costs O(n) a re-step, and there is one per event),
+                # and with forces that act on each particle alone the particle is
+                # advanced by itself (row j of the re-step is the hit particle's)
                 own_row = not ev.terminal and (
                     self.box is None or not np.any(self.resting[hit.row] >= 0)
                 )
-                re = self._restep(ts, xs, vs, Fs, tau, hold=not own_row)
+                if own_row and self.fs.per_particle:
+                    re = self._restep(ts, xs, vs, Fs, tau, hold=False, rows=[hit.row])
+                    j = 0
+                else:
+                    re = self._restep(ts, xs, vs, Fs, tau, hold=not own_row)
+                    j = hit.row
                 xe, ve = re.x, re.v
-                xe[hit.row, ev.axis_index] = ev.value
-                self._log_event(hit.event, hit.row, ts + tau, xe, ve, hit.direction)
+                xe[j, ev.axis_index] = ev.value
+                self._log_event(hit.event, hit.row, ts + tau, xe[j], ve[j], hit.direction)
                 if ev.terminal:
                     Fe = self._eval(ts + tau, xe, ve)
                     self._ledger(xs, Fs, xe, Fe, re.work, held)
@@ -470,10 +485,10 @@ class _Run:
                     return Fe, True
                 if ev.freeze:
                     self.frozen[hit.row] = True
-                    x1[hit.row], v1[hit.row] = xe[hit.row], ve[hit.row]
+                    x1[hit.row], v1[hit.row] = xe[j], ve[j]
                     trial.F1 = None
                     if seg_work is not None and re.work is not None:
-                        seg_work[:, hit.row] = re.work[:, hit.row]
+                        seg_work[:, hit.row] = re.work[:, j]
             if not contact:
                 F1 = trial.F1 if trial.F1 is not None else self._eval(ts + remaining, x1, v1)
                 self._ledger(xs, Fs, x1, F1, seg_work, held)
@@ -522,14 +537,28 @@ class _Run:
         raise self._fail(f"more than {_MAX_SEGMENTS} contacts inside one step")
 
     def _restep(
-        self, t: float, x: FloatArray, v: FloatArray, F: FloatArray, tau: float, hold: bool = True
+        self,
+        t: float,
+        x: FloatArray,
+        v: FloatArray,
+        F: FloatArray,
+        tau: float,
+        hold: bool = True,
+        rows: list[int] | None = None,
     ) -> StepResult:
         """The whole system advanced by ``tau`` with the integrator itself; with
         ``hold=False`` frozen and resting particles are not held (for a caller that
-        reads only rows that are neither)."""
+        reads only rows that are neither); with ``rows`` (a per-particle force set,
+        ``hold=False``) only those particles, by themselves: the result's rows are
+        theirs, in that order."""
+        dyn = self.dyn
+        if rows is not None:
+            idx = np.asarray(rows, dtype=np.intp)
+            x, v, F = x[idx], v[idx], F[:, idx]
+            dyn = Dynamics(self.fs, self.sys.m[idx], idx)
         if tau <= 0.0:
             return StepResult(x.copy(), v.copy(), work=np.zeros((len(F), x.shape[0])))
-        return self._trial(t, x, v, tau, F, hold)
+        return self._trial(t, x, v, tau, F, hold and rows is None, dyn)
 
     def _fraction(self) -> float:
         a = self.t / self.t_end if math.isfinite(self.t_end) and self.t_end > 0 else 0.0
@@ -588,7 +617,7 @@ class _Run:
             if first:
                 fired &= g0 != 0
             for r in rows[fired]:
-                self._log_event(j, int(r), self.t, x1, v1, 1 if x1[r, k] > ev.value else -1)
+                self._log_event(j, int(r), self.t, x1[r], v1[r], 1 if x1[r, k] > ev.value else -1)
                 if ev.freeze:
                     self.frozen[r] = True
             if ev.terminal and fired.any():
