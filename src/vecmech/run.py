@@ -457,13 +457,12 @@ class _Run:
                 ev = self.events[hit.event]
                 tau = hit.s * remaining
                 # Only the hit particle's row of a re-step to a non-terminal event is
-                # used; unless that particle rests on a wall, the other rows need no
-                # holding (which costs O(n) a re-step, and there is one per event),
-                # and with forces that act on each particle alone the particle is
-                # advanced by itself (row j of the re-step is the hit particle's)
-                own_row = not ev.terminal and (
-                    self.box is None or not np.any(self.resting[hit.row] >= 0)
-                )
+                # used; unless that particle is held (it is not frozen, so: it rests
+                # on a wall), the other rows need no holding (which costs O(n) a
+                # re-step, and there is one per event), and with forces that act on
+                # each particle alone the particle is advanced by itself (row j of
+                # the re-step is the hit particle's)
+                own_row = not ev.terminal and not held[hit.row]
                 if own_row and self.fs.per_particle:
                     re = self._restep(ts, xs, vs, Fs, tau, hold=False, rows=[hit.row])
                     j = 0
