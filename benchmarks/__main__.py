@@ -1,6 +1,8 @@
 # ruff: noqa: B023  (each closure is called within the loop iteration that defines it)
-"""``python -m benchmarks [--quick] [--json FILE]``: vecmech side by side with the chapter's
-loop, REBOUND and SciPy, and its own scaling. Prints medians, min-max and ratios.
+"""``python -m benchmarks [--quick] [--json FILE] [--out DIR]``: vecmech side by side with
+the chapter's loop, REBOUND and SciPy, and its own scaling. Prints medians, min-max and
+ratios. Figures go to ``--out`` (default ``benchmarks/out/``, not tracked); nothing
+tracked is rewritten unless ``--out benchmarks/results`` asks for it.
 """
 
 from __future__ import annotations
@@ -24,7 +26,7 @@ import vecmech as vm
 from .chapter_loop import launch_experiment
 
 G = 9.81
-RESULTS = Path(__file__).parent / "results"
+OUT = Path(__file__).parent / "out"  # ignored by git; --out changes it
 
 
 def timed(fn: Callable[[], Any]) -> float:
@@ -223,8 +225,11 @@ def bench_latency(repeats: int) -> None:
     )
 
 
-def bench_gravity(repeats: int, sizes: tuple[int, ...]) -> list[tuple[int, float]]:
-    """REBOUND's ``basic`` gravity is one thread; ours runs on one thread, then on all."""
+def bench_gravity(
+    repeats: int, sizes: tuple[int, ...], budget: float = 2e8
+) -> list[tuple[int, float]]:
+    """REBOUND's ``basic`` gravity is one thread; ours runs on one thread, then on all.
+    Each run takes about ``budget`` pair evaluations."""
     import numba
 
     try:
@@ -239,7 +244,7 @@ def bench_gravity(repeats: int, sizes: tuple[int, ...]) -> list[tuple[int, float
         v = 0.1 * rng.normal(size=(n, 3))
         m = np.full(n, 1.0 / n)
         eps = 1e-3
-        steps = max(10, int(2e8 / n**2))
+        steps = max(10, int(budget / n**2))
         s = vm.System.from_arrays(x, v, m)
         f = [vm.NewtonianGravity(1.0, softening=eps)]
 
@@ -287,6 +292,56 @@ def bench_gravity(repeats: int, sizes: tuple[int, ...]) -> list[tuple[int, float
             )
         out.append((n, statistics.median(ta) / steps))
     return out
+
+
+def bench_busy(repeats: int, sizes: tuple[int, ...]) -> None:
+    """Direct-sum gravity while other processes keep every core busy: all threads
+    against one. A busy machine should cost about the share of cores it lost, not
+    a scheduler time slice a step (vecmech.cpu)."""
+    import subprocess
+
+    import numba
+
+    threads = numba.get_num_threads()
+    busy = [
+        subprocess.Popen(
+            [
+                sys.executable,
+                "-c",
+                "import time\nend = time.time() + 600\nwhile time.time() < end: pass",
+            ]
+        )
+        for _ in range(os.cpu_count() or 1)
+    ]
+    try:
+        for n in sizes:
+            rng = np.random.default_rng(n)
+            s = vm.System.from_arrays(
+                rng.normal(size=(n, 3)), 0.1 * rng.normal(size=(n, 3)), np.full(n, 1.0 / n)
+            )
+            f = [vm.NewtonianGravity(1.0, softening=1e-3)]
+            steps = max(20, int(2e7 / n**2))
+
+            def go(nt: int) -> None:
+                numba.set_num_threads(nt)
+                try:
+                    vm.simulate(s, f, method="verlet", dt=1e-4, max_steps=steps, record="ends")
+                finally:
+                    numba.set_num_threads(threads)
+
+            ta, tb = pair(lambda: go(threads), lambda: go(1), repeats)
+            row(
+                f"7. busy machine, direct sum N={n}",
+                f"{threads} threads",
+                [t / steps for t in ta],
+                "1 thread",
+                [t / steps for t in tb],
+                note=f"{len(busy)} busy processes beside; per step",
+            )
+    finally:
+        for p in busy:
+            p.kill()
+            p.wait()
 
 
 def bench_solve_ivp(n: int, repeats: int) -> None:
@@ -398,10 +453,10 @@ def bench_scaling(grav: list[tuple[int, float]], repeats: int, quick: bool) -> N
     axs[1].set_ylabel("time per step (s)")
     axs[1].set_title("Independent particles (euler-cromer, exact landing)")
     axs[1].legend()
-    RESULTS.mkdir(exist_ok=True)
-    fig.savefig(RESULTS / "scaling.png", dpi=100)
+    OUT.mkdir(parents=True, exist_ok=True)
+    fig.savefig(OUT / "scaling.png", dpi=100)
     plt.close(fig)
-    print(f"5. scaling: fan {fan}, direct sum {grav} -> benchmarks/results/scaling.png")
+    print(f"5. scaling: fan {fan}, direct sum {grav} -> {OUT / 'scaling.png'}")
 
 
 def bench_sweeps(repeats: int, quick: bool) -> None:
@@ -429,7 +484,7 @@ def bench_sweeps(repeats: int, quick: bool) -> None:
             }
         ],
     }
-    runs = 400 if quick else 2000
+    runs = 100 if quick else 2000
     times = {}
     for workers in (1, 2):
         with (
@@ -456,7 +511,7 @@ def bench_sweeps(repeats: int, quick: bool) -> None:
         "forces": [{"kind": "uniform_gravity", "name": "gravity", "g": [0.0, -G]}],
         "events": [{"name": "ground", "axis": "y", "terminal": True}],
     }
-    n = 200 if quick else 1000
+    n = 100 if quick else 1000
     with (
         LocalCluster(
             n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None
@@ -487,8 +542,12 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--quick", action="store_true", help="smaller problems")
     p.add_argument("--repeats", type=int, default=3)
     p.add_argument("--json", metavar="FILE")
-    p.add_argument("--only", nargs="*", help="run only these comparisons (0 1 2 3 4 5 6)")
+    p.add_argument("--only", nargs="*", help="run only these comparisons (0 1 2 3 4 5 6 7)")
+    p.add_argument("--out", metavar="DIR", help="where figures go (default benchmarks/out)")
     a = p.parse_args(argv)
+    global OUT
+    if a.out:
+        OUT = Path(a.out)
     import numba
     import scipy
 
@@ -510,7 +569,7 @@ def main(argv: list[str] | None = None) -> int:
     except ImportError:
         pass
     print("machine:", json.dumps(machine))
-    only = set(a.only or "0123456")
+    only = set(a.only or "01234567")
     r = a.repeats
     if "0" in only:
         bench_latency(r)
@@ -520,13 +579,19 @@ def main(argv: list[str] | None = None) -> int:
         bench_fan(100_000 if a.quick else 1_000_000, r)
     grav: list[tuple[int, float]] = []
     if "3" in only or "5" in only:
-        grav = bench_gravity(r, (250, 500, 1000) if a.quick else (500, 1000, 2000, 4000))
+        grav = (
+            bench_gravity(r, (250, 500, 1000), budget=2e7)
+            if a.quick
+            else bench_gravity(r, (500, 1000, 2000, 4000))
+        )
     if "4" in only:
         bench_solve_ivp(1000 if a.quick else 10_000, r)
     if "5" in only:
         bench_scaling(grav, r, a.quick)
     if "6" in only:
         bench_sweeps(r, a.quick)
+    if "7" in only:
+        bench_busy(r, (250, 1000))
     if a.json:
         Path(a.json).write_text(json.dumps({"machine": machine, "rows": ROWS}, indent=2))
     return 0

@@ -7,9 +7,12 @@ on disk, with ``error_model="numpy"`` so divisions are not guarded one by one.
 
 from __future__ import annotations
 
+import numba
 import numpy as np
 from numba import njit, prange
 from numpy.typing import NDArray
+
+from .cpu import threads_now
 
 FloatArray = NDArray[np.float64]
 
@@ -104,8 +107,25 @@ def _gravity_rows(xt: FloatArray, m: FloatArray, G: float, eps2: float, out: Flo
 
 #: From this many bodies the vectorised row kernel replaces the pairwise one.
 ROWS_MIN_BODIES = 32
-#: From this many bodies the row kernel runs in parallel.
+#: From this many bodies the row kernel runs in parallel (on the cores that other
+#: processes leave free: see :mod:`vecmech.cpu`).
 PARALLEL_MIN_BODIES = 128
+
+
+def _run_rows(parallel: object, serial: object, n: int, *args: object) -> object:
+    """One of a kernel's two twins: in parallel on the free cores, or on one thread.
+    Rows are summed alike either way, so the results are the same to the bit."""
+    threads = numba.get_num_threads()
+    use = threads_now(threads) if n >= PARALLEL_MIN_BODIES else 1
+    if use == 1:
+        return serial(*args)  # type: ignore[operator]
+    if use == threads:
+        return parallel(*args)  # type: ignore[operator]
+    numba.set_num_threads(use)
+    try:
+        return parallel(*args)  # type: ignore[operator]
+    finally:
+        numba.set_num_threads(threads)
 
 
 def _padded(x: FloatArray) -> FloatArray:
@@ -134,17 +154,16 @@ def gravity_forces(x: FloatArray, m: FloatArray, G: float, eps2: float) -> tuple
     if n < ROWS_MIN_BODIES:
         return out, _gravity_pairs(x, m, float(G), float(eps2), out) > 0
     xt = _padded(x)
-    kernel = _gravity_rows if n >= PARALLEL_MIN_BODIES else _gravity_rows_serial
-    zeros = kernel(xt, m, float(G), float(eps2), out)
-    return out, zeros > (n if eps2 == 0.0 else 0)
+    zeros = _run_rows(_gravity_rows, _gravity_rows_serial, n, xt, m, float(G), float(eps2), out)
+    return out, int(zeros) > (n if eps2 == 0.0 else 0)  # type: ignore[call-overload]
 
 
 @njit(inline="always", error_model="numpy")
-def _energy(xt: FloatArray, m: FloatArray, eps2: float) -> float:
-    """``Σ_{i<j} m_i m_j / sqrt(r² + ε²)`` over ``xt (3, n)``; the inner loop vectorises."""
+def _energy(xt: FloatArray, m: FloatArray, eps2: float, rows: FloatArray) -> int:
+    """``rows[i] = m_i Σ_{j>i} m_j / sqrt(r² + ε²)`` over ``xt (3, n)``; the inner loop
+    vectorises. The caller sums the rows, so both twins give the same bits."""
     n = xt.shape[1]
     px, py, pz = xt[0], xt[1], xt[2]
-    rows = np.empty(n)
     for i in prange(n):
         xi, yi, zi = px[i], py[i], pz[i]
         acc = 0.0
@@ -154,17 +173,17 @@ def _energy(xt: FloatArray, m: FloatArray, eps2: float) -> float:
             dz = pz[j] - zi
             acc += m[j] / np.sqrt(eps2 + dx * dx + dy * dy + dz * dz)
         rows[i] = m[i] * acc
-    return float(rows.sum())
+    return int(n)
 
 
 @njit(cache=True, error_model="numpy", fastmath=SUM_FASTMATH)
-def _gravity_energy_serial(xt: FloatArray, m: FloatArray, eps2: float) -> float:
-    return _energy(xt, m, eps2)
+def _gravity_energy_serial(xt: FloatArray, m: FloatArray, eps2: float, rows: FloatArray) -> int:
+    return _energy(xt, m, eps2, rows)
 
 
 @njit(cache=True, error_model="numpy", fastmath=SUM_FASTMATH, parallel=True)
-def _gravity_energy(xt: FloatArray, m: FloatArray, eps2: float) -> float:
-    return _energy(xt, m, eps2)
+def _gravity_energy(xt: FloatArray, m: FloatArray, eps2: float, rows: FloatArray) -> int:
+    return _energy(xt, m, eps2, rows)
 
 
 def gravity_potential(x: FloatArray, m: FloatArray, G: float, eps2: float) -> float:
@@ -173,5 +192,6 @@ def gravity_potential(x: FloatArray, m: FloatArray, G: float, eps2: float) -> fl
     if n < 2:
         return 0.0
     xt = _padded(x)
-    kernel = _gravity_energy if n >= PARALLEL_MIN_BODIES else _gravity_energy_serial
-    return -G * kernel(xt, np.ascontiguousarray(m), float(eps2))
+    rows = np.empty(n)
+    _run_rows(_gravity_energy, _gravity_energy_serial, n, xt, np.ascontiguousarray(m), eps2, rows)
+    return -G * float(rows.sum())
