@@ -167,7 +167,8 @@ def test_printed_summary(capsys, example):
     assert main(["run", str(example("launch-fan"))]) == 0
     out = capsys.readouterr().out
     assert "every particle was frozen" in out and "more particles" in out
-    assert np.isfinite(float(out.split("residual ")[1].split()[0]))
+    error = out.split("numerical energy error (J): ")[1]
+    assert np.isfinite(float(error.split("final ")[1].split(";")[0]))
 
 
 @pytest.mark.parametrize("fmt", ["csv", "npz", "parquet"])

@@ -218,7 +218,7 @@ G = 1.0
     f.write_text(text)
     r = cli("run", f, "--out", tmp_path / "o")
     assert r.returncode == 1
-    assert "energy drift" in r.stderr and "t = " in r.stderr
+    assert "numerical energy error" in r.stderr and "t = " in r.stderr
     s = json.loads((tmp_path / "o" / "summary.json").read_text())
     assert s["status"] == "failed" and s["t"] < 1000 * P
 

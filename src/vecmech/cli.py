@@ -38,7 +38,7 @@ def _parser() -> argparse.ArgumentParser:
     sub = p.add_subparsers(dest="command", required=True, parser_class=_Parser)
 
     r = sub.add_parser("run", help="run a scenario file")
-    r.add_argument("file", help="scenario TOML file")
+    r.add_argument("file", help="scenario TOML file, or a built-in example's name")
     r.add_argument("--json", action="store_true", help="print the summary as JSON on stdout")
     r.add_argument(
         "--out", metavar="DIR", help="write summary.json, ledger.csv and the trajectory to DIR"
@@ -51,7 +51,9 @@ def _parser() -> argparse.ArgumentParser:
     )
     r.add_argument("--plot", action="store_true", help="also draw the standard figures in DIR")
     r.add_argument("--force", action="store_true", help="allow writing into an existing run DIR")
-    r.add_argument("--quiet", action="store_true", help="no progress bar")
+    r.add_argument(
+        "--quiet", action="store_true", help="no progress bar (the summary is still printed)"
+    )
     r.add_argument(
         "--checkpoint-every",
         metavar="N|TIME",
@@ -64,7 +66,7 @@ def _parser() -> argparse.ArgumentParser:
     rs.add_argument("--quiet", action="store_true", help="no progress bar")
 
     sw = sub.add_parser("sweep", help="run a scenario over a grid of parameters")
-    sw.add_argument("file", help="scenario TOML file")
+    sw.add_argument("file", help="scenario TOML file, or a built-in example's name")
     sw.add_argument(
         "--param",
         action="append",
@@ -77,6 +79,11 @@ def _parser() -> argparse.ArgumentParser:
     g.add_argument("--maximize", metavar="METRIC", help="refine the best grid point of METRIC")
     g.add_argument("--minimize", metavar="METRIC", help="refine the lowest grid point")
     sw.add_argument("--out", metavar="DIR", help="write runs.parquet, runs.csv, sweep.json")
+    sw.add_argument(
+        "--force",
+        action="store_true",
+        help="discard another sweep's results in DIR and start afresh",
+    )
     sw.add_argument(
         "--scheduler",
         metavar="ADDRESS",
@@ -98,11 +105,31 @@ def _parser() -> argparse.ArgumentParser:
         default="vecmech-demo",
         help="output directory (default ./vecmech-demo)",
     )
-    dm.add_argument("--quiet", action="store_true", help="print nothing")
+    dm.add_argument("--force", action="store_true", help="allow writing into an existing DIR")
+    dm.add_argument(
+        "--quiet", action="store_true", help="no progress lines (the table is still printed)"
+    )
 
     e = sub.add_parser("examples", help="list the built-in scenarios, or print one as TOML")
     e.add_argument("name", nargs="?", help="scenario to print")
     return p
+
+
+def _scenario_file(arg: str) -> str:
+    """The scenario file ``arg`` names: a path, or the name of a built-in example."""
+    if Path(arg).exists():
+        return arg
+    from .examples import example_names, example_path
+
+    if arg in example_names():
+        return example_path(arg)
+    if not arg.endswith(".toml") and "/" not in arg:
+        raise ValidationError(
+            "",
+            f"no scenario file {arg!r} and no built-in example of that name (see "
+            "`vecmech examples`)",
+        )
+    return arg
 
 
 def _fail(message: str, code: int) -> int:
@@ -110,9 +137,17 @@ def _fail(message: str, code: int) -> int:
     return code
 
 
+def _file_mode() -> int:
+    """The mode a plainly created file gets here: 0o666 less the umask."""
+    mask = os.umask(0)
+    os.umask(mask)
+    return 0o666 & ~mask
+
+
 def _write_atomic(path: Path, text: str) -> None:
     fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
     try:
+        os.fchmod(fd, _file_mode())  # mkstemp's 0600 would survive the rename
         with os.fdopen(fd, "w", encoding="utf-8") as fh:
             fh.write(text)
             fh.flush()
@@ -188,12 +223,14 @@ def _print_summary(s: dict[str, Any]) -> None:
         f"{key} {_fmt(en[key]['initial'])} -> {_fmt(en[key]['final'])}"
         for key in ("kinetic", "potential", "total")
     ]
-    w(f"  energy (J): {', '.join(parts)}, max relative drift {_fmt(en['max_relative_drift'])}\n")
-    works = ", ".join(f"{k} {_fmt(v)}" for k, v in s["work"].items()) or "no forces"
+    w(f"  energy (J): {', '.join(parts)} (change {_fmt(en['change'])})\n")
+    err = en["numerical_error"]
     w(
-        f"  work (J): {works}; boundary {_fmt(s['boundary_work'])}; "
-        f"residual {_fmt(s['work_residual'])}\n"
+        f"  numerical energy error (J): max {_fmt(err['max'])}, final {_fmt(err['final'])}; "
+        f"{_fmt(err['max_relative'])} of the energy scale {_fmt(err['scale'])}\n"
     )
+    works = ", ".join(f"{k} {_fmt(v)}" for k, v in s["work"].items()) or "no forces"
+    w(f"  work (J): {works}; walls {_fmt(s['boundary_work'])}\n")
     for ev in s["events"][:10]:
         w(
             f"  event {ev['name']} ({ev['particle']}, {ev['direction']}) at t = {_fmt(ev['t'])} s, "
@@ -381,6 +418,7 @@ def _cmd_run(args: argparse.Namespace) -> int:
             return _fail("--format parquet needs pyarrow: pip install 'vecmech[parquet]'", 2)
     try:
         every = _parse_every(args.checkpoint_every)
+        args.file = _scenario_file(args.file)
         scenario = Scenario.from_file(args.file)
         setup = scenario.build()
         run = setup.prepare()
@@ -400,7 +438,7 @@ def _cmd_run(args: argparse.Namespace) -> int:
     fast = None
     if (
         every is None
-        and run.max_energy_drift is None
+        and run.max_energy_error is None
         and run.timeout is None
         and fan.eligible(run)
         and fan.worthwhile(run)
@@ -436,7 +474,7 @@ def _cmd_sweep(args: argparse.Namespace) -> int:
 
     try:
         df = sweep(
-            args.file,
+            _scenario_file(args.file),
             params,
             zipped=args.zip,
             maximize=args.maximize,
@@ -446,6 +484,7 @@ def _cmd_sweep(args: argparse.Namespace) -> int:
             client="serial" if args.serial else None,
             chunk_size=args.chunk_size,
             progress=progress,
+            force=args.force,
         )
     except ValidationError as exc:
         return _fail(str(exc), 2)
@@ -458,6 +497,8 @@ def _cmd_sweep(args: argparse.Namespace) -> int:
             bar.close()
     info = {
         "runs": len(df),
+        "computed": df.attrs.get("computed", len(df)),
+        "reused": df.attrs.get("skipped", 0),
         "failed": int((df["status"] == "failed").sum()),
         "mode": df.attrs.get("mode"),
         "optimum": df.attrs.get("optimum"),
@@ -465,12 +506,14 @@ def _cmd_sweep(args: argparse.Namespace) -> int:
     if args.json:
         sys.stdout.write(json.dumps(info, indent=2, default=float) + "\n")
         return 0
-    sys.stdout.write(f"{info['runs']} runs ({info['mode']}), {info['failed']} failed\n")
-    cols = [
-        c
-        for c in df.columns
-        if c in params or c in ("range", "flight_time", "apex_height", "status")
-    ]
+    reused = f", {info['reused']} reused from {args.out}" if info["reused"] else ""
+    sys.stdout.write(
+        f"{info['runs']} runs: {info['computed']} computed ({info['mode']}){reused}, "
+        f"{info['failed']} failed\n"
+    )
+    target = args.maximize or args.minimize
+    wanted = [*params, *([target] if target else ["range", "flight_time", "apex_height"])]
+    cols = [c for c in dict.fromkeys([*wanted, "status"]) if c in df.columns]
     sys.stdout.write(df[cols].head(10).to_string(index=False) + "\n")
     opt = info["optimum"]
     if opt:
@@ -528,9 +571,14 @@ def _cmd_plot(args: argparse.Namespace) -> int:
 
 
 def _cmd_demo(args: argparse.Namespace) -> int:
+    out = Path(args.out)
+    if out.exists() and not out.is_dir():
+        return _fail(f"--out {str(out)!r} exists and is not a directory", 2)
+    if out.is_dir() and any(out.iterdir()) and not args.force:
+        return _fail(f"--out {str(out)!r} already exists; pass --force to write into it", 2)
     from .demo import run_demo
 
-    run_demo(args.out, quiet=args.quiet)
+    run_demo(out, quiet=args.quiet)
     return 0
 
 

@@ -234,7 +234,8 @@ class _Demo:
             "max_height_at_x_m": float(traj[i, 0]),
             "final_kinetic_energy_J": float(chap.kinetic[-1]),
             "wind_work_J": chap.work["wind"],
-            "work_residual_J": chap.work_residual,
+            "energy_change_J": chap.energy_change,
+            "numerical_energy_error_J": chap.work_residual,
         }
         self.summary["projectile"] = {
             "chapter_method": ch,
@@ -243,7 +244,8 @@ class _Demo:
                 "verlet": {
                     "t_s": exact_v.t[-1],
                     "range_m": exact_v.x[-1, 0, 0],
-                    "work_residual_J": exact_v.work_residual,
+                    "energy_change_J": exact_v.energy_change,
+                    "numerical_energy_error_J": exact_v.work_residual,
                 },
                 "rk45": {"t_s": rk45.t[-1], "range_m": rk45.x[-1, 0, 0], "steps": rk45.steps},
                 "closed_form": {"t_s": T, "range_m": X},
@@ -276,6 +278,18 @@ class _Demo:
                 _fixed(0.5 * X, 4),
             ),
             ("projectile: landing x (m)", "-", _fixed(traj[-1, 0], 2), _fixed(X, 4)),
+            (
+                "projectile: energy change (J)",
+                "-",
+                _fixed(chap.energy_change, 2),
+                _fixed(exact_v.energy_change, 4),
+            ),
+            (
+                "projectile: numerical energy error (J)",
+                "-",
+                _fixed(chap.work_residual, 2),
+                "0",
+            ),
         ]
 
     @staticmethod
@@ -419,7 +433,7 @@ class _Demo:
             "steps": r.steps,
             "momentum_initial": p[0].tolist(),
             "momentum_max_change": drift,
-            "energy_max_relative_drift": r.max_relative_drift,
+            "energy_max_relative_numerical_error": r.max_relative_energy_error,
         }
         self.rows.append(
             ("two-body: max change of total momentum", "conserved", f"{drift:.1e}", "0")
@@ -483,7 +497,9 @@ class _Demo:
                     "energy_initial_J": float(r.total_energy[0]),
                     "energy_final_J": float(r.total_energy[-1]),
                     "boundary_work_J": r.boundary_work,
-                    "work_residual_J": r.work_residual,
+                    "energy_change_J": r.energy_change,
+                    "numerical_error_J": r.work_residual,
+                    "max_numerical_error_J": r.max_energy_error,
                 }
                 for label, r in runs[e].items()
             }
@@ -492,7 +508,7 @@ class _Demo:
         for label, r in runs[1.0].items():
             self.rows.append(
                 (
-                    f"ball, e = 1, {label}: energy lost (J)",
+                    f"ball, e = 1, {label}: energy lost, all numerical (J)",
                     "-",
                     f"{r.total_energy[0] - r.total_energy[-1]:.3g}",
                     "0",
@@ -551,7 +567,7 @@ class _Demo:
                 m: o for m, o in zip([*methods, "rk45"], [1, 1, 2, 4, 5], strict=True)
             },
             "max_relative_energy_error_20_periods": {
-                m: r.max_relative_drift for m, r in long.items()
+                m: r.max_relative_energy_error for m, r in long.items()
             },
             "force_evaluations_20_periods": {m: r.nfev for m, r in long.items()},
         }
@@ -713,7 +729,11 @@ or the closed form.</p>
 
 
 def run_demo(out: str | Path = "vecmech-demo", *, quiet: bool = False) -> dict[str, Any]:
-    """Run the whole chapter demo into ``out``; returns the summary dict."""
+    """Run the whole chapter demo into ``out``; returns the summary dict.
+
+    Prints a line per section as it goes (not with ``quiet``), then the table of
+    the chapter's numbers beside vecmech's and what was written.
+    """
     import matplotlib
 
     matplotlib.use("Agg")
@@ -722,10 +742,13 @@ def run_demo(out: str | Path = "vecmech-demo", *, quiet: bool = False) -> dict[s
     path.mkdir(parents=True, exist_ok=True)
 
     def log(msg: str) -> None:
-        if not quiet:
-            sys.stdout.write(msg + "\n")
+        sys.stdout.write(msg + "\n")
 
-    d = _Demo(path, log)
+    def progress(msg: str) -> None:
+        if not quiet:
+            log(msg)
+
+    d = _Demo(path, progress)
     for name, step in (
         ("forces and work", d.superposition),
         ("projectile", d.projectile),
@@ -738,10 +761,10 @@ def run_demo(out: str | Path = "vecmech-demo", *, quiet: bool = False) -> dict[s
     ):
         t0 = time.perf_counter()
         step()
-        log(f"  {name:<18} {time.perf_counter() - t0:5.1f} s")
+        progress(f"  {name:<18} {time.perf_counter() - t0:5.1f} s")
     elapsed = time.perf_counter() - start
     d.write(elapsed)
-    log("")
+    progress("")
     log(d.table())
     log(
         f"\nwrote {len(d.figures)} figures, 3 animations, summary.json and index.html to {path} "

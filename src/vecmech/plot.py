@@ -176,10 +176,20 @@ def work_projection(force: ArrayLike, displacement: ArrayLike, *, ax: Axes | Non
     return ax
 
 
+_LABELLED = 12  # paths named one by one in the legend; past this, one entry for all
+_ARROWS_SHOWN = 240  # velocity arrows drawn at most, shared out among the paths
+
+
 def _rows(result: Result, particles: Sequence[str] | None) -> list[int]:
     if particles is None:
-        return list(range(min(len(result.names), 12)))
+        return list(range(len(result.names)))
     return [result.names.index(p) for p in particles]
+
+
+def _nice(value: float) -> float:
+    """A round number (1, 2 or 5 times a power of ten) at or below ``value > 0``."""
+    power = 10.0 ** np.floor(np.log10(value))
+    return float(max(m for m in (1.0, 2.0, 5.0) if m * power <= value * (1 + 1e-12)) * power)
 
 
 def trajectory(
@@ -189,37 +199,42 @@ def trajectory(
     arrows: int = 10,
     ax: Axes | None = None,
 ) -> Axes:
-    """Paths with velocity arrows (x-y plane; position against time in 1-D)."""
+    """Paths with velocity arrows (x-y plane; position against time in 1-D).
+
+    Every particle is drawn (or those named in ``particles``); up to 12 are named
+    in the legend, more are counted there. The velocity arrows of all paths share
+    one scale, shown by a key: the longest is an eighth of the picture, and a slow
+    body's arrow is short.
+    ``arrows`` is the number of arrows per path, shared out when there are many.
+    """
+    from matplotlib.collections import LineCollection
+
     ax = _axes(ax)
     rows = _rows(result, particles)
     if result.d == 1:
-        for i in rows:
-            ax.plot(result.t, result.x[:, i, 0], lw=1.8, label=result.names[i])
+        for n, i in enumerate(rows):
+            ax.plot(result.t, result.x[:, i, 0], lw=1.8, label=_path_label(result, rows, n))
         ax.set_xlabel("t (s)")
         ax.set_ylabel("x (m)")
-        ax.set_title("Position over time")
+        ax.set_title(f"Position over time ({len(rows)} particles)")
         ax.legend(fontsize=8)
         return ax
-    skip = max(len(result.t) // max(arrows, 1), 1)
-    for n, i in enumerate(rows):
-        c = COLORS[n % len(COLORS)]
-        x = result.x[:, i]
-        v = result.v[:, i]
-        ax.plot(x[:, 0], x[:, 1], "-", color=c, lw=1.8, label=f"{result.names[i]} path")
-        ax.plot(*x[0, :2], "o", color=c, ms=7)
-        ax.plot(*x[-1, :2], "s", color=c, ms=7)
-        q = ax.quiver(
-            x[::skip, 0],
-            x[::skip, 1],
-            v[::skip, 0],
-            v[::skip, 1],
-            color=c,
-            alpha=0.55,
-            angles="xy",
-            width=0.004,
-        )
-        if n == 0:
-            q.set_label("velocity (arrows)")
+    x = result.x[:, rows, :2]  # (k, p, 2)
+    v = result.v[:, rows, :2]
+    colors = [COLORS[n % len(COLORS)] for n in range(len(rows))]
+    lw = 1.8 if len(rows) <= _LABELLED else 0.8
+    ax.add_collection(LineCollection(list(np.swapaxes(x, 0, 1)), colors=colors, linewidths=lw))
+    if len(rows) <= _LABELLED:
+        for n in range(len(rows)):
+            ax.plot([], [], "-", color=colors[n], lw=lw, label=_path_label(result, rows, n))
+    else:
+        ax.plot([], [], "-", color="tab:gray", lw=lw, label=f"{len(rows)} paths")
+    ax.scatter(x[0, :, 0], x[0, :, 1], c=colors, marker="o", s=36 if len(rows) <= 50 else 6)
+    ax.scatter(x[-1, :, 0], x[-1, :, 1], c=colors, marker="s", s=36 if len(rows) <= 50 else 6)
+    per_path = max(1, min(arrows, _ARROWS_SHOWN // max(len(rows), 1)))
+    skip = max(len(result.t) // per_path, 1)
+    _velocity_arrows(ax, x[::skip], v[::skip], colors)
+    ax.autoscale_view()
     ax.plot([], [], "ko", ms=6, label="start")
     ax.plot([], [], "ks", ms=6, label="end")
     ax.set_xlabel("x (m)")
@@ -227,6 +242,37 @@ def trajectory(
     ax.set_title(f"Trajectory ({result.method}), velocity arrows")
     ax.legend(fontsize=8, loc="best")
     return ax
+
+
+def _path_label(result: Result, rows: Sequence[int], n: int) -> str:
+    return f"{result.names[rows[n]]} path" if len(rows) <= _LABELLED else ""
+
+
+def _velocity_arrows(ax: Axes, x: FloatArray, v: FloatArray, colors: Sequence[str]) -> None:
+    """Arrows ``v (k, p, 2)`` at ``x (k, p, 2)``, one scale for all, with a key."""
+    speed = np.linalg.norm(v, axis=2)
+    vmax = float(np.max(speed[np.isfinite(speed)], initial=0.0))
+    if vmax == 0.0:
+        return
+    span = float(np.max(np.ptp(x.reshape(-1, 2), axis=0)))
+    span = span if span > 0 else 1.0
+    scale = vmax / (span / 8)  # speed per unit of arrow length in data units
+    cols = np.tile(np.asarray(colors, dtype=object), x.shape[0])
+    q = ax.quiver(
+        x[..., 0].ravel(),
+        x[..., 1].ravel(),
+        v[..., 0].ravel(),
+        v[..., 1].ravel(),
+        color=list(cols),
+        alpha=0.55,
+        angles="xy",
+        scale_units="xy",
+        scale=scale,
+        width=0.004,
+        label="velocity (arrows, one scale)",
+    )
+    ref = _nice(vmax)
+    ax.quiverkey(q, 0.9, 0.04, ref, f"{ref:g} m/s", labelpos="W", coordinates="axes")
 
 
 def energy(result: Result, *, ax: Axes | None = None) -> Axes:
@@ -238,13 +284,17 @@ def energy(result: Result, *, ax: Axes | None = None) -> Axes:
     ax.plot(result.t, result.total_energy, "k", lw=2.2, label="total")
     ax.set_xlabel("t (s)")
     ax.set_ylabel("energy (J)")
-    ax.set_title(f"Energy (max relative drift {result.max_relative_drift:.2g})")
+    ax.set_title(
+        f"Energy: change {result.energy_change:.3g} J, "
+        f"numerical error {result.max_relative_energy_error:.2g} of scale"
+    )
     ax.legend(fontsize=8)
     return ax
 
 
 def work_ledger(result: Result, *, ax: Axes | None = None) -> Axes:
-    """The work-energy theorem over time: ΔKE, each force's work, walls, residual."""
+    """The work-energy theorem over time: ΔKE, each force's work, walls, and the
+    integrator's numerical error (what is left over)."""
     ax = _axes(ax)
     led = result.ledger()
     ax.plot(led["t"], led["kinetic"] - led["kinetic"].iloc[0], "k", lw=2.4, label="ΔKE")
@@ -254,15 +304,15 @@ def work_ledger(result: Result, *, ax: Axes | None = None) -> Axes:
         ax.plot(led["t"], led["boundary"], lw=1.6, label="walls (restitution)")
     ax.plot(
         led["t"],
-        led["residual"],
+        led["numerical_error"],
         "--",
         color="tab:gray",
         lw=1.6,
-        label=f"residual (integrator): {result.work_residual:.3g} J",
+        label=f"numerical error (integrator): {result.work_residual:.3g} J",
     )
     ax.set_xlabel("t (s)")
     ax.set_ylabel("work, energy (J)")
-    ax.set_title("Work ledger: ΔKE = Σ work + walls + residual")
+    ax.set_title("Work ledger: ΔKE = Σ work + walls + numerical error")
     ax.legend(fontsize=8)
     return ax
 
@@ -326,7 +376,7 @@ def work_paths(force: ArrayLike, paths: Mapping[str, ArrayLike], *, ax: Axes | N
     """Paths between two points, each labelled with the work a constant force does on it."""
     from .vectors import path_work
 
-    ax = _axes(ax)
+    ax = _axes(ax, size=(6.4, 7.0))
     F = np.asarray(force, float)
     pts = []
     for n, (label, p) in enumerate(paths.items()):
@@ -343,7 +393,7 @@ def work_paths(force: ArrayLike, paths: Mapping[str, ArrayLike], *, ax: Axes | N
         )
     allp = np.vstack(pts)
     a, b = allp[0], np.asarray(next(iter(paths.values())), float)[-1]
-    ax.annotate("A", a, xytext=(-12, -12), textcoords="offset points", fontsize=12)
+    ax.annotate("A", a, xytext=(6, -14), textcoords="offset points", fontsize=12)
     ax.annotate("B", b, xytext=(6, 6), textcoords="offset points", fontsize=12)
     corner = allp.min(axis=0)
     span = allp.max(axis=0) - corner
@@ -354,7 +404,8 @@ def work_paths(force: ArrayLike, paths: Mapping[str, ArrayLike], *, ax: Axes | N
     ax.set_xlabel("x (m)")
     ax.set_ylabel("y (m)")
     ax.set_title("Work of a constant force does not depend on the path")
-    ax.legend(fontsize=8, loc="upper left", bbox_to_anchor=(1.02, 1.0))
+    ax.margins(0.08)  # room for the A and B labels inside the frame
+    ax.legend(fontsize=8, loc="upper center", bbox_to_anchor=(0.5, -0.12), ncol=1)
     return ax
 
 

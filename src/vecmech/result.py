@@ -225,6 +225,19 @@ def trajectory_columns(
     return cols
 
 
+def energy_scale(initial_total: float, max_kinetic: float) -> float:
+    """The energy scale (J) that numerical energy errors are measured against:
+    ``max(|E_initial|, largest kinetic energy reached)``."""
+    return max(abs(initial_total), abs(max_kinetic))
+
+
+def relative_error(error: float, scale: float) -> float:
+    """``|error| / scale``; 0 for no error on a zero scale, inf for one."""
+    if scale > 0.0:
+        return abs(error) / scale
+    return 0.0 if error == 0.0 else math.inf
+
+
 def _num(x: float) -> float | None:
     """JSON-safe float (NaN/inf become null)."""
     return float(x) if math.isfinite(x) else None
@@ -239,7 +252,7 @@ def _vec(a: FloatArray | float | None) -> Any:
     return [_num(float(v)) for v in arr.ravel()]
 
 
-@dataclass
+@dataclass(repr=False)
 class Result:
     """What a run produced.
 
@@ -303,6 +316,18 @@ class Result:
     particle_work: FloatArray | None = None
     particle_steps: NDArray[np.int64] | None = None
 
+    def __repr__(self) -> str:
+        """A short account: status, time span, steps, particles, events (no arrays)."""
+        n = len(self.names)
+        shown = ", ".join(self.names[:3]) + (", ..." if n > 3 else "")
+        t0, t1 = (float(self.t[0]), float(self.t[-1])) if self.t.size else (0.0, 0.0)
+        return (
+            f"<Result {self.status}: t = {t0:g} to {t1:.9g} s, {self.steps} steps "
+            f"({self.method}), {n} particle{'s' if n != 1 else ''} ({shown}), "
+            f"{len(self.events)} events, {len(self.contacts)} contacts, "
+            f"{self.t.shape[0]} recorded points>"
+        )
+
     @property
     def boundary_work(self) -> float:
         """Kinetic energy change (J) at wall contacts up to the final state."""
@@ -326,13 +351,52 @@ class Result:
 
     @property
     def work_residual(self) -> float:
-        """``ΔKE − Σ work − boundary work`` (J): the integrator's own energy error."""
+        """``ΔKE − Σ work − boundary work`` (J) at the end: the integrator's own
+        energy error (:attr:`energy_error` at the final state)."""
         dke = float(self.kinetic[-1] - self.kinetic[0])
         return dke - float(sum(self.work.values())) - self.boundary_work
 
     @property
+    def energy_change(self) -> float:
+        """``E_final − E_initial`` (J): the energy that the forces that are not in the
+        potential (drag, wind, damping) and the walls really took or gave, plus the
+        integrator's error. Physics, not an error by itself."""
+        e = self.total_energy
+        return float(e[-1] - e[0])
+
+    @property
+    def energy_error(self) -> FloatArray:
+        """The work-energy theorem's residual ``ΔKE − Σ work − boundary work`` (J) at
+        each recorded time, shape (k,): the integrator's own energy error, whatever
+        the forces and walls did."""
+        return np.asarray(
+            self.kinetic - self.kinetic[0] - self.work_history.sum(axis=1) - self.boundary_history
+        )
+
+    @property
+    def energy_scale(self) -> float:
+        """The scale (J) of :attr:`max_relative_energy_error`: the larger of
+        ``|E_initial|`` and the largest kinetic energy recorded."""
+        return energy_scale(float(self.total_energy[0]), float(np.max(self.kinetic)))
+
+    @property
+    def max_energy_error(self) -> float:
+        """``max |energy_error|`` (J) over the recorded times."""
+        err = self.energy_error
+        return float(np.max(np.abs(err))) if err.size else 0.0
+
+    @property
+    def max_relative_energy_error(self) -> float:
+        """:attr:`max_energy_error` over :attr:`energy_scale`; the integrator's
+        error, never the energy that drag, damping or walls took."""
+        return relative_error(self.max_energy_error, self.energy_scale)
+
+    @property
     def max_relative_drift(self) -> float:
-        """``max |E − E0| / |E0|`` over recorded states (``/ KE0`` when ``E0 = 0``)."""
+        """``max |E − E0| / |E0|`` over recorded states (``/ KE0`` when ``E0 = 0``).
+
+        This counts physics too (energy taken by drag or walls): for the
+        integrator's error alone read :attr:`max_relative_energy_error`."""
         e = self.total_energy
         scale = abs(float(e[0]))
         if scale == 0.0:
@@ -400,7 +464,13 @@ class Result:
                     "initial": _num(self.total_energy[0]),
                     "final": _num(self.total_energy[-1]),
                 },
-                "max_relative_drift": _num(self.max_relative_drift),
+                "change": _num(self.energy_change),
+                "numerical_error": {
+                    "max": _num(self.max_energy_error),
+                    "final": _num(self.work_residual),
+                    "scale": _num(self.energy_scale),
+                    "max_relative": _num(self.max_relative_energy_error),
+                },
             },
             "momentum": {"initial": _vec(p[0]), "final": _vec(p[-1])},
             "angular_momentum": (
@@ -419,7 +489,9 @@ class Result:
         """Energy and work over the recorded times, one row per time.
 
         Columns ``t, kinetic, potential, total``, then ``work:<force>`` for each
-        force, ``boundary`` and ``residual`` (``ΔKE − Σ work − boundary``), in J.
+        force, ``boundary``, ``energy_change`` (``E − E0``: physics and error) and
+        ``numerical_error`` (``ΔKE − Σ work − boundary``: the integrator's error
+        alone), in J.
         """
         import pandas as pd
 
@@ -432,9 +504,8 @@ class Result:
         for j, nm in enumerate(self.work_names):
             cols[f"work:{nm}"] = self.work_history[:, j]
         cols["boundary"] = self.boundary_history
-        cols["residual"] = (
-            self.kinetic - self.kinetic[0] - self.work_history.sum(axis=1) - self.boundary_history
-        )
+        cols["energy_change"] = self.total_energy - self.total_energy[0]
+        cols["numerical_error"] = self.energy_error
         return pd.DataFrame(cols)
 
     def to_dataframe(self) -> pd.DataFrame:

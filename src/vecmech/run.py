@@ -23,7 +23,7 @@ from .errors import SimulationError, ValidationError
 from .events import Plane, hermite_coefficients, transitions
 from .forces import Force, ForceSet
 from .integrators import RK45, Dynamics, Integrator, StepResult, get_integrator
-from .result import Contact, Event, Recorder, Result
+from .result import Contact, Event, Recorder, Result, energy_scale, relative_error
 from .system import System, check_positive
 
 __all__ = ["simulate"]
@@ -59,8 +59,9 @@ def simulate(
     progress: Callable[[float], None] | None = None,
     record: Literal["steps", "ends"] = "steps",
     engine: Literal["auto", "numpy", "compiled"] = "auto",
-    max_energy_drift: float | None = None,
+    max_energy_error: float | None = None,
     timeout: float | None = None,
+    max_energy_drift: float | None = None,
 ) -> Result:
     """Integrate a system of point masses.
 
@@ -91,9 +92,14 @@ def simulate(
         ``steps`` records every ``record_every``-th step; ``ends`` only the initial
         and final states (events and contacts are kept either way), so a large
         batch allocates no trajectory.
+    max_energy_error : float, optional
+        Stop with a :class:`SimulationError` as soon as the integrator's own
+        energy error, ``|ΔKE − Σ work − boundary work|`` over the energy scale
+        ``max(|E0|, largest kinetic energy so far)``, passes this (checked every
+        step). Energy that drag, damping or walls really take is not an error and
+        never trips it.
     max_energy_drift : float, optional
-        Stop with a :class:`SimulationError` as soon as ``|E - E0| / |E0|`` passes
-        this (checked every step; ``/ KE0`` when ``E0 = 0``).
+        The older name of ``max_energy_error`` (same meaning); give one of them.
     timeout : float, optional
         Wall-clock bound (s) on the run; passing it is a :class:`SimulationError`.
     engine : {"auto", "numpy", "compiled"}
@@ -133,10 +139,11 @@ def simulate(
         atol=atol,
         progress=progress,
         record=record,
-        max_energy_drift=max_energy_drift,
+        max_energy_error=max_energy_error,
         timeout=timeout,
+        max_energy_drift=max_energy_drift,
     )
-    if engine != "numpy" and max_energy_drift is None and timeout is None:
+    if engine != "numpy" and run.max_energy_error is None and timeout is None:
         from . import fan
 
         if fan.eligible(run) and (engine == "compiled" or fan.worthwhile(run)):
@@ -166,8 +173,9 @@ def prepare(
     atol: float = 1e-9,
     progress: Callable[[float], None] | None = None,
     record: Literal["steps", "ends"] = "steps",
-    max_energy_drift: float | None = None,
+    max_energy_error: float | None = None,
     timeout: float | None = None,
+    max_energy_drift: float | None = None,
 ) -> _Run:
     """A validated run of the general driver, not started (for checkpointing tools)."""
     run = _Run(
@@ -175,10 +183,16 @@ def prepare(
     )
     run.progress = progress
     run.record = record
-    for label, val in (("max_energy_drift", max_energy_drift), ("timeout", timeout)):
+    if max_energy_error is not None and max_energy_drift is not None:
+        raise ValidationError(
+            "max_energy_error", "give max_energy_error or its older name max_energy_drift, not both"
+        )
+    bound = max_energy_error if max_energy_drift is None else max_energy_drift
+    label = "max_energy_error" if max_energy_drift is None else "max_energy_drift"
+    for name, val in ((label, bound), ("timeout", timeout)):
         if val is not None:
-            check_positive(val, label)
-    run.max_energy_drift = None if max_energy_drift is None else float(max_energy_drift)
+            check_positive(val, name)
+    run.max_energy_error = None if bound is None else float(bound)
     run.timeout = None if timeout is None else float(timeout)
     return run
 
@@ -259,7 +273,8 @@ class _Run:
         # cleanly (status "interrupted"). The CLI uses it for checkpoints, output
         # chunks and Ctrl-C.
         self.step_hook: Callable[[_Run], bool] | None = None
-        self.max_energy_drift: float | None = None
+        self.max_energy_error: float | None = None
+        self.max_kinetic = 0.0  # largest kinetic energy so far (the error guard's scale)
         self.timeout: float | None = None
         self._resumed = False
         self._wall_start = 0.0
@@ -716,21 +731,28 @@ class _Run:
         return self._result()
 
     def _guards(self) -> None:
-        """The optional bounds on a run: energy drift and wall-clock time."""
-        if self.max_energy_drift is not None:
-            ke = float(0.5 * np.sum(self.sys.m * np.sum(self.v * self.v, axis=1)))
-            e = ke + self.fs.potential(self.x, self.sys.m)
-            e0 = float(self.rec.kinetic[0] + self.rec.potential[0])
-            scale = abs(e0) if e0 != 0.0 else abs(float(self.rec.kinetic[0]))
-            drift = abs(e - e0) / scale if scale > 0 else (0.0 if e == e0 else math.inf)
-            if drift > self.max_energy_drift:
+        """The optional bounds on a run: numerical energy error and wall-clock time."""
+        if self.max_energy_error is not None:
+            rel = self._relative_energy_error()
+            if rel > self.max_energy_error:
                 self._record()
                 raise self._fail(
-                    f"energy drift |E - E0| / |E0| = {drift:.3g} passed max_energy_drift = "
-                    f"{self.max_energy_drift:.3g}"
+                    f"numerical energy error |ΔKE − Σ work − walls| / scale = {rel:.3g} passed "
+                    f"max_energy_error = {self.max_energy_error:.3g}"
                 )
         if self.timeout is not None and time.monotonic() - self._wall_start > self.timeout:
             raise self._fail(f"wall-clock timeout of {self.timeout:.6g} s reached")
+
+    def _relative_energy_error(self) -> float:
+        """The work-energy residual now over the energy scale (see ``Result``)."""
+        ke = float(0.5 * np.sum(self.sys.m * np.sum(self.v * self.v, axis=1)))
+        U = np.asarray([f.potential(self.x, self.sys.m) for f in self.fs.forces])
+        work = np.where(self.quad, self.quad_work, self.U0 - U)
+        ke0 = float(self.rec.kinetic[0])
+        error = ke - ke0 - float(work.sum()) - self.boundary_work
+        self.max_kinetic = max(self.max_kinetic, ke0, ke)
+        e0 = ke0 + float(self.rec.potential[0])
+        return relative_error(error, energy_scale(e0, self.max_kinetic))
 
     # -- checkpoint and resume ----------------------------------------------------
     def state(self) -> dict[str, Any]:
@@ -748,6 +770,7 @@ class _Run:
             "resting": self.resting,
             "quad_work": self.quad_work,
             "boundary_work": self.boundary_work,
+            "max_kinetic": self.max_kinetic,
             "rec_t": self.rec.t[:k],
             "rec_x": self.rec.x[:k],
             "rec_v": self.rec.v[:k],
@@ -768,6 +791,7 @@ class _Run:
         self.resting = np.array(st["resting"], dtype=np.int8)
         self.quad_work = np.array(st["quad_work"], dtype=float)
         self.boundary_work = float(st["boundary_work"])
+        self.max_kinetic = float(st.get("max_kinetic", 0.0))
         k = len(st["rec_t"])
         self._rec = Recorder(self.sys.n, self.sys.d, len(self.fs), max(k, 2) * 2)
         for i in range(k):

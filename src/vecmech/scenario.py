@@ -100,7 +100,8 @@ class SimulationSpec(_Strict):
     atol: Number = 1e-9
     record_every: int = Field(default=1, ge=1)
     record: Literal["steps", "ends"] = "steps"
-    max_energy_drift: Number | None = None
+    max_energy_error: Number | None = None
+    max_energy_drift: Number | None = None  # the older name of max_energy_error
     timeout: Time | None = None
 
     @model_validator(mode="after")
@@ -118,7 +119,12 @@ class SimulationSpec(_Strict):
             raise ValueError("t_end: give `t_end`, `max_steps` or both")
         if self.t_end is not None and not (math.isfinite(self.t_end) and self.t_end >= 0):
             raise ValueError(f"t_end: must be a non-negative finite time, got {self.t_end}")
-        for name in ("rtol", "atol", "max_energy_drift", "timeout"):
+        if self.max_energy_error is not None and self.max_energy_drift is not None:
+            raise ValueError(
+                "max_energy_error: give max_energy_error or its older name max_energy_drift, "
+                "not both"
+            )
+        for name in ("rtol", "atol", "max_energy_error", "max_energy_drift", "timeout"):
             val = getattr(self, name)
             if val is not None and not (math.isfinite(val) and val > 0):
                 raise ValueError(f"{name}: must be a positive finite number, got {val}")
@@ -468,6 +474,7 @@ class Scenario:
             "max_steps": sim.max_steps,
             "record_every": sim.record_every,
             "record": sim.record,
+            "max_energy_error": sim.max_energy_error,
             "max_energy_drift": sim.max_energy_drift,
             "timeout": sim.timeout,
             "rtol": sim.rtol,

@@ -17,8 +17,11 @@ Metrics (all SI):
     Time of the first particle's first event (s); NaN without one.
 ``apex_height``
     Largest recorded height of the first particle (y in 2-D and 3-D, x in 1-D) (m).
-``final_energy``, ``max_energy_drift``
-    Total energy at the end (J) and the largest relative drift.
+``final_energy``, ``energy_change``, ``energy_error``
+    Total energy at the end (J); its change over the run (J: what drag, damping
+    and walls took, plus the integrator's error); and the integrator's own
+    error at the end, ``|ΔKE − Σ work − boundary work|`` over the energy scale
+    ``max(|E0|, largest recorded kinetic energy)`` (dimensionless).
 ``work:<force>``, ``event_t:<event>``, ``event_x:<event>``
     Work of each force (J); time (s) and first coordinate (m) of the first
     particle's first crossing of each event.
@@ -35,11 +38,13 @@ from __future__ import annotations
 
 import copy
 import difflib
+import hashlib
 import itertools
 import json
 import math
 import os
 import re
+import shutil
 import time
 from collections.abc import Callable, Mapping, Sequence
 from pathlib import Path
@@ -48,7 +53,7 @@ from typing import Any
 import numpy as np
 
 from .errors import SimulationError, ValidationError
-from .result import Result
+from .result import Result, energy_scale, relative_error
 from .scenario import Scenario
 
 __all__ = ["METRICS", "parse_spec", "sweep"]
@@ -63,7 +68,8 @@ METRICS = (
     "flight_time",
     "apex_height",
     "final_energy",
-    "max_energy_drift",
+    "energy_change",
+    "energy_error",
 )
 _PARTICLE_KEYS = {"mass", "position", "velocity", "speed", "angle"}
 _ARRAYS = ("particles", "launches", "forces", "events")
@@ -187,7 +193,8 @@ def _metrics(result: Result, extra: Mapping[str, Metric]) -> dict[str, Any]:
         "flight_time": first[0].t if first else math.nan,
         "apex_height": float(result.x[:, 0, up].max()),
         "final_energy": float(result.total_energy[-1]),
-        "max_energy_drift": result.max_relative_drift,
+        "energy_change": result.energy_change,
+        "energy_error": relative_error(result.work_residual, result.energy_scale),
     }
     for name, w in result.work.items():
         row[f"work:{name}"] = w
@@ -296,7 +303,8 @@ def _run_batch(
             t_final = min(steps * dt, t_end if t_end is not None else math.inf)
         ke = 0.5 * m[i] * np.sum(result.v[:, i] ** 2, axis=1)
         tot = ke + _field_potential(forces, result.x[:, i], m[i])
-        scale = abs(tot[0]) if tot[0] != 0 else abs(ke[0])
+        work = per_work[i] if per_work is not None else np.full(len(forces), math.nan)
+        residual = float(ke[-1] - ke[0] - work.sum())
         row: dict[str, Any] = {
             "run": i,
             "status": status,
@@ -306,10 +314,11 @@ def _run_batch(
             "flight_time": e.t if e is not None else math.nan,
             "apex_height": float(result.x[:, i, up].max()),
             "final_energy": float(tot[-1]),
-            "max_energy_drift": float(np.max(np.abs(tot - tot[0])) / scale) if scale else 0.0,
+            "energy_change": float(tot[-1] - tot[0]),
+            "energy_error": relative_error(residual, energy_scale(tot[0], float(ke.max()))),
         }
         for k, f in enumerate(forces):
-            row[f"work:{f.name}"] = float(per_work[i, k]) if per_work is not None else math.nan
+            row[f"work:{f.name}"] = float(work[k])
         if e is not None:
             row[f"event_t:{e.name}"] = e.t
             row[f"event_x:{e.name}"] = e.position[0]
@@ -382,6 +391,7 @@ def sweep(
     chunk_size: int | None = None,
     batch: bool = True,
     progress: Callable[[int, int], None] | None = None,
+    force: bool = False,
 ) -> Any:
     """Run a scenario over a grid of parameters; one row per run (a pandas DataFrame).
 
@@ -407,13 +417,22 @@ def sweep(
     out : path, optional
         Directory for ``runs.parquet``, ``runs.csv``, ``sweep.json`` and
         ``sweep.png``; results are written in chunks as they complete, and a
-        sweep restarted with the same ``out`` skips the runs already done.
+        sweep restarted with the same ``out`` skips the runs already done. The
+        directory records what it holds (``sweep-manifest.json``: the scenario's
+        content hash, the parameters, the metrics, the version); only the
+        identical sweep resumes there, anything else is a ``ValidationError``
+        unless ``force``.
     chunk_size : int, optional
         Runs per task (default: about four tasks per worker, at least 1).
     batch : bool
         Allow turning a one-particle sweep under fields into one compiled batch.
     progress : callable, optional
         ``progress(done, total)`` as runs complete.
+    force : bool
+        Discard the results of another sweep in ``out`` and start afresh.
+
+    The frame's ``attrs`` say ``mode`` (``batch``, ``serial`` or ``dask``),
+    ``computed`` (runs done by this call) and ``skipped`` (runs reused from ``out``).
     """
 
     base = _base_dict(scenario)
@@ -432,8 +451,8 @@ def sweep(
     outdir = Path(out) if out is not None else None
     done_rows: list[dict[str, Any]] = []
     if outdir is not None:
-        outdir.mkdir(parents=True, exist_ok=True)
-        done_rows = _read_chunks(outdir)
+        manifest = _manifest(base, spec, zipped, extra, len(grid))
+        done_rows = _claim(outdir, manifest, force)
     done_idx = {int(r["run"]) for r in done_rows}
     todo = [i for i in range(len(grid)) if i not in done_idx]
     started = time.perf_counter()
@@ -485,6 +504,7 @@ def sweep(
     df.attrs["mode"] = mode
     df.attrs["elapsed_s"] = elapsed
     df.attrs["skipped"] = len(done_idx)
+    df.attrs["computed"] = len(todo)
     optimum = None
     if target is not None:
         if target not in df.columns:
@@ -618,6 +638,71 @@ def _optimise(
 
 
 # -- output -------------------------------------------------------------------------------
+_MANIFEST = "sweep-manifest.json"
+_OUTPUTS = ("runs.parquet", "runs.csv", "sweep.json", "sweep.png", _MANIFEST)
+
+
+def _manifest(
+    base: Mapping[str, Any],
+    spec: Mapping[str, list[Any]],
+    zipped: bool,
+    extra: Mapping[str, Metric],
+    runs: int,
+) -> dict[str, Any]:
+    """What a sweep directory holds: enough to tell one sweep from any other."""
+    from . import __version__
+
+    canonical = json.dumps(base, sort_keys=True, default=str).encode()
+    return {
+        "vecmech": __version__,
+        "scenario_sha256": hashlib.sha256(canonical).hexdigest(),
+        "params": {p: [str(v) for v in vals] for p, vals in spec.items()},
+        "zipped": zipped,
+        "metrics": sorted(extra),
+        "runs": runs,
+    }
+
+
+def _claim(outdir: Path, manifest: dict[str, Any], force: bool) -> list[dict[str, Any]]:
+    """Take ``outdir`` for this sweep; return the rows of an identical earlier one.
+
+    A directory holding another sweep (or anything else) is refused unless
+    ``force``, which removes what a sweep writes there and starts afresh.
+    """
+    path = outdir / _MANIFEST
+    if force and outdir.is_dir():
+        shutil.rmtree(outdir / "chunks", ignore_errors=True)
+        for name in _OUTPUTS:
+            (outdir / name).unlink(missing_ok=True)
+    if outdir.exists() and not outdir.is_dir():
+        raise ValidationError("--out", f"{str(outdir)!r} exists and is not a directory")
+    if path.exists():
+        try:
+            held = json.loads(path.read_text(encoding="utf-8"))
+        except (OSError, ValueError):
+            held = {}
+        differs = [k for k in manifest if held.get(k) != manifest[k]]
+        if differs:
+            what = {"scenario_sha256": "the scenario"}.get(differs[0], differs[0])
+            raise ValidationError(
+                "--out",
+                f"{str(outdir)!r} holds a different sweep ({what} differs); pass --force "
+                "to start afresh there, or choose another --out",
+            )
+        return _read_chunks(outdir)
+    if not force and outdir.is_dir() and any(outdir.iterdir()):
+        raise ValidationError(
+            "--out",
+            f"{str(outdir)!r} is not empty and holds no sweep of this kind; pass --force to "
+            "start afresh there, or choose another --out",
+        )
+    outdir.mkdir(parents=True, exist_ok=True)
+    tmp = outdir / f".{_MANIFEST}.tmp"
+    tmp.write_text(json.dumps(manifest, indent=2) + "\n", encoding="utf-8")
+    os.replace(tmp, path)
+    return []
+
+
 def _write_chunk(outdir: Path | None, rows: list[dict[str, Any]]) -> None:
     if outdir is None or not rows:
         return
@@ -678,6 +763,38 @@ def _finish(
     _figure(outdir, df, paths, target or "range", optimum)
 
 
+_UNITS = {
+    "mass": "kg", "position": "m", "velocity": "m/s", "speed": "m/s", "angle": "deg",
+    "dt": "s", "t_end": "s", "timeout": "s", "g": "m/s²", "force": "N", "b": "kg/s",
+    "c": "kg/m", "k": "N/m", "damping": "kg/s", "rest_length": "m", "softening": "m",
+    "G": "m³/(kg·s²)", "value": "m", "wind": "m/s", "anchor": "m", "min": "m", "max": "m",
+    "t_final": "s", "range": "m", "flight_time": "s", "apex_height": "m", "final_energy": "J",
+    "energy_change": "J", "work": "J", "event_t": "s", "event_x": "m",
+}  # fmt: skip
+
+
+def _label(name: str) -> str:
+    """An axis label with the SI unit of a swept path or a metric (as the rows hold it)."""
+    key = re.sub(r"\[\d+\]$", "", name.split(".")[-1]).split(":")[0]
+    unit = _UNITS.get(key)
+    return f"{name} ({unit})" if unit else name
+
+
+def _norm(values: np.ndarray) -> Any:
+    """A log colour scale for values spanning more than two decades, else linear."""
+    from matplotlib.colors import LogNorm, SymLogNorm
+
+    v = values[np.isfinite(values)]
+    if v.size == 0 or np.all(v == 0):
+        return None
+    mag = np.abs(v[v != 0])
+    if mag.max() / mag.min() <= 100:
+        return None
+    if np.all(v > 0):
+        return LogNorm(vmin=float(v.min()), vmax=float(v.max()))
+    return SymLogNorm(linthresh=float(mag.min()), vmin=float(v.min()), vmax=float(v.max()))
+
+
 def _figure(
     outdir: Path, df: Any, paths: list[str], metric: str, optimum: dict[str, Any] | None
 ) -> None:
@@ -699,20 +816,25 @@ def _figure(
                 ls="--",
                 label=f"optimum {optimum['params'][paths[0]]:.6g}",
             )
-        ax.set_xlabel(paths[0])
-        ax.set_ylabel(metric)
+        vals = np.asarray(d[metric], float)
+        if _norm(vals) is not None:
+            ax.set_yscale("log" if np.all(vals[np.isfinite(vals)] > 0) else "symlog")
+        ax.set_xlabel(_label(paths[0]))
+        ax.set_ylabel(_label(metric))
         ax.legend(fontsize=8)
     else:
         piv = df.pivot_table(index=paths[1], columns=paths[0], values=metric)
+        grid = piv.to_numpy(float)
         im = ax.pcolormesh(
             piv.columns.to_numpy(float),
             piv.index.to_numpy(float),
-            piv.to_numpy(float),
+            grid,
             shading="auto",
+            norm=_norm(grid.ravel()),
         )
-        fig.colorbar(im, ax=ax, label=metric)
-        ax.set_xlabel(paths[0])
-        ax.set_ylabel(paths[1])
+        fig.colorbar(im, ax=ax, label=_label(metric))
+        ax.set_xlabel(_label(paths[0]))
+        ax.set_ylabel(_label(paths[1]))
         if optimum:
             ax.plot(optimum["params"][paths[0]], optimum["params"][paths[1]], "r*", ms=12)
     ax.set_title(f"{metric} over the sweep")
