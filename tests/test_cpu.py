@@ -52,25 +52,26 @@ def run_cluster():
 
 
 def test_gravity_is_the_same_to_the_bit_on_a_busy_and_an_idle_machine(monkeypatch):
-    calls = {"serial": 0}
-    serial = kernels._gravity_rows_serial
+    import numba
+
+    threads = []
+    parallel = kernels._gravity_rows
 
     def counting(*args):
-        calls["serial"] += 1
-        return serial(*args)
+        threads.append(numba.get_num_threads())
+        return parallel(*args)
 
-    monkeypatch.setattr(kernels, "_gravity_rows_serial", counting)
+    monkeypatch.setattr(kernels, "_gravity_rows", counting)
     monkeypatch.setattr(cpu, "_runnable_system", lambda: cpu._runnable_here())
     cpu._last["at"] = -float("inf")
     free = run_cluster()
-    idle_serial = calls["serial"]
+    idle, threads[:] = list(threads), []
     monkeypatch.setattr(cpu, "_runnable_system", lambda: cpu._cores() + cpu._runnable_here())
     cpu._last["at"] = -float("inf")
     loaded = run_cluster()
     cpu._last["at"] = -float("inf")
-    assert calls["serial"] > idle_serial  # the busy run took the one-thread twin
-    if cpu._cores() > 1:
-        assert idle_serial == 0
+    assert set(threads) == {1}  # the busy run took one thread
+    assert set(idle) == {min(numba.get_num_threads(), cpu._cores())}
     np.testing.assert_array_equal(free.x, loaded.x)
     np.testing.assert_array_equal(free.v, loaded.v)
     np.testing.assert_array_equal(free.potential, loaded.potential)

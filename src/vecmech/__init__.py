@@ -7,46 +7,96 @@ times, and a per-force work and energy ledger.
 
 from __future__ import annotations
 
-from .boundaries import Box
-from .errors import SimulationError, ValidationError
-from .events import Plane
-from .forces import (
-    Constant,
-    Custom,
-    Force,
-    ForceSet,
-    LinearDrag,
-    NewtonianGravity,
-    QuadraticDrag,
-    Spring,
-    UniformGravity,
-    constant,
-    custom,
-    linear_drag,
-    newtonian_gravity,
-    quadratic_drag,
-    spring,
-    uniform_gravity,
-)
-from .integrators import get_integrator, integrator_names
-from .result import Contact, Event, Result
-from .run import simulate
-from .system import ParticleView, System
-from .vectors import (
-    acceleration,
-    angle,
-    component,
-    kinetic_energy,
-    magnitude,
-    momentum,
-    net_force,
-    path_work,
-    power,
-    projection,
-    torque,
-    unit,
-    work,
-)
+import importlib
+from typing import TYPE_CHECKING, Any
+
+if TYPE_CHECKING:
+    from .boundaries import Box
+    from .errors import SimulationError, ValidationError
+    from .events import Plane
+    from .forces import (
+        Constant,
+        Custom,
+        Force,
+        ForceSet,
+        LinearDrag,
+        NewtonianGravity,
+        QuadraticDrag,
+        Spring,
+        UniformGravity,
+        constant,
+        custom,
+        linear_drag,
+        newtonian_gravity,
+        quadratic_drag,
+        spring,
+        uniform_gravity,
+    )
+    from .integrators import get_integrator, integrator_names
+    from .result import Contact, Event, Result
+    from .run import simulate
+    from .system import ParticleView, System
+    from .vectors import (
+        acceleration,
+        angle,
+        component,
+        kinetic_energy,
+        magnitude,
+        momentum,
+        net_force,
+        path_work,
+        power,
+        projection,
+        torque,
+        unit,
+        work,
+    )
+
+# The public names, imported on first use (PEP 562): `import vecmech` and a plain
+# `vecmech` command cost only what they use (numba alone takes 0.3 s to import).
+_LAZY = {
+    "Box": "boundaries",
+    "SimulationError": "errors",
+    "ValidationError": "errors",
+    "Plane": "events",
+    "Constant": "forces",
+    "Custom": "forces",
+    "Force": "forces",
+    "ForceSet": "forces",
+    "LinearDrag": "forces",
+    "NewtonianGravity": "forces",
+    "QuadraticDrag": "forces",
+    "Spring": "forces",
+    "UniformGravity": "forces",
+    "constant": "forces",
+    "custom": "forces",
+    "linear_drag": "forces",
+    "newtonian_gravity": "forces",
+    "quadratic_drag": "forces",
+    "spring": "forces",
+    "uniform_gravity": "forces",
+    "get_integrator": "integrators",
+    "integrator_names": "integrators",
+    "Contact": "result",
+    "Event": "result",
+    "Result": "result",
+    "simulate": "run",
+    "ParticleView": "system",
+    "System": "system",
+    "acceleration": "vectors",
+    "angle": "vectors",
+    "component": "vectors",
+    "kinetic_energy": "vectors",
+    "magnitude": "vectors",
+    "momentum": "vectors",
+    "net_force": "vectors",
+    "path_work": "vectors",
+    "power": "vectors",
+    "projection": "vectors",
+    "torque": "vectors",
+    "unit": "vectors",
+    "work": "vectors",
+}
 
 __version__ = "0.1.0"
 
@@ -94,3 +144,19 @@ __all__ = [
     "unit",
     "work",
 ]
+
+
+def __getattr__(name: str) -> Any:
+    module = _LAZY.get(name)
+    if module is None:
+        try:  # a submodule, such as vecmech.kernels
+            return importlib.import_module(f".{name}", __name__)
+        except ModuleNotFoundError:
+            raise AttributeError(f"module 'vecmech' has no attribute {name!r}") from None
+    value = getattr(importlib.import_module(f".{module}", __name__), name)
+    globals()[name] = value
+    return value
+
+
+def __dir__() -> list[str]:
+    return sorted(set(globals()) | set(__all__))

@@ -17,11 +17,8 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import Any, NoReturn
 
-import numpy as np
-
 from . import __version__
 from .errors import SimulationError, ValidationError
-from .result import trajectory_columns
 
 __all__ = ["main"]
 
@@ -47,7 +44,7 @@ def _parser() -> argparse.ArgumentParser:
         "--format",
         choices=("csv", "parquet", "npz"),
         default="csv",
-        help="trajectory file format (default csv; parquet needs pyarrow)",
+        help="format of the trajectory and the particle and event tables (default csv)",
     )
     r.add_argument("--plot", action="store_true", help="also draw the standard figures in DIR")
     r.add_argument("--force", action="store_true", help="allow writing into an existing run DIR")
@@ -132,6 +129,10 @@ def _scenario_file(arg: str) -> str:
     return arg
 
 
+def _json(data: Any) -> str:
+    return json.dumps(data, indent=2) + "\n"
+
+
 def _fail(message: str, code: int) -> int:
     sys.stderr.write(f"vecmech: error: {message}\n")
     return code
@@ -159,15 +160,33 @@ def _write_atomic(path: Path, text: str) -> None:
 
 
 def _write_trajectory(out: Path, result: Any, fmt: str = "csv") -> Path:
+    from .tables import write_table
+
     out.mkdir(parents=True, exist_ok=True)
-    traj = out / f"trajectory.{fmt}"
-    if fmt == "csv":
-        result.to_csv(traj)
-    elif fmt == "npz":
-        result.to_npz(traj)
-    else:
-        result.to_dataframe().to_parquet(traj, index=False)
-    return traj
+    if fmt == "npz":
+        result.to_npz(out / "trajectory.npz")
+        return out / "trajectory.npz"
+    return write_table(out / "trajectory", result.columns(), fmt)
+
+
+def _write_tables(out: Path, result: Any, fmt: str, trajectory: bool) -> dict[str, str]:
+    """The trajectory (unless it was streamed), and the ``particles`` and ``events``
+    tables beside it (CSV unless Parquet was asked for), written side by side
+    (pyarrow lets go of the GIL); returns their file names by table."""
+    from concurrent.futures import ThreadPoolExecutor
+
+    from .tables import event_columns, particle_columns, write_table
+
+    kind = "parquet" if fmt == "parquet" else "csv"
+    jobs = {
+        "particles": lambda: write_table(out / "particles", particle_columns(result), kind),
+        "events": lambda: write_table(out / "events", event_columns(result), kind),
+    }
+    if trajectory:
+        jobs = {"trajectory": lambda: _write_trajectory(out, result, fmt), **jobs}
+    with ThreadPoolExecutor(max_workers=len(jobs)) as pool:
+        done = {name: pool.submit(job) for name, job in jobs.items()}
+        return {name: fut.result().name for name, fut in done.items()}
 
 
 class _Progress:
@@ -212,12 +231,7 @@ def _print_summary(s: dict[str, Any]) -> None:
         f"  method {s['method']}, {s['steps']} steps, {s['nfev']} force evaluations, "
         f"{s['recorded_points']} recorded points, t = {_fmt(s['t'])} s\n"
     )
-    shown = s["particles"][:10]
-    width = max(len(p["name"]) for p in shown)
-    for p in shown:
-        w(f"  {p['name']:<{width}}  x = {_fmt(p['position'])} m   v = {_fmt(p['velocity'])} m/s\n")
-    if len(s["particles"]) > len(shown):
-        w(f"  ... and {len(s['particles']) - len(shown)} more particles\n")
+    _print_particles(s["particles"])
     en = s["energy"]
     parts = [
         f"{key} {_fmt(en[key]['initial'])} -> {_fmt(en[key]['final'])}"
@@ -231,15 +245,49 @@ def _print_summary(s: dict[str, Any]) -> None:
     )
     works = ", ".join(f"{k} {_fmt(v)}" for k, v in s["work"].items()) or "no forces"
     w(f"  work (J): {works}; walls {_fmt(s['boundary_work'])}\n")
-    for ev in s["events"][:10]:
+    _print_events(s["events"])
+    contacts = s["contacts"]
+    if isinstance(contacts, dict):
+        w(f"  {contacts['count']} wall contacts, last at t = {_fmt(contacts['t']['max'])} s\n")
+    elif contacts:
+        w(f"  {len(contacts)} wall contacts, last at t = {_fmt(contacts[-1]['t'])} s\n")
+
+
+def _print_particles(parts: Any) -> None:
+    w = sys.stdout.write
+    if isinstance(parts, dict):  # a summarised many
+        pos, vel = parts["position"], parts["velocity"]
+        w(
+            f"  {parts['count']} particles, final x from {_fmt(pos['min'])} to "
+            f"{_fmt(pos['max'])} m (median {_fmt(pos['median'])}), v from "
+            f"{_fmt(vel['min'])} to {_fmt(vel['max'])} m/s\n"
+        )
+        return
+    shown = parts[:10]
+    width = max(len(p["name"]) for p in shown)
+    for p in shown:
+        w(f"  {p['name']:<{width}}  x = {_fmt(p['position'])} m   v = {_fmt(p['velocity'])} m/s\n")
+    if len(parts) > len(shown):
+        w(f"  ... and {len(parts) - len(shown)} more particles\n")
+
+
+def _print_events(events: Any) -> None:
+    w = sys.stdout.write
+    if isinstance(events, dict):  # a summarised many
+        for name, ev in events["by_event"].items():
+            t = ev["t"]
+            w(
+                f"  event {name}: {ev['count']} times, t from {_fmt(t['min'])} to "
+                f"{_fmt(t['max'])} s (median {_fmt(t['median'])})\n"
+            )
+        return
+    for ev in events[:10]:
         w(
             f"  event {ev['name']} ({ev['particle']}, {ev['direction']}) at t = {_fmt(ev['t'])} s, "
             f"x = {_fmt(ev['position'])} m\n"
         )
-    if len(s["events"]) > 10:
-        w(f"  ... and {len(s['events']) - 10} more events\n")
-    if s["contacts"]:
-        w(f"  {len(s['contacts'])} wall contacts, last at t = {_fmt(s['contacts'][-1]['t'])} s\n")
+    if len(events) > 10:
+        w(f"  ... and {len(events) - 10} more events\n")
 
 
 class _Session:
@@ -273,21 +321,24 @@ class _Session:
                 with open(traj, "r+b") as fh:
                     fh.truncate(int(resume_meta["csv_bytes"]))
         elif self.stream:
-            d = run.sys.d
-            empty = np.zeros((0, run.sys.n, d))
-            names = list(trajectory_columns(run.sys.names, np.zeros(0), empty, empty))
-            traj.write_text(",".join(names) + "\n")
+            import numpy as np
+
+            from .result import trajectory_columns
+            from .tables import write_csv
+
+            empty = np.zeros((0, run.sys.n, run.sys.d))
+            write_csv(traj, trajectory_columns(run.sys.names, np.zeros(0), empty, empty))
 
     def flush(self, names: list[str], t: Any, x: Any, v: Any) -> None:
         """Append recorded rows ``[self.rows, len(t))`` to the CSV trajectory."""
-        import pandas as pd
+        from .result import trajectory_columns
+        from .tables import write_csv
 
         if not self.stream or self.out is None or len(t) <= self.rows:
             return
         sl = slice(self.rows, len(t))
-        frame = pd.DataFrame(trajectory_columns(names, t[sl], x[sl], v[sl]))
-        with open(self.out / "trajectory.csv", "a", encoding="utf-8", newline="") as fh:
-            frame.to_csv(fh, header=False, index=False)
+        with open(self.out / "trajectory.csv", "ab") as fh:
+            write_csv(fh, trajectory_columns(names, t[sl], x[sl], v[sl]), header=False)
             fh.flush()
             os.fsync(fh.fileno())
         self.rows = len(t)
@@ -327,17 +378,23 @@ class _Session:
             self.checkpoint(run)  # resumable from exactly here
         return self.interrupted
 
-    def finish(self, result: Any) -> Path | None:
+    def finish(self, result: Any) -> dict[str, Any]:
+        """Write the run's files (with ``--out``); returns the summary, which names
+        the tables it wrote."""
+        from .tables import write_csv
+
+        summary: dict[str, Any] = result.summary()
         if self.out is None:
-            return None
+            return summary
+        tables = {}
         if self.stream:
             self.flush(result.names, result.t, result.x, result.v)
-            traj = self.out / "trajectory.csv"
-        else:
-            traj = _write_trajectory(self.out, result, self.fmt)
-        result.ledger().to_csv(self.out / "ledger.csv", index=False)
-        _write_atomic(self.out / "summary.json", json.dumps(result.summary(), indent=2) + "\n")
-        return traj
+            tables["trajectory"] = "trajectory.csv"
+        tables.update(_write_tables(self.out, result, self.fmt, trajectory=not self.stream))
+        write_csv(self.out / "ledger.csv", dict(result.ledger()))
+        summary["tables"] = {**tables, "ledger": "ledger.csv"}
+        _write_atomic(self.out / "summary.json", _json(summary))
+        return summary
 
 
 def _parse_every(text: str | None) -> tuple[str, float] | None:
@@ -382,16 +439,17 @@ def _execute(session: _Session, run: Any, args: argparse.Namespace, fast: Any = 
     finally:
         bar.close()
         signal.signal(signal.SIGINT, previous)
-    traj = session.finish(result)
+    summary = session.finish(result)
     out = session.out
     if out is not None and getattr(args, "plot", False):
         _plot_run(result, out)
     if args.json:
-        sys.stdout.write(json.dumps(result.summary(), indent=2) + "\n")
+        sys.stdout.write(_json(summary))
     else:
-        _print_summary(result.summary())
+        _print_summary(summary)
         if out is not None:
-            sys.stdout.write(f"  wrote {out / 'summary.json'}, {out / 'ledger.csv'} and {traj}\n")
+            files = ", ".join(["summary.json", *summary["tables"].values()])
+            sys.stdout.write(f"  wrote {files} to {out}\n")
             if getattr(args, "plot", False):
                 sys.stdout.write(f"  drew {out / 'figures.png'}\n")
     if result.status == "interrupted":
@@ -411,11 +469,6 @@ def _cmd_run(args: argparse.Namespace) -> int:
         return _fail("--plot needs --out DIR to write the figures into", 2)
     if args.checkpoint_every is not None and out is None:
         return _fail("--checkpoint-every needs --out DIR to write checkpoints into", 2)
-    if args.format == "parquet" and out is not None:
-        try:
-            import pyarrow  # type: ignore[import-untyped]  # noqa: F401
-        except ImportError:
-            return _fail("--format parquet needs pyarrow: pip install 'vecmech[parquet]'", 2)
     try:
         every = _parse_every(args.checkpoint_every)
         args.file = _scenario_file(args.file)
@@ -431,6 +484,10 @@ def _cmd_run(args: argparse.Namespace) -> int:
             "trajectory.csv",
             "trajectory.npz",
             "trajectory.parquet",
+            "particles.csv",
+            "particles.parquet",
+            "events.csv",
+            "events.parquet",
         ):
             (out / stale).unlink(missing_ok=True)
     session = _Session(out, args.format, Path(args.file).read_text(encoding="utf-8"), every)
@@ -443,7 +500,9 @@ def _cmd_run(args: argparse.Namespace) -> int:
         and fan.eligible(run)
         and fan.worthwhile(run)
     ):
-        fast = setup.run  # independent particles: one compiled loop, written at the end
+        from .run import execute
+
+        fast = lambda: execute(run)  # noqa: E731  (independent particles: one compiled loop)
         session.stream = False
     return _execute(session, run, args, fast)
 

@@ -18,14 +18,12 @@ from __future__ import annotations
 import math
 from typing import TYPE_CHECKING, Any, cast
 
-import numba
 import numpy as np
 from numpy.typing import NDArray
 
-from .fan_kernels import _colsum, _field_work, _fill_records, _parallel, _serial, _totals
 from .forces import Constant, LinearDrag, QuadraticDrag, UniformGravity
 from .result import EventTable, Result
-from .system import Mapped
+from .system import Labels
 
 if TYPE_CHECKING:
     from .run import _Run
@@ -130,6 +128,8 @@ _ENTRY: dict[tuple[Any, ...], Any] = {}
 
 
 def _launch(parallel: bool, lits: tuple[int, ...], nchunks: int, args: tuple[Any, ...]) -> None:
+    from .fan_kernels import _parallel, _serial  # numba: imported when a fan first runs
+
     kernel: Any = _parallel if parallel else _serial
     key = (parallel, *lits)
     fn = _ENTRY.get(key)
@@ -145,6 +145,8 @@ def _launch(parallel: bool, lits: tuple[int, ...], nchunks: int, args: tuple[Any
 
 def run_fan(run: _Run, parallel: bool | None = None) -> Result:
     """Integrate an eligible run with the compiled per-particle loop."""
+    import numba
+
     sysm = run.sys
     n, d = sysm.n, sysm.d
     forces = run.fs.forces
@@ -263,6 +265,8 @@ def _assemble(
     to ``nfev``) into a Result with the general driver's conventions. The record
     buffers (or, with record="ends", ``ends``: ``x`` and ``v``, shape ``(2, n, d)``,
     whose row 1 the kernel wrote) become the result's arrays, with no copy."""
+    from .fan_kernels import _colsum, _field_work, _fill_records, _totals
+
     rec_x, rec_v, rec_w, out_x, out_v, out_w, ev_t, ev_dir, steps, nfev = arrays
     sysm = run.sys
     m = sysm.m
@@ -308,7 +312,7 @@ def _assemble(
     def in_time_order() -> tuple[Any, ...]:
         order = np.nonzero(ev_dir)[0]
         order = order[np.argsort(ev_t[order], kind="stable")]
-        particles = Mapped(names.__getitem__, order)
+        particles = Labels(order, names)
         # (an event ends its particle: the event state is the final state)
         return ev_t[order], particles, out_x[order], out_v[order], ev_dir[order]
 

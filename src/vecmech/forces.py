@@ -16,7 +16,6 @@ from typing import Literal
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from . import kernels
 from .errors import SimulationError, ValidationError
 from .system import System, check_positive, check_vector
 
@@ -416,6 +415,8 @@ class NewtonianGravity(Force):
         names = system.names if self._idx is None else [system.names[i] for i in self._idx]
         if x.shape[0] < 2:
             return
+        from . import kernels  # numba, imported when pairwise gravity is first used
+
         _, met = kernels.gravity_forces(x, np.ones(x.shape[0]), 1.0, 0.0)
         if not met:
             return
@@ -435,6 +436,8 @@ class NewtonianGravity(Force):
         if self.backend == "numpy":
             out, met = _gravity_numpy(x, m, self.G, self.softening**2)
         else:
+            from . import kernels
+
             out, met = kernels.gravity_forces(x, m, self.G, self.softening**2)
         if met:
             raise SimulationError(
@@ -446,6 +449,8 @@ class NewtonianGravity(Force):
 
     def _potential(self, x: FloatArray, m: FloatArray) -> float:
         if self.backend != "numpy":
+            from . import kernels
+
             return kernels.gravity_potential(x, m, self.G, self.softening**2)
         n = x.shape[0]
         if n < 2:

@@ -113,12 +113,13 @@ PARALLEL_MIN_BODIES = 128
 
 
 def _run_rows(parallel: object, serial: object, n: int, *args: object) -> object:
-    """One of a kernel's two twins: in parallel on the free cores, or on one thread.
-    Rows are summed alike either way, so the results are the same to the bit."""
-    threads = numba.get_num_threads()
-    use = threads_now(threads) if n >= PARALLEL_MIN_BODIES else 1
-    if use == 1:
+    """Run a kernel with rows of its own: from PARALLEL_MIN_BODIES bodies the parallel
+    twin, on the cores other processes leave free (one on a busy machine: the same
+    machine code on fewer threads, so the same bits), else the serial twin."""
+    if n < PARALLEL_MIN_BODIES:
         return serial(*args)  # type: ignore[operator]
+    threads = numba.get_num_threads()
+    use = threads_now(threads)
     if use == threads:
         return parallel(*args)  # type: ignore[operator]
     numba.set_num_threads(use)

@@ -14,7 +14,17 @@ from numpy.typing import NDArray
 if TYPE_CHECKING:
     import pandas as pd
 
-__all__ = ["Contact", "Event", "EventTable", "Recorder", "Result", "load_run"]
+__all__ = [
+    "SUMMARY_ROWS",
+    "Contact",
+    "Event",
+    "EventTable",
+    "Recorder",
+    "Result",
+    "aggregate_events",
+    "aggregate_particles",
+    "load_run",
+]
 
 FloatArray = NDArray[np.float64]
 
@@ -210,19 +220,71 @@ class Recorder:
 
 def trajectory_columns(
     names: Sequence[str], t: FloatArray, x: FloatArray, v: FloatArray
-) -> dict[str, FloatArray | NDArray[Any]]:
+) -> dict[str, Any]:
     """Long-format columns ``t, particle, x[, y[, z]], vx[, vy[, vz]]``: one row per
-    recorded time per particle, for ``t (k,)`` and ``x, v (k, n, d)``."""
+    recorded time per particle, for ``t (k,)`` and ``x, v (k, n, d)``; the names are
+    :class:`~vecmech.system.Labels`."""
+    from .system import Labels
+
     k, n, d = x.shape
-    cols: dict[str, FloatArray | NDArray[Any]] = {
+    cols: dict[str, Any] = {
         "t": np.repeat(t, n),
-        "particle": np.tile(np.asarray(names, dtype=object), k),
+        "particle": Labels(np.tile(np.arange(n), k), names),
     }
     for j, a in enumerate("xyz"[:d]):
         cols[a] = x[:, :, j].ravel()
     for j, a in enumerate("xyz"[:d]):
         cols[f"v{a}"] = v[:, :, j].ravel()
     return cols
+
+
+#: Above this many particles (events, contacts) a summary carries aggregates of them.
+SUMMARY_ROWS = 1000
+
+
+def _spread(values: Any) -> dict[str, Any]:
+    """``{min, median, max}`` of numbers ``(k,)`` or of each column of ``(k, d)``."""
+    a = np.asarray(values, dtype=float)
+    if a.shape[0] == 0:
+        return {"min": None, "median": None, "max": None}
+    return {
+        "min": _vec(np.min(a, axis=0)),
+        "median": _vec(np.median(a, axis=0)),
+        "max": _vec(np.max(a, axis=0)),
+    }
+
+
+def aggregate_particles(result: Result) -> dict[str, Any]:
+    """The summary's account of many particles: their count, total mass, and the
+    min, median and max of the mass and of each final coordinate."""
+    return {
+        "count": len(result.names),
+        "mass": {**_spread(result.m), "total": _num(float(result.m.sum()))},
+        "position": _spread(result.x[-1]),
+        "velocity": _spread(result.v[-1]),
+    }
+
+
+def aggregate_events(events: Sequence[Event]) -> dict[str, Any]:
+    """The summary's account of many events: their count and, for each event name,
+    its count and the min, median and max of its times and of each coordinate."""
+    if isinstance(events, EventTable):
+        tables = [(events.name, events.t, events.x)]
+    else:
+        by_name: dict[str, list[Event]] = {}
+        for e in events:
+            by_name.setdefault(e.name, []).append(e)
+        tables = [
+            (nm, np.asarray([e.t for e in evs]), np.asarray([e.position for e in evs]))
+            for nm, evs in by_name.items()
+        ]
+    return {
+        "count": len(events),
+        "by_event": {
+            nm: {"count": int(t.shape[0]), "t": _spread(t), "position": _spread(x)}
+            for nm, t, x in tables
+        },
+    }
 
 
 def energy_scale(initial_total: float, max_kinetic: float) -> float:
@@ -405,20 +467,20 @@ class Result:
             return 0.0 if np.all(e == e[0]) else math.inf
         return float(np.max(np.abs(e - e[0])) / scale)
 
-    def momentum(self) -> FloatArray:
-        """Total linear momentum at recorded times, shape (k, d)."""
-        return np.asarray(np.einsum("n,knd->kd", self.m, self.v))
+    def momentum(self, rows: slice | list[int] = slice(None)) -> FloatArray:
+        """Total linear momentum at recorded times (or those ``rows``), shape (k, d)."""
+        return np.asarray(np.einsum("n,knd->kd", self.m, self.v[rows]))
 
-    def angular_momentum(self) -> FloatArray | None:
-        """Total angular momentum about the origin: (k, 3) in 3-D, (k,) z in 2-D, None in 1-D."""
+    def angular_momentum(self, rows: slice | list[int] = slice(None)) -> FloatArray | None:
+        """Total angular momentum about the origin at recorded times (or those
+        ``rows``): (k, 3) in 3-D, (k,) z in 2-D, None in 1-D."""
         if self.d == 1:
             return None
-        mv = self.m[None, :, None] * self.v
+        x = self.x[rows]
+        mv = self.m[None, :, None] * self.v[rows]
         if self.d == 2:
-            return np.asarray(
-                np.sum(self.x[..., 0] * mv[..., 1] - self.x[..., 1] * mv[..., 0], axis=1)
-            )
-        return np.asarray(np.sum(np.cross(self.x, mv), axis=1))
+            return np.asarray(np.sum(x[..., 0] * mv[..., 1] - x[..., 1] * mv[..., 0], axis=1))
+        return np.asarray(np.sum(np.cross(x, mv), axis=1))
 
     def center_of_mass(self) -> FloatArray:
         """Centre of mass at recorded times, shape (k, d)."""
@@ -431,19 +493,46 @@ class Result:
 
     # -- summary and export -----------------------------------------------------
     def summary(self) -> dict[str, Any]:
-        """The run summary as plain JSON-ready data (the CLI's ``--json``)."""
-        p = self.momentum()
-        am = self.angular_momentum()
-        parts = [
-            {
-                "name": nm,
-                "mass": float(self.m[i]),
-                "position": _vec(self.x[-1, i]),
-                "velocity": _vec(self.v[-1, i]),
+        """The run summary as plain JSON-ready data (the CLI's ``--json``).
+
+        ``particles``, ``events`` and ``contacts`` are lists of one entry each, up to
+        :data:`SUMMARY_ROWS` entries; a longer one is summarised instead (a count
+        and the min, median and max of each number, see :func:`aggregate_particles`
+        and :func:`aggregate_events`), and ``summarized`` names it. The whole
+        tables are written by ``vecmech run --out`` (``particles.csv``, ``events.csv``).
+        """
+        ends = [0, -1]
+        p = self.momentum(ends)
+        am = self.angular_momentum(ends)
+        summarized = []
+        if len(self.names) > SUMMARY_ROWS:
+            parts: Any = aggregate_particles(self)
+            summarized.append("particles")
+        else:
+            parts = [
+                {
+                    "name": nm,
+                    "mass": float(self.m[i]),
+                    "position": _vec(self.x[-1, i]),
+                    "velocity": _vec(self.v[-1, i]),
+                }
+                for i, nm in enumerate(self.names)
+            ]
+        if len(self.events) > SUMMARY_ROWS:
+            events: Any = aggregate_events(self.events)
+            summarized.append("events")
+        else:
+            events = [e.as_dict() for e in self.events]
+        if len(self.contacts) > SUMMARY_ROWS:
+            contacts: Any = {
+                "count": len(self.contacts),
+                "t": _spread([c.t for c in self.contacts]),
             }
-            for i, nm in enumerate(self.names)
-        ]
+            summarized.append("contacts")
+        else:
+            contacts = [c.as_dict() for c in self.contacts]
         return {
+            "summarized": summarized,
             "status": self.status,
             "message": self.message,
             "t": _num(float(self.t[-1])),
@@ -452,8 +541,8 @@ class Result:
             "method": self.method,
             "recorded_points": int(self.t.shape[0]),
             "particles": parts,
-            "events": [e.as_dict() for e in self.events],
-            "contacts": [c.as_dict() for c in self.contacts],
+            "events": events,
+            "contacts": contacts,
             "energy": {
                 "kinetic": {"initial": _num(self.kinetic[0]), "final": _num(self.kinetic[-1])},
                 "potential": {
@@ -481,7 +570,7 @@ class Result:
             "work_residual": _num(self.work_residual),
         }
 
-    def columns(self) -> dict[str, FloatArray | NDArray[Any]]:
+    def columns(self) -> dict[str, Any]:
         """Long-format columns ``t, particle, x[, y[, z]], vx[, vy[, vz]]``."""
         return trajectory_columns(self.names, self.t, self.x, self.v)
 
@@ -512,11 +601,16 @@ class Result:
         """The trajectory as a long pandas DataFrame (one row per time per particle)."""
         import pandas as pd
 
-        return pd.DataFrame(self.columns())
+        from .system import Labels
+
+        cols = {k: v.dense() if isinstance(v, Labels) else v for k, v in self.columns().items()}
+        return pd.DataFrame(cols)
 
     def to_csv(self, path: str | Path) -> None:
         """Write the trajectory as CSV, floats in shortest round-trip form."""
-        self.to_dataframe().to_csv(path, index=False)
+        from .tables import write_csv
+
+        write_csv(path, self.columns())
 
     def to_npz(self, path: str | Path) -> None:
         """Write arrays ``t, x, v, m, names, kinetic, potential`` to a NumPy ``.npz``."""

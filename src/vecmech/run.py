@@ -26,7 +26,7 @@ from .integrators import RK45, Dynamics, Integrator, StepResult, get_integrator
 from .result import Contact, Event, Recorder, Result, energy_scale, relative_error
 from .system import System, check_positive
 
-__all__ = ["simulate"]
+__all__ = ["execute", "prepare", "simulate"]
 
 FloatArray = NDArray[np.float64]
 _MAX_SEGMENTS = 100_000  # contacts inside one step before we call it a runaway
@@ -143,15 +143,22 @@ def simulate(
         timeout=timeout,
         max_energy_drift=max_energy_drift,
     )
-    if engine != "numpy" and run.max_energy_error is None and timeout is None:
+    return execute(run, engine)
+
+
+def execute(run: _Run, engine: Literal["auto", "numpy", "compiled"] = "auto") -> Result:
+    """Run a prepared, unstarted run to its end on the executor that suits it: the
+    compiled loop for independent particles under fields (see ``simulate``'s
+    ``engine``), else the general driver."""
+    if engine != "numpy" and run.max_energy_error is None and run.timeout is None:
         from . import fan
 
         if fan.eligible(run) and (engine == "compiled" or fan.worthwhile(run)):
             with np.errstate(over="ignore", invalid="ignore"):  # checked just below
                 res = fan.run_fan(run)
             if np.isfinite(res.x[-1]).all() and np.isfinite(res.v[-1]).all():
-                if progress is not None:
-                    progress(1.0)
+                if run.progress is not None:
+                    run.progress(1.0)
                 return res
             # a state went non-finite: the general driver (run_fan left `run` untouched)
             # finds where and says so

@@ -14,7 +14,7 @@ import difflib
 import math
 import tomllib
 from collections.abc import Callable, Mapping
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Annotated, Any, Literal
 
@@ -36,7 +36,7 @@ from .forces import (
 )
 from .integrators import integrator_names
 from .result import Result
-from .run import _Run, simulate
+from .run import _Run, execute, prepare
 from .system import System
 from .units import to_si
 
@@ -237,25 +237,23 @@ class Setup:
     events: list[Plane]
     boundary: Box | None
     options: dict[str, Any]
+    #: The run the scenario was validated with, handed out by the first prepare().
+    _bound: _Run | None = field(default=None, repr=False)
 
     def prepare(self) -> _Run:
         """The general driver's run object, validated and not started."""
-        from .run import prepare
-
+        if self._bound is not None:
+            run, self._bound = self._bound, None
+            return run
         return prepare(
             self.system, self.forces, events=self.events, boundary=self.boundary, **self.options
         )
 
     def run(self, progress: Callable[[float], None] | None = None) -> Result:
-        """Run it: ``simulate(system, forces, events=..., boundary=..., **options)``."""
-        return simulate(
-            self.system,
-            self.forces,
-            events=self.events,
-            boundary=self.boundary,
-            progress=progress,
-            **self.options,
-        )
+        """Run it, as ``simulate(system, forces, events=..., boundary=..., **options)``."""
+        run = self.prepare()
+        run.progress = progress
+        return execute(run)
 
 
 def _loc(loc: tuple[int | str, ...]) -> str:
@@ -309,26 +307,41 @@ def _vector(values: list[float] | None, d: int, field: str, default: float = 0.0
     return arr
 
 
-def _direction(speed: float, angle: float, d: int, field: str) -> np.ndarray:
+def _direction(speeds: np.ndarray, angles: np.ndarray, d: int, field: str) -> np.ndarray:
+    """Velocities ``(ns * na, d)`` in the x-y plane of every speed ``(ns,)`` with every
+    angle ``(na,)``, speeds outermost. Cosines and sines are taken with :mod:`math`
+    one angle at a time, so a grid gives the same bits as one shot at a time."""
     if d == 1:
         raise ValidationError(
             field, "speed and angle need at least 2 dimensions; give `velocity` instead"
         )
-    out = np.zeros(d)
-    out[0] = speed * math.cos(angle)
-    out[1] = speed * math.sin(angle)
+    cos = np.asarray([math.cos(a) for a in angles])
+    sin = np.asarray([math.sin(a) for a in angles])
+    out = np.zeros((speeds.size * angles.size, d))
+    out[:, 0] = (speeds[:, None] * cos[None, :]).ravel()
+    out[:, 1] = (speeds[:, None] * sin[None, :]).ravel()
+    if not np.isfinite(out).all():
+        raise ValidationError(field.rsplit(".", 1)[0] + ".speed", "must give a finite velocity")
     return out
 
 
 def _range(spec: float | RangeSpec, kind: str, field: str) -> np.ndarray:
-    if isinstance(spec, RangeSpec):
+    """The values of a launch's speed or angle: one number, or a ``{from, to, count}``
+    range (inclusive), each bound checked under its own name."""
+    if not isinstance(spec, RangeSpec):
+        if not math.isfinite(spec):
+            raise ValidationError(field, f"must be a finite number, got {spec}")
+        return np.asarray([spec])
+    bounds = []
+    for key, raw in (("from", spec.from_), ("to", spec.to)):
         try:
-            lo = to_si(spec.from_, kind)
-            hi = to_si(spec.to, kind)
+            val = to_si(raw, kind)
         except ValueError as exc:
-            raise ValidationError(field, str(exc)) from None
-        return np.linspace(lo, hi, spec.count)
-    return np.asarray([spec])
+            raise ValidationError(f"{field}.{key}", str(exc)) from None
+        if not math.isfinite(val):
+            raise ValidationError(f"{field}.{key}", f"must be a finite number, got {raw!r}")
+        bounds.append(val)
+    return np.linspace(bounds[0], bounds[1], spec.count)
 
 
 class Scenario:
@@ -347,7 +360,9 @@ class Scenario:
         self.data: dict[str, Any] = (
             dict(data) if data is not None else spec.model_dump(by_alias=True, exclude_none=True)
         )
-        self._setup = self._build()  # the whole scenario is checked here, before any run
+        # The whole scenario is checked here, before any run; the first build() hands
+        # these objects out (a large scenario is built once per run, not twice)
+        self._setup: Setup | None = self._build()
 
     @classmethod
     def from_dict(cls, data: Mapping[str, Any], source: str = "<dict>") -> Scenario:
@@ -377,7 +392,11 @@ class Scenario:
         return cls.from_string(text, str(p))
 
     def build(self) -> Setup:
-        """Fresh Python API objects for this scenario."""
+        """Fresh Python API objects for this scenario (the first call returns those the
+        scenario was validated with; no one else holds them)."""
+        if self._setup is not None:
+            setup, self._setup = self._setup, None
+            return setup
         return self._build()
 
     def run(self) -> Result:
@@ -392,61 +411,7 @@ class Scenario:
         spec = self.spec
         sim = spec.simulation
         d = sim.dimensions
-        system = System(d)
-        xs: list[np.ndarray] = []
-        vs: list[np.ndarray] = []
-        ms: list[float] = []
-        names: list[str] = []
-        for i, p in enumerate(spec.particles):
-            f = f"particles[{i}]"
-            pos = _vector(p.position, d, f"{f}.position")
-            if p.velocity is not None:
-                if p.speed is not None or p.angle is not None:
-                    raise ValidationError(
-                        f"{f}.velocity", "give `velocity` or `speed` + `angle`, not both"
-                    )
-                vel = _vector(p.velocity, d, f"{f}.velocity")
-            elif p.speed is not None or p.angle is not None:
-                if p.speed is None or p.angle is None:
-                    missing = "speed" if p.speed is None else "angle"
-                    raise ValidationError(f"{f}.{missing}", "`speed` and `angle` go together")
-                vel = _direction(p.speed, p.angle, d, f"{f}.angle")
-            else:
-                vel = np.zeros(d)
-            if not (math.isfinite(p.mass) and p.mass > 0):
-                raise ValidationError(f"{f}.mass", f"must be a positive finite mass, got {p.mass}")
-            xs.append(pos)
-            vs.append(vel)
-            ms.append(p.mass)
-            names.append(p.name if p.name is not None else f"p{i}")
-        for i, ln in enumerate(spec.launches):
-            f = f"launches[{i}]"
-            pos = _vector(ln.position, d, f"{f}.position")
-            if not (math.isfinite(ln.mass) and ln.mass > 0):
-                raise ValidationError(f"{f}.mass", f"must be a positive finite mass, got {ln.mass}")
-            speeds = _range(ln.speed, "velocity", f"{f}.speed")
-            angles = _range(ln.angle, "angle", f"{f}.angle")
-            j = 0
-            for s in speeds:
-                for a in angles:
-                    xs.append(pos)
-                    vs.append(_direction(float(s), float(a), d, f"{f}.angle"))
-                    ms.append(ln.mass)
-                    names.append(f"{ln.name}[{j}]")
-                    j += 1
-        for i, nm in enumerate(names):
-            if nm in names[:i]:
-                raise ValidationError("particles", f"duplicate particle name {nm!r}")
-        if not names:
-            raise ValidationError(
-                "particles",
-                "the scenario has no particles: add a [[particles]] or [[launches]] table",
-            )
-        for i, v in enumerate(vs):
-            if not np.all(np.isfinite(v)):
-                raise ValidationError(f"{names[i]}.velocity", "must be finite")
-        system.add_particles(np.asarray(xs), np.asarray(vs), np.asarray(ms), names)
-
+        system = _system(spec, d)
         forces: list[Force] = []
         kinds = [fs.kind for fs in spec.forces]
         for i, fs in enumerate(spec.forces):
@@ -480,24 +445,98 @@ class Scenario:
             "rtol": sim.rtol,
             "atol": sim.atol,
         }
-        setup = Setup(system, forces, events, box, options)
-        # Bind everything once now so that every error surfaces before a run.
-        from .run import _Run
+        # Bind everything now so that every error surfaces before a run.
+        bound = prepare(system, forces, events=events, boundary=box, **options)
+        return Setup(system, forces, events, box, options, bound)
 
-        _Run(
-            system,
-            forces,
-            sim.method,
-            sim.dt,
-            sim.t_end,
-            sim.max_steps,
-            events,
-            box,
-            sim.record_every,
-            sim.rtol,
-            sim.atol,
+
+def _particle_velocity(p: ParticleSpec, d: int, f: str) -> np.ndarray:
+    """The velocity of one ``[[particles]]`` entry, errors named by the field written."""
+    if p.velocity is not None:
+        if p.speed is not None or p.angle is not None:
+            raise ValidationError(f"{f}.velocity", "give `velocity` or `speed` + `angle`, not both")
+        return _vector(p.velocity, d, f"{f}.velocity")
+    if p.speed is None and p.angle is None:
+        return np.zeros(d)
+    if p.speed is None or p.angle is None:
+        missing = "speed" if p.speed is None else "angle"
+        raise ValidationError(f"{f}.{missing}", "`speed` and `angle` go together")
+    for key, val in (("speed", p.speed), ("angle", p.angle)):
+        if not math.isfinite(val):
+            raise ValidationError(f"{f}.{key}", f"must be a finite number, got {val}")
+    velocity: np.ndarray = _direction(np.asarray([p.speed]), np.asarray([p.angle]), d, f"{f}.angle")
+    return np.asarray(velocity[0])
+
+
+def _launch_rows(ln: LaunchSpec, d: int, f: str) -> tuple[np.ndarray, np.ndarray, list[str]]:
+    """Positions and velocities ``(k, d)`` and names of one ``[[launches]]`` grid:
+    every speed with every angle, speeds outermost, built as whole arrays."""
+    pos = _vector(ln.position, d, f"{f}.position")
+    if not (math.isfinite(ln.mass) and ln.mass > 0):
+        raise ValidationError(f"{f}.mass", f"must be a positive finite mass, got {ln.mass}")
+    speeds = _range(ln.speed, "velocity", f"{f}.speed")
+    angles = _range(ln.angle, "angle", f"{f}.angle")
+    v = _direction(speeds, angles, d, f"{f}.angle")
+    x = np.broadcast_to(pos, v.shape)
+    return x, v, [f"{ln.name}[{j}]" for j in range(v.shape[0])]
+
+
+def _system(spec: ScenarioSpec, d: int) -> System:
+    """The scenario's particles and launches as one System, in file order."""
+    xs: list[np.ndarray] = []
+    vs: list[np.ndarray] = []
+    ms: list[np.ndarray] = []
+    names: list[str] = []
+    for i, p in enumerate(spec.particles):
+        f = f"particles[{i}]"
+        pos = _vector(p.position, d, f"{f}.position")
+        vel = _particle_velocity(p, d, f)
+        if not (math.isfinite(p.mass) and p.mass > 0):
+            raise ValidationError(f"{f}.mass", f"must be a positive finite mass, got {p.mass}")
+        xs.append(pos[None, :])
+        vs.append(vel[None, :])
+        ms.append(np.asarray([p.mass]))
+        names.append(p.name if p.name is not None else f"p{i}")
+    for i, ln in enumerate(spec.launches):
+        x, v, launch_names = _launch_rows(ln, d, f"launches[{i}]")
+        xs.append(x)
+        vs.append(v)
+        ms.append(np.full(len(launch_names), ln.mass))
+        names += launch_names
+    if not names:
+        raise ValidationError(
+            "particles",
+            "the scenario has no particles: add a [[particles]] or [[launches]] table",
         )
-        return setup
+    _check_unique(spec, names[: len(spec.particles)])
+    system = System(d)
+    system._append(np.concatenate(xs), np.concatenate(vs), np.concatenate(ms), names, unique=True)
+    return system
+
+
+def _check_unique(spec: ScenarioSpec, particle_names: list[str]) -> None:
+    """Every name distinct, in O(particles + launches): a launch's generated names
+    ``name[j]`` differ from each other, so only the written names, the launches' own
+    names and written names of the form ``name[j]`` can clash."""
+    seen: set[str] = set()
+    for nm in particle_names:
+        if nm in seen:
+            raise ValidationError("particles", f"duplicate particle name {nm!r}")
+        seen.add(nm)
+    launches: dict[str, int] = {}
+    for i, ln in enumerate(spec.launches):
+        if ln.name in launches:
+            raise ValidationError(f"launches[{i}].name", f"duplicate launch name {ln.name!r}")
+        launches[ln.name] = _count(ln.speed) * _count(ln.angle)
+    for nm in particle_names:
+        base, _, rest = nm.rpartition("[")
+        if base in launches and rest.endswith("]") and rest[:-1].isdigit():
+            if str(int(rest[:-1])) == rest[:-1] and int(rest[:-1]) < launches[base]:
+                raise ValidationError("particles", f"duplicate particle name {nm!r}")
+
+
+def _count(spec: float | RangeSpec) -> int:
+    return spec.count if isinstance(spec, RangeSpec) else 1
 
 
 def _make_force(fs: ForceSpec, d: int, f: str) -> Force:

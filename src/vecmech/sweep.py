@@ -273,13 +273,10 @@ def _run_batch(
     for ev in data.get("events", []):
         if ev.get("terminal"):  # one particle: ending the run is freezing it
             ev["terminal"], ev["freeze"] = False, True
-    scenario = Scenario.from_dict(data)
-    setup = scenario.build()
-    from .run import simulate
+    from .run import execute
 
-    result = simulate(
-        setup.system, setup.forces, events=setup.events, engine="compiled", **setup.options
-    )
+    setup = Scenario.from_dict(data).build()
+    result = execute(setup.prepare(), engine="compiled")
     m = setup.system.m
     forces = setup.forces
     up = 1 if result.d >= 2 else 0

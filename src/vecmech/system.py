@@ -122,6 +122,20 @@ class Mapped(Sequence[T]):
         return repr(list(self))
 
 
+class Labels(Mapped[str]):
+    """Names by code, ``labels[codes[j]]``, made when read: a column of particle
+    names over a million rows holds one integer a row (tables write it as a
+    dictionary-encoded column)."""
+
+    def __init__(self, codes: NDArray[np.intp], labels: Sequence[str]) -> None:
+        super().__init__(labels.__getitem__, codes)
+        self.codes, self.labels = codes, labels
+
+    def dense(self) -> NDArray[np.object_]:
+        """The names as an object array, shape (k,)."""
+        return np.asarray(self.labels, dtype=object)[self.codes]
+
+
 class System:
     """Point masses in ``d`` dimensions as a struct of arrays.
 
@@ -190,8 +204,10 @@ class System:
         v: ArrayLike,
         m: ArrayLike,
         names: Sequence[str] | None = None,
+        unique: bool = False,
     ) -> int:
-        """Validate and append ``k`` particles; returns the index of the first."""
+        """Validate and append ``k`` particles; returns the index of the first.
+        ``unique``: the caller has made sure that the names are new and distinct."""
         xa = np.asarray(x, dtype=np.float64)
         k = xa.shape[0] if xa.ndim == 2 else -1
         if xa.ndim != 2 or xa.shape[1] != self.d:
@@ -207,7 +223,7 @@ class System:
         if names is None:
             new_names = [f"p{start + i}" for i in range(k)]
         else:
-            new_names = [str(s) for s in names]
+            new_names = list(names) if unique else [str(s) for s in names]
             if len(new_names) != k:
                 raise ValidationError("names", f"must have {k} entries, got {len(new_names)}")
         # checked in bulk; the first bad particle is reported, its position before
@@ -225,8 +241,10 @@ class System:
                 raise ValidationError(f"{label}.velocity", "must contain only finite numbers")
             check_positive(ma[i], f"{label}.mass")
         # (generated names are unique, and can only clash with names already there)
-        seen = set(self.names)
-        if (names is not None and len(set(new_names)) != k) or not seen.isdisjoint(new_names):
+        seen = set() if unique else set(self.names)
+        if not unique and (
+            (names is not None and len(set(new_names)) != k) or not seen.isdisjoint(new_names)
+        ):
             for label in new_names:  # the first name seen twice
                 if label in seen:
                     raise ValidationError("names", f"duplicate particle name {label!r}")

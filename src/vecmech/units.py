@@ -1,12 +1,17 @@
 """Physical quantities in scenario files: plain SI numbers or strings with units.
 
-``"15 m/s"``, ``"45 deg"``, ``"50 ms"`` and ``"1 g"`` are parsed with pint and
-converted to SI (angles to radians). The unit registry is created on first use
-only, so files with plain numbers never pay for it.
+``"15 m/s"``, ``"45 deg"``, ``"50 ms"`` and ``"1 g"`` are converted to SI (angles
+to radians). The common forms (a number, then SI units with a prefix, ``min``,
+``h``, ``deg`` or ``rad``, multiplied, and at most one unit after a ``/``) are read
+from a small table here, to the same bits as pint gives (tested); anything else,
+and every error, goes to pint, whose registry is built on first need only. So a
+scenario with plain numbers or common units never imports pint (0.2 s).
 """
 
 from __future__ import annotations
 
+import math
+import re
 from functools import lru_cache
 from typing import Any
 
@@ -37,6 +42,81 @@ def _registry() -> Any:
     return pint.UnitRegistry()
 
 
+# Unit -> (factor to SI, exponents of kg, m, s, rad). Factors are those pint uses.
+_BASE: dict[str, tuple[float, tuple[int, int, int, int]]] = {
+    "g": (1e-3, (1, 0, 0, 0)),
+    "t": (1e3, (1, 0, 0, 0)),
+    "m": (1.0, (0, 1, 0, 0)),
+    "s": (1.0, (0, 0, 1, 0)),
+    "min": (60.0, (0, 0, 1, 0)),
+    "h": (3600.0, (0, 0, 1, 0)),
+    "N": (1.0, (1, 1, -2, 0)),
+    "J": (1.0, (1, 2, -2, 0)),
+    "W": (1.0, (1, 2, -3, 0)),
+    "rad": (1.0, (0, 0, 0, 1)),
+    "deg": (math.pi / 180, (0, 0, 0, 1)),
+}
+_PREFIXES = {"n": 1e-9, "u": 1e-6, "µ": 1e-6, "m": 1e-3, "c": 1e-2, "k": 1e3, "M": 1e6}
+_PREFIXED = ("g", "m", "s", "N", "J", "W", "rad")
+_NUMBER = r"[-+]?(?:\d+\.?\d*|\.\d+)(?:[eE][-+]?\d+)?"
+_FACTOR = r"(µ?[A-Za-z]+)(?:(?:\^|\*\*)([1-3]))?"
+_SIMPLE = re.compile(
+    rf"^\s*(?P<mag>{_NUMBER})\s*(?P<num>{_FACTOR}(?:\s*[* ]\s*{_FACTOR})*)?"
+    rf"(?:\s*/\s*(?P<den>{_FACTOR}))?\s*$"
+)
+_ONE_FACTOR = re.compile(_FACTOR)
+#: pint's dimensionality of each kind, as exponents of kg, m, s (angles: rad).
+_KIND_DIMS: dict[str, tuple[int, int, int, int]] = {
+    "mass": (1, 0, 0, 0),
+    "length": (0, 1, 0, 0),
+    "time": (0, 0, 1, 0),
+    "velocity": (0, 1, -1, 0),
+    "acceleration": (0, 1, -2, 0),
+    "force": (1, 1, -2, 0),
+    "linear_drag": (1, 0, -1, 0),
+    "quadratic_drag": (1, -1, 0, 0),
+    "stiffness": (1, 0, -2, 0),
+    "angle": (0, 0, 0, 1),
+}
+
+
+def _unit(token: str) -> tuple[float, tuple[int, int, int, int]] | None:
+    if token in _BASE:
+        return _BASE[token]
+    for prefix, scale in _PREFIXES.items():
+        base = token[len(prefix) :]
+        if token.startswith(prefix) and base in _PREFIXED:
+            factor, dims = _BASE[base]
+            return scale * factor, dims
+    return None
+
+
+def _simple_si(text: str, kind: str) -> float | None:
+    """The SI value of a common quantity string of the right kind, or None (then pint
+    decides, and words any error)."""
+    want = _KIND_DIMS.get(kind)
+    m = _SIMPLE.match(text)
+    if want is None or m is None:
+        return None
+    magnitude = float(m["mag"])
+    factor, dims = 1.0, [0, 0, 0, 0]
+    numerator = _ONE_FACTOR.findall(m["num"] or "")
+    denominator = _ONE_FACTOR.findall(m["den"] or "")
+    for sign, factors in ((1, numerator), (-1, denominator)):
+        for token, power in factors:
+            unit = _unit(token)
+            if unit is None:
+                return None
+            p = int(power or 1)
+            f = unit[0] ** p
+            factor = factor * f if sign > 0 else factor / f
+            for k in range(4):
+                dims[k] += sign * p * unit[1][k]
+    if tuple(dims) != want or (kind == "angle" and not numerator):
+        return None
+    return magnitude * factor if factor != 1.0 else magnitude
+
+
 def to_si(value: Any, kind: str) -> float:
     """Convert a number or a quantity string to a float in SI units.
 
@@ -63,6 +143,9 @@ def to_si(value: Any, kind: str) -> float:
         return float(value)
     if not isinstance(value, str):
         raise ValueError(f"expected a number or a quantity string in {si}, got {value!r}")
+    fast = _simple_si(value, kind)
+    if fast is not None and math.isfinite(fast):
+        return fast
     import pint
 
     ureg = _registry()

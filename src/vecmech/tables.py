@@ -1,0 +1,163 @@
+"""Columnar output tables of a run: the trajectory, one row per particle, one per event.
+
+Tables are dicts of equal-length columns (numpy arrays, or lists of names) and
+are written with pyarrow: CSV with every float in its shortest round-trip form
+(``float(text)`` gives the same bits back), or Parquet. pyarrow writes a million
+rows in well under a second where pandas' ``to_csv`` takes several.
+
+- :func:`particle_columns`: ``particle, mass, x.., vx..`` at the end of the run,
+  then ``steps`` and ``work:<force>`` where the run knows them per particle.
+- :func:`event_columns`: ``event, particle, t, x.., vx.., direction``, one row per
+  event occurrence, in time order.
+"""
+
+from __future__ import annotations
+
+import csv
+import io
+from collections.abc import Mapping, Sequence
+from pathlib import Path
+from typing import IO, TYPE_CHECKING, Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from .system import Labels
+
+if TYPE_CHECKING:
+    from .result import Result
+
+__all__ = ["event_columns", "particle_columns", "write_csv", "write_table"]
+
+Columns = Mapping[str, NDArray[Any] | Sequence[Any]]
+
+
+# The names of the last labels converted: a run's names serve its trajectory,
+# particle and event tables, and a million of them take a while to convert and check.
+_LAST: list[Any] = [None, None, False]
+
+
+def _dictionary(labels: Sequence[str]) -> tuple[Any, bool]:
+    """``labels`` as a pyarrow string array, and whether none of them needs quotes."""
+    import pyarrow as pa
+
+    if _LAST[0] is not labels:
+        _LAST[:] = [labels, pa.array(list(labels), pa.string()), _safe(labels)]
+    return _LAST[1], bool(_LAST[2])
+
+
+def _safe(texts: Sequence[Any]) -> bool:
+    """Whether no text holds a comma, a quote or a line break."""
+    joined = "\0".join(map(str, texts))
+    return not any(c in joined for c in ',"\n\r')
+
+
+def _arrow(columns: Columns) -> tuple[Any, bool]:
+    """The table in pyarrow, and whether no value in it needs quotes in CSV."""
+    import pyarrow as pa
+
+    plain = True
+    out = {}
+    for key, v in columns.items():
+        if isinstance(v, Labels):
+            names, safe = _dictionary(v.labels)
+            codes = pa.array(np.asarray(v.codes, dtype=np.int32))
+            out[key] = pa.DictionaryArray.from_arrays(codes, names)
+        elif isinstance(v, np.ndarray) and v.dtype.kind in "biuf":
+            out[key], safe = v, True
+        else:
+            out[key] = list(v)
+            safe = _safe(out[key])
+        plain = plain and safe
+    return pa.table(out), plain
+
+
+def write_csv(target: str | Path | IO[bytes], columns: Columns, *, header: bool = True) -> None:
+    """Write ``columns`` as CSV to a path or a binary file (appending to an open file
+    writes only rows, with ``header=False``). Text is quoted only where it holds a
+    comma, a quote or a line break; floats are in shortest round-trip form."""
+    import pyarrow.csv as pacsv
+
+    if isinstance(target, str | Path):
+        with open(target, "wb") as fh:
+            write_csv(fh, columns, header=header)
+        return
+    if header:  # pyarrow would quote every name
+        line = io.StringIO()
+        csv.writer(line, lineterminator="\n").writerow(list(columns))
+        target.write(line.getvalue().encode())
+    if len(next(iter(columns.values()), ())):
+        table, plain = _arrow(columns)
+        quoting = "none" if plain else "needed"
+        options = pacsv.WriteOptions(include_header=False, quoting_style=quoting)
+        pacsv.write_csv(table, target, write_options=options)
+
+
+def write_table(path: Path, columns: Columns, fmt: str = "csv") -> Path:
+    """Write a table as ``path`` with the suffix of ``fmt`` (``csv`` or ``parquet``)."""
+    out = path.with_suffix(f".{fmt}")
+    if fmt == "parquet":
+        import pyarrow.parquet as pq
+
+        pq.write_table(_arrow(columns)[0], out)
+    else:
+        write_csv(out, columns)
+    return out
+
+
+def _axes(d: int) -> str:
+    return "xyz"[:d]
+
+
+def particle_columns(result: Result) -> dict[str, NDArray[Any] | Sequence[Any]]:
+    """One row per particle at the end of the run: name, mass (kg), position (m),
+    velocity (m/s); with per-particle bookkeeping (compiled runs of independent
+    particles) also ``steps`` and each force's work ``work:<force>`` (J)."""
+    cols: dict[str, NDArray[Any] | Sequence[Any]] = {
+        "particle": Labels(np.arange(len(result.names)), result.names),
+        "mass": result.m,
+    }
+    for j, a in enumerate(_axes(result.d)):
+        cols[a] = result.x[-1, :, j]
+    for j, a in enumerate(_axes(result.d)):
+        cols[f"v{a}"] = result.v[-1, :, j]
+    if result.particle_steps is not None:
+        cols["steps"] = np.asarray(result.particle_steps)
+    if result.particle_work is not None:
+        for k, name in enumerate(result.work_names):
+            cols[f"work:{name}"] = result.particle_work[:, k]
+    return cols
+
+
+def event_columns(result: Result) -> dict[str, NDArray[Any] | Sequence[Any]]:
+    """One row per event occurrence: event name, particle, time (s), position (m),
+    velocity (m/s), direction (``up``/``down``)."""
+    from .result import EventTable
+
+    d = result.d
+    events = result.events
+    if isinstance(events, EventTable):
+        n = len(events)
+        names: Sequence[str] = Labels(np.zeros(n, dtype=np.intp), [events.name])
+        particles = events.particles
+        t, x, v = events.t, events.x, events.v
+        up = events.direction > 0
+    else:
+        names = [e.name for e in events]
+        particles = [e.particle for e in events]
+        t = np.asarray([e.t for e in events], dtype=float)
+        x = np.asarray([e.position for e in events], dtype=float).reshape(-1, d)
+        v = np.asarray([e.velocity for e in events], dtype=float).reshape(-1, d)
+        up = np.asarray([e.direction == "up" for e in events], dtype=bool)
+    direction = Labels(up.astype(np.intp), ["down", "up"])
+    cols: dict[str, NDArray[Any] | Sequence[Any]] = {
+        "event": names,
+        "particle": particles,
+        "t": t,
+    }
+    for j, a in enumerate(_axes(d)):
+        cols[a] = x[:, j]
+    for j, a in enumerate(_axes(d)):
+        cols[f"v{a}"] = v[:, j]
+    cols["direction"] = direction
+    return cols
