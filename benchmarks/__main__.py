@@ -344,6 +344,94 @@ def bench_busy(repeats: int, sizes: tuple[int, ...]) -> None:
             p.wait()
 
 
+SCENARIOS = Path(__file__).parent / "scenarios"
+
+
+def chapter_rate(repeats: int) -> tuple[float, list[float]]:
+    """Particle-steps per second of the chapter loop (its 80-angle experiment)."""
+    from . import chapter_loop
+
+    steps = [0]
+    step = chapter_loop.ChapterParticle.apply_forces
+
+    def counting(self: Any, forces: list[np.ndarray], dt: float) -> None:
+        steps[0] += 1
+        step(self, forces, dt)
+
+    chapter_loop.ChapterParticle.apply_forces = counting  # type: ignore[method-assign]
+    try:
+        launch_experiment()
+    finally:
+        chapter_loop.ChapterParticle.apply_forces = step  # type: ignore[method-assign]
+    ts = [timed(launch_experiment) for _ in range(repeats)]
+    return steps[0] / statistics.median(ts), ts
+
+
+def fresh(args: list[str], repeats: int) -> list[float]:
+    """Wall times of fresh ``vecmech`` processes (after one untimed run, which leaves
+    the compiled kernels in the disk cache as a user's second run finds them)."""
+    import shutil
+    import subprocess
+    import tempfile
+
+    def once() -> float:
+        out = tempfile.mkdtemp(prefix="vecmech-bench-")
+        argv = [a.replace("{out}", f"{out}/o") for a in args]
+        t = time.perf_counter()
+        subprocess.run([sys.executable, "-m", "vecmech", *argv], check=True, capture_output=True)
+        dt = time.perf_counter() - t
+        shutil.rmtree(out)
+        return dt
+
+    once()
+    return [once() for _ in range(repeats)]
+
+
+def bench_cli(repeats: int, quick: bool) -> list[tuple[int, float]]:
+    """What a user runs: fresh ``vecmech`` processes on scenario files, beside the
+    chapter loop measured in the same run; and the time to build a scenario by size."""
+    import resource
+
+    from vecmech.scenario import Scenario
+
+    rate, loop = chapter_rate(repeats)
+    row("8. chapter loop (the baseline of the rows below)", "chapter loop", loop,
+        note=f"{rate:.3g} particle-steps/s")  # fmt: skip
+    row("8a. vecmech --help (fresh process)", "vecmech", fresh(["--help"], repeats))
+    row(
+        "8b. vecmech run projectile.toml (fresh process)",
+        "vecmech",
+        fresh(["run", "projectile"], repeats),
+    )
+    files = [("8c", "fan-100k-drag.toml", 100_000)]
+    if not quick:
+        files.append(("8d", "fan-1m-gravity.toml", 1_000_000))
+    for tag, name, n in files:
+        path = SCENARIOS / name
+        r = Scenario.from_file(path).run()
+        steps = float(np.sum(r.particle_steps))
+        del r
+        ts = fresh(["run", str(path), "--out", "{out}", "--quiet"], repeats)
+        peak = resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss / 1024
+        cli_rate = steps / statistics.median(ts)
+        row(
+            f"{tag}. vecmech run {name} --out (fresh process)",
+            f"{n} shots",
+            ts,
+            rate=(steps, "particle-steps/s"),
+            note=f"{cli_rate / rate:.0f}x the chapter loop's particle-steps/s, process start "
+            f"to exit, tables written; peak memory of the children so far {peak:.0f} MiB",
+        )
+    builds = []
+    text = (SCENARIOS / "fan-1m-gravity.toml").read_text()
+    for side in (100, 316) if quick else (100, 316, 1000):
+        doc = text.replace("count = 1000 }", f"count = {side} }}")
+        ts = [timed(lambda: Scenario.from_string(doc).build()) for _ in range(repeats)]
+        builds.append((side * side, statistics.median(ts)))
+        row(f"8e. build a scenario of {side * side} shots", "load + validate + build", ts)
+    return builds
+
+
 def bench_solve_ivp(n: int, repeats: int) -> None:
     from scipy.integrate import solve_ivp
 
@@ -412,7 +500,12 @@ def bench_solve_ivp(n: int, repeats: int) -> None:
     )
 
 
-def bench_scaling(grav: list[tuple[int, float]], repeats: int, quick: bool) -> None:
+def bench_scaling(
+    grav: list[tuple[int, float]],
+    repeats: int,
+    quick: bool,
+    builds: list[tuple[int, float]] | None = None,
+) -> None:
     import matplotlib
 
     matplotlib.use("Agg")
@@ -437,7 +530,8 @@ def bench_scaling(grav: list[tuple[int, float]], repeats: int, quick: bool) -> N
 
         go()
         fan.append((n, statistics.median([timed(go) for _ in range(repeats)]) / 100))
-    fig, axs = plt.subplots(1, 2, figsize=(11, 4.2), layout="constrained")
+    fig, axs = plt.subplots(1, 3 if builds else 2, figsize=(16 if builds else 11, 4.2),
+                            layout="constrained")  # fmt: skip
     if grav:
         n, t = zip(*grav, strict=True)
         axs[0].loglog(n, t, "o-", label="vecmech direct sum")
@@ -453,6 +547,14 @@ def bench_scaling(grav: list[tuple[int, float]], repeats: int, quick: bool) -> N
     axs[1].set_ylabel("time per step (s)")
     axs[1].set_title("Independent particles (euler-cromer, exact landing)")
     axs[1].legend()
+    if builds:
+        n, t = zip(*builds, strict=True)
+        axs[2].loglog(n, t, "o-", label="vecmech: load, validate, build")
+        axs[2].loglog(n, t[0] * np.asarray(n) / n[0], "k:", label="∝ n")
+        axs[2].set_xlabel("shots in the [[launches]] grid")
+        axs[2].set_ylabel("time (s)")
+        axs[2].set_title("Building a scenario")
+        axs[2].legend()
     OUT.mkdir(parents=True, exist_ok=True)
     fig.savefig(OUT / "scaling.png", dpi=100)
     plt.close(fig)
@@ -542,7 +644,7 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--quick", action="store_true", help="smaller problems")
     p.add_argument("--repeats", type=int, default=3)
     p.add_argument("--json", metavar="FILE")
-    p.add_argument("--only", nargs="*", help="run only these comparisons (0 1 2 3 4 5 6 7)")
+    p.add_argument("--only", nargs="*", help="run only these comparisons (0 1 2 3 4 5 6 7 8)")
     p.add_argument("--out", metavar="DIR", help="where figures go (default benchmarks/out)")
     a = p.parse_args(argv)
     global OUT
@@ -569,7 +671,7 @@ def main(argv: list[str] | None = None) -> int:
     except ImportError:
         pass
     print("machine:", json.dumps(machine))
-    only = set(a.only or "01234567")
+    only = set(a.only or "012345678")
     r = a.repeats
     if "0" in only:
         bench_latency(r)
@@ -586,8 +688,9 @@ def main(argv: list[str] | None = None) -> int:
         )
     if "4" in only:
         bench_solve_ivp(1000 if a.quick else 10_000, r)
+    builds = bench_cli(r, a.quick) if "8" in only else None
     if "5" in only:
-        bench_scaling(grav, r, a.quick)
+        bench_scaling(grav, r, a.quick, builds)
     if "6" in only:
         bench_sweeps(r, a.quick)
     if "7" in only:
