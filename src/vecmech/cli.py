@@ -391,7 +391,7 @@ class _Session:
             self.flush(result.names, result.t, result.x, result.v)
             tables["trajectory"] = "trajectory.csv"
         tables.update(_write_tables(self.out, result, self.fmt, trajectory=not self.stream))
-        write_csv(self.out / "ledger.csv", dict(result.ledger()))
+        write_csv(self.out / "ledger.csv", result.ledger_columns())
         summary["tables"] = {**tables, "ledger": "ledger.csv"}
         _write_atomic(self.out / "summary.json", _json(summary))
         return summary

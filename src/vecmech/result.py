@@ -575,15 +575,20 @@ class Result:
         return trajectory_columns(self.names, self.t, self.x, self.v)
 
     def ledger(self) -> pd.DataFrame:
-        """Energy and work over the recorded times, one row per time.
-
-        Columns ``t, kinetic, potential, total``, then ``work:<force>`` for each
-        force, ``boundary``, ``energy_change`` (``E − E0``: physics and error) and
-        ``numerical_error`` (``ΔKE − Σ work − boundary``: the integrator's error
-        alone), in J.
-        """
+        """Energy and work over the recorded times, one row per time: the columns of
+        :meth:`ledger_columns` as a pandas DataFrame."""
         import pandas as pd
 
+        return pd.DataFrame(self.ledger_columns())
+
+    def ledger_columns(self) -> dict[str, FloatArray]:
+        """Energy and work over the recorded times, each column shape (k,).
+
+        ``t, kinetic, potential, total``, then ``work:<force>`` for each force,
+        ``boundary``, ``energy_change`` (``E − E0``: physics and error) and
+        ``numerical_error`` (``ΔKE − Σ work − boundary``: the integrator's error
+        alone), in J (``t`` in s).
+        """
         cols: dict[str, FloatArray] = {
             "t": self.t,
             "kinetic": self.kinetic,
@@ -595,7 +600,7 @@ class Result:
         cols["boundary"] = self.boundary_history
         cols["energy_change"] = self.total_energy - self.total_energy[0]
         cols["numerical_error"] = self.energy_error
-        return pd.DataFrame(cols)
+        return cols
 
     def to_dataframe(self) -> pd.DataFrame:
         """The trajectory as a long pandas DataFrame (one row per time per particle)."""

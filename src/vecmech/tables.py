@@ -39,10 +39,8 @@ _LAST: list[Any] = [None, None, False]
 
 def _dictionary(labels: Sequence[str]) -> tuple[Any, bool]:
     """``labels`` as a pyarrow string array, and whether none of them needs quotes."""
-    import pyarrow as pa
-
     if _LAST[0] is not labels:
-        _LAST[:] = [labels, pa.array(list(labels), pa.string()), _safe(labels)]
+        _LAST[:] = [labels, _strings(labels), _safe(labels)]
     return _LAST[1], bool(_LAST[2])
 
 
@@ -52,24 +50,52 @@ def _safe(texts: Sequence[Any]) -> bool:
     return not any(c in joined for c in ',"\n\r')
 
 
+# Arrays are handed to pyarrow as buffers: its converters of numpy arrays and
+# lists import pandas (0.2 s), which nothing here needs.
+def _numbers(values: NDArray[Any]) -> Any:
+    import pyarrow as pa
+
+    kind = {"f": (np.float64, pa.float64()), "b": (np.bool_, None)}.get(values.dtype.kind)
+    if kind is None:
+        kind = (np.int64, pa.int64())
+    dtype, arrow = kind
+    if arrow is None:  # booleans as integers 0 and 1
+        dtype, arrow = np.int64, pa.int64()
+    data = np.ascontiguousarray(values, dtype=dtype)
+    return pa.Array.from_buffers(arrow, len(data), [None, pa.py_buffer(data)])
+
+
+def _strings(texts: Sequence[Any]) -> Any:
+    import pyarrow as pa
+
+    encoded = [str(t).encode() for t in texts]
+    offsets = np.zeros(len(encoded) + 1, dtype=np.int64)
+    np.cumsum([len(e) for e in encoded], out=offsets[1:])
+    buffers = [None, pa.py_buffer(offsets), pa.py_buffer(b"".join(encoded))]
+    return pa.Array.from_buffers(pa.large_string(), len(encoded), buffers)
+
+
 def _arrow(columns: Columns) -> tuple[Any, bool]:
     """The table in pyarrow, and whether no value in it needs quotes in CSV."""
     import pyarrow as pa
 
     plain = True
-    out = {}
-    for key, v in columns.items():
+    arrays = []
+    for v in columns.values():
         if isinstance(v, Labels):
             names, safe = _dictionary(v.labels)
-            codes = pa.array(np.asarray(v.codes, dtype=np.int32))
-            out[key] = pa.DictionaryArray.from_arrays(codes, names)
+            codes = np.ascontiguousarray(v.codes, dtype=np.int32)
+            index = pa.Array.from_buffers(pa.int32(), len(codes), [None, pa.py_buffer(codes)])
+            arrays.append(pa.DictionaryArray.from_arrays(index, names))
         elif isinstance(v, np.ndarray) and v.dtype.kind in "biuf":
-            out[key], safe = v, True
+            arrays.append(_numbers(v))
+            safe = True
         else:
-            out[key] = list(v)
-            safe = _safe(out[key])
+            texts = list(v)
+            arrays.append(_strings(texts))
+            safe = _safe(texts)
         plain = plain and safe
-    return pa.table(out), plain
+    return pa.Table.from_arrays(arrays, names=list(columns)), plain
 
 
 def write_csv(target: str | Path | IO[bytes], columns: Columns, *, header: bool = True) -> None:
