@@ -61,7 +61,7 @@ def _numbers(values: NDArray[Any]) -> Any:
     dtype, arrow = kind
     if arrow is None:  # booleans as integers 0 and 1
         dtype, arrow = np.int64, pa.int64()
-    data = np.ascontiguousarray(values, dtype=dtype)
+    data: NDArray[Any] = np.ascontiguousarray(values, dtype=dtype)
     return pa.Array.from_buffers(arrow, len(data), [None, pa.py_buffer(data)])
 
 
