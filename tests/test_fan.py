@@ -167,8 +167,9 @@ def test_not_eligible_falls_back_to_the_general_driver():
 
 
 def test_non_finite_state_on_the_compiled_path_is_reported_by_the_general_driver():
-    s = vm.System.from_arrays(np.zeros((300, 2)), np.full((300, 2), 1e200), np.ones(300))
-    with pytest.raises(vm.SimulationError, match=r"non-finite.*'p0'"):
+    # finite at the start; the first step's drag takes the kinetic energy past float64
+    s = vm.System.from_arrays(np.zeros((300, 2)), np.full((300, 2), 1e150), np.ones(300))
+    with pytest.raises(vm.SimulationError, match=r"no longer finite.*step 1.*'p0'"):
         vm.simulate(
             s, [vm.QuadraticDrag(1.0)], method="euler", dt=0.1, max_steps=5, engine="compiled"
         )

@@ -57,8 +57,8 @@ class Box:
     def bind(self, system: System, label: str = "boundary") -> None:
         """Check the box against ``system``: shape, order, restitution, containment."""
         d = system.d
-        lo = np.asarray(self.min, dtype=np.float64)
-        hi = np.asarray(self.max, dtype=np.float64)
+        lo = _floats(self.min, f"{label}.min")
+        hi = _floats(self.max, f"{label}.max")
         if lo.shape != (d,):
             raise ValidationError(
                 f"{label}.min", f"must be a vector of {d} numbers, got {lo.shape}"
@@ -74,7 +74,12 @@ class Box:
                 f"{label}.max",
                 f"must exceed `min` on every axis, got min={lo.tolist()}, max={hi.tolist()}",
             )
-        e = float(self.restitution)
+        try:
+            e = float(self.restitution)
+        except (TypeError, ValueError, OverflowError):
+            raise ValidationError(
+                f"{label}.restitution", f"must be a number in [0, 1], got {self.restitution!r}"
+            ) from None
         if not (0.0 <= e <= 1.0):
             raise ValidationError(f"{label}.restitution", f"must be in [0, 1], got {e}")
         self.restitution = e
@@ -96,3 +101,10 @@ class Box:
     def wall_name(axis: int, side: int) -> str:
         """``"y-min"`` for axis 1, side 0."""
         return f"{AXIS_NAMES[axis]}-{'min' if side == 0 else 'max'}"
+
+
+def _floats(value: object, field: str) -> NDArray[np.float64]:
+    try:
+        return np.asarray(value, dtype=np.float64)
+    except (TypeError, ValueError, OverflowError):
+        raise ValidationError(field, f"must be numbers, got {value!r}") from None

@@ -14,6 +14,7 @@ import os
 import sys
 import tempfile
 from collections.abc import Sequence
+from functools import partial
 from pathlib import Path
 from typing import Any, NoReturn
 
@@ -130,7 +131,79 @@ def _scenario_file(arg: str) -> str:
 
 
 def _json(data: Any) -> str:
-    return json.dumps(data, indent=2) + "\n"
+    """Strict JSON (a number that is not finite is written as null)."""
+    return json.dumps(_finite(data), indent=2, allow_nan=False) + "\n"
+
+
+def _finite(data: Any) -> Any:
+    if isinstance(data, float):
+        return data if math.isfinite(data) else None
+    if isinstance(data, dict):
+        return {k: _finite(v) for k, v in data.items()}
+    if isinstance(data, list | tuple):
+        return [_finite(v) for v in data]
+    return data
+
+
+def _lock(out: Path) -> int:
+    """Lock the run directory ``out`` for this process (one writer at a time; another
+    vecmech holding it is an error naming its pid). Returns the lock's file
+    descriptor, held until the process exits."""
+    import fcntl
+
+    fd = os.open(out / _LOCK, os.O_RDWR | os.O_CREAT, _file_mode())
+    try:
+        fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+    except BlockingIOError:
+        holder = os.read(fd, 32).decode(errors="replace").strip() or "?"
+        os.close(fd)
+        raise ValidationError(
+            "--out", f"{str(out)!r} is being written by another vecmech (pid {holder})"
+        ) from None
+    os.ftruncate(fd, 0)
+    os.write(fd, f"{os.getpid()}\n".encode())
+    _HELD.append(fd)
+    return fd
+
+
+def _claim(out: Path, force: bool) -> int:
+    """Take ``out`` for a new run: create it and lock it; a directory that holds
+    anything is refused without ``force``, which clears a previous run's files."""
+    if out.exists() and not out.is_dir():
+        raise ValidationError("--out", f"{str(out)!r} exists and is not a directory")
+    held = out.is_dir() and any(p.name != _LOCK for p in out.iterdir())
+    out.mkdir(parents=True, exist_ok=True)
+    fd = _lock(out)
+    if held and not force:
+        _release()
+        raise ValidationError(
+            "--out", f"{str(out)!r} already holds files; pass --force to write over them"
+        )
+    if force:
+        import shutil
+
+        for stale in _RUN_FILES:
+            (out / stale).unlink(missing_ok=True)
+        shutil.rmtree(out / "checkpoints", ignore_errors=True)
+    return fd
+
+
+_LOCK = ".vecmech.lock"
+_HELD: list[int] = []  # the run directories this command holds, released when it ends
+
+
+def _release() -> None:
+    while _HELD:
+        os.close(_HELD.pop())
+
+
+_RUN_FILES = (
+    *(f"{t}.{fmt}" for t in ("trajectory", "particles", "events") for fmt in ("csv", "parquet")),
+    "trajectory.npz",
+    "summary.json",
+    "ledger.csv",
+    "figures.png",
+)
 
 
 def _fail(message: str, code: int) -> int:
@@ -313,21 +386,27 @@ class _Session:
         if self.out is None:
             return
         self.out.mkdir(parents=True, exist_ok=True)
-        traj = self.out / "trajectory.csv"
         if resume_meta is not None:
-            self.rows = int(resume_meta["rows"])
             self.next_t = float(resume_meta["next_t"])
-            if self.stream:
-                with open(traj, "r+b") as fh:
-                    fh.truncate(int(resume_meta["csv_bytes"]))
-        elif self.stream:
-            import numpy as np
+        if not self.stream:
+            return
+        import numpy as np
 
-            from .result import trajectory_columns
-            from .tables import write_csv
+        from .result import trajectory_columns
+        from .tables import write_csv
 
-            empty = np.zeros((0, run.sys.n, run.sys.d))
-            write_csv(traj, trajectory_columns(run.sys.names, np.zeros(0), empty, empty))
+        empty = np.zeros((0, run.sys.n, run.sys.d))
+        write_csv(
+            self.out / "trajectory.csv",
+            trajectory_columns(run.sys.names, np.zeros(0), empty, empty),
+        )
+        self.rows = 0
+        if resume_meta is not None:
+            # The checkpoint holds every recorded row: the trajectory is written again
+            # from it, so a file cut short, spliced or deleted since does not matter.
+            rows = int(resume_meta["rows"])
+            rec = run.rec
+            self.flush(run.sys.names, rec.t[:rows], rec.x[:rows], rec.v[:rows])
 
     def flush(self, names: list[str], t: Any, x: Any, v: Any) -> None:
         """Append recorded rows ``[self.rows, len(t))`` to the CSV trajectory."""
@@ -419,17 +498,47 @@ def _parse_every(text: str | None) -> tuple[str, float] | None:
     return ("steps", float(n))
 
 
+_STOP_SIGNALS = ("SIGINT", "SIGTERM", "SIGHUP")
+
+
 def _execute(session: _Session, run: Any, args: argparse.Namespace, fast: Any = None) -> int:
-    """Run to the end (or Ctrl-C, or failure) and write and print what there is."""
+    """Run to the end (or a stop signal, or failure) and write and print what there is.
+
+    SIGINT, SIGTERM and SIGHUP stop the run at the next step boundary (the compiled
+    loop within 50 ms); what was computed is written, then the exit status is
+    128 + the signal's number. A signal that comes once the run is over changes
+    nothing: the files are written in full and a finished run exits 0.
+    """
     import signal
 
-    def on_sigint(signum: int, frame: Any) -> None:
+    import numpy as np
+
+    caught: list[int] = []
+
+    def on_signal(signum: int, frame: Any) -> None:
+        caught.append(signum)
         session.interrupted = True
 
-    previous = signal.signal(signal.SIGINT, on_sigint)
+    previous = {}
+    for name in _STOP_SIGNALS:
+        if hasattr(signal, name):
+            sig = getattr(signal, name)
+            previous[sig] = signal.signal(sig, on_signal)
     bar = _Progress(not (args.quiet or args.json))
     run.progress = bar
     run.step_hook = session.hook
+    run.stop_requested = lambda: session.interrupted
+    try:
+        with np.errstate(all="ignore"):  # a failing run says so in one line
+            return _finish_run(session, run, args, fast, bar, caught)
+    finally:
+        for sig, handler in previous.items():
+            signal.signal(sig, handler)
+
+
+def _finish_run(
+    session: _Session, run: Any, args: argparse.Namespace, fast: Any, bar: Any, caught: list[int]
+) -> int:
     try:
         result = fast() if fast is not None else run.run()
     except SimulationError as exc:
@@ -438,7 +547,6 @@ def _execute(session: _Session, run: Any, args: argparse.Namespace, fast: Any = 
         return _fail(f"simulation failed: {exc}", 1)
     finally:
         bar.close()
-        signal.signal(signal.SIGINT, previous)
     summary = session.finish(result)
     out = session.out
     if out is not None and getattr(args, "plot", False):
@@ -454,7 +562,7 @@ def _execute(session: _Session, run: Any, args: argparse.Namespace, fast: Any = 
                 sys.stdout.write(f"  drew {out / 'figures.png'}\n")
     if result.status == "interrupted":
         sys.stderr.write(f"vecmech: {result.message}\n")
-        return 130
+        return 128 + (caught[0] if caught else 2)
     return 0
 
 
@@ -463,8 +571,6 @@ def _cmd_run(args: argparse.Namespace) -> int:
     from .scenario import Scenario
 
     out = Path(args.out) if args.out else None
-    if out is not None and (out / "summary.json").exists() and not args.force:
-        return _fail(f"--out {str(out)!r} already holds a run; pass --force to overwrite it", 2)
     if args.plot and out is None:
         return _fail("--plot needs --out DIR to write the figures into", 2)
     if args.checkpoint_every is not None and out is None:
@@ -475,23 +581,11 @@ def _cmd_run(args: argparse.Namespace) -> int:
         scenario = Scenario.from_file(args.file)
         setup = scenario.build()
         run = setup.prepare()
+        if out is not None:
+            _claim(out, args.force)
     except ValidationError as exc:
         return _fail(str(exc), 2)
-    if out is not None and out.exists() and args.force:
-        for stale in (
-            "summary.json",
-            "ledger.csv",
-            "trajectory.csv",
-            "trajectory.npz",
-            "trajectory.parquet",
-            "particles.csv",
-            "particles.parquet",
-            "events.csv",
-            "events.parquet",
-        ):
-            (out / stale).unlink(missing_ok=True)
     session = _Session(out, args.format, Path(args.file).read_text(encoding="utf-8"), every)
-    session.start(run)
     fast = None
     if (
         every is None
@@ -502,8 +596,9 @@ def _cmd_run(args: argparse.Namespace) -> int:
     ):
         from .run import execute
 
-        fast = lambda: execute(run)  # noqa: E731  (independent particles: one compiled loop)
+        fast = partial(execute, run)  # independent particles: one compiled loop
         session.stream = False
+    session.start(run)
     return _execute(session, run, args, fast)
 
 
@@ -592,6 +687,9 @@ def _cmd_resume(args: argparse.Namespace) -> int:
 
     out = Path(args.dir)
     try:
+        if not out.is_dir():
+            raise ValidationError("DIR", f"no run directory {str(out)!r}")
+        _lock(out)
         state, meta, _ = load_latest(out)
         scenario = Scenario.from_string(meta["scenario"], str(out))
         run = scenario.build().prepare()
@@ -671,6 +769,18 @@ def main(argv: Sequence[str] | None = None) -> int:
         devnull = os.open(os.devnull, os.O_WRONLY)
         os.dup2(devnull, sys.stdout.fileno())
         return 0
+    except KeyboardInterrupt:  # before a run started, or while the demo draws
+        sys.stderr.write("vecmech: interrupted\n")
+        return 130
+    except ValidationError as exc:
+        return _fail(str(exc), 2)
+    except OSError as exc:  # a read-only or full disk, a file where a directory goes
+        where = f" ({exc.filename})" if exc.filename else ""
+        return _fail(f"{exc.strerror or exc}{where}", 1)
+    except MemoryError:
+        return _fail('out of memory: a smaller problem, or record = "ends"', 1)
+    finally:
+        _release()
 
 
 if __name__ == "__main__":  # pragma: no cover

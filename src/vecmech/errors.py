@@ -21,7 +21,14 @@ class ValidationError(ValueError):
         (empty when the problem is not tied to one field).
     """
 
+    #: Messages are cut to this many characters: one line, never an echo of a
+    #: whole input.
+    MAX_LENGTH = 400
+
     def __init__(self, field: str, message: str) -> None:
+        if len(message) > self.MAX_LENGTH:
+            message = message[: self.MAX_LENGTH - 3] + "..."
+        message = message.replace("\n", " ")
         self.field = field
         self.reason = message
         super().__init__(f"{field}: {message}" if field else message)

@@ -16,6 +16,8 @@ the same work quadrature; results agree with the numpy path to rounding.
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
+from functools import partial
 from typing import TYPE_CHECKING, Any, cast
 
 import numpy as np
@@ -143,6 +145,45 @@ def _launch(parallel: bool, lits: tuple[int, ...], nchunks: int, args: tuple[Any
             break
 
 
+#: Flag values of the kernel's ``full`` word: the record buffers overflowed (the run
+#: is repeated with more rows), or the caller asked it to stop.
+_OVERFLOW, _STOP = 1, 2
+#: From this many particle-steps a run that can be interrupted runs the kernel on
+#: a thread of its own, and this thread watches for the request to stop.
+WATCH_MIN_WORK = 1_000_000
+
+
+def _launch_watched(
+    parallel: bool,
+    lits: tuple[int, ...],
+    nchunks: int,
+    args: tuple[Any, ...],
+    stop: Callable[[], bool],
+) -> None:
+    """``_launch`` on a worker thread (the kernels let go of the GIL), while this
+    thread polls ``stop()`` every 50 ms and, when it says so, sets the kernel's
+    flag word: each chunk returns at its next pass (a few microseconds)."""
+    import threading
+
+    full = args[-1]
+    failure: list[BaseException] = []
+
+    def work() -> None:
+        try:
+            _launch(parallel, lits, nchunks, args)
+        except BaseException as exc:  # re-raised on the caller's thread
+            failure.append(exc)
+
+    worker = threading.Thread(target=work, name="vecmech-fan", daemon=True)
+    worker.start()
+    while worker.is_alive():
+        worker.join(0.05)
+        if stop():
+            full[0] = _STOP
+    if failure:
+        raise failure[0]
+
+
 def run_fan(run: _Run, parallel: bool | None = None) -> Result:
     """Integrate an eligible run with the compiled per-particle loop."""
     import numba
@@ -189,9 +230,9 @@ def run_fan(run: _Run, parallel: bool | None = None) -> Result:
     rec_every = run.record_every if run.record == "steps" else 0
     max_steps = float(run.max_steps)
     t_end = float(run.t_end)
+    est_work = n * (max_steps if math.isfinite(max_steps) else t_end / run.dt)
     if parallel is None:
-        est = n * (max_steps if math.isfinite(max_steps) else t_end / run.dt)
-        parallel = est >= PARALLEL_MIN_WORK and numba.get_num_threads() > 1
+        parallel = est_work >= PARALLEL_MIN_WORK and numba.get_num_threads() > 1
     nchunks = min(n, 8 * numba.get_num_threads()) if parallel else 1
     if rec_every:
         cap_steps = max_steps if math.isfinite(max_steps) else math.ceil(t_end / run.dt)
@@ -220,7 +261,11 @@ def run_fan(run: _Run, parallel: bool | None = None) -> Result:
             np.zeros(max(nchunks, 1), dtype=np.int64),  # nfev: the most per particle, per chunk
         )
         full = np.zeros(1, dtype=np.int64)
-        _launch(
+        stop = run.stop_requested
+        launch: Any = _launch
+        if stop is not None and est_work >= WATCH_MIN_WORK:
+            launch = partial(_launch_watched, stop=stop)
+        launch(
             parallel,
             lits,
             nchunks,
@@ -247,6 +292,11 @@ def run_fan(run: _Run, parallel: bool | None = None) -> Result:
                 full,
             ),
         )
+        if full[0] == _STOP:
+            return run.stopped_at_start(
+                "interrupted during the compiled run: a compiled batch keeps no state "
+                "between its start and its end, so only the initial state is kept"
+            )
         if not full[0]:
             break
         # (`need` is enough by construction; past it, grow anyway rather than loop)

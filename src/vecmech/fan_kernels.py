@@ -463,6 +463,8 @@ def _chunk(METHOD, K1, K2, K3, EV, BLOCK, chunk, lo, hi, a):  # type: ignore[no-
             live += 1
         _load(d, ln, i, x0, v0, m, FCn, by_mass, ONn, ev_rows, T, ID, rec_every)
     while live > 0:
+        if full[0] != 0:  # another chunk overflowed, or the caller asks to stop
+            return
         flag = False
         for ln in range(L):
             # BLOCK steps with the lane's state in registers, up to its first
@@ -643,7 +645,7 @@ def _chunk(METHOD, K1, K2, K3, EV, BLOCK, chunk, lo, hi, a):  # type: ignore[no-
                 T[_FLAG, ln] = 0.0
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", nogil=True)
 def _serial(METHOD, K1, K2, K3, EV, BLOCK, nchunks, a):  # type: ignore[no-untyped-def]
     """Every particle on this thread, as one chunk (``nchunks`` is not used)."""
     METHOD, K1, K2, K3 = literally(METHOD), literally(K1), literally(K2), literally(K3)
@@ -651,7 +653,7 @@ def _serial(METHOD, K1, K2, K3, EV, BLOCK, nchunks, a):  # type: ignore[no-untyp
     _chunk(METHOD, K1, K2, K3, EV, BLOCK, 0, 0, a[0].shape[0], a)
 
 
-@njit(cache=True, error_model="numpy", parallel=True)
+@njit(cache=True, error_model="numpy", parallel=True, nogil=True)
 def _parallel(METHOD, K1, K2, K3, EV, BLOCK, nchunks, a):  # type: ignore[no-untyped-def]
     """The particles in ``nchunks`` contiguous chunks, run in parallel."""
     METHOD, K1, K2, K3 = literally(METHOD), literally(K1), literally(K2), literally(K3)

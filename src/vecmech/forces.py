@@ -17,7 +17,8 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from .errors import SimulationError, ValidationError
-from .system import System, check_positive, check_vector
+from .system import System, as_floats, check_positive, check_vector
+from .units import show
 
 __all__ = [
     "Constant",
@@ -151,7 +152,7 @@ class UniformGravity(Force):
         self, g: ArrayLike, name: str | None = None, particles: Sequence[str] | None = None
     ) -> None:
         super().__init__(name, particles)
-        self.g = np.asarray(g, dtype=np.float64)
+        self.g = as_floats(g, "g")
 
     def _check(self, system: System, field: str) -> None:
         self.g = check_vector(self.g, system.d, f"{field}.g")
@@ -186,7 +187,7 @@ class Constant(Force):
         self, force: ArrayLike, name: str | None = None, particles: Sequence[str] | None = None
     ) -> None:
         super().__init__(name, particles)
-        self.vector = np.asarray(force, dtype=np.float64)
+        self.vector = as_floats(force, "force")
 
     def _check(self, system: System, field: str) -> None:
         self.vector = check_vector(self.vector, system.d, f"{field}.force")
@@ -370,7 +371,8 @@ class Spring(Force):
 
     def potential(self, x: FloatArray, m: FloatArray) -> float:
         _, length = self._axis(x)
-        return 0.5 * self.k * (length - self.rest_length) ** 2
+        stretch = np.float64(length - self.rest_length)  # overflows to inf, not an error
+        return float(0.5 * self.k * stretch * stretch)
 
 
 class NewtonianGravity(Force):
@@ -528,7 +530,22 @@ class Custom(Force):
         self.per_particle = per_particle
 
     def _evaluate(self, t: float, x: FloatArray, v: FloatArray, m: FloatArray) -> FloatArray:
-        out = np.asarray(self.fn(t, x, v, m), dtype=np.float64)
+        try:
+            raw = np.asarray(self.fn(t, x, v, m))
+        except Exception as exc:  # the user's code: say where, keep the cause
+            raise SimulationError(
+                f"custom force {self.name!r} raised {type(exc).__name__}: {show(str(exc))}",
+                t=t,
+                step=-1,
+            ) from exc
+        if raw.dtype.kind not in "biuf":
+            raise SimulationError(
+                f"custom force {self.name!r} returned {raw.dtype} values; it must return real "
+                "numbers",
+                t=t,
+                step=-1,
+            )
+        out = raw.astype(np.float64, copy=False)
         if out.shape != x.shape:
             raise SimulationError(
                 f"custom force {self.name!r} returned shape {out.shape}, expected {x.shape}",
@@ -538,7 +555,16 @@ class Custom(Force):
         return out
 
     def _potential(self, x: FloatArray, m: FloatArray) -> float:
-        return 0.0 if self.potential_fn is None else float(self.potential_fn(x, m))
+        if self.potential_fn is None:
+            return 0.0
+        try:
+            return float(self.potential_fn(x, m))
+        except Exception as exc:  # the user's code, or a value that is not a number
+            raise SimulationError(
+                f"custom potential of {self.name!r} raised {type(exc).__name__}: {show(str(exc))}",
+                t=float("nan"),
+                step=-1,
+            ) from exc
 
 
 class ForceSet:
@@ -549,13 +575,23 @@ class ForceSet:
     """
 
     def __init__(self, forces: Sequence[Force], system: System) -> None:
-        names = [f.name for f in forces]
-        for i, nm in enumerate(names):
-            if nm in names[:i]:
-                raise ValidationError(f"forces[{i}].name", f"duplicate force name {nm!r}")
+        if isinstance(forces, Force) or not isinstance(forces, Sequence | tuple | list):
+            raise ValidationError(
+                "forces", f"must be a list of Force objects, got {type(forces).__name__}"
+            )
         for i, f in enumerate(forces):
             if not isinstance(f, Force):
-                raise ValidationError(f"forces[{i}]", f"must be a Force, got {type(f).__name__}")
+                hint = " (wrap a function in vm.Custom(fn))" if callable(f) else ""
+                raise ValidationError(
+                    f"forces[{i}]", f"must be a Force, got {type(f).__name__}{hint}"
+                )
+        names = [f.name for f in forces]
+        seen: set[str] = set()
+        for i, nm in enumerate(names):
+            if nm in seen:
+                raise ValidationError(f"forces[{i}].name", f"duplicate force name {nm!r}")
+            seen.add(nm)
+        for i, f in enumerate(forces):
             f.bind(system, f"forces[{i}]")
         self.forces = list(forces)
         self.names = names

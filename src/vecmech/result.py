@@ -501,6 +501,10 @@ class Result:
         and :func:`aggregate_events`), and ``summarized`` names it. The whole
         tables are written by ``vecmech run --out`` (``particles.csv``, ``events.csv``).
         """
+        with np.errstate(over="ignore", invalid="ignore"):  # non-finite numbers are null
+            return self._summary()
+
+    def _summary(self) -> dict[str, Any]:
         ends = [0, -1]
         p = self.momentum(ends)
         am = self.angular_momentum(ends)

@@ -24,12 +24,14 @@ from .events import Plane, hermite_coefficients, transitions
 from .forces import Force, ForceSet
 from .integrators import RK45, Dynamics, Integrator, StepResult, get_integrator
 from .result import Contact, Event, Recorder, Result, energy_scale, relative_error
-from .system import System, check_positive
+from .system import System, check_count, check_positive
 
 __all__ = ["execute", "prepare", "simulate"]
 
 FloatArray = NDArray[np.float64]
 _MAX_SEGMENTS = 100_000  # contacts inside one step before we call it a runaway
+#: Steps that ``t_end / dt`` may imply without an explicit ``max_steps``.
+MAX_IMPLIED_STEPS = 10**9
 
 
 @dataclass
@@ -156,12 +158,13 @@ def execute(run: _Run, engine: Literal["auto", "numpy", "compiled"] = "auto") ->
         if fan.eligible(run) and (engine == "compiled" or fan.worthwhile(run)):
             with np.errstate(over="ignore", invalid="ignore"):  # checked just below
                 res = fan.run_fan(run)
-            if np.isfinite(res.x[-1]).all() and np.isfinite(res.v[-1]).all():
+            finite = np.isfinite(res.x[-1]).all() and np.isfinite(res.v[-1]).all()
+            if finite and np.isfinite(res.kinetic).all() and np.isfinite(res.potential).all():
                 if run.progress is not None:
                     run.progress(1.0)
                 return res
-            # a state went non-finite: the general driver (run_fan left `run` untouched)
-            # finds where and says so
+            # a state or an energy went non-finite: the general driver (run_fan left
+            # `run` untouched) finds where and says so
     return run.run()
 
 
@@ -227,13 +230,17 @@ class _Run:
         if t_end is None and max_steps is None:
             raise ValidationError("t_end", "give `t_end`, `max_steps` or both")
         self.t_end = math.inf if t_end is None else check_positive(t_end, "t_end", allow_zero=True)
-        if max_steps is not None and (int(max_steps) != max_steps or max_steps < 0):
-            raise ValidationError("max_steps", f"must be a non-negative integer, got {max_steps}")
-        self.max_steps = math.inf if max_steps is None else int(max_steps)
-        if int(record_every) != record_every or record_every < 1:
-            raise ValidationError("record_every", f"must be a positive integer, got {record_every}")
-        self.record_every = int(record_every)
+        self.max_steps = math.inf if max_steps is None else check_count(max_steps, "max_steps", 0)
+        self.record_every = check_count(record_every, "record_every", 1)
         self.integ = get_integrator(method, rtol=rtol, atol=atol)
+        if max_steps is None and not self.integ.adaptive:
+            implied = self.t_end / self.dt
+            if implied > MAX_IMPLIED_STEPS:
+                raise ValidationError(
+                    "dt",
+                    f"t_end / dt is {implied:.3g} steps, more than {MAX_IMPLIED_STEPS:.0e}: "
+                    "a larger dt, or an explicit max_steps to allow that many",
+                )
         # x and v are the caller's arrays until the driver starts (and takes copies);
         # the compiled path only reads them
         self.sys = system._share()
@@ -246,6 +253,10 @@ class _Run:
             ev.bind(self.sys, f"events[{i}]")
         self.box = boundary
         if boundary is not None:
+            if not isinstance(boundary, Box):
+                raise ValidationError(
+                    "boundary", f"must be a vecmech.Box, got {type(boundary).__name__}"
+                )
             boundary.bind(self.sys)
         n, d = self.sys.n, self.sys.d
         self.t = 0.0
@@ -260,14 +271,21 @@ class _Run:
             [not (f.conservative and not f.velocity_dependent) for f in self.fs.forces], bool
         )
         self.quad_work = np.zeros(len(self.fs))
-        self.U0 = np.asarray([f.potential(self.sys.x, self.sys.m) for f in self.fs.forces])
+        with np.errstate(over="ignore", invalid="ignore"):
+            self.U0 = np.asarray([f.potential(self.sys.x, self.sys.m) for f in self.fs.forces])
+        for k in np.nonzero(~np.isfinite(self.U0))[0]:
+            raise ValidationError(
+                f"forces[{k}]",
+                f"the potential energy of {self.fs.forces[k].name!r} at the start is not a "
+                "finite number (are the positions or parameters too large?)",
+            )
         self.boundary_work = 0.0
         self.event_log: list[Event] = []
         self.contact_log: list[Contact] = []
         self.steps = 0
         est = self.max_steps if not self.integ.adaptive else 1000
         if math.isfinite(self.t_end) and not self.integ.adaptive:
-            est = min(est, math.ceil(self.t_end / self.dt) + 1)
+            est = min(est, math.ceil(min(self.t_end / self.dt, 1e18)) + 1)
         cap = 2 + (int(est) // self.record_every if math.isfinite(est) else 1000)
         # Preallocate, but start no larger than ~64 MB; the buffer doubles if needed.
         # (Made on first use: the compiled path records on its own.)
@@ -280,6 +298,8 @@ class _Run:
         # cleanly (status "interrupted"). The CLI uses it for checkpoints, output
         # chunks and Ctrl-C.
         self.step_hook: Callable[[_Run], bool] | None = None
+        # Polled by the compiled executor (which has no step hook): True stops it.
+        self.stop_requested: Callable[[], bool] | None = None
         self.max_energy_error: float | None = None
         self.max_kinetic = 0.0  # largest kinetic energy so far (the error guard's scale)
         self.timeout: float | None = None
@@ -299,15 +319,29 @@ class _Run:
     # -- helpers ----------------------------------------------------------------
     def _record(self) -> None:
         ke = float(0.5 * np.sum(self.sys.m * np.sum(self.v * self.v, axis=1)))
-        U = np.asarray([f.potential(self.x, self.sys.m) for f in self.fs.forces])
+        U = np.asarray([self._potential(f) for f in self.fs.forces])
         work = np.where(self.quad, self.quad_work, self.U0 - U)
         self.rec.append(self.t, self.x, self.v, ke, float(U.sum()), work, self.boundary_work)
+        if self.status != "failed" and not math.isfinite(ke + float(U.sum()) + work.sum()):
+            each = self.sys.m * np.sum(self.v * self.v, axis=1)
+            worst = int(np.argmax(~np.isfinite(each))) if not np.isfinite(each).all() else None
+            raise self._fail(
+                f"the energy ledger is no longer finite (kinetic {ke:.3g} J, potential "
+                f"{float(U.sum()):.3g} J): masses, speeds or forces too large for float64",
+                None if worst is None else self.sys.names[worst],
+            )
+
+    def _potential(self, force: Force) -> float:
+        try:
+            return force.potential(self.x, self.sys.m)
+        except SimulationError as err:
+            raise self._fail(str(err).split(" at t =")[0], err.particle) from err.__cause__
 
     def _eval(self, t: float, x: FloatArray, v: FloatArray) -> FloatArray:
         try:
             return self.dyn.per_force(t, x, v)
         except SimulationError as err:
-            raise self._fail(str(err).split(" at t =")[0], err.particle) from None
+            raise self._fail(str(err).split(" at t =")[0], err.particle) from err.__cause__
 
     def _fail(self, message: str, particle: str | None = None) -> SimulationError:
         err = SimulationError(message, t=self.t, step=self.steps, particle=particle)
@@ -346,7 +380,7 @@ class _Run:
         try:
             r = self.integ.step(self.dyn if dyn is None else dyn, t, x, v, h, F)
         except SimulationError as err:
-            raise self._fail(str(err).split(" at t =")[0], err.particle) from None
+            raise self._fail(str(err).split(" at t =")[0], err.particle) from err.__cause__
         if hold and self._constrain(r.x, r.v, x, v):
             r.F1 = None
         return r
@@ -461,8 +495,14 @@ class _Run:
         xs, vs, Fs, ts = x0, v0, F, t0  # start of the current segment
         remaining = h
         first = self.steps == 0
-        for _ in range(_MAX_SEGMENTS):
+        for segment in range(_MAX_SEGMENTS):
             x1, v1 = trial.x, trial.v
+            if not (np.isfinite(x1).all() and np.isfinite(v1).all()):
+                # no contact or event is found on a NaN path: the step loop reports it
+                self.x, self.v = x1, v1
+                return F, False
+            if segment and segment % 64 == 0:
+                self._guard_time()  # a long contact cascade is bounded too
             held = self._held()
             seg_work = None if trial.work is None else trial.work.copy()
             contact: list[_Hit] = []
@@ -737,6 +777,14 @@ class _Run:
             self._record()  # the final state; the loop leaves it unrecorded on every exit
         return self._result()
 
+    def stopped_at_start(self, message: str) -> Result:
+        """The result of a run stopped before anything was kept: its initial state
+        only, status ``interrupted``."""
+        self.x, self.v = self.x.copy(), self.v.copy()
+        self._record()
+        self.status, self.message = "interrupted", message
+        return self._result()
+
     def _guards(self) -> None:
         """The optional bounds on a run: numerical energy error and wall-clock time."""
         if self.max_energy_error is not None:
@@ -747,6 +795,9 @@ class _Run:
                     f"numerical energy error |ΔKE − Σ work − walls| / scale = {rel:.3g} passed "
                     f"max_energy_error = {self.max_energy_error:.3g}"
                 )
+        self._guard_time()
+
+    def _guard_time(self) -> None:
         if self.timeout is not None and time.monotonic() - self._wall_start > self.timeout:
             raise self._fail(f"wall-clock timeout of {self.timeout:.6g} s reached")
 

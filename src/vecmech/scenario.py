@@ -20,7 +20,15 @@ from typing import Annotated, Any, Literal
 
 import numpy as np
 import pydantic
-from pydantic import BaseModel, BeforeValidator, ConfigDict, Field, model_validator
+from pydantic import (
+    BaseModel,
+    BeforeValidator,
+    ConfigDict,
+    Discriminator,
+    Field,
+    Tag,
+    model_validator,
+)
 
 from .boundaries import Box
 from .errors import ValidationError
@@ -38,7 +46,7 @@ from .integrators import integrator_names
 from .result import Result
 from .run import _Run, execute, prepare
 from .system import System
-from .units import to_si
+from .units import show, to_si
 
 __all__ = ["Scenario", "Setup", "load"]
 
@@ -80,13 +88,15 @@ class _Strict(BaseModel):
     @classmethod
     def _check_keys(cls, data: Any) -> Any:
         if not isinstance(data, Mapping):
-            raise ValueError(f"expected a table, got {type(data).__name__} {data!r}")
+            raise ValueError(f"expected a table, got {type(data).__name__} {show(data)}")
         allowed = cls._allowed(data)
         for key in data:
             if key not in allowed:
                 close = difflib.get_close_matches(str(key), allowed, n=1)
                 hint = f"; did you mean {close[0]!r}?" if close else ""
-                raise ValueError(f"unknown key {key!r}{hint} (valid keys: {', '.join(allowed)})")
+                raise ValueError(
+                    f"unknown key {show(key)}{hint} (valid keys: {', '.join(allowed)})"
+                )
         return data
 
 
@@ -146,12 +156,25 @@ class RangeSpec(_Strict):
     count: int = Field(ge=1)
 
 
+def _one_or_range(value: Any) -> str:
+    return "range" if isinstance(value, Mapping) else "value"
+
+
+def _or_range(kind: Any) -> Any:
+    """A number (a quantity of ``kind``) or a ``{from, to, count}`` table: a table is
+    checked as a range only, so its errors name its own keys."""
+    return Annotated[
+        Annotated[kind, Tag("value")] | Annotated[RangeSpec, Tag("range")],
+        Discriminator(_one_or_range),
+    ]
+
+
 class LaunchSpec(_Strict):
     name: str = "shot"
     mass: Mass
     position: list[Length] | None = None
-    speed: Velocity | RangeSpec
-    angle: Angle | RangeSpec
+    speed: _or_range(Velocity)  # type: ignore[valid-type]
+    angle: _or_range(Angle)  # type: ignore[valid-type]
 
 
 _FORCE_KEYS: dict[str, tuple[set[str], set[str]]] = {
@@ -186,11 +209,13 @@ class ForceSpec(_Strict):
     @classmethod
     def _allowed(cls, data: Mapping[str, Any]) -> list[str]:
         kind = data.get("kind")
-        if kind not in _FORCE_KEYS:
+        if not isinstance(kind, str) or kind not in _FORCE_KEYS:
             kinds = ", ".join(_FORCE_KEYS)
             close = difflib.get_close_matches(str(kind), list(_FORCE_KEYS), n=1)
             hint = f"; did you mean {close[0]!r}?" if close else ""
-            raise ValueError(f"kind: unknown force kind {kind!r}, expected one of {kinds}{hint}")
+            raise ValueError(
+                f"kind: unknown force kind {show(kind)}, expected one of {kinds}{hint}"
+            )
         req, opt = _FORCE_KEYS[kind]
         common = {"kind", "name"} | (set() if kind == "spring" else {"particles"})
         missing = sorted(req - set(data))
@@ -261,8 +286,8 @@ def _loc(loc: tuple[int | str, ...]) -> str:
     for part in loc:
         if isinstance(part, int):
             out += f"[{part}]"
-        elif part in ("function-after", "function-before", "function-plain"):
-            continue
+        elif part in ("function-after", "function-before", "function-plain", "value", "range"):
+            continue  # validator wrappers and the tags of a number-or-range
         elif str(part).startswith(("float", "int", "list", "str", "bool", "RangeSpec")):
             continue  # union member tags
         else:
@@ -375,9 +400,11 @@ class Scenario:
     @classmethod
     def from_string(cls, text: str, source: str = "<string>") -> Scenario:
         try:
-            data = tomllib.loads(text)
+            data = tomllib.loads(text.removeprefix("\ufeff"))  # a byte-order mark is no statement
         except tomllib.TOMLDecodeError as exc:
             raise ValidationError("", f"{source}: not valid TOML: {exc}") from None
+        except RecursionError:
+            raise ValidationError("", f"{source}: not valid TOML: nested too deeply") from None
         return cls.from_dict(data, source)
 
     @classmethod
@@ -423,6 +450,9 @@ class Scenario:
             Plane(e.name, e.axis, e.value, e.direction, e.terminal, e.freeze, e.locate, e.particles)
             for e in spec.events
         ]
+        for i, e in enumerate(spec.events):
+            if any(other.name == e.name for other in spec.events[:i]):
+                raise ValidationError(f"events[{i}].name", f"duplicate event name {show(e.name)}")
         box = None
         if spec.boundary is not None:
             b = spec.boundary
@@ -450,6 +480,10 @@ class Scenario:
         return Setup(system, forces, events, box, options, bound)
 
 
+#: The most shots one ``[[launches]]`` grid may make (each takes 40 bytes or more).
+MAX_SHOTS = 10**8
+
+
 def _particle_velocity(p: ParticleSpec, d: int, f: str) -> np.ndarray:
     """The velocity of one ``[[particles]]`` entry, errors named by the field written."""
     if p.velocity is not None:
@@ -474,6 +508,11 @@ def _launch_rows(ln: LaunchSpec, d: int, f: str) -> tuple[np.ndarray, np.ndarray
     pos = _vector(ln.position, d, f"{f}.position")
     if not (math.isfinite(ln.mass) and ln.mass > 0):
         raise ValidationError(f"{f}.mass", f"must be a positive finite mass, got {ln.mass}")
+    shots = _count(ln.speed) * _count(ln.angle)
+    if shots > MAX_SHOTS:
+        raise ValidationError(
+            f"{f}.speed", f"speed count x angle count is {shots} shots, more than {MAX_SHOTS:.0e}"
+        )
     speeds = _range(ln.speed, "velocity", f"{f}.speed")
     angles = _range(ln.angle, "angle", f"{f}.angle")
     v = _direction(speeds, angles, d, f"{f}.angle")
@@ -573,8 +612,13 @@ def _make_force(fs: ForceSpec, d: int, f: str) -> Force:
                 )
             return Spring(k, fs.between, rest_length=rl, damping=damp, name=fs.name)
         if fs.particle is None or fs.anchor is None:
+            missing = (
+                "between"
+                if fs.particle is None and fs.anchor is None
+                else ("particle" if fs.particle is None else "anchor")
+            )
             raise ValidationError(
-                f"{f}.between", "a spring needs `between = [a, b]` or `particle` and `anchor`"
+                f"{f}.{missing}", "a spring needs `between = [a, b]` or `particle` and `anchor`"
             )
         return Spring(
             k,

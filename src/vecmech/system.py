@@ -9,6 +9,7 @@ on the arrays.
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable, Iterator, Sequence
 from dataclasses import dataclass
 from typing import TypeVar, overload
@@ -17,6 +18,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from .errors import ValidationError
+from .units import show
 
 __all__ = ["ParticleView", "System"]
 
@@ -24,9 +26,28 @@ FloatArray = NDArray[np.float64]
 T = TypeVar("T")
 
 
+def as_floats(value: object, field: str) -> FloatArray:
+    """``value`` as a float array, or a ValidationError naming ``field``."""
+    try:
+        return np.asarray(value, dtype=np.float64)
+    except (TypeError, ValueError, OverflowError):
+        raise ValidationError(field, f"must be numbers, got {show(value)}") from None
+
+
+def check_vector_shape(value: object, d: int) -> FloatArray | str:
+    """``value`` as a float vector of length ``d``, or the reason it is not one."""
+    try:
+        arr = np.asarray(value, dtype=np.float64)
+    except (TypeError, ValueError, OverflowError):
+        return f"must be {d} numbers, got {show(value)}"
+    if arr.shape != (d,):
+        return f"must be a vector of {d} numbers (dimensions = {d}), got shape {arr.shape}"
+    return arr
+
+
 def check_vector(value: ArrayLike, d: int, field: str) -> FloatArray:
     """Return ``value`` as a finite float vector of length ``d`` or raise."""
-    arr = np.asarray(value, dtype=np.float64)
+    arr = as_floats(value, field)
     if arr.shape != (d,):
         raise ValidationError(
             field, f"must be a vector of {d} numbers (dimensions = {d}), got {np.shape(value)}"
@@ -40,8 +61,8 @@ def check_positive(value: float, field: str, *, allow_zero: bool = False) -> flo
     """Return ``value`` as a float if finite and positive (or zero) or raise."""
     try:
         f = float(value)
-    except (TypeError, ValueError):
-        raise ValidationError(field, f"must be a number, got {value!r}") from None
+    except (TypeError, ValueError, OverflowError):
+        raise ValidationError(field, f"must be a number, got {show(value)}") from None
     if not np.isfinite(f):
         raise ValidationError(field, f"must be a finite number, got {f}")
     if f < 0 or (f == 0 and not allow_zero):
@@ -50,12 +71,24 @@ def check_positive(value: float, field: str, *, allow_zero: bool = False) -> flo
     return f
 
 
+def check_count(value: object, field: str, minimum: int) -> int:
+    """A whole number of at least ``minimum`` (a float with an integer value will do)."""
+    if isinstance(value, int | float | np.integer | np.floating) and not isinstance(value, bool):
+        if isinstance(value, int | np.integer):
+            if value >= minimum:
+                return int(value)
+        elif math.isfinite(value) and value == int(value) and value >= minimum:
+            return int(value)
+    what = "a non-negative" if minimum == 0 else "a positive"
+    raise ValidationError(field, f"must be {what} whole number, got {show(value)}")
+
+
 def check_finite(value: float, field: str) -> float:
     """Return ``value`` as a finite float or raise."""
     try:
         f = float(value)
-    except (TypeError, ValueError):
-        raise ValidationError(field, f"must be a number, got {value!r}") from None
+    except (TypeError, ValueError, OverflowError):
+        raise ValidationError(field, f"must be a number, got {show(value)}") from None
     if not np.isfinite(f):
         raise ValidationError(field, f"must be a finite number, got {f}")
     return f
@@ -191,11 +224,19 @@ class System:
         ``position`` and ``velocity`` default to zero vectors of length ``d``; the
         name defaults to ``p<index>``.
         """
+        label = name if name is not None else f"p{self.n}"
+        vectors = []
+        for field, given in (("position", position), ("velocity", velocity)):
+            value = np.zeros(self.d) if given is None else check_vector_shape(given, self.d)
+            if isinstance(value, str):
+                raise ValidationError(f"{label}.{field}", value)
+            vectors.append(value)
+        pos, vel = vectors
+        mass_f = as_floats(mass, f"{label}.mass")
+        if mass_f.shape != ():
+            raise ValidationError(f"{label}.mass", f"must be one number, got shape {mass_f.shape}")
         return self.add_particles(
-            np.zeros((1, self.d)) if position is None else np.asarray([position], dtype=float),
-            np.zeros((1, self.d)) if velocity is None else np.asarray([velocity], dtype=float),
-            np.asarray([mass], dtype=float),
-            names=None if name is None else [name],
+            pos[None, :], vel[None, :], mass_f[None], names=None if name is None else [name]
         )[0]
 
     def _append(
@@ -208,17 +249,22 @@ class System:
     ) -> int:
         """Validate and append ``k`` particles; returns the index of the first.
         ``unique``: the caller has made sure that the names are new and distinct."""
-        xa = np.asarray(x, dtype=np.float64)
+        xa = as_floats(x, "position")
         k = xa.shape[0] if xa.ndim == 2 else -1
         if xa.ndim != 2 or xa.shape[1] != self.d:
             raise ValidationError(
                 "position",
                 f"must have shape (k, {self.d}) for dimensions = {self.d}, got {xa.shape}",
             )
-        va = np.asarray(v, dtype=np.float64)
+        va = as_floats(v, "velocity")
         if va.shape != xa.shape:
             raise ValidationError("velocity", f"must have shape {xa.shape}, got {va.shape}")
-        ma = np.broadcast_to(np.asarray(m, dtype=np.float64), (k,)).copy()
+        ma_in = as_floats(m, "mass")
+        if ma_in.shape not in ((), (k,)):
+            raise ValidationError(
+                "mass", f"must be one number or {k} numbers (one a particle), got {ma_in.shape}"
+            )
+        ma = np.broadcast_to(ma_in, (k,)).copy()
         start = self.n
         if names is None:
             new_names = [f"p{start + i}" for i in range(k)]

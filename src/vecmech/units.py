@@ -117,7 +117,31 @@ def _simple_si(text: str, kind: str) -> float | None:
     return magnitude * factor if factor != 1.0 else magnitude
 
 
+def show(value: Any, limit: int = 60) -> str:
+    """``repr(value)``, cut to ``limit`` characters: messages stay one short line."""
+    text = repr(value)
+    return text if len(text) <= limit else text[: limit - 3] + "..."
+
+
 def to_si(value: Any, kind: str) -> float:
+    """Convert a number or a quantity string to a float in SI units (see
+    :func:`_to_si`); every failure is a ``ValueError`` with a one-line message."""
+    try:
+        return _to_si(value, kind)
+    except ValueError:
+        raise
+    except (ArithmeticError, RecursionError, TypeError, SyntaxError, LookupError) as exc:
+        # int literals past float range, "5 kg**1000", "(((" (tokenize's error is
+        # a SyntaxError-like Exception subclass), and what pint raises on them
+        what = type(exc).__name__
+        raise ValueError(f"cannot read {show(value)} as a quantity ({what})") from None
+    except Exception as exc:  # tokenize.TokenError is a plain Exception
+        if type(exc).__name__ != "TokenError":
+            raise
+        raise ValueError(f"cannot read {show(value)} as a quantity (unbalanced brackets)") from None
+
+
+def _to_si(value: Any, kind: str) -> float:
     """Convert a number or a quantity string to a float in SI units.
 
     Parameters
@@ -134,15 +158,15 @@ def to_si(value: Any, kind: str) -> float:
     """
     dim, si = DIMENSIONS[kind]
     if isinstance(value, bool):
-        raise ValueError(f"expected a number or a quantity in {si}, got {value!r}")
+        raise ValueError(f"expected a number or a quantity in {si}, got {show(value)}")
     if isinstance(value, int | float):
         if kind == "angle":
             raise ValueError(
-                f'an angle needs a unit: write "{value} deg" (or "{value} rad"), got {value!r}'
+                f'an angle needs a unit: write "{value} deg" (or "{value} rad"), got {show(value)}'
             )
         return float(value)
     if not isinstance(value, str):
-        raise ValueError(f"expected a number or a quantity string in {si}, got {value!r}")
+        raise ValueError(f"expected a number or a quantity string in {si}, got {show(value)}")
     fast = _simple_si(value, kind)
     if fast is not None and math.isfinite(fast):
         return fast
@@ -161,19 +185,20 @@ def to_si(value: Any, kind: str) -> float:
         AssertionError,
         ZeroDivisionError,
     ) as exc:
-        raise ValueError(f"cannot read {value!r} as a quantity ({exc})") from None
+        raise ValueError(f"cannot read {show(value)} as a quantity ({show(str(exc))})") from None
     if not hasattr(q, "units"):
-        raise ValueError(f"cannot read {value!r} as a quantity")
+        raise ValueError(f"cannot read {show(value)} as a quantity")
     if kind in ("angle", "dimensionless"):
         if not q.dimensionless:
-            raise ValueError(f"{value!r} is not {'an angle' if kind == 'angle' else 'a number'}")
+            what = "an angle" if kind == "angle" else "a number"
+            raise ValueError(f"{show(value)} is not {what}")
         if kind == "angle" and q.unitless:
-            raise ValueError(f'an angle needs a unit: write "{q.magnitude} deg", got {value!r}')
+            raise ValueError(f'an angle needs a unit: write "{q.magnitude} deg", got {show(value)}')
         return float(q.to("radian").magnitude if kind == "angle" else q.to("").magnitude)
     if q.unitless:
         return float(q.magnitude)
     if not q.check(dim):
         raise ValueError(
-            f"{value!r} has the wrong dimension: expected {si} ({dim}), got {q.dimensionality}"
+            f"{show(value)} has the wrong dimension: expected {si} ({dim}), got {q.dimensionality}"
         )
     return float(q.to_base_units().magnitude)
