@@ -256,8 +256,8 @@ def run_fan(run: _Run, parallel: bool | None = None) -> Result:
             ends[1][1] if not rec_every else np.empty((n, d)),  # out_v
             np.empty((n, len(slots))),  # out_w, per slot
             np.empty(n),  # ev_t (read only where ev_dir says an event fired)
-            np.zeros(n, dtype=np.int64),  # ev_dir
-            np.zeros(n, dtype=np.int64),  # steps
+            np.zeros(n, dtype=np.int8),  # ev_dir: +1 up, -1 down, 0 none
+            np.zeros(n, dtype=np.int32),  # steps
             np.zeros(max(nchunks, 1), dtype=np.int64),  # nfev: the most per particle, per chunk
         )
         full = np.zeros(1, dtype=np.int64)

@@ -376,7 +376,7 @@ class Result:
     work_names: list[str] = field(default_factory=list)
     boundary_history: FloatArray = field(default_factory=lambda: np.zeros(0))
     particle_work: FloatArray | None = None
-    particle_steps: NDArray[np.int64] | None = None
+    particle_steps: NDArray[np.integer[Any]] | None = None
 
     def __repr__(self) -> str:
         """A short account: status, time span, steps, particles, events (no arrays)."""
