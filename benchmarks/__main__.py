@@ -367,9 +367,10 @@ def chapter_rate(repeats: int) -> tuple[float, list[float]]:
     return steps[0] / statistics.median(ts), ts
 
 
-def fresh(args: list[str], repeats: int) -> list[float]:
+def fresh(args: list[str], repeats: int, peak: list[float] | None = None) -> list[float]:
     """Wall times of fresh ``vecmech`` processes (after one untimed run, which leaves
-    the compiled kernels in the disk cache as a user's second run finds them)."""
+    the compiled kernels in the disk cache as a user's second run finds them); each
+    process's peak memory (MiB, from its own rusage) goes to ``peak``."""
     import shutil
     import subprocess
     import tempfile
@@ -378,9 +379,19 @@ def fresh(args: list[str], repeats: int) -> list[float]:
         out = tempfile.mkdtemp(prefix="vecmech-bench-")
         argv = [a.replace("{out}", f"{out}/o") for a in args]
         t = time.perf_counter()
-        subprocess.run([sys.executable, "-m", "vecmech", *argv], check=True, capture_output=True)
+        p = subprocess.Popen(
+            [sys.executable, "-m", "vecmech", *argv],
+            stdout=subprocess.DEVNULL,
+            stderr=subprocess.DEVNULL,
+        )
+        _, status, usage = os.wait4(p.pid, 0)
         dt = time.perf_counter() - t
+        p.returncode = os.waitstatus_to_exitcode(status)
         shutil.rmtree(out)
+        if p.returncode != 0:
+            raise RuntimeError(f"vecmech {' '.join(args)} exited {p.returncode}")
+        if peak is not None:
+            peak.append(usage.ru_maxrss / 1024)
         return dt
 
     once()
@@ -390,8 +401,6 @@ def fresh(args: list[str], repeats: int) -> list[float]:
 def bench_cli(repeats: int, quick: bool) -> list[tuple[int, float]]:
     """What a user runs: fresh ``vecmech`` processes on scenario files, beside the
     chapter loop measured in the same run; and the time to build a scenario by size."""
-    import resource
-
     from vecmech.scenario import Scenario
 
     rate, loop = chapter_rate(repeats)
@@ -411,8 +420,8 @@ def bench_cli(repeats: int, quick: bool) -> list[tuple[int, float]]:
         r = Scenario.from_file(path).run()
         steps = float(np.sum(r.particle_steps))
         del r
-        ts = fresh(["run", str(path), "--out", "{out}", "--quiet"], repeats)
-        peak = resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss / 1024
+        peaks: list[float] = []
+        ts = fresh(["run", str(path), "--out", "{out}", "--quiet"], repeats, peaks)
         cli_rate = steps / statistics.median(ts)
         row(
             f"{tag}. vecmech run {name} --out (fresh process)",
@@ -420,7 +429,7 @@ def bench_cli(repeats: int, quick: bool) -> list[tuple[int, float]]:
             ts,
             rate=(steps, "particle-steps/s"),
             note=f"{cli_rate / rate:.0f}x the chapter loop's particle-steps/s, process start "
-            f"to exit, tables written; peak memory of the children so far {peak:.0f} MiB",
+            f"to exit, tables written; peak memory {statistics.median(peaks):.0f} MiB",
         )
     builds = []
     text = (SCENARIOS / "fan-1m-gravity.toml").read_text()
@@ -532,33 +541,37 @@ def bench_scaling(
         fan.append((n, statistics.median([timed(go) for _ in range(repeats)]) / 100))
     fig, axs = plt.subplots(1, 3 if builds else 2, figsize=(16 if builds else 11, 4.2),
                             layout="constrained")  # fmt: skip
-    if grav:
-        n, t = zip(*grav, strict=True)
-        axs[0].loglog(n, t, "o-", label="vecmech direct sum")
-        axs[0].loglog(n, t[0] * (np.asarray(n) / n[0]) ** 2, "k:", label="∝ N²")
-    axs[0].set_xlabel("bodies N")
-    axs[0].set_ylabel("time per step (s)")
-    axs[0].set_title("Direct-sum gravity")
-    axs[0].legend()
-    n, t = zip(*fan, strict=True)
-    axs[1].loglog(n, t, "o-", label="vecmech fan")
-    axs[1].loglog(n, t[0] * np.asarray(n) / n[0], "k:", label="∝ n")
-    axs[1].set_xlabel("particles n")
-    axs[1].set_ylabel("time per step (s)")
-    axs[1].set_title("Independent particles (euler-cromer, exact landing)")
-    axs[1].legend()
+    _loglog(axs[0], grav, 2, "vecmech direct sum", "bodies N", "time per step (s)",
+            "Direct-sum gravity")  # fmt: skip
+    _loglog(axs[1], fan, 1, "vecmech fan", "particles n", "time per step (s)",
+            "Independent particles (euler-cromer, exact landing)")  # fmt: skip
     if builds:
-        n, t = zip(*builds, strict=True)
-        axs[2].loglog(n, t, "o-", label="vecmech: load, validate, build")
-        axs[2].loglog(n, t[0] * np.asarray(n) / n[0], "k:", label="∝ n")
-        axs[2].set_xlabel("shots in the [[launches]] grid")
-        axs[2].set_ylabel("time (s)")
-        axs[2].set_title("Building a scenario")
-        axs[2].legend()
+        _loglog(axs[2], builds, 1, "vecmech: load, validate, build",
+                "shots in the [[launches]] grid", "time (s)", "Building a scenario")  # fmt: skip
     OUT.mkdir(parents=True, exist_ok=True)
     fig.savefig(OUT / "scaling.png", dpi=100)
     plt.close(fig)
     print(f"5. scaling: fan {fan}, direct sum {grav} -> {OUT / 'scaling.png'}")
+
+
+def _loglog(
+    ax: Any,
+    points: list[tuple[int, float]],
+    power: int,
+    label: str,
+    xlabel: str,
+    ylabel: str,
+    title: str,
+) -> None:
+    """Measured ``(size, time)`` points on log axes beside the line ``∝ size**power``."""
+    if points:
+        n, t = (np.asarray(c, dtype=float) for c in zip(*points, strict=True))
+        ax.loglog(n, t, "o-", label=label)
+        ax.loglog(n, t[0] * (n / n[0]) ** power, "k:", label="∝ N²" if power == 2 else "∝ n")
+    ax.set_xlabel(xlabel)
+    ax.set_ylabel(ylabel)
+    ax.set_title(title)
+    ax.legend()
 
 
 def bench_sweeps(repeats: int, quick: bool) -> None:
@@ -586,7 +599,7 @@ def bench_sweeps(repeats: int, quick: bool) -> None:
             }
         ],
     }
-    runs = 100 if quick else 2000
+    runs = 40 if quick else 2000
     times = {}
     for workers in (1, 2):
         with (

@@ -20,6 +20,7 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 import vecmech as vm
+from texts import LONG
 from vecmech.examples import example_names, example_text
 from vecmech.scenario import Scenario
 
@@ -206,33 +207,10 @@ def test_a_stop_signal_stops_the_compiled_loop(tmp_path, sig):
     assert s["status"] == "interrupted" and s["steps"] == 0
 
 
-LONG = """
-[simulation]
-dimensions = 2
-method = "rk45"
-dt = 0.01
-t_end = 1e6
-rtol = 1e-10
-atol = 1e-12
-record_every = 3
-[[particles]]
-name = "sun"
-mass = 1.0
-[[particles]]
-name = "planet"
-mass = 1e-3
-position = [0.5, 0.0]
-velocity = [0.0, 1.7]
-[[forces]]
-kind = "newtonian_gravity"
-G = 1.0
-"""
-
-
 @pytest.mark.parametrize("sig", [signal.SIGTERM, signal.SIGHUP])
 def test_sigterm_and_sighup_stop_like_sigint(tmp_path, sig):
     f = tmp_path / "long.toml"
-    f.write_text(LONG)
+    f.write_text(LONG.format(method="rk45", t_end=1e6))
     out = tmp_path / "o"
     p = start(["run", f, "--out", out, "--checkpoint-every", 500, "--quiet"], out)
     p.send_signal(sig)
@@ -356,7 +334,7 @@ def test_a_killed_resumable_directory_is_not_overwritten_without_force(tmp_path)
 @pytest.mark.parametrize("damage", ["shorten", "delete", "splice"])
 def test_resume_rebuilds_a_damaged_trajectory_from_the_checkpoint(tmp_path, damage):
     f = tmp_path / "long.toml"
-    f.write_text(LONG.replace("t_end = 1e6", "t_end = 300.0"))
+    f.write_text(LONG.format(method="rk45", t_end=300.0))
     ref = tmp_path / "ref"
     assert cli("run", f, "--out", ref, "--quiet").returncode == 0
     out = tmp_path / "o"
