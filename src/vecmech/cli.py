@@ -166,14 +166,14 @@ def _lock(out: Path) -> int:
     return fd
 
 
-def _claim(out: Path, force: bool) -> int:
+def _claim(out: Path, force: bool) -> None:
     """Take ``out`` for a new run: create it and lock it; a directory that holds
     anything is refused without ``force``, which clears a previous run's files."""
     if out.exists() and not out.is_dir():
         raise ValidationError("--out", f"{str(out)!r} exists and is not a directory")
     held = out.is_dir() and any(p.name != _LOCK for p in out.iterdir())
     out.mkdir(parents=True, exist_ok=True)
-    fd = _lock(out)
+    _lock(out)
     if held and not force:
         _release()
         raise ValidationError(
@@ -185,7 +185,6 @@ def _claim(out: Path, force: bool) -> int:
         for stale in _RUN_FILES:
             (out / stale).unlink(missing_ok=True)
         shutil.rmtree(out / "checkpoints", ignore_errors=True)
-    return fd
 
 
 _LOCK = ".vecmech.lock"
