@@ -190,3 +190,29 @@ def test_json_lists_small_runs_and_aggregates_large_ones(tmp_path, capsys):
     assert s["tables"]["particles"] == "particles.csv" and s["tables"]["events"] == "events.csv"
     assert len(out) < 20_000  # not one entry per particle
     assert s == json.loads((tmp_path / "o" / "summary.json").read_text())
+
+
+def test_the_result_says_which_engine_ran_it():
+    big = fan(20, 20)
+    r = big.run()
+    assert r.engine == "compiled" and r.summary()["engine"] == "compiled"
+    guarded = Scenario.from_string(
+        FAN.format(ns=20, na=20).replace("[simulation]", "[simulation]\nmax_energy_error = 0.5")
+    ).run()
+    assert guarded.engine == "numpy"  # the compiled loop has no steps to watch
+    np.testing.assert_array_equal(guarded.x[-1], r.x[-1])
+
+
+def test_plot_reads_a_summarised_run_back_from_its_tables(tmp_path):
+    from vecmech.result import load_run
+
+    f = tmp_path / "l.toml"
+    f.write_text(FAN.format(ns=50, na=40).replace('record = "ends"', "record_every = 50"))
+    out = tmp_path / "o"
+    assert main(["run", str(f), "--out", str(out), "--quiet"]) == 0
+    back = load_run(out)
+    r = Scenario.from_string(f.read_text()).run()
+    assert back.names == r.names and len(back.events) == len(r.events) == 2001
+    np.testing.assert_array_equal(back.x, r.x)
+    assert [e.t for e in back.events] == [float(t) for t in r.events.t]
+    assert main(["plot", str(out)]) == 0 and (out / "figures.png").exists()

@@ -300,8 +300,9 @@ def _print_summary(s: dict[str, Any]) -> None:
     w = sys.stdout.write
     w(f"{s['status']}: {s['message']}\n")
     w(
-        f"  method {s['method']}, {s['steps']} steps, {s['nfev']} force evaluations, "
-        f"{s['recorded_points']} recorded points, t = {_fmt(s['t'])} s\n"
+        f"  method {s['method']} ({s['engine']} engine), {s['steps']} steps, "
+        f"{s['nfev']} force evaluations, {s['recorded_points']} recorded points, "
+        f"t = {_fmt(s['t'])} s\n"
     )
     _print_particles(s["particles"])
     en = s["energy"]
@@ -566,7 +567,6 @@ def _finish_run(
 
 
 def _cmd_run(args: argparse.Namespace) -> int:
-    from . import fan
     from .scenario import Scenario
 
     out = Path(args.out) if args.out else None
@@ -584,19 +584,13 @@ def _cmd_run(args: argparse.Namespace) -> int:
             _claim(out, args.force)
     except ValidationError as exc:
         return _fail(str(exc), 2)
+    from .run import choose_engine, execute
+
     session = _Session(out, args.format, Path(args.file).read_text(encoding="utf-8"), every)
     fast = None
-    if (
-        every is None
-        and run.max_energy_error is None
-        and run.timeout is None
-        and fan.eligible(run)
-        and fan.worthwhile(run)
-    ):
-        from .run import execute
-
+    if every is None and choose_engine(run) == "compiled":
         fast = partial(execute, run)  # independent particles: one compiled loop
-        session.stream = False
+        session.stream = False  # (it has no steps to write as it goes)
     session.start(run)
     return _execute(session, run, args, fast)
 

@@ -410,4 +410,5 @@ def _assemble(
         boundary_history=np.zeros(len(times)),
         particle_work=pw,
         particle_steps=steps,
+        engine="compiled",
     )

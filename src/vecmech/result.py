@@ -356,6 +356,8 @@ class Result:
         Work of each force on each particle (independent-particle runs only).
     particle_steps : ndarray of int, shape (n,), or None
         Steps each particle took before it stopped (independent-particle runs only).
+    engine : {"numpy", "compiled"}
+        The executor that ran it (see :func:`vecmech.run.choose_engine`).
     """
 
     t: FloatArray
@@ -377,6 +379,7 @@ class Result:
     boundary_history: FloatArray = field(default_factory=lambda: np.zeros(0))
     particle_work: FloatArray | None = None
     particle_steps: NDArray[np.integer[Any]] | None = None
+    engine: str = "numpy"
 
     def __repr__(self) -> str:
         """A short account: status, time span, steps, particles, events (no arrays)."""
@@ -543,6 +546,7 @@ class Result:
             "steps": self.steps,
             "nfev": self.nfev,
             "method": self.method,
+            "engine": self.engine,
             "recorded_points": int(self.t.shape[0]),
             "particles": parts,
             "events": events,
@@ -635,11 +639,19 @@ class Result:
         )
 
 
+def _read_table(d: Path, summary: dict[str, Any], name: str) -> pd.DataFrame:
+    import pandas as pd
+
+    file = d / summary.get("tables", {}).get(name, f"{name}.csv")
+    return pd.read_parquet(file) if file.suffix == ".parquet" else pd.read_csv(file)
+
+
 def load_run(directory: str | Path) -> Result:
     """Read a ``vecmech run --out`` directory back into a :class:`Result`.
 
     Reads ``summary.json``, ``ledger.csv`` and ``trajectory.csv`` (or ``.npz``,
-    ``.parquet``).
+    ``.parquet``), and the particle and event tables where the summary holds
+    aggregates of them (contacts are then not read back).
     """
     import json
 
@@ -647,8 +659,28 @@ def load_run(directory: str | Path) -> Result:
 
     d = Path(directory)
     summary = json.loads((d / "summary.json").read_text(encoding="utf-8"))
-    names = [p["name"] for p in summary["particles"]]
-    m = np.asarray([p["mass"] for p in summary["particles"]], dtype=float)
+    if isinstance(summary["particles"], dict):  # summarised: the table has them all
+        parts = _read_table(d, summary, "particles")
+        names, m = [str(nm) for nm in parts["particle"]], parts["mass"].to_numpy(float)
+    else:
+        names = [p["name"] for p in summary["particles"]]
+        m = np.asarray([p["mass"] for p in summary["particles"]], dtype=float)
+    if isinstance(summary["events"], dict):
+        table = _read_table(d, summary, "events")
+        axes = [a for a in "xyz" if a in table.columns]
+        summary["events"] = [
+            {
+                "name": row["event"],
+                "t": float(row["t"]),
+                "particle": str(row["particle"]),
+                "position": [float(row[a]) for a in axes],
+                "velocity": [float(row[f"v{a}"]) for a in axes],
+                "direction": row["direction"],
+            }
+            for row in table.to_dict("records")
+        ]
+    if isinstance(summary["contacts"], dict):
+        summary["contacts"] = []  # (only their count and times are kept)
     n = len(names)
     if (d / "trajectory.npz").exists():
         with np.load(d / "trajectory.npz") as z:
@@ -700,4 +732,5 @@ def load_run(directory: str | Path) -> Result:
         work_history=led[work_cols].to_numpy(),
         work_names=[c[5:] for c in work_cols],
         boundary_history=led["boundary"].to_numpy(),
+        engine=summary.get("engine", "numpy"),
     )

@@ -26,7 +26,7 @@ from .integrators import RK45, Dynamics, Integrator, StepResult, get_integrator
 from .result import Contact, Event, Recorder, Result, energy_scale, relative_error
 from .system import System, check_count, check_positive
 
-__all__ = ["execute", "prepare", "simulate"]
+__all__ = ["choose_engine", "execute", "prepare", "simulate"]
 
 FloatArray = NDArray[np.float64]
 _MAX_SEGMENTS = 100_000  # contacts inside one step before we call it a runaway
@@ -148,23 +148,36 @@ def simulate(
     return execute(run, engine)
 
 
+def choose_engine(run: _Run, engine: Literal["auto", "numpy", "compiled"] = "auto") -> str:
+    """Which executor runs a prepared run: ``"compiled"`` (the loop for independent
+    particles under fields) or ``"numpy"`` (the general driver). The one rule, used
+    by ``simulate``, the command line and sweeps: the compiled loop takes what it
+    can (with ``engine="auto"``, only batches large enough to pay for it) and
+    never a run with an energy guard or a timeout (it has no steps to watch)."""
+    if engine == "numpy" or run.max_energy_error is not None or run.timeout is not None:
+        return "numpy"
+    from . import fan
+
+    if fan.eligible(run) and (engine == "compiled" or fan.worthwhile(run)):
+        return "compiled"
+    return "numpy"
+
+
 def execute(run: _Run, engine: Literal["auto", "numpy", "compiled"] = "auto") -> Result:
-    """Run a prepared, unstarted run to its end on the executor that suits it: the
-    compiled loop for independent particles under fields (see ``simulate``'s
-    ``engine``), else the general driver."""
-    if engine != "numpy" and run.max_energy_error is None and run.timeout is None:
+    """Run a prepared, unstarted run to its end on the executor :func:`choose_engine`
+    picks; ``Result.engine`` says which ran."""
+    if choose_engine(run, engine) == "compiled":
         from . import fan
 
-        if fan.eligible(run) and (engine == "compiled" or fan.worthwhile(run)):
-            with np.errstate(over="ignore", invalid="ignore"):  # checked just below
-                res = fan.run_fan(run)
-            finite = np.isfinite(res.x[-1]).all() and np.isfinite(res.v[-1]).all()
-            if finite and np.isfinite(res.kinetic).all() and np.isfinite(res.potential).all():
-                if run.progress is not None:
-                    run.progress(1.0)
-                return res
-            # a state or an energy went non-finite: the general driver (run_fan left
-            # `run` untouched) finds where and says so
+        with np.errstate(over="ignore", invalid="ignore"):  # checked just below
+            res = fan.run_fan(run)
+        finite = np.isfinite(res.x[-1]).all() and np.isfinite(res.v[-1]).all()
+        if finite and np.isfinite(res.kinetic).all() and np.isfinite(res.potential).all():
+            if run.progress is not None:
+                run.progress(1.0)
+            return res
+        # a state or an energy went non-finite: the general driver (run_fan left `run`
+        # untouched) finds where and says so
     return run.run()
 
 
@@ -905,6 +918,7 @@ class _Run:
             work_history=self.rec.work[:k].copy(),
             work_names=list(self.fs.names),
             boundary_history=self.rec.boundary[:k].copy(),
+            engine="numpy",
         )
 
 
