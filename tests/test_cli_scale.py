@@ -13,8 +13,8 @@ import pytest
 
 import vecmech as vm
 from vecmech.cli import main
-from vecmech.result import SUMMARY_ROWS
 from vecmech.scenario import Scenario
+from vecmech.summary import SUMMARY_ROWS
 
 FAN = """
 [simulation]

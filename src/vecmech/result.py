@@ -14,17 +14,7 @@ from numpy.typing import NDArray
 if TYPE_CHECKING:
     import pandas as pd
 
-__all__ = [
-    "SUMMARY_ROWS",
-    "Contact",
-    "Event",
-    "EventTable",
-    "Recorder",
-    "Result",
-    "aggregate_events",
-    "aggregate_particles",
-    "load_run",
-]
+__all__ = ["Contact", "Event", "EventTable", "Recorder", "Result", "load_run"]
 
 FloatArray = NDArray[np.float64]
 
@@ -238,55 +228,6 @@ def trajectory_columns(
     return cols
 
 
-#: Above this many particles (events, contacts) a summary carries aggregates of them.
-SUMMARY_ROWS = 1000
-
-
-def _spread(values: Any) -> dict[str, Any]:
-    """``{min, median, max}`` of numbers ``(k,)`` or of each column of ``(k, d)``."""
-    a = np.asarray(values, dtype=float)
-    if a.shape[0] == 0:
-        return {"min": None, "median": None, "max": None}
-    return {
-        "min": _vec(np.min(a, axis=0)),
-        "median": _vec(np.median(a, axis=0)),
-        "max": _vec(np.max(a, axis=0)),
-    }
-
-
-def aggregate_particles(result: Result) -> dict[str, Any]:
-    """The summary's account of many particles: their count, total mass, and the
-    min, median and max of the mass and of each final coordinate."""
-    return {
-        "count": len(result.names),
-        "mass": {**_spread(result.m), "total": _num(float(result.m.sum()))},
-        "position": _spread(result.x[-1]),
-        "velocity": _spread(result.v[-1]),
-    }
-
-
-def aggregate_events(events: Sequence[Event]) -> dict[str, Any]:
-    """The summary's account of many events: their count and, for each event name,
-    its count and the min, median and max of its times and of each coordinate."""
-    if isinstance(events, EventTable):
-        tables = [(events.name, events.t, events.x)]
-    else:
-        by_name: dict[str, list[Event]] = {}
-        for e in events:
-            by_name.setdefault(e.name, []).append(e)
-        tables = [
-            (nm, np.asarray([e.t for e in evs]), np.asarray([e.position for e in evs]))
-            for nm, evs in by_name.items()
-        ]
-    return {
-        "count": len(events),
-        "by_event": {
-            nm: {"count": int(t.shape[0]), "t": _spread(t), "position": _spread(x)}
-            for nm, t, x in tables
-        },
-    }
-
-
 def energy_scale(initial_total: float, max_kinetic: float) -> float:
     """The energy scale (J) that numerical energy errors are measured against:
     ``max(|E_initial|, largest kinetic energy reached)``."""
@@ -496,87 +437,12 @@ class Result:
 
     # -- summary and export -----------------------------------------------------
     def summary(self) -> dict[str, Any]:
-        """The run summary as plain JSON-ready data (the CLI's ``--json``).
+        """The run summary as plain JSON-ready data (the CLI's ``--json``): see
+        :func:`vecmech.summary.summarize`, which lists up to 1,000 particles,
+        events and contacts and aggregates more."""
+        from .summary import summarize
 
-        ``particles``, ``events`` and ``contacts`` are lists of one entry each, up to
-        :data:`SUMMARY_ROWS` entries; a longer one is summarised instead (a count
-        and the min, median and max of each number, see :func:`aggregate_particles`
-        and :func:`aggregate_events`), and ``summarized`` names it. The whole
-        tables are written by ``vecmech run --out`` (``particles.csv``, ``events.csv``).
-        """
-        with np.errstate(over="ignore", invalid="ignore"):  # non-finite numbers are null
-            return self._summary()
-
-    def _summary(self) -> dict[str, Any]:
-        ends = [0, -1]
-        p = self.momentum(ends)
-        am = self.angular_momentum(ends)
-        summarized = []
-        if len(self.names) > SUMMARY_ROWS:
-            parts: Any = aggregate_particles(self)
-            summarized.append("particles")
-        else:
-            parts = [
-                {
-                    "name": nm,
-                    "mass": float(self.m[i]),
-                    "position": _vec(self.x[-1, i]),
-                    "velocity": _vec(self.v[-1, i]),
-                }
-                for i, nm in enumerate(self.names)
-            ]
-        if len(self.events) > SUMMARY_ROWS:
-            events: Any = aggregate_events(self.events)
-            summarized.append("events")
-        else:
-            events = [e.as_dict() for e in self.events]
-        if len(self.contacts) > SUMMARY_ROWS:
-            contacts: Any = {
-                "count": len(self.contacts),
-                "t": _spread([c.t for c in self.contacts]),
-            }
-            summarized.append("contacts")
-        else:
-            contacts = [c.as_dict() for c in self.contacts]
-        return {
-            "summarized": summarized,
-            "status": self.status,
-            "message": self.message,
-            "t": _num(float(self.t[-1])),
-            "steps": self.steps,
-            "nfev": self.nfev,
-            "method": self.method,
-            "engine": self.engine,
-            "recorded_points": int(self.t.shape[0]),
-            "particles": parts,
-            "events": events,
-            "contacts": contacts,
-            "energy": {
-                "kinetic": {"initial": _num(self.kinetic[0]), "final": _num(self.kinetic[-1])},
-                "potential": {
-                    "initial": _num(self.potential[0]),
-                    "final": _num(self.potential[-1]),
-                },
-                "total": {
-                    "initial": _num(self.total_energy[0]),
-                    "final": _num(self.total_energy[-1]),
-                },
-                "change": _num(self.energy_change),
-                "numerical_error": {
-                    "max": _num(self.max_energy_error),
-                    "final": _num(self.work_residual),
-                    "scale": _num(self.energy_scale),
-                    "max_relative": _num(self.max_relative_energy_error),
-                },
-            },
-            "momentum": {"initial": _vec(p[0]), "final": _vec(p[-1])},
-            "angular_momentum": (
-                None if am is None else {"initial": _vec(am[0]), "final": _vec(am[-1])}
-            ),
-            "work": {k: _num(w) for k, w in self.work.items()},
-            "boundary_work": _num(self.boundary_work),
-            "work_residual": _num(self.work_residual),
-        }
+        return summarize(self)
 
     def columns(self) -> dict[str, Any]:
         """Long-format columns ``t, particle, x[, y[, z]], vx[, vy[, vz]]``."""
