@@ -18,7 +18,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from .errors import ValidationError
-from .system import System
+from .system import System, as_floats
 
 __all__ = ["Box"]
 
@@ -57,8 +57,8 @@ class Box:
     def bind(self, system: System, label: str = "boundary") -> None:
         """Check the box against ``system``: shape, order, restitution, containment."""
         d = system.d
-        lo = _floats(self.min, f"{label}.min")
-        hi = _floats(self.max, f"{label}.max")
+        lo = as_floats(self.min, f"{label}.min")
+        hi = as_floats(self.max, f"{label}.max")
         if lo.shape != (d,):
             raise ValidationError(
                 f"{label}.min", f"must be a vector of {d} numbers, got {lo.shape}"
@@ -101,10 +101,3 @@ class Box:
     def wall_name(axis: int, side: int) -> str:
         """``"y-min"`` for axis 1, side 0."""
         return f"{AXIS_NAMES[axis]}-{'min' if side == 0 else 'max'}"
-
-
-def _floats(value: object, field: str) -> NDArray[np.float64]:
-    try:
-        return np.asarray(value, dtype=np.float64)
-    except (TypeError, ValueError, OverflowError):
-        raise ValidationError(field, f"must be numbers, got {value!r}") from None

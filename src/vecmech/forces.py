@@ -17,7 +17,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from .errors import SimulationError, ValidationError
-from .system import System, as_floats, check_positive, check_vector
+from .system import System, as_floats, check_positive, check_vector, first_repeat
 from .units import show
 
 __all__ = [
@@ -575,7 +575,7 @@ class ForceSet:
     """
 
     def __init__(self, forces: Sequence[Force], system: System) -> None:
-        if isinstance(forces, Force) or not isinstance(forces, Sequence | tuple | list):
+        if isinstance(forces, Force) or not isinstance(forces, Sequence):
             raise ValidationError(
                 "forces", f"must be a list of Force objects, got {type(forces).__name__}"
             )
@@ -586,11 +586,11 @@ class ForceSet:
                     f"forces[{i}]", f"must be a Force, got {type(f).__name__}{hint}"
                 )
         names = [f.name for f in forces]
-        seen: set[str] = set()
-        for i, nm in enumerate(names):
-            if nm in seen:
-                raise ValidationError(f"forces[{i}].name", f"duplicate force name {nm!r}")
-            seen.add(nm)
+        repeat = first_repeat(names)
+        if repeat is not None:
+            raise ValidationError(
+                f"forces[{repeat}].name", f"duplicate force name {names[repeat]!r}"
+            )
         for i, f in enumerate(forces):
             f.bind(system, f"forces[{i}]")
         self.forces = list(forces)

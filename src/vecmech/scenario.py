@@ -45,7 +45,7 @@ from .forces import (
 from .integrators import integrator_names
 from .result import Result
 from .run import _Run, execute, prepare
-from .system import System
+from .system import System, first_repeat
 from .units import show, to_si
 
 __all__ = ["Scenario", "Setup", "load"]
@@ -450,9 +450,10 @@ class Scenario:
             Plane(e.name, e.axis, e.value, e.direction, e.terminal, e.freeze, e.locate, e.particles)
             for e in spec.events
         ]
-        for i, e in enumerate(spec.events):
-            if any(other.name == e.name for other in spec.events[:i]):
-                raise ValidationError(f"events[{i}].name", f"duplicate event name {show(e.name)}")
+        repeat = first_repeat(e.name for e in spec.events)
+        if repeat is not None:
+            name = spec.events[repeat].name
+            raise ValidationError(f"events[{repeat}].name", f"duplicate event name {show(name)}")
         box = None
         if spec.boundary is not None:
             b = spec.boundary
@@ -508,7 +509,7 @@ def _launch_rows(ln: LaunchSpec, d: int, f: str) -> tuple[np.ndarray, np.ndarray
     pos = _vector(ln.position, d, f"{f}.position")
     if not (math.isfinite(ln.mass) and ln.mass > 0):
         raise ValidationError(f"{f}.mass", f"must be a positive finite mass, got {ln.mass}")
-    shots = _count(ln.speed) * _count(ln.angle)
+    shots = _shots(ln)
     if shots > MAX_SHOTS:
         raise ValidationError(
             f"{f}.speed", f"speed count x angle count is {shots} shots, more than {MAX_SHOTS:.0e}"
@@ -557,21 +558,24 @@ def _check_unique(spec: ScenarioSpec, particle_names: list[str]) -> None:
     """Every name distinct, in O(particles + launches): a launch's generated names
     ``name[j]`` differ from each other, so only the written names, the launches' own
     names and written names of the form ``name[j]`` can clash."""
-    seen: set[str] = set()
-    for nm in particle_names:
-        if nm in seen:
-            raise ValidationError("particles", f"duplicate particle name {nm!r}")
-        seen.add(nm)
-    launches: dict[str, int] = {}
-    for i, ln in enumerate(spec.launches):
-        if ln.name in launches:
-            raise ValidationError(f"launches[{i}].name", f"duplicate launch name {ln.name!r}")
-        launches[ln.name] = _count(ln.speed) * _count(ln.angle)
+    i = first_repeat(particle_names)
+    if i is not None:
+        raise ValidationError("particles", f"duplicate particle name {particle_names[i]!r}")
+    i = first_repeat(ln.name for ln in spec.launches)
+    if i is not None:
+        name = spec.launches[i].name
+        raise ValidationError(f"launches[{i}].name", f"duplicate launch name {name!r}")
+    launches = {ln.name: _shots(ln) for ln in spec.launches}
     for nm in particle_names:
         base, _, rest = nm.rpartition("[")
         if base in launches and rest.endswith("]") and rest[:-1].isdigit():
             if str(int(rest[:-1])) == rest[:-1] and int(rest[:-1]) < launches[base]:
                 raise ValidationError("particles", f"duplicate particle name {nm!r}")
+
+
+def _shots(ln: LaunchSpec) -> int:
+    """How many shots a launch grid makes: speeds times angles."""
+    return _count(ln.speed) * _count(ln.angle)
 
 
 def _count(spec: float | RangeSpec) -> int:

@@ -10,7 +10,7 @@ on the arrays.
 from __future__ import annotations
 
 import math
-from collections.abc import Callable, Iterator, Sequence
+from collections.abc import Callable, Iterable, Iterator, Sequence
 from dataclasses import dataclass
 from typing import TypeVar, overload
 
@@ -34,15 +34,14 @@ def as_floats(value: object, field: str) -> FloatArray:
         raise ValidationError(field, f"must be numbers, got {show(value)}") from None
 
 
-def check_vector_shape(value: object, d: int) -> FloatArray | str:
-    """``value`` as a float vector of length ``d``, or the reason it is not one."""
-    try:
-        arr = np.asarray(value, dtype=np.float64)
-    except (TypeError, ValueError, OverflowError):
-        return f"must be {d} numbers, got {show(value)}"
-    if arr.shape != (d,):
-        return f"must be a vector of {d} numbers (dimensions = {d}), got shape {arr.shape}"
-    return arr
+def first_repeat(names: Iterable[object]) -> int | None:
+    """The index of the first name that came before, or None when all differ."""
+    seen: set[object] = set()
+    for i, name in enumerate(names):
+        if name in seen:
+            return i
+        seen.add(name)
+    return None
 
 
 def check_vector(value: ArrayLike, d: int, field: str) -> FloatArray:
@@ -225,13 +224,9 @@ class System:
         name defaults to ``p<index>``.
         """
         label = name if name is not None else f"p{self.n}"
-        vectors = []
-        for field, given in (("position", position), ("velocity", velocity)):
-            value = np.zeros(self.d) if given is None else check_vector_shape(given, self.d)
-            if isinstance(value, str):
-                raise ValidationError(f"{label}.{field}", value)
-            vectors.append(value)
-        pos, vel = vectors
+        zero = np.zeros(self.d)
+        pos = zero if position is None else check_vector(position, self.d, f"{label}.position")
+        vel = zero if velocity is None else check_vector(velocity, self.d, f"{label}.velocity")
         mass_f = as_floats(mass, f"{label}.mass")
         if mass_f.shape != ():
             raise ValidationError(f"{label}.mass", f"must be one number, got shape {mass_f.shape}")
@@ -287,14 +282,11 @@ class System:
                 raise ValidationError(f"{label}.velocity", "must contain only finite numbers")
             check_positive(ma[i], f"{label}.mass")
         # (generated names are unique, and can only clash with names already there)
-        seen = set() if unique else set(self.names)
-        if not unique and (
-            (names is not None and len(set(new_names)) != k) or not seen.isdisjoint(new_names)
-        ):
-            for label in new_names:  # the first name seen twice
-                if label in seen:
-                    raise ValidationError("names", f"duplicate particle name {label!r}")
-                seen.add(label)
+        if not unique and (names is not None or self.names):
+            repeat = first_repeat([*self.names, *new_names])
+            if repeat is not None:
+                label = new_names[repeat - len(self.names)]
+                raise ValidationError("names", f"duplicate particle name {label!r}")
         self.x = np.concatenate([self.x, xa])
         self.v = np.concatenate([self.v, va])
         self.m = np.concatenate([self.m, ma])
