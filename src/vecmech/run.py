@@ -330,10 +330,15 @@ class _Run:
         return self._rec
 
     # -- helpers ----------------------------------------------------------------
-    def _record(self) -> None:
+    def _energies(self) -> tuple[float, FloatArray, FloatArray]:
+        """The current kinetic energy (J), each force's potential and its work so far
+        (shape (k,) each): the conservative ones' work is ``U0 - U``."""
         ke = float(0.5 * np.sum(self.sys.m * np.sum(self.v * self.v, axis=1)))
         U = np.asarray([self._potential(f) for f in self.fs.forces])
-        work = np.where(self.quad, self.quad_work, self.U0 - U)
+        return ke, U, np.where(self.quad, self.quad_work, self.U0 - U)
+
+    def _record(self) -> None:
+        ke, U, work = self._energies()
         self.rec.append(self.t, self.x, self.v, ke, float(U.sum()), work, self.boundary_work)
         if self.status != "failed" and not math.isfinite(ke + float(U.sum()) + work.sum()):
             each = self.sys.m * np.sum(self.v * self.v, axis=1)
@@ -816,9 +821,7 @@ class _Run:
 
     def _relative_energy_error(self) -> float:
         """The work-energy residual now over the energy scale (see ``Result``)."""
-        ke = float(0.5 * np.sum(self.sys.m * np.sum(self.v * self.v, axis=1)))
-        U = np.asarray([f.potential(self.x, self.sys.m) for f in self.fs.forces])
-        work = np.where(self.quad, self.quad_work, self.U0 - U)
+        ke, _, work = self._energies()
         ke0 = float(self.rec.kinetic[0])
         error = ke - ke0 - float(work.sum()) - self.boundary_work
         self.max_kinetic = max(self.max_kinetic, ke0, ke)
