@@ -30,6 +30,18 @@ class Event:
     velocity: tuple[float, ...]
     direction: str
 
+    @classmethod
+    def from_dict(cls, e: dict[str, Any]) -> Event:
+        """The event that :meth:`as_dict` wrote."""
+        return cls(
+            e["name"],
+            e["t"],
+            e["particle"],
+            tuple(e["position"]),
+            tuple(e["velocity"]),
+            e.get("direction", ""),
+        )
+
     def as_dict(self) -> dict[str, Any]:
         return {
             "name": self.name,
@@ -50,6 +62,17 @@ class Contact:
     wall: str
     velocity_before: tuple[float, ...]
     velocity_after: tuple[float, ...]
+
+    @classmethod
+    def from_dict(cls, c: dict[str, Any]) -> Contact:
+        """The contact that :meth:`as_dict` wrote."""
+        return cls(
+            c["t"],
+            c["particle"],
+            c["wall"],
+            tuple(c["velocity_before"]),
+            tuple(c["velocity_after"]),
+        )
 
     def as_dict(self) -> dict[str, Any]:
         return {
@@ -512,12 +535,59 @@ def _read_table(d: Path, summary: dict[str, Any], name: str) -> pd.DataFrame:
     return pd.read_parquet(file) if file.suffix == ".parquet" else pd.read_csv(file)
 
 
+def _read_particles(d: Path, summary: dict[str, Any]) -> tuple[list[str], FloatArray]:
+    """Names and masses: from the summary, or from the table it names when it holds
+    only aggregates of them."""
+    if isinstance(summary["particles"], dict):
+        parts = _read_table(d, summary, "particles")
+        return [str(nm) for nm in parts["particle"]], parts["mass"].to_numpy(float)
+    names = [p["name"] for p in summary["particles"]]
+    return names, np.asarray([p["mass"] for p in summary["particles"]], dtype=float)
+
+
+def _read_events(d: Path, summary: dict[str, Any]) -> list[Event]:
+    if not isinstance(summary["events"], dict):
+        return [Event.from_dict(e) for e in summary["events"]]
+    table = _read_table(d, summary, "events")
+    axes = [a for a in "xyz" if a in table.columns]
+    return [
+        Event.from_dict(
+            {
+                "name": str(row["event"]),
+                "t": float(row["t"]),
+                "particle": str(row["particle"]),
+                "position": [float(row[a]) for a in axes],
+                "velocity": [float(row[f"v{a}"]) for a in axes],
+                "direction": row["direction"],
+            }
+        )
+        for row in table.to_dict("records")
+    ]
+
+
+def _read_trajectory(d: Path, n: int) -> tuple[FloatArray, FloatArray, FloatArray]:
+    """``t (k,)``, ``x`` and ``v (k, n, d)`` from the trajectory file, whichever format."""
+    import pandas as pd
+
+    if (d / "trajectory.npz").exists():
+        with np.load(d / "trajectory.npz") as z:
+            return z["t"], z["x"], z["v"]
+    src = d / "trajectory.parquet"
+    df = pd.read_parquet(src) if src.exists() else pd.read_csv(d / "trajectory.csv")
+    axes = [a for a in "xyz" if a in df.columns]
+    k = len(df) // n
+    x = df[axes].to_numpy().reshape(k, n, len(axes))
+    v = df[[f"v{a}" for a in axes]].to_numpy().reshape(k, n, len(axes))
+    return df["t"].to_numpy()[::n], x, v
+
+
 def load_run(directory: str | Path) -> Result:
     """Read a ``vecmech run --out`` directory back into a :class:`Result`.
 
     Reads ``summary.json``, ``ledger.csv`` and ``trajectory.csv`` (or ``.npz``,
     ``.parquet``), and the particle and event tables where the summary holds
-    aggregates of them (contacts are then not read back).
+    aggregates of them (contacts are then not read back: only their count and
+    times are kept).
     """
     import json
 
@@ -525,40 +595,9 @@ def load_run(directory: str | Path) -> Result:
 
     d = Path(directory)
     summary = json.loads((d / "summary.json").read_text(encoding="utf-8"))
-    if isinstance(summary["particles"], dict):  # summarised: the table has them all
-        parts = _read_table(d, summary, "particles")
-        names, m = [str(nm) for nm in parts["particle"]], parts["mass"].to_numpy(float)
-    else:
-        names = [p["name"] for p in summary["particles"]]
-        m = np.asarray([p["mass"] for p in summary["particles"]], dtype=float)
-    if isinstance(summary["events"], dict):
-        table = _read_table(d, summary, "events")
-        axes = [a for a in "xyz" if a in table.columns]
-        summary["events"] = [
-            {
-                "name": row["event"],
-                "t": float(row["t"]),
-                "particle": str(row["particle"]),
-                "position": [float(row[a]) for a in axes],
-                "velocity": [float(row[f"v{a}"]) for a in axes],
-                "direction": row["direction"],
-            }
-            for row in table.to_dict("records")
-        ]
-    if isinstance(summary["contacts"], dict):
-        summary["contacts"] = []  # (only their count and times are kept)
-    n = len(names)
-    if (d / "trajectory.npz").exists():
-        with np.load(d / "trajectory.npz") as z:
-            t, x, v = z["t"], z["x"], z["v"]
-    else:
-        src = d / "trajectory.parquet"
-        df = pd.read_parquet(src) if src.exists() else pd.read_csv(d / "trajectory.csv")
-        axes = [a for a in "xyz" if a in df.columns]
-        k = len(df) // n
-        t = df["t"].to_numpy()[::n]
-        x = df[axes].to_numpy().reshape(k, n, len(axes))
-        v = df[[f"v{a}" for a in axes]].to_numpy().reshape(k, n, len(axes))
+    names, m = _read_particles(d, summary)
+    t, x, v = _read_trajectory(d, len(names))
+    contacts = summary["contacts"] if isinstance(summary["contacts"], list) else []
     led = pd.read_csv(d / "ledger.csv")
     work_cols = [c for c in led.columns if c.startswith("work:")]
     return Result(
@@ -574,27 +613,8 @@ def load_run(directory: str | Path) -> Result:
         message=summary["message"],
         steps=summary["steps"],
         nfev=summary["nfev"],
-        events=[
-            Event(
-                e["name"],
-                e["t"],
-                e["particle"],
-                tuple(e["position"]),
-                tuple(e["velocity"]),
-                e.get("direction", ""),
-            )
-            for e in summary["events"]
-        ],
-        contacts=[
-            Contact(
-                c["t"],
-                c["particle"],
-                c["wall"],
-                tuple(c["velocity_before"]),
-                tuple(c["velocity_after"]),
-            )
-            for c in summary["contacts"]
-        ],
+        events=_read_events(d, summary),
+        contacts=[Contact.from_dict(c) for c in contacts],
         work_history=led[work_cols].to_numpy(),
         work_names=[c[5:] for c in work_cols],
         boundary_history=led["boundary"].to_numpy(),

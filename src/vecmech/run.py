@@ -878,27 +878,8 @@ class _Run:
                 st["rec_work"][i],
                 float(st["rec_boundary"][i]),
             )
-        self.event_log = [
-            Event(
-                e["name"],
-                e["t"],
-                e["particle"],
-                tuple(e["position"]),
-                tuple(e["velocity"]),
-                e["direction"],
-            )
-            for e in st["events"]
-        ]
-        self.contact_log = [
-            Contact(
-                c["t"],
-                c["particle"],
-                c["wall"],
-                tuple(c["velocity_before"]),
-                tuple(c["velocity_after"]),
-            )
-            for c in st["contacts"]
-        ]
+        self.event_log = [Event.from_dict(e) for e in st["events"]]
+        self.contact_log = [Contact.from_dict(c) for c in st["contacts"]]
         self._resumed = True
 
     def _result(self) -> Result:
