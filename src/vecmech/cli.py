@@ -145,10 +145,9 @@ def _finite(data: Any) -> Any:
     return data
 
 
-def _lock(out: Path) -> int:
+def _lock(out: Path) -> None:
     """Lock the run directory ``out`` for this process (one writer at a time; another
-    vecmech holding it is an error naming its pid). Returns the lock's file
-    descriptor, held until the process exits."""
+    vecmech holding it is an error naming its pid) until the command ends."""
     import fcntl
 
     fd = os.open(out / _LOCK, os.O_RDWR | os.O_CREAT, _file_mode())
@@ -163,28 +162,36 @@ def _lock(out: Path) -> int:
     os.ftruncate(fd, 0)
     os.write(fd, f"{os.getpid()}\n".encode())
     _HELD.append(fd)
-    return fd
 
 
 def _claim(out: Path, force: bool) -> None:
     """Take ``out`` for a new run: create it and lock it; a directory that holds
     anything is refused without ``force``, which clears a previous run's files."""
-    if out.exists() and not out.is_dir():
-        raise ValidationError("--out", f"{str(out)!r} exists and is not a directory")
-    held = out.is_dir() and any(p.name != _LOCK for p in out.iterdir())
+    held = _occupied(out)
     out.mkdir(parents=True, exist_ok=True)
     _lock(out)
     if held and not force:
         _release()
-        raise ValidationError(
-            "--out", f"{str(out)!r} already holds files; pass --force to write over them"
-        )
+        raise _refusal(out)
     if force:
         import shutil
 
         for stale in _RUN_FILES:
             (out / stale).unlink(missing_ok=True)
         shutil.rmtree(out / "checkpoints", ignore_errors=True)
+
+
+def _occupied(out: Path) -> bool:
+    """Whether ``out`` holds anything (its lock file aside); an error if it is a file."""
+    if out.exists() and not out.is_dir():
+        raise ValidationError("--out", f"{str(out)!r} exists and is not a directory")
+    return out.is_dir() and any(p.name != _LOCK for p in out.iterdir())
+
+
+def _refusal(out: Path) -> ValidationError:
+    return ValidationError(
+        "--out", f"{str(out)!r} already holds files; pass --force to write over them"
+    )
 
 
 _LOCK = ".vecmech.lock"
@@ -432,13 +439,11 @@ class _Session:
         if self.out is None:
             return
         self._flush_run(run)
-        csv_bytes = (self.out / "trajectory.csv").stat().st_size if self.stream else 0
         meta = {
             "scenario": self.text,
             "format": self.fmt,
             "every": self.every,
-            "rows": self.rows,
-            "csv_bytes": csv_bytes,
+            "rows": self.rows,  # resume writes these again from the checkpoint's records
             "next_t": self.next_t,
         }
         write_checkpoint(self.out, run.state(), meta)
@@ -722,10 +727,8 @@ def _cmd_plot(args: argparse.Namespace) -> int:
 
 def _cmd_demo(args: argparse.Namespace) -> int:
     out = Path(args.out)
-    if out.exists() and not out.is_dir():
-        return _fail(f"--out {str(out)!r} exists and is not a directory", 2)
-    if out.is_dir() and any(out.iterdir()) and not args.force:
-        return _fail(f"--out {str(out)!r} already exists; pass --force to write into it", 2)
+    if _occupied(out) and not args.force:
+        raise _refusal(out)  # (main says it in one line, exit 2)
     from .demo import run_demo
 
     run_demo(out, quiet=args.quiet)

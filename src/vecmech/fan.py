@@ -297,7 +297,7 @@ def run_fan(run: _Run, parallel: bool | None = None) -> Result:
                 "interrupted during the compiled run: a compiled batch keeps no state "
                 "between its start and its end, so only the initial state is kept"
             )
-        if not full[0]:
+        if full[0] != _OVERFLOW:
             break
         # (`need` is enough by construction; past it, grow anyway rather than loop)
         rows = min(need, 4 * rows) if rows < need else 2 * rows
