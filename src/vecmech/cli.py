@@ -34,7 +34,14 @@ def _parser() -> argparse.ArgumentParser:
     p = _Parser(prog="vecmech", description="Vector mechanics of point masses.")
     p.add_argument("--version", action="version", version=f"vecmech {__version__}")
     sub = p.add_subparsers(dest="command", required=True, parser_class=_Parser)
+    _add_run(sub)
+    _add_sweep(sub)
+    _add_others(sub)
+    return p
 
+
+def _add_run(sub: Any) -> None:
+    """``vecmech run`` and ``vecmech resume``."""
     r = sub.add_parser("run", help="run a scenario file")
     r.add_argument("file", help="scenario TOML file, or a built-in example's name")
     r.add_argument("--json", action="store_true", help="print the summary as JSON on stdout")
@@ -63,6 +70,8 @@ def _parser() -> argparse.ArgumentParser:
     rs.add_argument("--json", action="store_true", help="print the summary as JSON on stdout")
     rs.add_argument("--quiet", action="store_true", help="no progress bar")
 
+
+def _add_sweep(sub: Any) -> None:
     sw = sub.add_parser("sweep", help="run a scenario over a grid of parameters")
     sw.add_argument("file", help="scenario TOML file, or a built-in example's name")
     sw.add_argument(
@@ -93,6 +102,9 @@ def _parser() -> argparse.ArgumentParser:
     sw.add_argument("--json", action="store_true", help="print sweep.json's content on stdout")
     sw.add_argument("--quiet", action="store_true", help="no progress bar")
 
+
+def _add_others(sub: Any) -> None:
+    """``vecmech plot``, ``demo`` and ``examples``."""
     pl = sub.add_parser("plot", help="draw the standard figures of a `run --out` directory")
     pl.add_argument("dir", help="run directory")
 
@@ -110,7 +122,6 @@ def _parser() -> argparse.ArgumentParser:
 
     e = sub.add_parser("examples", help="list the built-in scenarios, or print one as TOML")
     e.add_argument("name", nargs="?", help="scenario to print")
-    return p
 
 
 def _scenario_file(arg: str) -> str:
