@@ -367,10 +367,23 @@ def chapter_rate(repeats: int) -> tuple[float, list[float]]:
     return steps[0] / statistics.median(ts), ts
 
 
+def _high_water_mib(pid: int) -> float:
+    """A running process's peak resident memory so far (VmHWM, MiB). Its rusage would
+    count the parent's memory at the fork that made it, which here is large."""
+    try:
+        for line in Path(f"/proc/{pid}/status").read_text().splitlines():
+            if line.startswith("VmHWM:"):
+                return float(line.split()[1]) / 1024
+    except (OSError, ValueError):
+        pass
+    return 0.0
+
+
 def fresh(args: list[str], repeats: int, peak: list[float] | None = None) -> list[float]:
     """Wall times of fresh ``vecmech`` processes (after one untimed run, which leaves
     the compiled kernels in the disk cache as a user's second run finds them); each
-    process's peak memory (MiB, from its own rusage) goes to ``peak``."""
+    process's peak memory (MiB, its VmHWM read every 5 ms until it exits) goes to
+    ``peak``."""
     import shutil
     import subprocess
     import tempfile
@@ -384,14 +397,16 @@ def fresh(args: list[str], repeats: int, peak: list[float] | None = None) -> lis
             stdout=subprocess.DEVNULL,
             stderr=subprocess.DEVNULL,
         )
-        _, status, usage = os.wait4(p.pid, 0)
+        hwm = 0.0
+        while p.poll() is None:
+            hwm = max(hwm, _high_water_mib(p.pid))
+            time.sleep(0.005)
         dt = time.perf_counter() - t
-        p.returncode = os.waitstatus_to_exitcode(status)
         shutil.rmtree(out)
         if p.returncode != 0:
             raise RuntimeError(f"vecmech {' '.join(args)} exited {p.returncode}")
         if peak is not None:
-            peak.append(usage.ru_maxrss / 1024)
+            peak.append(hwm)
         return dt
 
     once()
