@@ -7,7 +7,8 @@ import numpy as np
 import pytest
 
 import vecmech as vm
-from vecmech import cpu, kernels
+from vecmech import cpu
+from vecmech.kernels import gravity as kernels
 
 
 @pytest.fixture

@@ -155,8 +155,8 @@ def _monotone_brackets(m=20000, seed=0):
 
 
 def test_bracket_refinement_finds_the_crossing_to_rounding_and_the_kernel_agrees():
-    from vecmech import fan_kernels
     from vecmech.events import _poly, _refine
+    from vecmech.kernels import lanes as fan_kernels
 
     c, f0, f1 = _monotone_brackets()
     assert len(c) > 4000

@@ -124,7 +124,7 @@ def _refine(
     the 90th percentile), against 10 in the median and 31 at the 90th
     percentile without the stop.)
 
-    The compiled twin :func:`vecmech.fan_kernels._refine` does the same
+    The compiled twin :func:`vecmech.kernels.lanes._refine` does the same
     arithmetic, row by row.
     """
     lo, hi, flo, fhi = lo.copy(), hi.copy(), flo.astype(float), fhi.astype(float)

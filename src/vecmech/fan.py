@@ -3,7 +3,7 @@
 When every force is a field that acts on each particle alone (uniform gravity,
 constant force, linear and quadratic drag), particles do not interact, so each
 one is integrated to its end in one compiled loop, sixteen at a time in SIMD
-lanes (see :mod:`vecmech.fan_kernels`), in parallel over chunks of particles when
+lanes (see :mod:`vecmech.kernels.lanes`), in parallel over chunks of particles when
 the batch is large enough to pay for the threads.
 The arithmetic is the general driver's, step for step: the same step times, the
 same interpolant and root finding for events, the same re-step to the event,
@@ -23,7 +23,7 @@ from typing import TYPE_CHECKING, Any, cast
 import numpy as np
 from numpy.typing import NDArray
 
-from .forces import Constant, LinearDrag, QuadraticDrag, UniformGravity
+from .forces import FieldForce, UniformGravity, field_code
 from .result import EventTable, Result
 from .system import Labels
 
@@ -57,7 +57,6 @@ BLOCK = 8
 BLOCK_EVERY = 64
 
 _GRAVITY = UniformGravity
-_SLOT = {Constant: 1, LinearDrag: 2, QuadraticDrag: 3}
 _METHOD = {"euler": 0, "euler-cromer": 1, "verlet": 2, "rk4": 3}
 
 
@@ -80,7 +79,7 @@ def _variant(run: _Run) -> tuple[int, ...] | None:
     lay = _layout(run.fs.forces)
     if lay is None or run.integ.name not in _METHOD:
         return None
-    kinds = [_SLOT[type(run.fs.forces[k])] for k in lay[1]] + [0, 0, 0]
+    kinds = [field_code(run.fs.forces[k]) for k in lay[1]] + [0, 0, 0]
     ev = run.events[0] if run.events else None
     ev_kind = 0 if ev is None else (1 if ev.locate == "exact" else 2)
     often = run.record == "steps" and run.record_every < BLOCK_EVERY
@@ -92,7 +91,7 @@ def _layout(forces: list[Any]) -> tuple[list[int], list[int]] | None:
     """Indices of the gravity forces and of the work slots, or None when the forces
     do not fit the kernel's ``F = FC + S1 + S2 + S3`` (summed in list order)."""
     grav = [k for k, f in enumerate(forces) if type(f) is _GRAVITY]
-    slots = [k for k, f in enumerate(forces) if type(f) in _SLOT]
+    slots = [k for k, f in enumerate(forces) if field_code(f)]
     if not forces or len(grav) + len(slots) != len(forces) or len(slots) > 3:
         return None
     # the kernel adds the gravity forces first; the driver adds in list order, which is
@@ -130,7 +129,7 @@ _ENTRY: dict[tuple[Any, ...], Any] = {}
 
 
 def _launch(parallel: bool, lits: tuple[int, ...], nchunks: int, args: tuple[Any, ...]) -> None:
-    from .fan_kernels import _parallel, _serial  # numba: imported when a fan first runs
+    from .kernels.lanes import _parallel, _serial  # numba: imported when a fan first runs
 
     kernel: Any = _parallel if parallel else _serial
     key = (parallel, *lits)
@@ -207,18 +206,14 @@ def run_fan(run: _Run, parallel: bool | None = None) -> Result:
         for i, k in enumerate(grav):
             g = forces[k].force(0.0, sysm.x, sysm.v, m)
             fc = g if i == 0 else fc + g
-    on = np.zeros((len(slots), n))  # the slots' masks (the kernel reads zero past them)
-    sv = np.zeros((3, 3))  # three components always; unused ones zero
-    sc = np.zeros(3)
+    # the slots' coefficients (zero where a force does not act; the kernel reads
+    # zero past them) and their laws' parameters
+    on = np.zeros((len(slots), n))
+    sp = np.zeros((3, 6))
     for q, k in enumerate(slots):
-        f = forces[k]
-        on[q, _rows(f)] = 1.0
-        if isinstance(f, Constant):
-            sv[q, :d] = f.vector
-        elif isinstance(f, LinearDrag):
-            sv[q, :d], sc[q] = f.wind, f.b
-        elif isinstance(f, QuadraticDrag):
-            sv[q, :d], sc[q] = f.wind, f.c
+        f = cast(FieldForce, forces[k])
+        on[q] = f.coefficient_column(n)
+        sp[q] = f.params()
     ev = run.events[0] if run.events else None
     if ev is not None and ev.particles is None:  # the event watches every particle
         ev_rows = np.ones(n, dtype=bool)
@@ -276,8 +271,7 @@ def run_fan(run: _Run, parallel: bool | None = None) -> Result:
                 fc,
                 by_mass,
                 on,
-                sv,
-                sc,
+                sp,
                 float(run.dt),
                 t_end,
                 max_steps,
@@ -315,7 +309,7 @@ def _assemble(
     to ``nfev``) into a Result with the general driver's conventions. The record
     buffers (or, with record="ends", ``ends``: ``x`` and ``v``, shape ``(2, n, d)``,
     whose row 1 the kernel wrote) become the result's arrays, with no copy."""
-    from .fan_kernels import _colsum, _field_work, _fill_records, _totals
+    from .kernels.lanes import _colsum, _fill_records, _totals
 
     rec_x, rec_v, rec_w, out_x, out_v, out_w, ev_t, ev_dir, steps, nfev = arrays
     sysm = run.sys
@@ -352,10 +346,7 @@ def _assemble(
     U = np.zeros((k_tot, nf))
     for j, f in enumerate(run.fs.forces):
         if isinstance(f, UniformGravity):  # the only conservative force of this family
-            if f._idx is None:
-                U[:, j] = -(mx @ f.g)
-            else:
-                U[:, j] = -np.sum(m[f._idx] * (X[:, f._idx] @ f.g), axis=1)
+            U[:, j] = f.potential_history(X, m, mx)
     work = np.where(run.quad[None, :], W, run.U0[None, :] - U)
     names = sysm.names
 
@@ -385,11 +376,8 @@ def _assemble(
     if ns:
         pw[:, slots] = out_w[:, :ns]
     for j, f in enumerate(run.fs.forces):
-        if isinstance(f, UniformGravity) and f._idx is None:
-            _field_work(m, sysm.x, out_x, f.g, pw, j)
-        elif isinstance(f, UniformGravity):
-            sel = f._idx
-            pw[sel, j] = m[sel] * (out_x[sel] @ f.g) - m[sel] * (sysm.x[sel] @ f.g)
+        if isinstance(f, UniformGravity):
+            pw[:, j] = f.particle_work(m, sysm.x, out_x)
     return Result(
         t=times,
         x=X,

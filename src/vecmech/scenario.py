@@ -16,7 +16,7 @@ import tomllib
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Annotated, Any, Literal
+from typing import TYPE_CHECKING, Annotated, Any, Literal
 
 import numpy as np
 import pydantic
@@ -33,19 +33,11 @@ from pydantic import (
 from .boundaries import Box
 from .errors import ValidationError
 from .events import Plane
-from .forces import (
-    Constant,
-    Force,
-    LinearDrag,
-    NewtonianGravity,
-    QuadraticDrag,
-    Spring,
-    UniformGravity,
-)
+from .forces import KINDS, Force, Key, SpecReader
 from .integrators import integrator_names
 from .result import Result
 from .run import _Run, execute, prepare
-from .system import System, first_repeat
+from .system import System, components, first_repeat
 from .units import show, to_si
 
 __all__ = ["Scenario", "Setup", "load"]
@@ -62,12 +54,6 @@ Mass = Annotated[float, BeforeValidator(_conv("mass"))]
 Length = Annotated[float, BeforeValidator(_conv("length"))]
 Time = Annotated[float, BeforeValidator(_conv("time"))]
 Velocity = Annotated[float, BeforeValidator(_conv("velocity"))]
-Accel = Annotated[float, BeforeValidator(_conv("acceleration"))]
-ForceQ = Annotated[float, BeforeValidator(_conv("force"))]
-LinDrag = Annotated[float, BeforeValidator(_conv("linear_drag"))]
-QuadDrag = Annotated[float, BeforeValidator(_conv("quadratic_drag"))]
-Stiffness = Annotated[float, BeforeValidator(_conv("stiffness"))]
-GravConst = Annotated[float, BeforeValidator(_conv("gravitational_constant"))]
 Angle = Annotated[float, BeforeValidator(_conv("angle"))]
 Number = Annotated[float, BeforeValidator(_conv("dimensionless"))]
 
@@ -177,51 +163,64 @@ class LaunchSpec(_Strict):
     angle: _or_range(Angle)  # type: ignore[valid-type]
 
 
-_FORCE_KEYS: dict[str, tuple[set[str], set[str]]] = {
-    # kind: (required, optional) beyond kind/name/particles
-    "uniform_gravity": ({"g"}, set()),
-    "constant": ({"force"}, set()),
-    "linear_drag": ({"b"}, {"wind"}),
-    "quadratic_drag": ({"c"}, {"wind"}),
-    "spring": ({"k"}, {"between", "particle", "anchor", "rest_length", "damping"}),
-    "newtonian_gravity": (set(), {"G", "softening"}),
-}
-
-
-class ForceSpec(_Strict):
+class _ForceTable(_Strict):
     kind: str
     name: str | None = None
     particles: list[str] | None = None
-    g: list[Accel] | None = None
-    force: list[ForceQ] | None = None
-    b: LinDrag | None = None
-    c: QuadDrag | None = None
-    wind: list[Velocity] | None = None
-    k: Stiffness | None = None
-    between: list[str] | None = None
-    particle: str | None = None
-    anchor: list[Length] | None = None
-    rest_length: Length = 0.0
-    damping: LinDrag = 0.0
-    G: GravConst = 6.6743e-11
-    softening: Length = 0.0
 
     @classmethod
     def _allowed(cls, data: Mapping[str, Any]) -> list[str]:
         kind = data.get("kind")
-        if not isinstance(kind, str) or kind not in _FORCE_KEYS:
-            kinds = ", ".join(_FORCE_KEYS)
-            close = difflib.get_close_matches(str(kind), list(_FORCE_KEYS), n=1)
+        if not isinstance(kind, str) or kind not in KINDS:
+            kinds = ", ".join(KINDS)
+            close = difflib.get_close_matches(str(kind), list(KINDS), n=1)
             hint = f"; did you mean {close[0]!r}?" if close else ""
             raise ValueError(
                 f"kind: unknown force kind {show(kind)}, expected one of {kinds}{hint}"
             )
-        req, opt = _FORCE_KEYS[kind]
-        common = {"kind", "name"} | (set() if kind == "spring" else {"particles"})
-        missing = sorted(req - set(data))
+        cls_ = KINDS[kind]
+        common = {"kind", "name"} | ({"particles"} if cls_.selectable else set())
+        missing = sorted(k for k, key in cls_.keys.items() if key.required and k not in data)
         if missing:
             raise ValueError(f"{missing[0]}: is required for a {kind} force")
-        return sorted(common | req | opt)
+        return sorted(common | set(cls_.keys))
+
+
+def _key_field(key: Key) -> tuple[Any, Any]:
+    """The pydantic field of a force's scenario key: its type and default."""
+    if key.quantity == "name":
+        return str | None, None
+    if key.quantity == "names":
+        return list[str] | None, None
+    number = Annotated[float, BeforeValidator(_conv(key.quantity))]
+    if key.vector:
+        return list[number] | None, None
+    if key.default is not None:
+        return number, key.default
+    return number | None, None
+
+
+def _force_spec() -> type[_ForceTable]:
+    """The schema of a ``[[forces]]`` table: the keys of every registered force (a key
+    two forces share must mean the same quantity)."""
+    fields: dict[str, tuple[Any, Any]] = {}
+    seen: dict[str, Key] = {}
+    for cls_ in KINDS.values():
+        for name, key in cls_.keys.items():
+            if name in seen and (seen[name].quantity, seen[name].vector) != (
+                key.quantity,
+                key.vector,
+            ):
+                raise TypeError(f"force key {name!r} is declared as two quantities")
+            seen[name] = key
+            fields.setdefault(name, _key_field(key))
+    return pydantic.create_model("ForceSpec", __base__=_ForceTable, **fields)  # type: ignore[call-overload, no-any-return]
+
+
+if TYPE_CHECKING:
+    ForceSpec = _ForceTable
+else:
+    ForceSpec = _force_spec()
 
 
 class EventSpec(_Strict):
@@ -320,16 +319,7 @@ def _from_pydantic(exc: pydantic.ValidationError) -> ValidationError:
 
 
 def _vector(values: list[float] | None, d: int, field: str, default: float = 0.0) -> np.ndarray:
-    if values is None:
-        return np.full(d, default)
-    if len(values) != d:
-        raise ValidationError(
-            field, f"must have {d} components (dimensions = {d}), got {len(values)}: {values}"
-        )
-    arr = np.asarray(values, dtype=float)
-    if not np.all(np.isfinite(arr)):
-        raise ValidationError(field, f"must contain only finite numbers, got {values}")
-    return arr
+    return np.full(d, default) if values is None else components(values, d, field)
 
 
 def _direction(speeds: np.ndarray, angles: np.ndarray, d: int, field: str) -> np.ndarray:
@@ -582,60 +572,10 @@ def _count(spec: float | RangeSpec) -> int:
     return spec.count if isinstance(spec, RangeSpec) else 1
 
 
-def _make_force(fs: ForceSpec, d: int, f: str) -> Force:
-    def vec(vals: list[float] | None, key: str) -> np.ndarray | None:
-        return None if vals is None else _vector(vals, d, f"{f}.{key}")
-
-    def num(val: float | None, key: str, zero_ok: bool = True) -> float:
-        if val is None or not math.isfinite(val) or val < 0 or (val == 0 and not zero_ok):
-            what = "non-negative" if zero_ok else "positive"
-            raise ValidationError(f"{f}.{key}", f"must be a {what} finite number, got {val}")
-        return val
-
-    kind = fs.kind
-    if kind == "uniform_gravity":
-        return UniformGravity(vec(fs.g, "g"), fs.name, fs.particles)  # type: ignore[arg-type]
-    if kind == "constant":
-        return Constant(vec(fs.force, "force"), fs.name, fs.particles)  # type: ignore[arg-type]
-    if kind == "linear_drag":
-        return LinearDrag(num(fs.b, "b"), vec(fs.wind, "wind"), fs.name, fs.particles)
-    if kind == "quadratic_drag":
-        return QuadraticDrag(num(fs.c, "c"), vec(fs.wind, "wind"), fs.name, fs.particles)
-    if kind == "spring":
-        k = num(fs.k, "k")
-        rl = num(fs.rest_length, "rest_length")
-        damp = num(fs.damping, "damping")
-        if fs.between is not None:
-            if fs.particle is not None or fs.anchor is not None:
-                raise ValidationError(
-                    f"{f}.between", "give `between = [a, b]` or `particle` + `anchor`, not both"
-                )
-            if len(fs.between) != 2 or fs.between[0] == fs.between[1]:
-                raise ValidationError(
-                    f"{f}.between", f"must name two different particles, got {fs.between}"
-                )
-            return Spring(k, fs.between, rest_length=rl, damping=damp, name=fs.name)
-        if fs.particle is None or fs.anchor is None:
-            missing = (
-                "between"
-                if fs.particle is None and fs.anchor is None
-                else ("particle" if fs.particle is None else "anchor")
-            )
-            raise ValidationError(
-                f"{f}.{missing}", "a spring needs `between = [a, b]` or `particle` and `anchor`"
-            )
-        return Spring(
-            k,
-            particle=fs.particle,
-            anchor=vec(fs.anchor, "anchor"),
-            rest_length=rl,
-            damping=damp,
-            name=fs.name,
-        )
-    # newtonian_gravity (kinds were checked by the schema)
-    return NewtonianGravity(
-        num(fs.G, "G", zero_ok=False), num(fs.softening, "softening"), fs.name, fs.particles
-    )
+def _make_force(fs: _ForceTable, d: int, f: str) -> Force:
+    cls_ = KINDS[fs.kind]
+    values = {k: getattr(fs, k) for k in cls_.keys}
+    return cls_.from_spec(SpecReader(values, d, f), fs.name, fs.particles)
 
 
 def load(path: str | Path) -> Scenario:

@@ -233,6 +233,13 @@ def _run_chunk(
 
 
 # -- the compiled batch for the launch family ---------------------------------------------
+def _fan_kinds() -> set[str]:
+    """The force kinds of the compiled per-particle executor (fields and drags)."""
+    from .forces import FIELD_LAWS, UniformGravity
+
+    return {UniformGravity.kind} | {cls.kind for cls in FIELD_LAWS.values()}
+
+
 def _batchable(base: dict[str, Any], paths: Sequence[str]) -> bool:
     if len(base.get("particles", [])) != 1 or base.get("launches") or base.get("boundary"):
         return False
@@ -246,7 +253,7 @@ def _batchable(base: dict[str, Any], paths: Sequence[str]) -> bool:
     if len(base.get("events", [])) > 1:
         return False
     kinds = {f.get("kind") for f in base.get("forces", [])}
-    if not kinds or not kinds <= {"uniform_gravity", "constant", "linear_drag", "quadratic_drag"}:
+    if not kinds or not kinds <= _fan_kinds():
         return False
     return not any("particles" in f for f in base.get("forces", [])) and str(
         base.get("simulation", {}).get("method", "verlet")
@@ -329,8 +336,8 @@ def _field_potential(forces: Sequence[Any], x: np.ndarray, m: float) -> np.ndarr
 
     out = np.zeros(x.shape[0])
     for f in forces:
-        if isinstance(f, UniformGravity):
-            out -= m * (x @ f.g)
+        if isinstance(f, UniformGravity):  # (acting on every particle: batches name none)
+            out += f.potential_history(x[:, None, :], np.array([m]), m * x)
     return out
 
 

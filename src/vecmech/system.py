@@ -56,6 +56,19 @@ def check_vector(value: ArrayLike, d: int, field: str) -> FloatArray:
     return arr
 
 
+def components(values: Sequence[float], d: int, field: str) -> FloatArray:
+    """A scenario's list of ``d`` finite components as an array, or a ValidationError
+    naming ``field`` (lengths are counted, as a file's reader sees them)."""
+    if len(values) != d:
+        raise ValidationError(
+            field, f"must have {d} components (dimensions = {d}), got {len(values)}: {values}"
+        )
+    arr = np.asarray(values, dtype=float)
+    if not np.all(np.isfinite(arr)):
+        raise ValidationError(field, f"must contain only finite numbers, got {values}")
+    return arr
+
+
 def check_positive(value: float, field: str, *, allow_zero: bool = False) -> float:
     """Return ``value`` as a float if finite and positive (or zero) or raise."""
     try:

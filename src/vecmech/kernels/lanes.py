@@ -23,9 +23,11 @@ agree with the numpy path to rounding.
 
 Force model per particle: ``F = FC + S1 + S2 + S3`` (summed in that order), where
 ``FC`` is the sum of the uniform-gravity forces and ``Sk`` are up to three *work
-slots* (constant force, linear drag or quadratic drag), whose work is integrated
-with the method's own quadrature. Slot kinds: 0 absent, 1 constant, 2 linear
-drag, 3 quadratic drag.
+slots*: field forces (:class:`vecmech.forces.FieldForce`: a constant force, the
+drags, the Lorentz force), whose work is integrated with the method's own
+quadrature. A slot's kind is its force's code (0: absent); its law is the force
+module's own, reached through :func:`vecmech.kernels.laws.field_force`, with the
+lane's coefficient (1, or the particle's charge) and the run's six parameters.
 
 Kept in a module of their own so that numba's on-disk cache survives edits to the
 Python around them.
@@ -39,8 +41,9 @@ import numpy as np
 from numba import literally, njit, prange  # type: ignore[attr-defined]
 from numpy.typing import NDArray
 
-from .events import BRACKET
-from .kernels import SUM_FASTMATH
+from ..events import BRACKET
+from .gravity import SUM_FASTMATH
+from .laws import field_force, field_reads_velocity
 
 FloatArray = NDArray[np.float64]
 
@@ -48,31 +51,12 @@ LANES = 16
 
 
 @njit(cache=True, error_model="numpy")
-def _slot(K, P, vx, vy, vz):  # type: ignore[no-untyped-def]
-    """Force of a slot of kind ``K`` at velocity ``v``; ``P = (on, wx, wy, wz, c)``:
-    the mask (1 or 0), the constant force or the drag's wind, the drag coefficient."""
-    K = literally(K)
-    on, wx, wy, wz, c = P
-    if K == 1:
-        return on * wx, on * wy, on * wz
-    if K == 2:
-        return on * (-c * (vx - wx)), on * (-c * (vy - wy)), on * (-c * (vz - wz))
-    if K == 3:
-        rx = vx - wx
-        ry = vy - wy
-        rz = vz - wz
-        s = math.sqrt(rx * rx + ry * ry + rz * rz)
-        return on * (-c * s * rx), on * (-c * s * ry), on * (-c * s * rz)
-    return 0.0, 0.0, 0.0
-
-
-@njit(cache=True, error_model="numpy")
 def _forces(K1, K2, K3, P1, P2, P3, vx, vy, vz):  # type: ignore[no-untyped-def]
     """The three slots' forces at velocity ``v``, as one 9-tuple."""
     K1, K2, K3 = literally(K1), literally(K2), literally(K3)
-    a = _slot(K1, P1, vx, vy, vz)
-    b = _slot(K2, P2, vx, vy, vz)
-    c = _slot(K3, P3, vx, vy, vz)
+    a = field_force(K1, P1, vx, vy, vz)
+    b = field_force(K2, P2, vx, vy, vz)
+    c = field_force(K3, P3, vx, vy, vz)
     return a[0], a[1], a[2], b[0], b[1], b[2], c[0], c[1], c[2]
 
 
@@ -116,7 +100,7 @@ def _step(METHOD, K1, K2, K3, h, x, y, z, vx, vy, vz, fc, im, P1, P2, P3):  # ty
     ``h``; returns ``(x1, y1, z1, vx1, vy1, vz1, w1, w2, w3)``, ``wk`` the work of
     slot ``k`` over the step by the method's own quadrature (the trapezoid for
     verlet). ``fc``: the gravity force, a 3-tuple; ``im``: ``1 / m``."""
-    veldep = K1 >= 2 or K2 >= 2 or K3 >= 2
+    veldep = field_reads_velocity(K1) or field_reads_velocity(K2) or field_reads_velocity(K3)
     F0 = _forces(K1, K2, K3, P1, P2, P3, vx, vy, vz)
     ax, ay, az = _accel(K1, K2, K3, fc, im, F0)
     if METHOD == 0:  # euler
@@ -334,14 +318,14 @@ def _record(d, ns, ln, i, T, every, rec_x, rec_v, rec_w, chunk):  # type: ignore
 @njit(cache=True, error_model="numpy", inline="always")
 def _lane(T, ln, S):  # type: ignore[no-untyped-def]
     """Lane ``ln``'s force parameters ``(fc, im, P1, P2, P3)``: the gravity force (a
-    3-tuple), ``1 / m``, and each slot's ``(on, wx, wy, wz, c)``, from the lane's
-    masks and the run's slot parameters ``S = ((wx, wy, wz, c), ...)``."""
+    3-tuple), ``1 / m``, and each slot's law parameters ``(c, p0, .., p5)``, from
+    the lane's coefficients and the run's slot parameters ``S = ((p0, .., p5), ...)``."""
     return (
         (T[_FC, ln], T[_FC + 1, ln], T[_FC + 2, ln]),
         T[_IM, ln],
-        (T[_ON, ln], S[0][0], S[0][1], S[0][2], S[0][3]),
-        (T[_ON + 1, ln], S[1][0], S[1][1], S[1][2], S[1][3]),
-        (T[_ON + 2, ln], S[2][0], S[2][1], S[2][2], S[2][3]),
+        (T[_ON, ln], S[0][0], S[0][1], S[0][2], S[0][3], S[0][4], S[0][5]),
+        (T[_ON + 1, ln], S[1][0], S[1][1], S[1][2], S[1][3], S[1][4], S[1][5]),
+        (T[_ON + 2, ln], S[2][0], S[2][1], S[2][2], S[2][3], S[2][4], S[2][5]),
     )
 
 
@@ -428,7 +412,7 @@ def _chunk(METHOD, K1, K2, K3, EV, BLOCK, chunk, lo, hi, a):  # type: ignore[no-
     when a row would take the buffers' last row (kept for the final state) the
     chunk stops and sets ``full[0]``.
     """
-    (x0, v0, m, FCn, by_mass, ONn, SV, SC, dt, t_end, max_steps, ev_axis, ev_value, ev_down,
+    (x0, v0, m, FCn, by_mass, ONn, SP, dt, t_end, max_steps, ev_axis, ev_value, ev_down,
      ev_up, ev_rows, rec_every, rec_x, rec_v, rec_w, out_x, out_v, out_w, ev_t, ev_dir, steps,
      nfev, full) = a  # fmt: skip
     METHOD = literally(METHOD)
@@ -439,15 +423,15 @@ def _chunk(METHOD, K1, K2, K3, EV, BLOCK, chunk, lo, hi, a):  # type: ignore[no-
     BLOCK = literally(BLOCK)
     L = LANES
     d = x0.shape[1]
-    veldep = K1 >= 2 or K2 >= 2 or K3 >= 2
+    veldep = field_reads_velocity(K1) or field_reads_velocity(K2) or field_reads_velocity(K3)
     per_step = 4 if METHOD == 3 else (2 if (METHOD == 2 and veldep) else 1)
     NS = (1 if K1 > 0 else 0) + (1 if K2 > 0 else 0) + (1 if K3 > 0 else 0)
     T = np.zeros((_NROWS, L))
     ID = np.full(L, -1, dtype=np.int64)
     S = (
-        (SV[0, 0], SV[0, 1], SV[0, 2], SC[0]),
-        (SV[1, 0], SV[1, 1], SV[1, 2], SC[1]),
-        (SV[2, 0], SV[2, 1], SV[2, 2], SC[2]),
+        (SP[0, 0], SP[0, 1], SP[0, 2], SP[0, 3], SP[0, 4], SP[0, 5]),
+        (SP[1, 0], SP[1, 1], SP[1, 2], SP[1, 3], SP[1, 4], SP[1, 5]),
+        (SP[2, 0], SP[2, 1], SP[2, 2], SP[2, 3], SP[2, 4], SP[2, 5]),
     )
     ga = _X + ev_axis
     gva = _V + ev_axis
@@ -723,18 +707,3 @@ def _colsum(a):  # type: ignore[no-untyped-def]
         s1 += a[i, 1] if k > 1 else 0.0
         s2 += a[i, 2] if k > 2 else 0.0
     return np.array([s0, s1, s2])
-
-
-@njit(cache=True, error_model="numpy")
-def _field_work(m, x0, x1, g, out, j):  # type: ignore[no-untyped-def]
-    """``out[:, j] = m (x1 · g) - m (x0 · g)``: the work of a uniform field on each
-    particle (minus the change of its potential), shapes ``(n,)``, ``(n, d)``,
-    ``(d,)``, ``(n, nforces)``."""
-    n, d = x0.shape
-    for i in range(n):
-        u0 = 0.0
-        u1 = 0.0
-        for k in range(d):
-            u0 += x0[i, k] * g[k]
-            u1 += x1[i, k] * g[k]
-        out[i, j] = m[i] * u1 - m[i] * u0

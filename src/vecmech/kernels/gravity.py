@@ -12,7 +12,7 @@ import numpy as np
 from numba import njit, prange
 from numpy.typing import NDArray
 
-from .cpu import threads_now
+from ..cpu import threads_now
 
 FloatArray = NDArray[np.float64]
 
