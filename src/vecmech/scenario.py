@@ -130,6 +130,7 @@ class SimulationSpec(_Strict):
 class ParticleSpec(_Strict):
     name: str | None = None
     mass: Mass
+    charge: Annotated[float, BeforeValidator(_conv("charge"))] = 0.0
     position: list[Length] | None = None
     velocity: list[Velocity] | None = None
     speed: Velocity | None = None
@@ -516,6 +517,7 @@ def _system(spec: ScenarioSpec, d: int) -> System:
     xs: list[np.ndarray] = []
     vs: list[np.ndarray] = []
     ms: list[np.ndarray] = []
+    qs: list[np.ndarray] = []
     names: list[str] = []
     for i, p in enumerate(spec.particles):
         f = f"particles[{i}]"
@@ -526,12 +528,14 @@ def _system(spec: ScenarioSpec, d: int) -> System:
         xs.append(pos[None, :])
         vs.append(vel[None, :])
         ms.append(np.asarray([p.mass]))
+        qs.append(np.asarray([p.charge]))
         names.append(p.name if p.name is not None else f"p{i}")
     for i, ln in enumerate(spec.launches):
         x, v, launch_names = _launch_rows(ln, d, f"launches[{i}]")
         xs.append(x)
         vs.append(v)
         ms.append(np.full(len(launch_names), ln.mass))
+        qs.append(np.zeros(len(launch_names)))
         names += launch_names
     if not names:
         raise ValidationError(
@@ -540,7 +544,9 @@ def _system(spec: ScenarioSpec, d: int) -> System:
         )
     _check_unique(spec, names[: len(spec.particles)])
     system = System(d)
-    system._append(np.concatenate(xs), np.concatenate(vs), np.concatenate(ms), names, unique=True)
+    system._append(
+        np.concatenate(xs), np.concatenate(vs), np.concatenate(ms), names, True, np.concatenate(qs)
+    )
     return system
 
 

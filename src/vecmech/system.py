@@ -126,6 +126,10 @@ class ParticleView:
         return float(self.system.m[self.index])
 
     @property
+    def charge(self) -> float:
+        return float(self.system.q[self.index])
+
+    @property
     def position(self) -> FloatArray:
         out: FloatArray = self.system.x[self.index]
         out.flags.writeable = False
@@ -199,6 +203,8 @@ class System:
         Masses (kg), positive.
     names : list of str, length n
         Unique particle names.
+    q : ndarray, shape (n,)
+        Electric charges (C), zero unless given; read by the Lorentz force.
     """
 
     def __init__(self, dimensions: int = 2) -> None:
@@ -208,6 +214,7 @@ class System:
         self.x: FloatArray = np.zeros((0, self.d))
         self.v: FloatArray = np.zeros((0, self.d))
         self.m: FloatArray = np.zeros(0)
+        self.q: FloatArray = np.zeros(0)
         self.names: list[str] = []
 
     @property
@@ -230,6 +237,7 @@ class System:
         mass: float = 1.0,
         position: ArrayLike | None = None,
         velocity: ArrayLike | None = None,
+        charge: float = 0.0,
     ) -> ParticleView:
         """Append one particle and return a view of it.
 
@@ -243,8 +251,15 @@ class System:
         mass_f = as_floats(mass, f"{label}.mass")
         if mass_f.shape != ():
             raise ValidationError(f"{label}.mass", f"must be one number, got shape {mass_f.shape}")
+        q = as_floats(charge, f"{label}.charge")
+        if q.shape != ():
+            raise ValidationError(f"{label}.charge", f"must be one number, got shape {q.shape}")
         return self.add_particles(
-            pos[None, :], vel[None, :], mass_f[None], names=None if name is None else [name]
+            pos[None, :],
+            vel[None, :],
+            mass_f[None],
+            names=None if name is None else [name],
+            charge=q[None],
         )[0]
 
     def _append(
@@ -254,6 +269,7 @@ class System:
         m: ArrayLike,
         names: Sequence[str] | None = None,
         unique: bool = False,
+        q: ArrayLike | None = None,
     ) -> int:
         """Validate and append ``k`` particles; returns the index of the first.
         ``unique``: the caller has made sure that the names are new and distinct."""
@@ -273,6 +289,7 @@ class System:
                 "mass", f"must be one number or {k} numbers (one a particle), got {ma_in.shape}"
             )
         ma = np.broadcast_to(ma_in, (k,)).copy()
+        qa = np.zeros(k) if q is None else _charges(q, k)
         start = self.n
         if names is None:
             new_names = [f"p{start + i}" for i in range(k)]
@@ -303,6 +320,7 @@ class System:
         self.x = np.concatenate([self.x, xa])
         self.v = np.concatenate([self.v, va])
         self.m = np.concatenate([self.m, ma])
+        self.q = np.concatenate([self.q, qa])
         self.names.extend(new_names)
         return start
 
@@ -312,6 +330,7 @@ class System:
         v: ArrayLike,
         m: ArrayLike,
         names: Sequence[str] | None = None,
+        charge: ArrayLike | None = None,
     ) -> Sequence[ParticleView]:
         """Append ``k`` particles in bulk; returns views of them (made when read).
 
@@ -320,8 +339,10 @@ class System:
         x, v : array_like, shape (k, d)
         m : array_like, shape (k,) or scalar
         names : sequence of str, length k, optional
+        charge : array_like, shape (k,) or scalar, optional
+            Electric charges (C); default zero.
         """
-        start = self._append(x, v, m, names)
+        start = self._append(x, v, m, names, q=charge)
         return Mapped(lambda i: ParticleView(self, i), range(start, self.n))
 
     @classmethod
@@ -331,13 +352,15 @@ class System:
         v: ArrayLike,
         m: ArrayLike,
         names: Sequence[str] | None = None,
+        charge: ArrayLike | None = None,
     ) -> System:
-        """Build a system from arrays ``x (n, d)``, ``v (n, d)``, ``m (n,)``."""
+        """Build a system from arrays ``x (n, d)``, ``v (n, d)``, ``m (n,)`` and
+        optionally ``charge (n,)``."""
         xa = np.asarray(x, dtype=np.float64)
         if xa.ndim != 2:
             raise ValidationError("position", f"must have shape (n, d), got {xa.shape}")
         s = cls(xa.shape[1])
-        s._append(xa, v, m, names)
+        s._append(xa, v, m, names, q=charge)
         return s
 
     def particle(self, key: str | int) -> ParticleView:
@@ -376,7 +399,20 @@ class System:
         run need not copy its initial state before it copies it into its result."""
         s = System(self.d)
         s.x, s.v, s.m, s.names = self.x, self.v, self.m.copy(), list(self.names)
+        s.q = self.q.copy()
         return s
+
+
+def _charges(q: ArrayLike, k: int) -> FloatArray:
+    """``k`` finite charges from one number or ``k`` numbers."""
+    qa = as_floats(q, "charge")
+    if qa.shape not in ((), (k,)):
+        raise ValidationError(
+            "charge", f"must be one number or {k} numbers (one a particle), got {qa.shape}"
+        )
+    if not np.isfinite(qa).all():
+        raise ValidationError("charge", "must contain only finite numbers")
+    return np.broadcast_to(qa, (k,)).copy()
 
 
 def unknown_name(name: str, known: Sequence[str]) -> str:

@@ -30,6 +30,9 @@ DIMENSIONS: dict[str, tuple[str, str]] = {
     "quadratic_drag": ("[mass] / [length]", "kg/m"),
     "stiffness": ("[mass] / [time] ** 2", "N/m"),
     "gravitational_constant": ("[length] ** 3 / [mass] / [time] ** 2", "m^3/(kg s^2)"),
+    "charge": ("[current] * [time]", "C"),
+    "electric_field": ("[mass] * [length] / [current] / [time] ** 3", "V/m"),
+    "magnetic_field": ("[mass] / [current] / [time] ** 2", "T"),
     "angle": ("", "rad"),
     "dimensionless": ("", "1"),
 }

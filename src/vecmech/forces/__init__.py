@@ -13,6 +13,7 @@ from .custom import Custom
 from .drag import LinearDrag, QuadraticDrag
 from .fields import Constant, UniformGravity
 from .gravity import NewtonianGravity
+from .lorentz import Lorentz
 from .springs import Spring
 
 __all__ = [
@@ -24,6 +25,7 @@ __all__ = [
     "ForceSet",
     "Key",
     "LinearDrag",
+    "Lorentz",
     "NewtonianGravity",
     "QuadraticDrag",
     "SpecReader",
@@ -49,6 +51,7 @@ KINDS: dict[str, type[Force]] = {
         QuadraticDrag,
         Spring,
         NewtonianGravity,
+        Lorentz,
     )
 }
 
