@@ -27,7 +27,8 @@ def fitted_order(method, dts, t_end=2.0):
 
 
 @pytest.mark.parametrize(
-    ("method", "order"), [("euler", 1), ("euler-cromer", 1), ("verlet", 2), ("rk4", 4)]
+    ("method", "order"),
+    [("euler", 1), ("euler-cromer", 1), ("verlet", 2), ("forest-ruth", 4), ("rk4", 4)],
 )
 def test_measured_order_on_harmonic_oscillator(method, order):
     dts = [0.04, 0.02, 0.01, 0.005]
@@ -86,6 +87,40 @@ def test_symplectic_energy_error_stays_bounded_over_1000_orbits_rk4_drifts():
     assert late_v < 1e-2
     # rk4: a secular drift, growing with time
     assert late_r > 20 * early_r
+
+
+def test_forest_ruth_energy_error_is_bounded_over_1000_orbits():
+    s, forces = kepler()
+    P = 2 * math.pi
+    common = dict(dt=P / 60, t_end=1000 * P, record_every=30)
+    early, late = window_drift(vm.simulate(s, forces, method="forest-ruth", **common))
+    early_v, _ = window_drift(vm.simulate(s, forces, method="verlet", **common))
+    assert late < 1.5 * early  # no secular growth over 1000 orbits
+    assert late < early_v / 20  # and far below verlet's at the same step (27x here)
+
+
+def test_forest_ruth_is_time_reversible_and_takes_three_evaluations_a_step():
+    s, forces = kepler(e=0.5)
+    fwd = vm.simulate(s, forces, method="forest-ruth", dt=0.01, max_steps=2000)
+    assert fwd.nfev == 3 * 2000 + 1
+    back = vm.System.from_arrays(fwd.x[-1], -fwd.v[-1], s.m, s.names)
+    r = vm.simulate(back, forces, method="forest-ruth", dt=0.01, max_steps=2000)
+    np.testing.assert_allclose(r.x[-1], s.x, atol=1e-11)
+    np.testing.assert_allclose(-r.v[-1], s.v, atol=1e-10)
+
+
+def test_the_methods_are_data():
+    from vecmech.integrators import RK4, ForestRuth, VelocityVerlet
+
+    fr = ForestRuth.coefficients
+    assert sum(fr.kicks) == pytest.approx(1.0, abs=1e-15)
+    assert sum(fr.drifts) == pytest.approx(1.0, abs=1e-15)
+    assert VelocityVerlet.coefficients.kicks == (0.5, 0.5)
+    tab = RK4.tableau
+    assert sum(tab.b) / tab.denominator == 1.0
+    # each stage time is the sum of its row (the tableau is consistent)
+    for c, row in zip(tab.c, tab.a, strict=True):
+        assert sum(row) == pytest.approx(c)
 
 
 def test_verlet_is_time_reversible():

@@ -1,0 +1,113 @@
+"""The integrator protocol: :class:`Dynamics` (what a step sees), :class:`StepResult`
+and :class:`Integrator`.
+
+An integrator sees only a right-hand side (:class:`Dynamics`: per-force
+contributions at a state) and advances ``(x, v)`` by one step ``h``. It declares
+its ``order``, whether it is ``symplectic`` and whether it is ``adaptive``; the
+force evaluations it makes are counted by the :class:`~vecmech.forces.ForceSet`.
+
+Every step receives the per-force array ``F0`` at its starting state (the driver
+evaluates it once and reuses it for the work ledger); a method that happens to
+evaluate the forces exactly at the end state returns them as ``F1`` so the next
+step need not evaluate them again.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import NDArray
+
+from ..forces import ForceSet
+
+__all__ = ["Dynamics", "Integrator", "StepResult"]
+
+FloatArray = NDArray[np.float64]
+
+
+class Dynamics:
+    """The right-hand side seen by integrators.
+
+    Parameters
+    ----------
+    forces : ForceSet
+    m : ndarray, shape (n,)
+    rows : ndarray of int, shape (n,), optional
+        For a few particles advanced by themselves (a :attr:`ForceSet.per_particle`
+        force set): their indices in the system, whose rows the states are.
+    """
+
+    def __init__(
+        self, forces: ForceSet, m: FloatArray, rows: NDArray[np.intp] | None = None
+    ) -> None:
+        self.forces = forces
+        self.m = m
+        self.rows = rows
+        self._inv_m: FloatArray | None = None
+        self.velocity_dependent = forces.velocity_dependent
+
+    @property
+    def inv_m(self) -> FloatArray:
+        """``1 / m`` as a column, shape ``(n, 1)`` (made on first use: the compiled
+        path never needs it)."""
+        if self._inv_m is None:
+            self._inv_m = (1.0 / self.m)[:, None]
+        return self._inv_m
+
+    def per_force(self, t: float, x: FloatArray, v: FloatArray) -> FloatArray:
+        """Per-force contributions at a state, shape ``(k, n, d)``."""
+        return self.forces.evaluate(t, x, v, self.m, self.rows)
+
+    def accel(self, F: FloatArray) -> FloatArray:
+        """Acceleration ``(n, d)`` from per-force contributions ``(k, n, d)``."""
+        return np.asarray(F.sum(axis=0) * self.inv_m)
+
+    @staticmethod
+    def power(F: FloatArray, v: FloatArray) -> FloatArray:
+        """Power of each force on each particle, ``F · v``, shape ``(k, n)``."""
+        return np.asarray(np.einsum("knd,nd->kn", F, v))
+
+
+@dataclass
+class StepResult:
+    """One trial step.
+
+    Attributes
+    ----------
+    x, v : ndarray, shape (n, d)
+        State at the end of the step.
+    F1 : ndarray, shape (k, n, d), or None
+        Per-force contributions at exactly the end state, when the method computed them.
+    error : float
+        Scaled error norm (adaptive methods; accept when <= 1). 0 for fixed-step methods.
+    work : ndarray, shape (k, n), or None
+        Work of each force on each particle over the step, integrated by the method
+        itself (the power ``F · v`` carried as one more equation, with the method's
+        own weights), so that the work ledger is as accurate as the step. ``None``
+        lets the driver use the trapezoid ``Δx · (F0 + F1) / 2``.
+    """
+
+    x: FloatArray
+    v: FloatArray
+    F1: FloatArray | None = None
+    error: float = 0.0
+    work: FloatArray | None = None
+
+
+class Integrator:
+    """Base class. Subclasses set class data and implement :meth:`step`."""
+
+    name = ""
+    order = 0
+    symplectic = False
+    adaptive = False
+
+    def step(
+        self, dyn: Dynamics, t: float, x: FloatArray, v: FloatArray, h: float, F0: FloatArray
+    ) -> StepResult:
+        """Advance ``(x, v)`` from ``t`` to ``t + h``; ``F0`` are the forces at the start."""
+        raise NotImplementedError
+
+    def __repr__(self) -> str:
+        return f"{type(self).__name__}(order={self.order}, symplectic={self.symplectic})"
