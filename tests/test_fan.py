@@ -283,3 +283,39 @@ def test_a_run_neither_changes_nor_shares_the_callers_state(engine, record):
     np.testing.assert_array_equal(r.x[0], x0)
     np.testing.assert_array_equal(r.v[0], v0)
     np.testing.assert_array_equal(r.m, m0)
+
+
+def test_a_kernel_cache_built_from_other_laws_is_dropped(tmp_path):
+    """numba checks a cached kernel against its own file only: the kernels that
+    inline the field laws are dropped from the disk cache when a law changes."""
+    from types import SimpleNamespace
+
+    from vecmech.kernels.laws import drop_stale_cache, laws_stamp
+
+    def fake(name):
+        return SimpleNamespace(
+            _cache=SimpleNamespace(_cache_path=str(tmp_path)),
+            py_func=SimpleNamespace(__module__="vecmech.kernels.lanes"),
+            __name__=name,
+        )
+
+    def cached():
+        for f in ("lanes._serial-9.py311.nbi", "lanes._serial-9.py311.1.nbc"):
+            (tmp_path / f).write_bytes(b"x")
+
+    other = tmp_path / "lanes._other-3.py311.nbi"
+    other.write_bytes(b"x")
+    cached()
+    drop_stale_cache(fake("_serial"))  # no stamp yet: built from unknown laws
+    assert sorted(p.name for p in tmp_path.iterdir()) == [
+        "lanes._other-3.py311.nbi",
+        "lanes._serial.laws",
+    ]
+    assert (tmp_path / "lanes._serial.laws").read_text() == laws_stamp()
+    cached()
+    drop_stale_cache(fake("_serial"))  # the same laws: kept
+    assert (tmp_path / "lanes._serial-9.py311.nbi").exists()
+    (tmp_path / "lanes._serial.laws").write_text("an older law")
+    drop_stale_cache(fake("_serial"))
+    assert not (tmp_path / "lanes._serial-9.py311.nbi").exists()
+    assert other.exists()

@@ -131,6 +131,10 @@ _ENTRY: dict[tuple[Any, ...], Any] = {}
 def _launch(parallel: bool, lits: tuple[int, ...], nchunks: int, args: tuple[Any, ...]) -> None:
     from .kernels.lanes import _parallel, _serial  # numba: imported when a fan first runs
 
+    if not _ENTRY:  # the first launch in this process: a cache built from other laws goes
+        from .kernels.laws import drop_stale_cache
+
+        drop_stale_cache(_parallel, _serial)
     kernel: Any = _parallel if parallel else _serial
     key = (parallel, *lits)
     fn = _ENTRY.get(key)

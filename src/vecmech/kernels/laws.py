@@ -71,3 +71,41 @@ def _field_reads_velocity(K):  # type: ignore[no-untyped-def]
         return flag
 
     return impl
+
+
+def laws_stamp() -> str:
+    """A digest of every field law's source and code: what the compiled kernels that
+    dispatch on the codes were built from."""
+    import hashlib
+    import inspect
+
+    h = hashlib.sha256()
+    for code, cls in sorted(FIELD_LAWS.items()):
+        h.update(f"{code}:{cls.__qualname__}:{cls.reads_velocity}\n".encode())
+        h.update(inspect.getsource(cls.law).encode())
+    return h.hexdigest()
+
+
+def drop_stale_cache(*dispatchers: Any) -> None:
+    """Delete the on-disk cache of ``dispatchers`` (numba ``@njit(cache=True)``
+    functions that inline field laws) when it was built from other laws than
+    today's, before they load it: numba checks only the dispatcher's own source
+    file, so an edited law would otherwise run in its old compiled form."""
+    from pathlib import Path
+
+    stamp = laws_stamp()
+    for disp in dispatchers:
+        cache = getattr(disp, "_cache", None)
+        path = getattr(cache, "_cache_path", None)
+        if path is None:
+            continue
+        name = f"{disp.py_func.__module__.rsplit('.', 1)[-1]}.{disp.__name__}"
+        mark = Path(path) / f"{name}.laws"
+        try:
+            if mark.exists() and mark.read_text() == stamp:
+                continue
+            for old in Path(path).glob(f"{name}-*.nb[ic]"):
+                old.unlink(missing_ok=True)
+            mark.write_text(stamp)
+        except OSError:  # a read-only cache: numba then compiles in memory
+            continue
