@@ -96,7 +96,7 @@ def test_summary_exact_numbers_equal_closed_forms(demo):
     assert ex["medium_1"]["max_error_m"]["verlet"] < 1e-12
     assert ex["hard"]["momentum_max_change"] < 1e-14
     orders = s["integrators"]["measured_order"]
-    for m, o in {"euler": 1, "euler-cromer": 1, "verlet": 2, "rk4": 4}.items():
+    for m, o in {"euler": 1, "euler-cromer": 1, "verlet": 2, "forest-ruth": 4, "rk4": 4}.items():
         assert orders[m] == pytest.approx(o, abs=0.1)
     elastic = s["bouncing_ball"]["1.0"]["Verlet, exact contacts"]
     assert abs(elastic["energy_final_J"] - elastic["energy_initial_J"]) < 1e-10

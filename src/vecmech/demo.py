@@ -25,6 +25,7 @@ from .boundaries import Box
 from .events import Plane
 from .examples import example_path
 from .forces import Constant, Force, Spring, UniformGravity
+from .integrators import get_integrator
 from .result import Result
 from .run import simulate
 from .scenario import Scenario
@@ -520,7 +521,8 @@ class _Demo:
 
         from . import plot
 
-        methods = ["euler", "euler-cromer", "verlet", "rk4"]
+        methods = ["euler", "euler-cromer", "verlet", "forest-ruth", "rk4"]
+        declared = {m: get_integrator(m).order for m in [*methods, "rk45"]}
         long = {m: _oscillator(m, 0.05, 20 * 2 * math.pi) for m in methods}
         long["rk45"] = _oscillator("rk45", 0.05, 20 * 2 * math.pi, rtol=1e-8, atol=1e-11)
         dts = np.array([0.04, 0.02, 0.01, 0.005])
@@ -547,7 +549,7 @@ class _Demo:
             mean_dt,
             rk_err,
             "o-",
-            color=plot.COLORS[4],
+            color=plot.COLORS[len(methods)],
             lw=1.6,
             label=f"rk45 (mean step), order {orders['rk45']:.2f}",
         )
@@ -563,9 +565,7 @@ class _Demo:
         self.summary["integrators"] = {
             "scenario": "harmonic oscillator, m = 1 kg, k = 1 N/m, x0 = 1 m",
             "measured_order": orders,
-            "declared_order": {
-                m: o for m, o in zip([*methods, "rk45"], [1, 1, 2, 4, 5], strict=True)
-            },
+            "declared_order": declared,
             "max_relative_energy_error_20_periods": {
                 m: r.max_relative_energy_error for m, r in long.items()
             },
@@ -577,7 +577,7 @@ class _Demo:
                     f"order of {m}",
                     "-",
                     f"{orders[m]:.2f}",
-                    str({"euler": 1, "euler-cromer": 1, "verlet": 2, "rk4": 4, "rk45": 5}[m]),
+                    str(declared[m]),
                 )
             )
 

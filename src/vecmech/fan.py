@@ -1,7 +1,8 @@
 """Compiled path for independent particles under fields (the launch-fan family).
 
-When every force is a field that acts on each particle alone (uniform gravity,
-constant force, linear and quadratic drag), particles do not interact, so each
+When every force acts on each particle alone (uniform gravity and the field
+forces: constant force, linear and quadratic drag, the Lorentz force; at most
+three field forces), particles do not interact, so each
 one is integrated to its end in one compiled loop, sixteen at a time in SIMD
 lanes (see :mod:`vecmech.kernels.lanes`), in parallel over chunks of particles when
 the batch is large enough to pay for the threads.
@@ -58,6 +59,8 @@ BLOCK_EVERY = 64
 
 _GRAVITY = UniformGravity
 _METHOD = {"euler": 0, "euler-cromer": 1, "verlet": 2, "rk4": 3}
+#: The methods the compiled lanes run.
+METHODS = tuple(_METHOD)
 
 
 def worthwhile(run: _Run) -> bool:

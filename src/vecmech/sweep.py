@@ -240,6 +240,13 @@ def _fan_kinds() -> set[str]:
     return {UniformGravity.kind} | {cls.kind for cls in FIELD_LAWS.values()}
 
 
+def _fan_methods() -> set[str]:
+    """The methods of the compiled per-particle executor."""
+    from .fan import METHODS
+
+    return set(METHODS)
+
+
 def _batchable(base: dict[str, Any], paths: Sequence[str]) -> bool:
     if len(base.get("particles", [])) != 1 or base.get("launches") or base.get("boundary"):
         return False
@@ -255,9 +262,10 @@ def _batchable(base: dict[str, Any], paths: Sequence[str]) -> bool:
     kinds = {f.get("kind") for f in base.get("forces", [])}
     if not kinds or not kinds <= _fan_kinds():
         return False
-    return not any("particles" in f for f in base.get("forces", [])) and str(
-        base.get("simulation", {}).get("method", "verlet")
-    ) in ("euler", "euler-cromer", "verlet", "rk4")
+    return (
+        not any("particles" in f for f in base.get("forces", []))
+        and str(base.get("simulation", {}).get("method", "verlet")) in _fan_methods()
+    )
 
 
 def _run_batch(
