@@ -180,13 +180,36 @@ freeze = true
 """
 
 
-def start(args, out):
-    p = subprocess.Popen(
+def _default_signals():
+    # a child of a background job inherits SIGINT ignored, and Python then keeps
+    # it ignored until vecmech installs its handler: give the child the defaults
+    for sig in (signal.SIGINT, signal.SIGTERM, signal.SIGHUP):
+        signal.signal(sig, signal.SIG_DFL)
+
+
+def popen(args):
+    return subprocess.Popen(
         [sys.executable, "-m", "vecmech", *map(str, args)],
         stdout=subprocess.PIPE,
         stderr=subprocess.PIPE,
         text=True,
+        preexec_fn=_default_signals,
     )
+
+
+def finish(p, timeout=240):
+    """The stopped process's stderr; a process still running after ``timeout``
+    seconds (the runs would take hours: a stop that does not work) is killed."""
+    try:
+        return p.communicate(timeout=timeout)[1]
+    finally:
+        if p.poll() is None:
+            p.kill()
+            p.communicate()
+
+
+def start(args, out):
+    p = popen(args)
     end = time.time() + 120
     while time.time() < end and not (out / ".vecmech.lock").exists():
         time.sleep(0.05)
@@ -201,7 +224,7 @@ def test_a_stop_signal_stops_the_compiled_loop(tmp_path, sig):
     out = tmp_path / "o"
     p = start(["run", f, "--out", out, "--quiet"], out)
     p.send_signal(sig)
-    _, err = p.communicate(timeout=60)  # the whole run would take minutes
+    err = finish(p)  # (a kernel compiled cold can take a minute on a busy machine)
     assert p.returncode == 128 + sig and "Traceback" not in err
     s = json.loads((out / "summary.json").read_text())
     assert s["status"] == "interrupted" and s["steps"] == 0
@@ -214,7 +237,7 @@ def test_sigterm_and_sighup_stop_like_sigint(tmp_path, sig):
     out = tmp_path / "o"
     p = start(["run", f, "--out", out, "--checkpoint-every", 500, "--quiet"], out)
     p.send_signal(sig)
-    _, err = p.communicate(timeout=60)
+    err = finish(p)
     assert p.returncode == 128 + sig and "Traceback" not in err
     s = json.loads((out / "summary.json").read_text())
     assert s["status"] == "interrupted"
@@ -224,15 +247,10 @@ def test_sigterm_and_sighup_stop_like_sigint(tmp_path, sig):
 def test_sigint_while_loading_is_one_line(tmp_path):
     big = tmp_path / "big.toml"
     big.write_text(SLOW_FAN.replace("count = 80", "count = 3000000"))
-    p = subprocess.Popen(
-        [sys.executable, "-m", "vecmech", "run", str(big)],
-        stdout=subprocess.PIPE,
-        stderr=subprocess.PIPE,
-        text=True,
-    )
+    p = popen(["run", big])
     time.sleep(0.4)
     p.send_signal(signal.SIGINT)
-    _, err = p.communicate(timeout=60)
+    err = finish(p)
     assert p.returncode == 130 and "Traceback" not in err and err.count("\n") <= 1
 
 
