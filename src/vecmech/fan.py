@@ -119,11 +119,6 @@ def eligible(run: _Run) -> bool:
     return True
 
 
-def _rows(f: Any) -> slice | NDArray[np.intp]:
-    """The particles a bound force acts on, as an index."""
-    return slice(None) if f._idx is None else f._idx
-
-
 # Compiled entry points by (parallel, compile-time constants). The dispatcher finds
 # a literal-specialised kernel by re-typing the call each time, which costs
 # milliseconds; once a kernel exists its entry point is called directly. (The
