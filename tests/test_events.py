@@ -145,24 +145,30 @@ def test_event_validation():
 
 
 def _monotone_brackets(m=20000, seed=0):
-    from vecmech.events import _poly, _turning_points
+    from vecmech.roots import cubic, turning_points
 
     rng = np.random.default_rng(seed)
     c = rng.normal(size=(m, 4)) * rng.choice([1e-3, 1.0, 1e3], size=(m, 1))
-    f0, f1 = _poly(c, np.zeros(m)), _poly(c, np.ones(m))
-    ok = ((f0 > 0) != (f1 > 0)) & (_turning_points(c)[:, 0] >= 1.0)
+    f0 = np.array([cubic(*row, 0.0) for row in c.tolist()])
+    f1 = np.array([cubic(*row, 1.0) for row in c.tolist()])
+    tp = np.array([turning_points(*row[1:]) for row in c.tolist()])
+    ok = ((f0 > 0) != (f1 > 0)) & (tp[:, 0] >= 1.0)
     return c[ok], f0[ok], f1[ok]
 
 
+def _poly(c, s):
+    return c[:, 0] + s * (c[:, 1] + s * (c[:, 2] + s * c[:, 3]))
+
+
 def test_bracket_refinement_finds_the_crossing_to_rounding_and_the_kernel_agrees():
-    from vecmech.events import _poly, _refine
-    from vecmech.kernels import lanes as fan_kernels
+    from vecmech.kernels import roots as compiled
+    from vecmech.roots import refine
 
     c, f0, f1 = _monotone_brackets()
     assert len(c) > 4000
     start = f0 > 0
     k = len(c)
-    s = _refine(c, np.zeros(k), np.ones(k), f0, f1, start, lambda v: v > 0)
+    s = np.array([refine(*c[j].tolist(), 0.0, 1.0, f0[j], f1[j], False) for j in range(k)])
     assert np.all((_poly(c, s) > 0) != start)  # on the new side
     # against plain bisection to 2**-60 (the refinement it replaced)
     lo, hi = np.zeros(k), np.ones(k)
@@ -171,7 +177,24 @@ def test_bracket_refinement_finds_the_crossing_to_rounding_and_the_kernel_agrees
         same = (_poly(c, mid) > 0) == start
         lo, hi = np.where(same, mid, lo), np.where(same, hi, mid)
     assert np.max(np.abs(s - hi)) < 2e-15
-    # the compiled twin does the same arithmetic, bit for bit
-    for j in range(0, k, 97):
-        got = fan_kernels._refine(*c[j], 0.0, 1.0, f0[j], f1[j], bool(start[j]))
-        assert got == s[j]
+    # the interpreter and the compiled lanes run one definition, to the bit
+    got = np.array([compiled.refine(*c[j], 0.0, 1.0, f0[j], f1[j], False) for j in range(k)])
+    np.testing.assert_array_equal(got, s)
+
+
+def test_the_crossing_search_is_one_definition_for_both_executors():
+    """The compiled search finds the same crossings as the interpreted one, on
+    cubics with two turning points in the step, for events and for walls."""
+    from vecmech.kernels import roots as compiled
+    from vecmech.roots import first_crossing
+
+    rng = np.random.default_rng(4)
+    c = rng.normal(size=(3000, 4))
+    c[:, 0] *= 0.1  # near zero: many rows cross, some twice
+    for zero_above in (False, True):
+        for j in range(len(c)):
+            row = c[j].tolist()
+            g0, g1 = row[0], sum(row)
+            a = first_crossing(*row, g0, g1, zero_above, True, True, 0)
+            b = compiled.first_crossing(*row, g0, g1, zero_above, True, True, 0)
+            assert a == b

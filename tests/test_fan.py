@@ -41,12 +41,13 @@ def fields(d, drag):
 
 
 @pytest.mark.parametrize("d", [1, 2, 3])
-@pytest.mark.parametrize("method", ["euler", "euler-cromer", "verlet", "rk4"])
+@pytest.mark.parametrize("method", fan.METHODS)
 @pytest.mark.parametrize("locate", ["exact", "step"])
 @pytest.mark.parametrize("every", [5, 64])
 def test_compiled_equals_numpy(d, method, locate, every):
     # every=5: one step per lane and pass; every=64: fan.BLOCK steps per pass (but
-    # rk4), where lanes stop inside a block at record steps and possible events
+    # for rk4 and forest-ruth), where lanes stop inside a block at record steps and
+    # possible events
     s = launches(40, d)
     forces, axis = fields(d, drag=(method != "euler"))
     ev = [vm.Plane("ground", axis, 0.0, "down", freeze=True, locate=locate)]
@@ -55,11 +56,12 @@ def test_compiled_equals_numpy(d, method, locate, every):
     b = vm.simulate(s, forces, engine="numpy", **kw)
     run = _Run(s, forces, method, 0.02, None, 3000, ev, None, every, 1e-6, 1e-9)
     assert fan.eligible(run)
-    one = every < fan.BLOCK_EVERY or method == "rk4"
+    one = every < fan.BLOCK_EVERY or method in ("rk4", "forest-ruth")
     assert fan._variant(run)[-1] == (1 if one else fan.BLOCK)
     assert a.x.shape == b.x.shape and a.steps == b.steps and a.message == b.message
-    np.testing.assert_allclose(a.x, b.x, rtol=1e-12, atol=1e-12)
-    np.testing.assert_allclose(a.v, b.v, rtol=1e-12, atol=1e-12)
+    # one scheme, two executors: the same positions and velocities, to the bit
+    np.testing.assert_array_equal(a.x, b.x)
+    np.testing.assert_array_equal(a.v, b.v)
     np.testing.assert_allclose([e.t for e in a.events], [e.t for e in b.events], rtol=1e-12)
     assert [e.particle for e in a.events] == [e.particle for e in b.events]
     for attr in ("position", "velocity"):
@@ -248,8 +250,11 @@ def test_compiled_events_are_put_in_time_order_when_first_read():
     assert np.all(np.ceil(tab.t / 0.02 - 1e-9) == r.particle_steps[i])
 
 
-@pytest.mark.parametrize(("method", "per_step"), [("euler-cromer", 1), ("rk4", 4)])
+@pytest.mark.parametrize(
+    ("method", "per_step"), [("euler-cromer", 1), ("verlet", 1), ("forest-ruth", 3), ("rk4", 4)]
+)
 def test_compiled_nfev_is_the_most_force_evaluations_of_one_particle(method, per_step):
+    assert vm.get_integrator(method).evaluations(False) == per_step
     s = launches(200, 2, seed=5)
     forces, axis = fields(2, drag=False)
     ev = [vm.Plane("ground", axis, 0.0, "down", freeze=True)]
@@ -285,12 +290,14 @@ def test_a_run_neither_changes_nor_shares_the_callers_state(engine, record):
     np.testing.assert_array_equal(r.m, m0)
 
 
-def test_a_kernel_cache_built_from_other_laws_is_dropped(tmp_path):
-    """numba checks a cached kernel against its own file only: the kernels that
-    inline the field laws are dropped from the disk cache when a law changes."""
+def test_a_kernel_cache_built_from_other_definitions_is_dropped(tmp_path, monkeypatch):
+    """numba checks a cached kernel against its own file only: the lanes' cached
+    functions, which inline the field laws and the methods' schemes, are dropped
+    from the disk cache when one of those changes."""
     from types import SimpleNamespace
 
-    from vecmech.kernels.laws import drop_stale_cache, laws_stamp
+    from vecmech.integrators import ForestRuth, SplittingCoefficients
+    from vecmech.kernels.cache import definitions_stamp, drop_stale_cache
 
     def fake(name):
         return SimpleNamespace(
@@ -299,23 +306,29 @@ def test_a_kernel_cache_built_from_other_laws_is_dropped(tmp_path):
             __name__=name,
         )
 
+    lanes = ("lanes._serial-9.py311.nbi", "lanes._serial-9.py311.1.nbc", "lanes._chunk-3.py311.nbi")
+
     def cached():
-        for f in ("lanes._serial-9.py311.nbi", "lanes._serial-9.py311.1.nbc"):
+        for f in lanes:
             (tmp_path / f).write_bytes(b"x")
 
-    other = tmp_path / "lanes._other-3.py311.nbi"
+    other = tmp_path / "gravity._pair-3.py311.nbi"
     other.write_bytes(b"x")
     cached()
-    drop_stale_cache(fake("_serial"))  # no stamp yet: built from unknown laws
+    drop_stale_cache(fake("_serial"))  # no stamp yet: built from unknown definitions
     assert sorted(p.name for p in tmp_path.iterdir()) == [
-        "lanes._other-3.py311.nbi",
-        "lanes._serial.laws",
+        "gravity._pair-3.py311.nbi",
+        "lanes.stamp",
     ]
-    assert (tmp_path / "lanes._serial.laws").read_text() == laws_stamp()
+    assert (tmp_path / "lanes.stamp").read_text() == definitions_stamp()
     cached()
-    drop_stale_cache(fake("_serial"))  # the same laws: kept
-    assert (tmp_path / "lanes._serial-9.py311.nbi").exists()
-    (tmp_path / "lanes._serial.laws").write_text("an older law")
+    drop_stale_cache(fake("_serial"))  # the same definitions: kept
+    assert all((tmp_path / f).exists() for f in lanes)
+    (tmp_path / "lanes.stamp").write_text("an older law")
     drop_stale_cache(fake("_serial"))
-    assert not (tmp_path / "lanes._serial-9.py311.nbi").exists()
+    assert not any((tmp_path / f).exists() for f in lanes)
     assert other.exists()
+    # a method's scheme is part of the stamp
+    stamp = definitions_stamp()
+    monkeypatch.setattr(ForestRuth, "coefficients", SplittingCoefficients((0.5, 0.5), (1.0,)))
+    assert definitions_stamp() != stamp

@@ -144,6 +144,19 @@ def test_force_evaluation_counts():
     assert r.nfev >= 6 * r.steps + 1
 
 
+@pytest.mark.parametrize("method", ["euler", "euler-cromer", "verlet", "forest-ruth", "rk4"])
+@pytest.mark.parametrize("drag", [False, True])
+def test_declared_evaluations_are_the_drivers_count(method, drag):
+    """``Integrator.evaluations`` (which the compiled executor reports) is what the
+    numpy driver counts: its first evaluation, then that many a step."""
+    s, forces = oscillator()
+    if drag:
+        forces = [*forces, vm.LinearDrag(0.1)]
+    n = 50
+    per_step = vm.get_integrator(method).evaluations(drag)
+    assert vm.simulate(s, forces, method=method, dt=0.01, max_steps=n).nfev == per_step * n + 1
+
+
 def test_verlet_with_drag_is_second_order():
     # v' = -b v / m from v0: exact v = v0 exp(-b t / m), x = x0 + v0 m/b (1 - exp(-b t/m))
     s = vm.System(1)

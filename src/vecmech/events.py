@@ -7,13 +7,13 @@ through ``(x0, v0)`` and ``(x1, v1)``, which reproduces constant-acceleration
 motion exactly. Crossings are found on each monotone piece of that cubic
 (between its turning points), so two crossings inside one step are both seen,
 and located to the last bit, or to a point where the cubic evaluates to exactly
-zero (see :func:`_refine`). Zero counts as the lower side: a
+zero (see :mod:`vecmech.roots`). Zero counts as the lower side: a
 crossing ``down`` goes from ``g > 0`` to ``g <= 0``, ``up`` the other way.
 """
 
 from __future__ import annotations
 
-from collections.abc import Callable, Sequence
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 from typing import Literal
 
@@ -21,6 +21,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from .errors import ValidationError
+from .roots import first_crossing
 from .system import System, check_finite
 
 __all__ = ["Plane", "hermite_coefficients", "hermite_state", "transitions"]
@@ -64,97 +65,16 @@ def hermite_state(
     return pos, vel
 
 
-def _poly(c: FloatArray, s: FloatArray) -> FloatArray:
-    return np.asarray(c[:, 0] + s * (c[:, 1] + s * (c[:, 2] + s * c[:, 3])))
-
-
-def _turning_points(c: FloatArray) -> FloatArray:
-    """Roots of ``p'(s)`` in (0, 1), shape (m, 2), padded with 1.0, sorted."""
-    a = 3.0 * c[:, 3]
-    b = 2.0 * c[:, 2]
-    cc = c[:, 1]
-    out = np.ones((c.shape[0], 2))
-    with np.errstate(divide="ignore", invalid="ignore"):
-        scale = np.abs(a) + np.abs(b) + np.abs(cc)
-        quad = np.abs(a) > 1e-14 * scale
-        disc = b * b - 4.0 * a * cc
-        sq = np.sqrt(np.where(disc >= 0, disc, np.nan))
-        q = -0.5 * (b + np.copysign(sq, b))
-        r1 = np.where(quad, q / a, np.where(b != 0, -cc / b, np.nan))
-        r2 = np.where(quad, cc / q, np.nan)
-    for j, r in enumerate((r1, r2)):
-        ok = np.isfinite(r) & (r > 0.0) & (r < 1.0)
-        out[:, j] = np.where(ok, r, 1.0)
-    out.sort(axis=1)
-    return out
-
-
-#: Brackets are refined until they are this narrow (2**-60), their ends are
-#: neighbouring floats, or the cubic is exactly zero at a point on the new side:
-#: a point on the new side within the cubic's rounding of the crossing.
-BRACKET = 2.0**-60
-
-
-def _refine(
-    c: FloatArray,
-    lo: FloatArray,
-    hi: FloatArray,
-    flo: FloatArray,
-    fhi: FloatArray,
-    start_above: NDArray[np.bool_],
-    above: Callable[[FloatArray], NDArray[np.bool_]],
-) -> FloatArray:
-    """Shrink brackets ``[lo, hi]`` of the cubics ``c (m, 4)`` (``lo`` on the start
-    side, ``hi`` on the other; ``flo``, ``fhi`` their values) to :data:`BRACKET`
-    and return ``hi``, shape ``(m,)``.
-
-    The Illinois variant of regula falsi (Dowell & Jarratt, BIT 11, 1971): the
-    secant through the bracket ends, with the value at an end that is kept twice
-    in a row halved. When three steps have not halved the bracket the next one
-    bisects, so it at least halves every four steps (at most 256 steps).
-
-    A point where the cubic is exactly zero and that lies on the new side (a
-    zero counts as the side ``above(0.0)`` says) ends its bracket there: it is
-    the crossing to within the cubic's own rounding. Without that stop the
-    secant through a zero end returns that end, and the bracket closes by
-    bisection alone, about 30 more steps that move the result by a few units in
-    the last place at most. (Near a landing's root the evaluated cubic is
-    exactly zero at many points: of a million one-step brackets of Euler-Cromer
-    landings under gravity, 92% end this way, after 6 steps in the median (8 at
-    the 90th percentile), against 10 in the median and 31 at the 90th
-    percentile without the stop.)
-
-    The compiled twin :func:`vecmech.kernels.lanes._refine` does the same
-    arithmetic, row by row.
-    """
-    lo, hi, flo, fhi = lo.copy(), hi.copy(), flo.astype(float), fhi.astype(float)
-    side = np.zeros(lo.shape, dtype=np.int64)
-    bis = np.zeros(lo.shape, dtype=bool)
-    live = np.ones(lo.shape, dtype=bool)
-    w3 = hi - lo  # the widths three and two steps back (w, below: one step back)
-    w2 = w3.copy()
-    with np.errstate(divide="ignore", invalid="ignore"):
-        for _ in range(256):
-            w = hi - lo
-            live &= w > BRACKET
-            mid = 0.5 * (lo + hi)
-            x = np.where(bis, mid, (lo * fhi - hi * flo) / (fhi - flo))
-            x = np.where((x > lo) & (x < hi), x, mid)
-            live &= (x > lo) & (x < hi)
-            if not live.any():
-                break
-            fx = _poly(c, x)
-            keep_lo = above(fx) == start_above  # x is on the start side: it is the new lo
-            to_lo, to_hi = live & keep_lo, live & ~keep_lo
-            fhi = np.where(to_lo & (side == -1), 0.5 * fhi, fhi)
-            flo = np.where(to_hi & (side == 1), 0.5 * flo, flo)
-            lo, flo = np.where(to_lo, x, lo), np.where(to_lo, fx, flo)
-            hi, fhi = np.where(to_hi, x, hi), np.where(to_hi, fx, fhi)
-            side = np.where(to_lo, -1, np.where(to_hi, 1, side))
-            bis = np.where(live, hi - lo > 0.5 * w3, bis)
-            w3, w2 = np.where(live, w2, w3), np.where(live, w, w2)
-            live &= ~(to_hi & (fx == 0.0))  # an exact zero on the new side ends it
-    return hi
+def _may_cross(c: FloatArray, g0: FloatArray, g1: FloatArray) -> NDArray[np.intp]:
+    """Rows whose cubic may reach both sides of zero on ``[0, 1]``: on it
+    ``|g(s) - c0| <= |c1| + |c2| + |c3|``, so a row whose bounds (with its exact end
+    values, and a margin for the cubic's rounding) stay on one side cannot cross."""
+    with np.errstate(invalid="ignore"):
+        spread = np.abs(c[:, 1]) + np.abs(c[:, 2]) + np.abs(c[:, 3])
+        margin = 1e-12 * (np.abs(c[:, 0]) + spread) + 1e-300
+        lo = np.minimum(np.minimum(g0, g1), c[:, 0] - spread)
+        hi = np.maximum(np.maximum(g0, g1), c[:, 0] + spread)
+        return np.nonzero((lo <= margin) & (hi >= -margin))[0]
 
 
 def transitions(
@@ -167,6 +87,10 @@ def transitions(
     want_up: bool,
 ) -> list[tuple[int, float, int]]:
     """All side changes of the cubics ``g(s)`` over ``s in [0, 1]``.
+
+    The rows that may cross (a cheap bound, for whole arrays) go to
+    :func:`vecmech.roots.first_crossing`, the one definition of the search and
+    the refiner, which the compiled lanes run too.
 
     Parameters
     ----------
@@ -187,42 +111,20 @@ def transitions(
         is a point on the new side at the crossing: the first such point to the
         last bit, or one where the cubic evaluates to exactly zero.
     """
-    m = c.shape[0]
-    if m == 0:
-        return []
-    tp = _turning_points(c)
-    brk = np.empty((m, 4))
-    brk[:, 0] = 0.0
-    brk[:, 1:3] = tp
-    brk[:, 3] = 1.0
-    g = np.empty((m, 4))
-    g[:, 0] = g0
-    g[:, 1] = _poly(c, tp[:, 0])
-    g[:, 2] = _poly(c, tp[:, 1])
-    g[:, 3] = g1
-    g[:, 1:3] = np.where(brk[:, 1:3] >= 1.0, g1[:, None], g[:, 1:3])
-
-    def above(val: FloatArray) -> NDArray[np.bool_]:
-        return np.asarray(val >= 0.0 if zero_above else val > 0.0)
-
+    rows = _may_cross(c, g0, g1)
     found: list[tuple[int, float, int]] = []
-    for k in range(3):
-        ga, gb = above(g[:, k]), above(g[:, k + 1])
-        change = ga != gb
-        if not want_down:
-            change &= ~ga
-        if not want_up:
-            change &= ga
-        rows = np.nonzero(change)[0]
-        if rows.size == 0:
-            continue
-        lo = brk[rows, k].copy()
-        hi = brk[rows, k + 1].copy()
-        start_above = ga[rows]
-        hi = _refine(c[rows], lo, hi, g[rows, k], g[rows, k + 1], start_above, above)
-        for r, s, up in zip(rows, hi, ~start_above, strict=True):
-            found.append((int(r), float(s), 1 if up else -1))
-    found.sort()
+    for r, (c0, c1, c2, c3), a, b in zip(
+        rows.tolist(), c[rows].tolist(), g0[rows].tolist(), g1[rows].tolist(), strict=True
+    ):
+        piece = 0
+        while piece < 3:
+            s, dirn, piece = first_crossing(
+                c0, c1, c2, c3, a, b, zero_above, want_down, want_up, piece
+            )
+            if dirn == 0:
+                break
+            found.append((r, s, dirn))
+            piece += 1
     return found
 
 

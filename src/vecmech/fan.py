@@ -25,6 +25,8 @@ import numpy as np
 from numpy.typing import NDArray
 
 from .forces import FieldForce, UniformGravity, field_code
+from .integrators import get_integrator, integrator_names
+from .kernels import stepper_runs
 from .result import EventTable, Result
 from .system import Labels
 
@@ -51,15 +53,21 @@ RECORD_ROWS_MIN = 16
 
 # Steps per lane per pass of the vector loop (the state stays in registers); a lane
 # stops early at a flagged step, so runs that record more often than every
-# BLOCK_EVERY steps take one step per pass, and so does rk4, whose four stages in
-# eight copies run out of registers (measured: about 10% slower than one step per
-# pass, on a million launches with drag). (The kernel takes at most 8.)
+# BLOCK_EVERY steps take one step per pass, and so does a method of more than two
+# force evaluations a step (rk4, forest-ruth): rk4's four stages in eight copies run
+# out of registers (measured: about 10% slower than one step per pass, on a million
+# launches with drag). (The kernel takes at most 8.)
 BLOCK = 8
 BLOCK_EVERY = 64
 
 _GRAVITY = UniformGravity
-_METHOD = {"euler": 0, "euler-cromer": 1, "verlet": 2, "rk4": 3}
-#: The methods the compiled lanes run.
+#: The methods the compiled lanes run (every fixed-step method whose scheme the
+#: compiled stepper interprets), by their codes there.
+_METHOD = {
+    name: code
+    for code, name in enumerate(integrator_names())
+    if stepper_runs(get_integrator(name).scheme)
+}
 METHODS = tuple(_METHOD)
 
 
@@ -86,7 +94,7 @@ def _variant(run: _Run) -> tuple[int, ...] | None:
     ev = run.events[0] if run.events else None
     ev_kind = 0 if ev is None else (1 if ev.locate == "exact" else 2)
     often = run.record == "steps" and run.record_every < BLOCK_EVERY
-    one = often or run.integ.name == "rk4"
+    one = often or run.integ.evaluations(False) > 2
     return (_METHOD[run.integ.name], *kinds[:3], ev_kind, 1 if one else BLOCK)
 
 
@@ -129,8 +137,8 @@ _ENTRY: dict[tuple[Any, ...], Any] = {}
 def _launch(parallel: bool, lits: tuple[int, ...], nchunks: int, args: tuple[Any, ...]) -> None:
     from .kernels.lanes import _parallel, _serial  # numba: imported when a fan first runs
 
-    if not _ENTRY:  # the first launch in this process: a cache built from other laws goes
-        from .kernels.laws import drop_stale_cache
+    if not _ENTRY:  # the first launch in this process: a cache built from other definitions goes
+        from .kernels.cache import drop_stale_cache
 
         drop_stale_cache(_parallel, _serial)
     kernel: Any = _parallel if parallel else _serial

@@ -109,5 +109,16 @@ class Integrator:
         """Advance ``(x, v)`` from ``t`` to ``t + h``; ``F0`` are the forces at the start."""
         raise NotImplementedError
 
+    @property
+    def scheme(self) -> object:
+        """The method's data (a Runge-Kutta tableau, a splitting's coefficients),
+        which every executor interprets; None for a method given as code only."""
+        return None
+
+    def evaluations(self, velocity_dependent: bool) -> int:
+        """Force evaluations per accepted step, the driver's evaluation of the
+        forces at the step's end included when the method does not return them."""
+        raise NotImplementedError
+
     def __repr__(self) -> str:
         return f"{type(self).__name__}(order={self.order}, symplectic={self.symplectic})"

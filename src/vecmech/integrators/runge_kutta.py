@@ -124,6 +124,14 @@ class RungeKutta(Integrator):
         work = scale * _weighted(tab.b, pw)
         return StepResult(x1, v1, work=work)
 
+    @property
+    def scheme(self) -> Tableau:
+        return self.tableau
+
+    def evaluations(self, velocity_dependent: bool) -> int:
+        # one a stage; a first-same-as-last method's last stage is the next step's first
+        return self.tableau.stages - (1 if self.tableau.fsal else 0)
+
     def _error(
         self,
         x: FloatArray,

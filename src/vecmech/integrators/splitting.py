@@ -67,6 +67,20 @@ class Splitting(Integrator):
     symplectic = True
     coefficients: SplittingCoefficients = VERLET
 
+    @property
+    def scheme(self) -> SplittingCoefficients:
+        return self.coefficients
+
+    def evaluations(self, velocity_dependent: bool) -> int:
+        # a kick after the first needs the forces where it acts; with a last kick of
+        # zero the driver evaluates the end forces, and with velocity-dependent forces
+        # it evaluates them again at the end velocity
+        kicks = self.coefficients.kicks
+        n = sum(1 for b in kicks[1:] if b != 0.0)
+        if kicks[-1] == 0.0:
+            return n + 1
+        return n + (1 if velocity_dependent else 0)
+
     def step(
         self, dyn: Dynamics, t: float, x: FloatArray, v: FloatArray, h: float, F0: FloatArray
     ) -> StepResult:

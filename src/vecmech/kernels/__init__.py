@@ -1,12 +1,30 @@
 """Compiled (numba) executors: :mod:`.gravity` (direct-sum pairwise gravity),
 :mod:`.laws` (a field force's law, the force module's own function, reached by its
-code in compiled code), :mod:`.lanes` (independent particles, sixteen at a time
-in SIMD lanes).
+code in compiled code), :mod:`.steppers` (each fixed-step method's scheme,
+interpreted in compiled code), :mod:`.roots` (the crossing search, compiled),
+:mod:`.lanes` (independent particles, sixteen at a time in SIMD lanes),
+:mod:`.cache` (the freshness of their disk cache).
 
-The lanes take their force laws from :mod:`vecmech.forces` through :mod:`.laws`;
-their steppers and root refiner are written for the lanes, with the numpy
-steppers' arithmetic operation for operation (the tests compare the two
+The lanes take their force laws from :mod:`vecmech.forces` through :mod:`.laws`,
+their methods from :mod:`vecmech.integrators` through :mod:`.steppers`, and their
+crossing search and root refiner from :mod:`vecmech.roots` through :mod:`.roots`:
+one definition each, which the numpy driver runs too (the tests compare the two
 executors).
 
 Nothing here imports numba until a submodule is imported.
 """
+
+from __future__ import annotations
+
+from ..integrators import SplittingCoefficients, Tableau
+
+__all__ = ["stepper_runs"]
+
+
+def stepper_runs(scheme: object) -> bool:
+    """Whether the compiled stepper (:mod:`.steppers`) interprets a method with this
+    scheme: every splitting, and Runge-Kutta tableaux without first-same-as-last
+    (an adaptive method's step control is the general driver's)."""
+    return isinstance(scheme, SplittingCoefficients) or (
+        isinstance(scheme, Tableau) and not scheme.fsal
+    )

@@ -14,12 +14,15 @@ The problem's shape (the method, the kinds of the forces that need a work
 quadrature, the event rule) is passed as compile-time constants
 (:func:`numba.literally`), so each combination gets its own straight-line code
 with no inner loops over forces. Every particle has three components in the
-kernel (unused ones stay zero, which adds exact zeros to every sum). Each combination compiles in a
-few seconds the first time it is used and is then cached on disk.
+kernel (unused ones stay zero, which adds exact zeros to every sum). Each
+combination compiles in seconds to a minute the first time it is used and is
+then cached on disk.
 
-The arithmetic is the general driver's, operation for operation (the same
-expressions in the same order, no fused multiply-add, no reassociation): results
-agree with the numpy path to rounding.
+The step is the method's own data, unrolled by :mod:`.steppers` (the numpy
+steppers' arithmetic term for term, no fused multiply-add, no reassociation);
+the event search and the re-step to an event follow the general driver's:
+results agree with the numpy path to rounding (positions and velocities to the
+bit, in the tests' problems).
 
 Force model per particle: ``F = FC + S1 + S2 + S3`` (summed in that order), where
 ``FC`` is the sum of the uniform-gravity forces and ``Sk`` are up to three *work
@@ -41,223 +44,13 @@ import numpy as np
 from numba import literally, njit, prange  # type: ignore[attr-defined]
 from numpy.typing import NDArray
 
-from ..events import BRACKET
 from .gravity import SUM_FASTMATH
-from .laws import field_force, field_reads_velocity
+from .roots import first_crossing
+from .steppers import evaluations, forces, step, trapezoid, uses_trapezoid
 
 FloatArray = NDArray[np.float64]
 
 LANES = 16
-
-
-@njit(cache=True, error_model="numpy")
-def _forces(K1, K2, K3, P1, P2, P3, vx, vy, vz):  # type: ignore[no-untyped-def]
-    """The three slots' forces at velocity ``v``, as one 9-tuple."""
-    K1, K2, K3 = literally(K1), literally(K2), literally(K3)
-    a = field_force(K1, P1, vx, vy, vz)
-    b = field_force(K2, P2, vx, vy, vz)
-    c = field_force(K3, P3, vx, vy, vz)
-    return a[0], a[1], a[2], b[0], b[1], b[2], c[0], c[1], c[2]
-
-
-@njit(cache=True, error_model="numpy")
-def _accel(K1, K2, K3, fc, im, F):  # type: ignore[no-untyped-def]
-    """``(FC + S1 + S2 + S3) / m`` in the driver's order, present slots only."""
-    K1, K2, K3 = literally(K1), literally(K2), literally(K3)
-    ax, ay, az = fc
-    if K1 > 0:
-        ax, ay, az = ax + F[0], ay + F[1], az + F[2]
-    if K2 > 0:
-        ax, ay, az = ax + F[3], ay + F[4], az + F[5]
-    if K3 > 0:
-        ax, ay, az = ax + F[6], ay + F[7], az + F[8]
-    return ax * im, ay * im, az * im
-
-
-@njit(cache=True, error_model="numpy")
-def _power(F, vx, vy, vz, scale):  # type: ignore[no-untyped-def]
-    """``scale * F_k · v`` for the three slots."""
-    return (
-        scale * (F[0] * vx + F[1] * vy + F[2] * vz),
-        scale * (F[3] * vx + F[4] * vy + F[5] * vz),
-        scale * (F[6] * vx + F[7] * vy + F[8] * vz),
-    )
-
-
-@njit(cache=True, error_model="numpy")
-def _trap(F0, F1, dx, dy, dz):  # type: ignore[no-untyped-def]
-    """Trapezoid work ``Δx · (F0 + F1) / 2`` for the three slots."""
-    return (
-        0.5 * (dx * (F0[0] + F1[0]) + dy * (F0[1] + F1[1]) + dz * (F0[2] + F1[2])),
-        0.5 * (dx * (F0[3] + F1[3]) + dy * (F0[4] + F1[4]) + dz * (F0[5] + F1[5])),
-        0.5 * (dx * (F0[6] + F1[6]) + dy * (F0[7] + F1[7]) + dz * (F0[8] + F1[8])),
-    )
-
-
-@njit(cache=True, error_model="numpy", inline="always")
-def _step(METHOD, K1, K2, K3, h, x, y, z, vx, vy, vz, fc, im, P1, P2, P3):  # type: ignore[no-untyped-def]
-    """One step from ``(x, v)`` (three components; unused ones stay zero) of size
-    ``h``; returns ``(x1, y1, z1, vx1, vy1, vz1, w1, w2, w3)``, ``wk`` the work of
-    slot ``k`` over the step by the method's own quadrature (the trapezoid for
-    verlet). ``fc``: the gravity force, a 3-tuple; ``im``: ``1 / m``."""
-    veldep = field_reads_velocity(K1) or field_reads_velocity(K2) or field_reads_velocity(K3)
-    F0 = _forces(K1, K2, K3, P1, P2, P3, vx, vy, vz)
-    ax, ay, az = _accel(K1, K2, K3, fc, im, F0)
-    if METHOD == 0:  # euler
-        w = _power(F0, vx, vy, vz, h)
-        return (
-            x + h * vx, y + h * vy, z + h * vz, vx + h * ax, vy + h * ay, vz + h * az,
-            w[0], w[1], w[2],
-        )  # fmt: skip
-    if METHOD == 1:  # euler-cromer
-        vx1 = vx + h * ax
-        vy1 = vy + h * ay
-        vz1 = vz + h * az
-        w = _power(F0, vx1, vy1, vz1, h)
-        return x + h * vx1, y + h * vy1, z + h * vz1, vx1, vy1, vz1, w[0], w[1], w[2]
-    if METHOD == 2:  # velocity verlet (kick-drift-kick)
-        hx = vx + 0.5 * h * ax
-        hy = vy + 0.5 * h * ay
-        hz = vz + 0.5 * h * az
-        x1 = x + h * hx
-        y1 = y + h * hy
-        z1 = z + h * hz
-        if veldep:
-            px = hx + 0.5 * h * ax
-            py = hy + 0.5 * h * ay
-            pz = hz + 0.5 * h * az
-            Fp = _forces(K1, K2, K3, P1, P2, P3, px, py, pz)
-            bx, by, bz = _accel(K1, K2, K3, fc, im, Fp)
-            vx1 = hx + 0.5 * h * bx
-            vy1 = hy + 0.5 * h * by
-            vz1 = hz + 0.5 * h * bz
-            F1 = _forces(K1, K2, K3, P1, P2, P3, vx1, vy1, vz1)
-        else:
-            F1 = _forces(K1, K2, K3, P1, P2, P3, hx, hy, hz)
-            bx, by, bz = _accel(K1, K2, K3, fc, im, F1)
-            vx1 = hx + 0.5 * h * bx
-            vy1 = hy + 0.5 * h * by
-            vz1 = hz + 0.5 * h * bz
-        w = _trap(F0, F1, x1 - x, y1 - y, z1 - z)
-        return x1, y1, z1, vx1, vy1, vz1, w[0], w[1], w[2]
-    # classical rk4 (these forces depend on velocity only)
-    h6 = h / 6.0
-    w1, w2, w3 = _power(F0, vx, vy, vz, h6)
-    v2x = vx + 0.5 * h * ax
-    v2y = vy + 0.5 * h * ay
-    v2z = vz + 0.5 * h * az
-    F = _forces(K1, K2, K3, P1, P2, P3, v2x, v2y, v2z)
-    a2x, a2y, a2z = _accel(K1, K2, K3, fc, im, F)
-    p = _power(F, v2x, v2y, v2z, h6 * 2.0)
-    w1, w2, w3 = w1 + p[0], w2 + p[1], w3 + p[2]
-    v3x = vx + 0.5 * h * a2x
-    v3y = vy + 0.5 * h * a2y
-    v3z = vz + 0.5 * h * a2z
-    F = _forces(K1, K2, K3, P1, P2, P3, v3x, v3y, v3z)
-    a3x, a3y, a3z = _accel(K1, K2, K3, fc, im, F)
-    p = _power(F, v3x, v3y, v3z, h6 * 2.0)
-    w1, w2, w3 = w1 + p[0], w2 + p[1], w3 + p[2]
-    v4x = vx + h * a3x
-    v4y = vy + h * a3y
-    v4z = vz + h * a3z
-    F = _forces(K1, K2, K3, P1, P2, P3, v4x, v4y, v4z)
-    a4x, a4y, a4z = _accel(K1, K2, K3, fc, im, F)
-    p = _power(F, v4x, v4y, v4z, h6)
-    w1, w2, w3 = w1 + p[0], w2 + p[1], w3 + p[2]
-    return (
-        x + h6 * (vx + 2.0 * v2x + 2.0 * v3x + v4x),
-        y + h6 * (vy + 2.0 * v2y + 2.0 * v3y + v4y),
-        z + h6 * (vz + 2.0 * v2z + 2.0 * v3z + v4z),
-        vx + h6 * (ax + 2.0 * a2x + 2.0 * a3x + a4x),
-        vy + h6 * (ay + 2.0 * a2y + 2.0 * a3y + a4y),
-        vz + h6 * (az + 2.0 * a2z + 2.0 * a3z + a4z),
-        w1,
-        w2,
-        w3,
-    )
-
-
-@njit(cache=True, error_model="numpy")
-def _cubic(c0: float, c1: float, c2: float, c3: float, s: float) -> float:
-    return c0 + s * (c1 + s * (c2 + s * c3))
-
-
-@njit(cache=True, error_model="numpy")
-def _crossing(
-    c0: float, c1: float, c2: float, c3: float, g0: float, g1: float, down: bool, up: bool
-) -> tuple[float, int]:
-    """First side change of the cubic on [0, 1] (zero counts as below), as in
-    :func:`vecmech.events.transitions`; (-1, 0) when none."""
-    a = 3.0 * c3
-    b = 2.0 * c2
-    cc = c1
-    r1 = 1.0
-    r2 = 1.0
-    scale = abs(a) + abs(b) + abs(cc)
-    if abs(a) > 1e-14 * scale:
-        disc = b * b - 4.0 * a * cc
-        if disc >= 0:
-            sq = math.sqrt(disc)
-            q = -0.5 * (b + math.copysign(sq, b))
-            r1 = q / a
-            r2 = cc / q
-    elif b != 0:
-        r1 = -cc / b
-    if not (r1 > 0.0 and r1 < 1.0):
-        r1 = 1.0
-    if not (r2 > 0.0 and r2 < 1.0):
-        r2 = 1.0
-    if r2 < r1:
-        r1, r2 = r2, r1
-    brk = (0.0, r1, r2, 1.0)
-    gv = (
-        g0,
-        g1 if r1 >= 1.0 else _cubic(c0, c1, c2, c3, r1),
-        g1 if r2 >= 1.0 else _cubic(c0, c1, c2, c3, r2),
-        g1,
-    )
-    for k in range(3):
-        ga = gv[k] > 0.0
-        gb = gv[k + 1] > 0.0
-        if ga == gb or (ga and not down) or ((not ga) and not up):
-            continue
-        hi = _refine(c0, c1, c2, c3, brk[k], brk[k + 1], gv[k], gv[k + 1], ga)
-        return hi, (-1 if ga else 1)
-    return -1.0, 0
-
-
-@njit(cache=True, error_model="numpy")
-def _refine(c0, c1, c2, c3, lo, hi, flo, fhi, ga):  # type: ignore[no-untyped-def]
-    """One bracket of :func:`vecmech.events._refine`, with the same arithmetic
-    (events: zero counts as below); returns the refined ``hi``."""
-    side = 0
-    bis = False
-    w3 = hi - lo  # the widths three and two steps back (w, below: one step back)
-    w2 = w3
-    for _ in range(256):
-        w = hi - lo
-        if w <= BRACKET:
-            break
-        mid = 0.5 * (lo + hi)
-        x = mid if bis else (lo * fhi - hi * flo) / (fhi - flo)
-        if not (x > lo and x < hi):
-            x = mid
-            if not (x > lo and x < hi):
-                break
-        fx = _cubic(c0, c1, c2, c3, x)
-        if (fx > 0.0) == ga:
-            if side == -1:
-                fhi = 0.5 * fhi
-            lo, flo, side = x, fx, -1
-        else:
-            if side == 1:
-                flo = 0.5 * flo
-            hi, fhi, side = x, fx, 1
-            if fx == 0.0:  # an exact zero on the new side ends the bracket
-                break
-        bis = hi - lo > 0.5 * w3
-        w3, w2 = w2, w
-    return hi
 
 
 # Rows of a chunk's lane table (one array, so that the compiler sees that the rows
@@ -344,7 +137,7 @@ def _sub(METHOD, K1, K2, K3, EV, q, st):  # type: ignore[no-untyped-def]
     ts = min(s * dt, t_end)
     tn = min((s + 1.0) * dt, t_end)
     h = tn - ts
-    r = _step(METHOD, K1, K2, K3, h, x, y, z, vx, vy, vz, fc, im, P1, P2, P3)
+    r = step(METHOD, K1, K2, K3, h, x, y, z, vx, vy, vz, fc, im, P1, P2, P3)
     sn = s + 1.0
     f = (sn >= max_steps) | (tn >= t_end)
     if EV > 0:
@@ -423,8 +216,7 @@ def _chunk(METHOD, K1, K2, K3, EV, BLOCK, chunk, lo, hi, a):  # type: ignore[no-
     BLOCK = literally(BLOCK)
     L = LANES
     d = x0.shape[1]
-    veldep = field_reads_velocity(K1) or field_reads_velocity(K2) or field_reads_velocity(K3)
-    per_step = 4 if METHOD == 3 else (2 if (METHOD == 2 and veldep) else 1)
+    per_step = evaluations(METHOD, K1, K2, K3)
     NS = (1 if K1 > 0 else 0) + (1 if K2 > 0 else 0) + (1 if K3 > 0 else 0)
     T = np.zeros((_NROWS, L))
     ID = np.full(L, -1, dtype=np.int64)
@@ -513,7 +305,7 @@ def _chunk(METHOD, K1, K2, K3, EV, BLOCK, chunk, lo, hi, a):  # type: ignore[no-
                 tn = min(s1 * dt, t_end)
                 h = tn - ts
                 fc, im, P1, P2, P3 = _lane(T, ln, S)
-                r = _step(
+                r = step(
                     METHOD, K1, K2, K3, h,
                     T[_X, ln], T[_X + 1, ln], T[_X + 2, ln],
                     T[_V, ln], T[_V + 1, ln], T[_V + 2, ln],
@@ -564,7 +356,9 @@ def _chunk(METHOD, K1, K2, K3, EV, BLOCK, chunk, lo, hi, a):  # type: ignore[no-
                         dirn = 0
                         sstar = -1.0
                         if maybe:
-                            sstar, dirn = _crossing(q0, q1, q2, q3, gs, g1, ev_down, ev_up)
+                            sstar, dirn, _ = first_crossing(
+                                q0, q1, q2, q3, gs, g1, False, ev_down, ev_up, 0
+                            )
                         if dirn != 0:
                             # re-step to the event with the method itself
                             tau = sstar * h
@@ -572,7 +366,7 @@ def _chunk(METHOD, K1, K2, K3, EV, BLOCK, chunk, lo, hi, a):  # type: ignore[no-
                             vs = (T[_V, ln], T[_V + 1, ln], T[_V + 2, ln])
                             e = (xa[0], xa[1], xa[2], vs[0], vs[1], vs[2], 0.0, 0.0, 0.0)
                             if tau > 0.0:
-                                e = _step(
+                                e = step(
                                     METHOD, K1, K2, K3, tau, xa[0], xa[1], xa[2],
                                     vs[0], vs[1], vs[2], fc, im, P1, P2, P3,
                                 )  # fmt: skip
@@ -584,11 +378,11 @@ def _chunk(METHOD, K1, K2, K3, EV, BLOCK, chunk, lo, hi, a):  # type: ignore[no-
                             else:
                                 ez = ev_value
                             we = (e[6], e[7], e[8])
-                            if METHOD == 2 and tau > 0.0:
-                                # verlet's trapezoid, to the event position itself
-                                Fa = _forces(K1, K2, K3, P1, P2, P3, vs[0], vs[1], vs[2])
-                                Fb = _forces(K1, K2, K3, P1, P2, P3, e[3], e[4], e[5])
-                                we = _trap(Fa, Fb, ex - xa[0], ey - xa[1], ez - xa[2])
+                            if uses_trapezoid(METHOD) and tau > 0.0:
+                                # the trapezoid, to the event position itself
+                                Fa = forces(K1, K2, K3, P1, P2, P3, vs[0], vs[1], vs[2])
+                                Fb = forces(K1, K2, K3, P1, P2, P3, e[3], e[4], e[5])
+                                we = trapezoid(Fa, Fb, ex - xa[0], ey - xa[1], ez - xa[2])
                             T[_X1, ln], T[_X1 + 1, ln], T[_X1 + 2, ln] = ex, ey, ez
                             T[_V1, ln], T[_V1 + 1, ln], T[_V1 + 2, ln] = e[3], e[4], e[5]
                             T[_DW, ln], T[_DW + 1, ln], T[_DW + 2, ln] = we[0], we[1], we[2]

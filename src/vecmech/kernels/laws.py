@@ -10,8 +10,7 @@ the compiled code is straight-line per force and the callers keep their disk
 cache (runtime closures would defeat it; ``generated_jit`` is deprecated).
 
 A kernel cached on disk is not recompiled when only a law's module changes
-(numba checks the kernel's own source file): after editing a law, clear the
-cache (``find src -name '*.nbi' -delete``).
+(numba checks the kernel's own source file): :mod:`.cache` drops such a cache.
 """
 
 from __future__ import annotations
@@ -37,7 +36,8 @@ def field_reads_velocity(K: int) -> bool:
     raise NotImplementedError("field_reads_velocity is reached from compiled code only")
 
 
-def _code(K: Any) -> int:
+def literal_code(K: Any) -> int:
+    """The value of a literal integer type (a force code), while a caller is typed."""
     if not isinstance(K, types.IntegerLiteral):
         raise errors.RequireLiteralValue("the force code must be a compile-time constant")
     return int(K.literal_value)
@@ -47,7 +47,7 @@ def _code(K: Any) -> int:
 # the implementations')
 @overload(field_force, inline="always")
 def _field_force(K, P, vx, vy, vz):  # type: ignore[no-untyped-def]
-    code = _code(K)
+    code = literal_code(K)
     if code == 0:
 
         def none(K, P, vx, vy, vz):  # type: ignore[no-untyped-def]
@@ -64,48 +64,10 @@ def _field_force(K, P, vx, vy, vz):  # type: ignore[no-untyped-def]
 
 @overload(field_reads_velocity, inline="always")
 def _field_reads_velocity(K):  # type: ignore[no-untyped-def]
-    code = _code(K)
+    code = literal_code(K)
     flag = code != 0 and FIELD_LAWS[code].reads_velocity
 
     def impl(K):  # type: ignore[no-untyped-def]
         return flag
 
     return impl
-
-
-def laws_stamp() -> str:
-    """A digest of every field law's source and code: what the compiled kernels that
-    dispatch on the codes were built from."""
-    import hashlib
-    import inspect
-
-    h = hashlib.sha256()
-    for code, cls in sorted(FIELD_LAWS.items()):
-        h.update(f"{code}:{cls.__qualname__}:{cls.reads_velocity}\n".encode())
-        h.update(inspect.getsource(cls.law).encode())
-    return h.hexdigest()
-
-
-def drop_stale_cache(*dispatchers: Any) -> None:
-    """Delete the on-disk cache of ``dispatchers`` (numba ``@njit(cache=True)``
-    functions that inline field laws) when it was built from other laws than
-    today's, before they load it: numba checks only the dispatcher's own source
-    file, so an edited law would otherwise run in its old compiled form."""
-    from pathlib import Path
-
-    stamp = laws_stamp()
-    for disp in dispatchers:
-        cache = getattr(disp, "_cache", None)
-        path = getattr(cache, "_cache_path", None)
-        if path is None:
-            continue
-        name = f"{disp.py_func.__module__.rsplit('.', 1)[-1]}.{disp.__name__}"
-        mark = Path(path) / f"{name}.laws"
-        try:
-            if mark.exists() and mark.read_text() == stamp:
-                continue
-            for old in Path(path).glob(f"{name}-*.nb[ic]"):
-                old.unlink(missing_ok=True)
-            mark.write_text(stamp)
-        except OSError:  # a read-only cache: numba then compiles in memory
-            continue

@@ -1,0 +1,63 @@
+"""The on-disk cache's freshness: a stamp of the definitions compiled into the kernels.
+
+numba checks a cached kernel against its own source file only, but the lanes
+inline definitions from elsewhere: the field laws (:mod:`vecmech.forces`, through
+:mod:`.laws`) and the methods' schemes (:mod:`vecmech.integrators`, through
+:mod:`.steppers`). :func:`drop_stale_cache` deletes a kernel's cache built from
+other definitions than today's, before it is loaded. (Imports no numba.)
+"""
+
+from __future__ import annotations
+
+import hashlib
+import inspect
+from pathlib import Path
+from typing import Any
+
+from ..forces import FIELD_LAWS
+from ..integrators import get_integrator, integrator_names
+
+__all__ = ["definitions_stamp", "drop_stale_cache"]
+
+#: The kernel modules whose code the lanes inline (numba's cache of the lanes does
+#: not see them change either).
+_INLINED = ("laws.py", "steppers.py", "roots.py", "../roots.py")
+
+
+def definitions_stamp() -> str:
+    """A digest of every field law's code and source, of every method's name, code
+    and scheme, and of the kernel modules that compile them: what the compiled
+    kernels that dispatch on those codes were built from."""
+    h = hashlib.sha256()
+    for code, cls in sorted(FIELD_LAWS.items()):
+        h.update(f"{code}:{cls.__qualname__}:{cls.reads_velocity}\n".encode())
+        h.update(inspect.getsource(cls.law).encode())
+    for code, name in enumerate(integrator_names()):
+        h.update(f"{code}:{name}:{get_integrator(name).scheme!r}\n".encode())
+    for module in _INLINED:
+        h.update((Path(__file__).parent / module).read_bytes())
+    return h.hexdigest()
+
+
+def drop_stale_cache(*dispatchers: Any) -> None:
+    """Delete the on-disk cache of the modules of ``dispatchers`` (numba
+    ``@njit(cache=True)`` functions; every cached function of their module, whose
+    callees are compiled into them) when it was built from other definitions than
+    today's (a stamp file beside the cache says which), so that an edited law or
+    method does not run in its old compiled form."""
+    stamp = definitions_stamp()
+    for disp in dispatchers:
+        cache = getattr(disp, "_cache", None)
+        path = getattr(cache, "_cache_path", None)
+        if path is None:
+            continue
+        module = disp.py_func.__module__.rsplit(".", 1)[-1]
+        mark = Path(path) / f"{module}.stamp"
+        try:
+            if mark.exists() and mark.read_text() == stamp:
+                continue
+            for old in Path(path).glob(f"{module}.*-*.nb[ic]"):
+                old.unlink(missing_ok=True)
+            mark.write_text(stamp)
+        except OSError:  # a read-only cache: numba then compiles in memory
+            continue
