@@ -124,3 +124,24 @@ def test_readme_figure_exists():
     assert images
     for img in images:
         assert (root / img).is_file(), img
+
+
+def test_sections_compute_without_drawing():
+    """A section returns its numbers and the data of its figures; plotting is the
+    figures module's, so computing a section imports no matplotlib."""
+    code = (
+        "import sys\n"
+        "from vecmech.demo import sections\n"
+        "done = {}\n"
+        "for key in ('superposition', 'paths', 'two_body', 'exercises'):\n"
+        "    done[key] = dict((k, f) for k, _, f in sections.SECTIONS)[key](done)\n"
+        "assert 'matplotlib' not in sys.modules, 'a section imported matplotlib'\n"
+        "ex = done['exercises']\n"
+        "assert ex.summary['exercises']['hard']['momentum_max_change'] == "
+        "done['two_body'].summary['two_body']['momentum_max_change']\n"
+        "assert set(ex.data) == {'medium_1', 'parabola'} and len(ex.rows) == 3\n"
+        "print('ok')\n"
+    )
+    p = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=300)
+    assert p.returncode == 0, p.stderr
+    assert p.stdout.strip() == "ok"
