@@ -198,3 +198,102 @@ def test_the_crossing_search_is_one_definition_for_both_executors():
             a = first_crossing(*row, g0, g1, zero_above, True, True, 0)
             b = compiled.first_crossing(*row, g0, g1, zero_above, True, True, 0)
             assert a == b
+
+
+def test_landing_on_a_slope_by_a_plane_of_any_normal():
+    """A shot from the foot of a slope at angle a lands back on it after
+    ``2 v0 sin(th - a) / (g cos a)``, at ``2 v0² sin(th - a) cos(th) / (g cos² a)``
+    along it (velocity Verlet and the cubic interpolant are exact for a parabola)."""
+    a, th, v0, g = math.radians(20.0), math.radians(55.0), 12.0, 9.81
+    s = vm.System(2)
+    s.add_particle("shot", 1.0, [0.0, 0.0], [v0 * math.cos(th), v0 * math.sin(th)])
+    slope = vm.Plane("slope", normal=[-math.sin(a), math.cos(a)], direction="down", terminal=True)
+    for engine in ("numpy", "compiled"):
+        r = vm.simulate(
+            s, [vm.UniformGravity([0.0, -g])], dt=0.01, t_end=10.0, events=[slope], engine=engine
+        )
+        assert r.status == "terminated" and len(r.events) == 1
+        assert r.engine == engine
+        t_land = 2 * v0 * math.sin(th - a) / (g * math.cos(a))
+        along = 2 * v0**2 * math.sin(th - a) * math.cos(th) / (g * math.cos(a) ** 2)
+        ev = r.events[0]
+        assert ev.t == pytest.approx(t_land, rel=1e-12)
+        assert ev.direction == "down"
+        x = np.array(ev.position)
+        assert abs(x @ slope.unit) < 1e-12  # on the plane
+        np.testing.assert_allclose(x, along * np.array([math.cos(a), math.sin(a)]), rtol=1e-11)
+
+
+def test_a_normal_along_an_axis_is_that_axis_plane_to_the_bit():
+    s = vm.System(2)
+    ang = np.linspace(0.3, 1.2, 30)
+    s.add_particles(np.zeros((30, 2)), np.c_[15 * np.cos(ang), 15 * np.sin(ang)], 1.0)
+    forces = [vm.UniformGravity([0.0, -9.81]), vm.LinearDrag(0.05)]
+    kw = {"dt": 0.02, "t_end": 5.0, "method": "rk4", "engine": "numpy"}
+    runs = [
+        vm.simulate(s, forces, events=[vm.Plane("ground", freeze=True, **where)], **kw)
+        for where in ({"axis": "y"}, {"normal": [0.0, 2.5]})
+    ]
+    np.testing.assert_array_equal(runs[0].x, runs[1].x)
+    assert [e.t for e in runs[0].events] == [e.t for e in runs[1].events]
+
+
+def test_an_oblique_plane_watches_both_ways_and_reports_the_side():
+    """A particle moving along +x through the plane x + y = 1 (n = (1, 1)/√2)
+    crosses it upward; the step rule reports the step past it, on the upper side."""
+    s = vm.System(2)
+    s.add_particle("p", 1.0, [0.0, 0.0], [1.0, 0.0])
+    n = [1.0, 1.0]
+    value = 1.0 / math.sqrt(2.0)
+    exact = vm.Plane("line", normal=n, value=value, direction="both")
+    step = vm.Plane("line", normal=n, value=value, direction="up", locate="step", terminal=True)
+    r = vm.simulate(s, [], dt=0.3, t_end=2.0, events=[exact])
+    assert [(e.direction, e.t) for e in r.events] == [("up", pytest.approx(1.0, rel=1e-12))]
+    r = vm.simulate(s, [], dt=0.3, t_end=2.0, events=[step])
+    assert r.events[0].direction == "up" and r.events[0].t == pytest.approx(1.2)
+
+
+@pytest.mark.parametrize(
+    ("kw", "match"),
+    [
+        ({"normal": [0.0, 0.0]}, "zero vector"),
+        ({"normal": [1.0, 0.0, 0.0]}, "vector of 2 numbers"),
+        ({"normal": [1.0, math.nan]}, "finite"),
+        ({"axis": "x", "normal": [1.0, 1.0]}, "not both"),
+    ],
+)
+def test_plane_normal_validation(kw, match):
+    s = ball()
+    with pytest.raises(vm.ValidationError, match=r"events\[0\]\.normal.*" + match):
+        vm.simulate(s, [], dt=0.1, t_end=1, events=[vm.Plane("e", **kw)])
+
+
+def test_a_scenario_plane_with_a_normal():
+    text = """
+[simulation]
+dimensions = 2
+dt = 0.01
+t_end = 10.0
+[[particles]]
+name = "shot"
+mass = 1.0
+position = [0.0, 0.0]
+velocity = [5.0, 5.0]
+[[forces]]
+kind = "uniform_gravity"
+g = [0.0, -9.81]
+[[events]]
+name = "slope"
+normal = [-1.0, 2.0]
+value = "0 m"
+terminal = true
+"""
+    from vecmech.scenario import Scenario
+
+    r = Scenario.from_string(text).run()
+    assert r.status == "terminated"
+    x = np.array(r.events[0].position)
+    assert abs(-x[0] + 2 * x[1]) < 1e-12 and x[0] > 0
+    bad = text.replace('name = "slope"', 'name = "slope"\naxis = "y"')
+    with pytest.raises(vm.ValidationError, match=r"events\[0\]\.normal"):
+        Scenario.from_string(bad).run()

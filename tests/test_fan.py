@@ -332,3 +332,24 @@ def test_a_kernel_cache_built_from_other_definitions_is_dropped(tmp_path, monkey
     stamp = definitions_stamp()
     monkeypatch.setattr(ForestRuth, "coefficients", SplittingCoefficients((0.5, 0.5), (1.0,)))
     assert definitions_stamp() != stamp
+
+
+@pytest.mark.parametrize("locate", ["exact", "step"])
+def test_compiled_equals_numpy_on_an_oblique_plane(locate):
+    """A plane of any normal: the lanes take its level and its event position
+    with the numpy driver's arithmetic."""
+    s = launches(60, 3, seed=2)
+    forces, _ = fields(3, drag=True)
+    slope = vm.Plane(
+        "slope", normal=[-0.3, 1.0, 0.2], value=-0.5, freeze=True, direction="down", locate=locate
+    )
+    kw = dict(method="verlet", dt=0.02, max_steps=3000, events=[slope], record_every=64)
+    a = vm.simulate(s, forces, engine="compiled", **kw)
+    b = vm.simulate(s, forces, engine="numpy", **kw)
+    assert a.engine == "compiled" and b.engine == "numpy"
+    assert len(b.events) == 60
+    np.testing.assert_array_equal(a.x, b.x)
+    np.testing.assert_array_equal(a.v, b.v)
+    ta = sorted((e.particle, e.t, e.position) for e in a.events)
+    tb = sorted((e.particle, e.t, e.position) for e in b.events)
+    assert ta == tb

@@ -1,7 +1,8 @@
 """Zero-crossing events and the step interpolant used to locate them.
 
 An event is a function ``g`` of a particle's position whose sign change marks
-a crossing; :class:`Plane` is ``g = x[axis] - value``. Over a step the
+a crossing; :class:`Plane` is ``g = n · x - value``, ``n`` a unit normal (an
+axis, or any direction). Over a step the
 trajectory of each particle is represented by the cubic Hermite interpolant
 through ``(x0, v0)`` and ``(x1, v1)``, which reproduces constant-acceleration
 motion exactly. Crossings are found on each monotone piece of that cubic
@@ -18,11 +19,11 @@ from dataclasses import dataclass, field
 from typing import Literal
 
 import numpy as np
-from numpy.typing import NDArray
+from numpy.typing import ArrayLike, NDArray
 
 from .errors import ValidationError
 from .roots import first_crossing
-from .system import System, check_finite
+from .system import System, as_floats, check_finite
 
 __all__ = ["Plane", "hermite_coefficients", "hermite_state", "transitions"]
 
@@ -128,18 +129,53 @@ def transitions(
     return found
 
 
+def _along(a: FloatArray, unit: FloatArray) -> FloatArray:
+    """``a · unit`` over the last axis, summed component by component in order
+    (the compiled lanes sum it so; a BLAS product may fuse or reorder)."""
+    out = a[..., 0] * unit[0]
+    for j in range(1, unit.shape[0]):
+        out = out + a[..., j] * unit[j]
+    return np.asarray(out)
+
+
+def _unit_normal(normal: ArrayLike, d: int, label: str) -> tuple[FloatArray, int]:
+    """The unit vector along ``normal`` and the axis it lies along (-1 if none):
+    a normal along a positive axis is that axis exactly."""
+    n = as_floats(normal, label)
+    if n.shape != (d,):
+        raise ValidationError(label, f"must be a vector of {d} numbers, got shape {n.shape}")
+    if not np.all(np.isfinite(n)):
+        raise ValidationError(label, f"must be finite numbers, got {n.tolist()}")
+    length = float(np.linalg.norm(n))
+    if not length > 0.0:
+        raise ValidationError(label, "must not be the zero vector")
+    along = np.nonzero(n)[0]
+    if along.size == 1 and n[along[0]] > 0:
+        unit = np.zeros(d)
+        unit[along[0]] = 1.0
+        return unit, int(along[0])
+    return n / length, -1
+
+
 @dataclass
 class Plane:
-    """Event: a particle's coordinate along ``axis`` crosses ``value``.
+    """Event: a particle crosses a plane, ``g(x) = n · x - value`` changes sign.
+
+    The plane is normal to a coordinate axis (``axis``, the default ``y``) or to
+    any direction (``normal``): ``n`` is the unit vector along it, and ``value``
+    the plane's signed distance from the origin along ``n`` (for an axis, the
+    coordinate). "Up" is along ``n``: a ground sloping at angle ``a`` in 2-D is
+    ``normal=[-sin a, cos a]``, ``value=0``.
 
     Parameters
     ----------
     name : str
-    axis : {"x", "y", "z"} or int
+    axis : {"x", "y", "z"} or int, optional
+        The plane is normal to this axis (default ``y``; not with ``normal``).
     value : float
         Position of the plane (m).
     direction : {"down", "up", "both"}
-        ``down``: from above ``value`` to at or below it.
+        ``down``: from above ``value`` to at or below it (against ``n``).
     terminal : bool
         End the whole run at the first crossing.
     freeze : bool
@@ -149,35 +185,36 @@ class Plane:
         rule: stop at the first step past the plane and report that step's state.
     particles : sequence of str, optional
         Watch these particles only (default: all).
+    normal : array_like, shape (d,), optional
+        The plane's normal, any non-zero length (not with ``axis``). A normal
+        along a positive axis is that axis's plane.
     """
 
     name: str
-    axis: str | int = "y"
+    axis: str | int | None = None
     value: float = 0.0
     direction: Direction = "down"
     terminal: bool = False
     freeze: bool = False
     locate: Literal["exact", "step"] = "exact"
     particles: Sequence[str] | None = None
+    normal: ArrayLike | None = None
+    #: The axis of a plane normal to one (``x[axis]`` is ``g + value``), or -1.
     axis_index: int = field(init=False, default=0)
+    #: The unit normal ``n``, shape (d,).
+    unit: FloatArray = field(init=False, default_factory=lambda: np.zeros(0))
     rows: NDArray[np.intp] = field(init=False, default_factory=lambda: np.zeros(0, np.intp))
 
     def bind(self, system: System, label: str = "events") -> None:
         """Check the event against ``system`` and resolve particle names."""
-        if isinstance(self.axis, str):
-            if self.axis not in AXES:
-                raise ValidationError(
-                    f"{label}.axis", f"must be 'x', 'y' or 'z', got {self.axis!r}"
-                )
-            ax = AXES[self.axis]
+        if self.normal is None:
+            self.axis_index = self._axis(system.d, label)
+            self.unit = np.zeros(system.d)
+            self.unit[self.axis_index] = 1.0
         else:
-            ax = int(self.axis)
-        if not 0 <= ax < system.d:
-            raise ValidationError(
-                f"{label}.axis",
-                f"axis {self.axis!r} does not exist in {system.d} dimension(s)",
-            )
-        self.axis_index = ax
+            if self.axis is not None:
+                raise ValidationError(f"{label}.normal", "give `axis` or `normal`, not both")
+            self.unit, self.axis_index = _unit_normal(self.normal, system.d, f"{label}.normal")
         self.value = check_finite(self.value, f"{label}.value")
         if self.direction not in ("down", "up", "both"):
             raise ValidationError(
@@ -196,6 +233,40 @@ class Plane:
             if self.particles is None
             else system.indices(list(self.particles), f"{label}.particles")
         )
+
+    def _axis(self, d: int, label: str) -> int:
+        axis = "y" if self.axis is None else self.axis
+        if isinstance(axis, str):
+            if axis not in AXES:
+                raise ValidationError(f"{label}.axis", f"must be 'x', 'y' or 'z', got {axis!r}")
+            ax = AXES[axis]
+        else:
+            ax = int(axis)
+        if not 0 <= ax < d:
+            raise ValidationError(
+                f"{label}.axis", f"axis {axis!r} does not exist in {d} dimension(s)"
+            )
+        return ax
+
+    def level(self, x: FloatArray) -> FloatArray:
+        """``g = n · x - value`` for positions ``x (..., d)``, shape ``(...)``."""
+        if self.axis_index >= 0:
+            return np.asarray(x[..., self.axis_index] - self.value)
+        return np.asarray(_along(x, self.unit) - self.value)
+
+    def rate(self, v: FloatArray) -> FloatArray:
+        """``dg/dt = n · v`` for velocities ``v (..., d)``, shape ``(...)``."""
+        if self.axis_index >= 0:
+            return np.asarray(v[..., self.axis_index])
+        return _along(v, self.unit)
+
+    def place(self, x: FloatArray) -> None:
+        """Put the position ``x (d,)`` on the plane, in place: the coordinate set to
+        ``value`` for an axis plane, the projection along ``n`` otherwise."""
+        if self.axis_index >= 0:
+            x[self.axis_index] = self.value
+        else:
+            x -= self.level(x) * self.unit
 
     @property
     def wants(self) -> tuple[bool, bool]:

@@ -31,6 +31,7 @@ from .result import EventTable, Result
 from .system import Labels
 
 if TYPE_CHECKING:
+    from .events import Plane
     from .run import _Run
 
 FloatArray = NDArray[np.float64]
@@ -93,6 +94,8 @@ def _variant(run: _Run) -> tuple[int, ...] | None:
     kinds = [field_code(run.fs.forces[k]) for k in lay[1]] + [0, 0, 0]
     ev = run.events[0] if run.events else None
     ev_kind = 0 if ev is None else (1 if ev.locate == "exact" else 2)
+    if ev is not None and ev.axis_index < 0:
+        ev_kind += 2  # an oblique plane
     often = run.record == "steps" and run.record_every < BLOCK_EVERY
     one = often or run.integ.evaluations(False) > 2
     return (_METHOD[run.integ.name], *kinds[:3], ev_kind, 1 if one else BLOCK)
@@ -110,6 +113,14 @@ def _layout(forces: list[Any]) -> tuple[list[int], list[int]] | None:
     if len(forces) > 2 and grav and slots and max(grav) > min(slots):
         return None
     return grav, slots
+
+
+def _normal(ev: Plane | None) -> FloatArray:
+    """The event plane's unit normal, padded to three components, shape (3,)."""
+    n = np.zeros(3)
+    if ev is not None:
+        n[: ev.unit.shape[0]] = ev.unit
+    return n
 
 
 def eligible(run: _Run) -> bool:
@@ -287,6 +298,7 @@ def run_fan(run: _Run, parallel: bool | None = None) -> Result:
                 max_steps,
                 ev.axis_index if ev else 0,
                 float(ev.value) if ev else 0.0,
+                _normal(ev),
                 down,
                 up,
                 ev_rows,

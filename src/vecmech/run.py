@@ -473,18 +473,13 @@ class _Run:
             rows = ev.rows[live[ev.rows]]
             if rows.size == 0:
                 continue
-            k = ev.axis_index
-            c = hermite_coefficients(
-                x0[rows, k] - ev.value, v0[rows, k], x1[rows, k] - ev.value, v1[rows, k], h
-            )
-            g0 = x0[rows, k] - ev.value
+            g0, g1 = ev.level(x0[rows]), ev.level(x1[rows])
+            c = hermite_coefficients(g0, ev.rate(v0[rows]), g1, ev.rate(v1[rows]), h)
             if first:
                 g0 = _start_side(g0, c)
             down, up = ev.wants
-            for r, s, dirn in transitions(
-                c, g0, x1[rows, k] - ev.value, zero_above=False, want_down=down, want_up=up
-            ):
-                hits.append(_Hit(s, 1, int(rows[r]), k, event=j, direction=dirn))
+            for r, s, dirn in transitions(c, g0, g1, zero_above=False, want_down=down, want_up=up):
+                hits.append(_Hit(s, 1, int(rows[r]), ev.axis_index, event=j, direction=dirn))
         hits.sort(key=lambda hh: (hh.s, hh.kind))
         return hits
 
@@ -550,7 +545,7 @@ class _Run:
                     re = self._restep(ts, xs, vs, Fs, tau, hold=not own_row)
                     j = hit.row
                 xe, ve = re.x, re.v
-                xe[j, ev.axis_index] = ev.value
+                ev.place(xe[j])
                 self._log_event(hit.event, hit.row, ts + tau, xe[j], ve[j], hit.direction)
                 if ev.terminal:
                     Fe = self._eval(ts + tau, xe, ve)
@@ -684,9 +679,7 @@ class _Run:
             if ev.locate != "step":
                 continue
             rows = ev.rows[~self.frozen[ev.rows]]
-            k = ev.axis_index
-            g0 = x0[rows, k] - ev.value
-            g1 = x1[rows, k] - ev.value
+            g0, g1 = ev.level(x0[rows]), ev.level(x1[rows])
             down, up = ev.wants
             fired = np.zeros(rows.shape, dtype=bool)
             if down:
@@ -695,8 +688,8 @@ class _Run:
                 fired |= (g0 <= 0) & (g1 > 0)
             if first:
                 fired &= g0 != 0
-            for r in rows[fired]:
-                self._log_event(j, int(r), self.t, x1[r], v1[r], 1 if x1[r, k] > ev.value else -1)
+            for r, up_side in zip(rows[fired], g1[fired] > 0, strict=True):
+                self._log_event(j, int(r), self.t, x1[r], v1[r], 1 if up_side else -1)
                 if ev.freeze:
                     self.frozen[r] = True
             if ev.terminal and fired.any():

@@ -227,7 +227,8 @@ else:
 class EventSpec(_Strict):
     name: str
     kind: Literal["plane"] = "plane"
-    axis: Literal["x", "y", "z"] = "y"
+    axis: Literal["x", "y", "z"] | None = None
+    normal: list[Number] | None = None
     value: Length = 0.0
     direction: Literal["down", "up", "both"] = "down"
     terminal: bool = False
@@ -438,7 +439,17 @@ class Scenario:
                 force.name = f"{fs.kind}_{kinds[:i].count(fs.kind) + 1}"
             forces.append(force)
         events = [
-            Plane(e.name, e.axis, e.value, e.direction, e.terminal, e.freeze, e.locate, e.particles)
+            Plane(
+                e.name,
+                e.axis,
+                e.value,
+                e.direction,
+                e.terminal,
+                e.freeze,
+                e.locate,
+                e.particles,
+                e.normal,
+            )
             for e in spec.events
         ]
         repeat = first_repeat(e.name for e in spec.events)

@@ -53,6 +53,27 @@ FloatArray = NDArray[np.float64]
 LANES = 16
 
 
+@njit(cache=True, error_model="numpy", inline="always")
+def _row_along(EV, ev_axis, ev_n, T, row, ln):  # type: ignore[no-untyped-def]
+    """:func:`_along` of the lane table's three rows from ``row``."""
+    return _along(EV, ev_axis, ev_n, T[row, ln], T[row + 1, ln], T[row + 2, ln])
+
+
+@njit(cache=True, error_model="numpy")
+def _place(EV, ev_axis, ev_value, ev_n, x, y, z):  # type: ignore[no-untyped-def]
+    """The event position: ``(x, y, z)`` put on the plane as
+    :meth:`vecmech.events.Plane.place` puts it (the axis's coordinate set to the
+    plane's value, or the projection along an oblique normal)."""
+    if EV >= 3:
+        g = (x * ev_n[0] + y * ev_n[1] + z * ev_n[2]) - ev_value
+        return x - g * ev_n[0], y - g * ev_n[1], z - g * ev_n[2]
+    if ev_axis == 0:
+        return ev_value, y, z
+    if ev_axis == 1:
+        return x, ev_value, z
+    return x, y, ev_value
+
+
 # Rows of a chunk's lane table (one array, so that the compiler sees that the rows
 # do not overlap and vectorises the step loop): the lane's state (x, v), the end of
 # a flagged step (x1, v1, taken again in the scalar pass), the gravity force, 1/m,
@@ -123,6 +144,17 @@ def _lane(T, ln, S):  # type: ignore[no-untyped-def]
 
 
 @njit(cache=True, error_model="numpy", forceinline=True)
+def _along(EV, ev_axis, ev_n, x, y, z):  # type: ignore[no-untyped-def]
+    """The component of ``(x, y, z)`` along the event plane's normal: the axis's
+    (a select) for a plane normal to an axis (``EV`` 1, 2), ``n · (x, y, z)``,
+    summed in order as :meth:`vecmech.events.Plane.level` sums it, for an oblique
+    one (``EV`` 3, 4)."""
+    if EV >= 3:
+        return x * ev_n[0] + y * ev_n[1] + z * ev_n[2]
+    return x if ev_axis == 0 else (y if ev_axis == 1 else z)
+
+
+@njit(cache=True, error_model="numpy", forceinline=True)
 def _sub(METHOD, K1, K2, K3, EV, q, st):  # type: ignore[no-untyped-def]
     """One step of a lane in the vector loop, on its state ``st = (x, y, z, vx, vy,
     vz, w1, w2, w3, s, stop, after)`` held in registers. A lane whose step is
@@ -132,7 +164,8 @@ def _sub(METHOD, K1, K2, K3, EV, q, st):  # type: ignore[no-untyped-def]
     ``after``). A stopped lane keeps its state (selects, not branches). ``q``: the
     run's and the lane's parameters. (Compiled once and inlined by the compiler;
     numba's own inlining of eight copies would take minutes to compile.)"""
-    dt, t_end, max_steps, nr, ev_axis, ev_value, ev_down, ev_up, wat, fc, im, P1, P2, P3 = q
+    (dt, t_end, max_steps, nr, ev_axis, ev_value, ev_n, ev_down, ev_up, wat,
+     fc, im, P1, P2, P3) = q  # fmt: skip
     x, y, z, vx, vy, vz, w1, w2, w3, s, stop, after = st
     ts = min(s * dt, t_end)
     tn = min((s + 1.0) * dt, t_end)
@@ -143,11 +176,11 @@ def _sub(METHOD, K1, K2, K3, EV, q, st):  # type: ignore[no-untyped-def]
     if EV > 0:
         # (the components are picked by selects, not by a computed index or
         # branches, so that the compiler can still vectorise the loop)
-        xa = x if ev_axis == 0 else (y if ev_axis == 1 else z)
-        xb = r[0] if ev_axis == 0 else (r[1] if ev_axis == 1 else r[2])
+        xa = _along(EV, ev_axis, ev_n, x, y, z)
+        xb = _along(EV, ev_axis, ev_n, r[0], r[1], r[2])
         g0 = xa - ev_value
         g1 = xb - ev_value
-        if EV == 2:
+        if EV == 2 or EV == 4:
             # the step rule looks at the step's ends only
             c = (ev_down & (g0 > 0.0) & (g1 <= 0.0)) | (ev_up & (g0 <= 0.0) & (g1 > 0.0))
         else:
@@ -160,8 +193,8 @@ def _sub(METHOD, K1, K2, K3, EV, q, st):  # type: ignore[no-untyped-def]
             # holds for a downward and an upward crossing alike, and every event
             # watches at least one direction.) Conservative (0.15 > 4/27, and a
             # relative margin for rounding); the exact test is the scalar pass's.
-            va = vx if ev_axis == 0 else (vy if ev_axis == 1 else vz)
-            vb = r[3] if ev_axis == 0 else (r[4] if ev_axis == 1 else r[5])
+            va = _along(EV, ev_axis, ev_n, vx, vy, vz)
+            vb = _along(EV, ev_axis, ev_n, r[3], r[4], r[5])
             a = h * (abs(va) + abs(vb))
             e = 0.150000000001 * a + 1e-12 * (abs(g0) + abs(g1))
             c = (min(g0, g1) <= e) & (max(g0, g1) + e > 0.0)
@@ -193,7 +226,8 @@ def _chunk(METHOD, K1, K2, K3, EV, BLOCK, chunk, lo, hi, a):  # type: ignore[no-
     """Integrate particles ``lo .. hi - 1`` (chunk ``chunk``) to their ends, ``LANES`` at a time.
 
     ``EV``: 0 no event, 1 exact crossing, 2 the step rule (the first step end past
-    the plane). ``BLOCK``: steps per lane and pass of the vector loop, 1 to 8.
+    the plane), of a plane normal to an axis; 3 and 4 the same for an oblique
+    plane. ``BLOCK``: steps per lane and pass of the vector loop, 1 to 8.
     Outputs are written at each particle's own index; an event ends its particle
     (see :func:`vecmech.fan.eligible`), so its state is the particle's final state
     ``out_x``, ``out_v``, and only its time and direction are kept apart. ``a``
@@ -205,9 +239,9 @@ def _chunk(METHOD, K1, K2, K3, EV, BLOCK, chunk, lo, hi, a):  # type: ignore[no-
     when a row would take the buffers' last row (kept for the final state) the
     chunk stops and sets ``full[0]``.
     """
-    (x0, v0, m, FCn, by_mass, ONn, SP, dt, t_end, max_steps, ev_axis, ev_value, ev_down,
-     ev_up, ev_rows, rec_every, rec_x, rec_v, rec_w, out_x, out_v, out_w, ev_t, ev_dir, steps,
-     nfev, full) = a  # fmt: skip
+    (x0, v0, m, FCn, by_mass, ONn, SP, dt, t_end, max_steps, ev_axis, ev_value, EVN,
+     ev_down, ev_up, ev_rows, rec_every, rec_x, rec_v, rec_w, out_x, out_v, out_w, ev_t,
+     ev_dir, steps, nfev, full) = a  # fmt: skip
     METHOD = literally(METHOD)
     K1 = literally(K1)
     K2 = literally(K2)
@@ -216,6 +250,9 @@ def _chunk(METHOD, K1, K2, K3, EV, BLOCK, chunk, lo, hi, a):  # type: ignore[no-
     BLOCK = literally(BLOCK)
     L = LANES
     d = x0.shape[1]
+    # the plane's unit normal (an array in ``a``: the parallel loop takes arrays and
+    # scalars, not tuples)
+    ev_n = (EVN[0], EVN[1], EVN[2])
     per_step = evaluations(METHOD, K1, K2, K3)
     NS = (1 if K1 > 0 else 0) + (1 if K2 > 0 else 0) + (1 if K3 > 0 else 0)
     T = np.zeros((_NROWS, L))
@@ -225,10 +262,6 @@ def _chunk(METHOD, K1, K2, K3, EV, BLOCK, chunk, lo, hi, a):  # type: ignore[no-
         (SP[1, 0], SP[1, 1], SP[1, 2], SP[1, 3], SP[1, 4], SP[1, 5]),
         (SP[2, 0], SP[2, 1], SP[2, 2], SP[2, 3], SP[2, 4], SP[2, 5]),
     )
-    ga = _X + ev_axis
-    gva = _V + ev_axis
-    gb = _X1 + ev_axis
-    gvb = _V1 + ev_axis
     nxt = lo
     live = 0
     for ln in range(L):
@@ -248,7 +281,7 @@ def _chunk(METHOD, K1, K2, K3, EV, BLOCK, chunk, lo, hi, a):  # type: ignore[no-
             live_ln = T[_LIVE, ln] > 0.0
             fc, im, P1, P2, P3 = _lane(T, ln, S)
             q = (
-                dt, t_end, max_steps, T[_NR, ln], ev_axis, ev_value, ev_down, ev_up,
+                dt, t_end, max_steps, T[_NR, ln], ev_axis, ev_value, ev_n, ev_down, ev_up,
                 T[_WAT, ln] > 0.0, fc, im, P1, P2, P3,
             )  # fmt: skip
             st = (
@@ -319,9 +352,9 @@ def _chunk(METHOD, K1, K2, K3, EV, BLOCK, chunk, lo, hi, a):  # type: ignore[no-
                 done = False
                 nf_ev = 0  # the re-step to an event
                 if EV > 0 and T[_WAT, ln] > 0.0:
-                    g0 = T[ga, ln] - ev_value
-                    g1 = T[gb, ln] - ev_value
-                    if EV == 2:
+                    g0 = _row_along(EV, ev_axis, ev_n, T, _X, ln) - ev_value
+                    g1 = _row_along(EV, ev_axis, ev_n, T, _X1, ln) - ev_value
+                    if EV == 2 or EV == 4:
                         fired = (ev_down and g0 > 0 and g1 <= 0) or (ev_up and g0 <= 0 and g1 > 0)
                         if s1 == 1.0 and g0 == 0.0:
                             fired = False
@@ -330,8 +363,8 @@ def _chunk(METHOD, K1, K2, K3, EV, BLOCK, chunk, lo, hi, a):  # type: ignore[no-
                             ev_dir[i] = 1 if g1 > 0 else -1
                             done = True
                     else:
-                        va = T[gva, ln]
-                        vb = T[gvb, ln]
+                        va = _row_along(EV, ev_axis, ev_n, T, _V, ln)
+                        vb = _row_along(EV, ev_axis, ev_n, T, _V1, ln)
                         q0 = g0
                         q1 = h * va
                         q2 = 3.0 * (g1 - g0) - h * (2.0 * va + vb)
@@ -370,13 +403,7 @@ def _chunk(METHOD, K1, K2, K3, EV, BLOCK, chunk, lo, hi, a):  # type: ignore[no-
                                     METHOD, K1, K2, K3, tau, xa[0], xa[1], xa[2],
                                     vs[0], vs[1], vs[2], fc, im, P1, P2, P3,
                                 )  # fmt: skip
-                            ex, ey, ez = e[0], e[1], e[2]
-                            if ev_axis == 0:
-                                ex = ev_value
-                            elif ev_axis == 1:
-                                ey = ev_value
-                            else:
-                                ez = ev_value
+                            ex, ey, ez = _place(EV, ev_axis, ev_value, ev_n, e[0], e[1], e[2])
                             we = (e[6], e[7], e[8])
                             if uses_trapezoid(METHOD) and tau > 0.0:
                                 # the trapezoid, to the event position itself
