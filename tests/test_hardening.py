@@ -197,6 +197,22 @@ def popen(args):
     )
 
 
+def catching_sigint(p, timeout=60.0):
+    """Wait until the child has its own SIGINT handler (Python installs one as it
+    starts; before that the default action kills it), as a user's Ctrl-C finds a
+    started program. Linux: the caught-signals mask in /proc."""
+    end = time.monotonic() + timeout
+    while time.monotonic() < end and p.poll() is None:
+        try:
+            with open(f"/proc/{p.pid}/status") as f:
+                caught = next(int(ln.split()[1], 16) for ln in f if ln.startswith("SigCgt:"))
+        except (OSError, StopIteration):
+            caught = 0
+        if caught & (1 << (signal.SIGINT - 1)):
+            return
+        time.sleep(0.01)
+
+
 def finish(p, timeout=240):
     """The stopped process's stderr; a process still running after ``timeout``
     seconds (the runs would take hours: a stop that does not work) is killed."""
@@ -248,6 +264,7 @@ def test_sigint_while_loading_is_one_line(tmp_path):
     big = tmp_path / "big.toml"
     big.write_text(SLOW_FAN.replace("count = 80", "count = 3000000"))
     p = popen(["run", big])
+    catching_sigint(p)
     time.sleep(0.4)
     p.send_signal(signal.SIGINT)
     err = finish(p)
