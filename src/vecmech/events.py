@@ -151,10 +151,15 @@ def _unit_normal(normal: ArrayLike, d: int, label: str) -> tuple[FloatArray, int
         raise ValidationError(label, "must not be the zero vector")
     along = np.nonzero(n)[0]
     if along.size == 1 and n[along[0]] > 0:
-        unit = np.zeros(d)
-        unit[along[0]] = 1.0
-        return unit, int(along[0])
+        return _axis_unit(d, int(along[0])), int(along[0])
     return n / length, -1
+
+
+def _axis_unit(d: int, axis: int) -> FloatArray:
+    """The unit vector along ``axis``, shape (d,)."""
+    unit = np.zeros(d)
+    unit[axis] = 1.0
+    return unit
 
 
 @dataclass
@@ -209,8 +214,7 @@ class Plane:
         """Check the event against ``system`` and resolve particle names."""
         if self.normal is None:
             self.axis_index = self._axis(system.d, label)
-            self.unit = np.zeros(system.d)
-            self.unit[self.axis_index] = 1.0
+            self.unit = _axis_unit(system.d, self.axis_index)
         else:
             if self.axis is not None:
                 raise ValidationError(f"{label}.normal", "give `axis` or `normal`, not both")

@@ -345,34 +345,42 @@ def _last_kick(b: float, end_forces: bool, veldep: bool) -> Any:
     return last
 
 
+def _step_work(kick_work: bool) -> Any:
+    """The step's work from the chain's: the ``"kick"`` quadrature's sum as it is,
+    or the trapezoid ``Δx · (F0 + F1) / 2`` over the step."""
+    if kick_work:
+
+        @njit(error_model="numpy", forceinline=True)
+        def summed(F0, F1, x, x1, w):  # type: ignore[no-untyped-def]
+            return w
+
+        return summed
+
+    @njit(error_model="numpy", forceinline=True)
+    def trap(F0, F1, x, x1, w):  # type: ignore[no-untyped-def]
+        return trapezoid(F0, F1, x1[0] - x[0], x1[1] - x[1], x1[2] - x[2])
+
+    return trap
+
+
 def _splitting(co: SplittingCoefficients, veldep: bool) -> Any:
     kick_work = co.work == "kick"
     chain = _last_kick(co.kicks[-1], not kick_work, veldep)
     for i in range(len(co.drifts) - 1, -1, -1):
         chain = _kick_drift(i, co.kicks[i], co.drifts[i], kick_work, veldep, chain)
+    work = _step_work(kick_work)
 
-    if kick_work:
-
-        def impl(METHOD, K1, K2, K3, h, x, y, z, vx, vy, vz, fc, im, P1, P2, P3):  # type: ignore[no-untyped-def]
-            F0 = forces(K1, K2, K3, P1, P2, P3, vx, vy, vz)
-            a0 = _accel(K1, K2, K3, fc, im, F0)
-            x1, v1, _, w = chain(
-                K1, K2, K3, h, (x, y, z), (vx, vy, vz), F0, a0, (0.0, 0.0, 0.0), fc, im, P1, P2, P3
-            )
-            return x1[0], x1[1], x1[2], v1[0], v1[1], v1[2], w[0], w[1], w[2]
-
-        return impl
-
-    def trap(METHOD, K1, K2, K3, h, x, y, z, vx, vy, vz, fc, im, P1, P2, P3):  # type: ignore[no-untyped-def]
+    def impl(METHOD, K1, K2, K3, h, x, y, z, vx, vy, vz, fc, im, P1, P2, P3):  # type: ignore[no-untyped-def]
         F0 = forces(K1, K2, K3, P1, P2, P3, vx, vy, vz)
         a0 = _accel(K1, K2, K3, fc, im, F0)
-        x1, v1, F1, _ = chain(
-            K1, K2, K3, h, (x, y, z), (vx, vy, vz), F0, a0, (0.0, 0.0, 0.0), fc, im, P1, P2, P3
+        x0 = (x, y, z)
+        x1, v1, F1, w = chain(
+            K1, K2, K3, h, x0, (vx, vy, vz), F0, a0, (0.0, 0.0, 0.0), fc, im, P1, P2, P3
         )
-        w = trapezoid(F0, F1, x1[0] - x, x1[1] - y, x1[2] - z)
+        w = work(F0, F1, x0, x1, w)
         return x1[0], x1[1], x1[2], v1[0], v1[1], v1[2], w[0], w[1], w[2]
 
-    return trap
+    return impl
 
 
 # ----------------------------------------------------------- the entry points
