@@ -11,11 +11,23 @@ from vecmech import cpu
 from vecmech.kernels import gravity as kernels
 
 
+def pretend_load(monkeypatch, others):
+    """Make ``/proc`` say ``others`` tasks of other processes are runnable.
+
+    Both counts are pinned: this process's own runnable threads change from one
+    moment to the next (numba's workers spin after a parallel region), so a mock
+    that sampled them apart from :func:`cpu.free_cores` would race it.
+    """
+    monkeypatch.setattr(cpu, "_runnable_here", lambda: 1)
+    monkeypatch.setattr(cpu, "_runnable_system", lambda: 1 + others)
+    cpu._last["at"] = -float("inf")
+
+
 @pytest.fixture
 def busy(monkeypatch):
     """A machine whose every core runs another process's task."""
     monkeypatch.setattr(cpu, "_last", {"at": -float("inf"), "free": 0})
-    monkeypatch.setattr(cpu, "_runnable_system", lambda: cpu._cores() + cpu._runnable_here())
+    pretend_load(monkeypatch, cpu._cores())
     yield
     cpu._last["at"] = -float("inf")
 
@@ -23,7 +35,7 @@ def busy(monkeypatch):
 @pytest.fixture
 def idle(monkeypatch):
     monkeypatch.setattr(cpu, "_last", {"at": -float("inf"), "free": 0})
-    monkeypatch.setattr(cpu, "_runnable_system", lambda: cpu._runnable_here())
+    pretend_load(monkeypatch, 0)
     yield
     cpu._last["at"] = -float("inf")
 
@@ -63,12 +75,10 @@ def test_gravity_is_the_same_to_the_bit_on_a_busy_and_an_idle_machine(monkeypatc
         return parallel(*args)
 
     monkeypatch.setattr(kernels, "_gravity_rows", counting)
-    monkeypatch.setattr(cpu, "_runnable_system", lambda: cpu._runnable_here())
-    cpu._last["at"] = -float("inf")
+    pretend_load(monkeypatch, 0)
     free = run_cluster()
     idle, threads[:] = list(threads), []
-    monkeypatch.setattr(cpu, "_runnable_system", lambda: cpu._cores() + cpu._runnable_here())
-    cpu._last["at"] = -float("inf")
+    pretend_load(monkeypatch, cpu._cores())
     loaded = run_cluster()
     cpu._last["at"] = -float("inf")
     assert set(threads) == {1}  # the busy run took one thread
