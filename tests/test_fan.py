@@ -6,8 +6,7 @@ import numpy as np
 import pytest
 
 import vecmech as vm
-from vecmech import fan
-from vecmech.run import _Run
+from vecmech.engine import Problem, fan
 
 
 def launches(n, d, seed=0):
@@ -54,10 +53,10 @@ def test_compiled_equals_numpy(d, method, locate, every):
     kw = dict(method=method, dt=0.02, max_steps=3000, events=ev, record_every=every)
     a = vm.simulate(s, forces, engine="compiled", **kw)
     b = vm.simulate(s, forces, engine="numpy", **kw)
-    run = _Run(s, forces, method, 0.02, None, 3000, ev, None, every, 1e-6, 1e-9)
-    assert fan.eligible(run)
+    problem = Problem.build(s, forces, method=method, dt=0.02, max_steps=3000, events=ev, record_every=every)
+    assert fan.eligible(problem)
     one = every < fan.BLOCK_EVERY or method in ("rk4", "forest-ruth")
-    assert fan._variant(run)[-1] == (1 if one else fan.BLOCK)
+    assert fan._variant(problem)[-1] == (1 if one else fan.BLOCK)
     assert a.x.shape == b.x.shape and a.steps == b.steps and a.message == b.message
     # one scheme, two executors: the same positions and velocities, to the bit
     np.testing.assert_array_equal(a.x, b.x)
@@ -87,8 +86,8 @@ def test_compiled_equals_numpy_with_gravity_on_some_particles(d):
     forces = [some, *forces]
     ev = [vm.Plane("ground", axis, 0.0, "down", freeze=True)]
     kw = dict(method="verlet", dt=0.02, max_steps=3000, events=ev, record_every=64)
-    run = _Run(s, forces, "verlet", 0.02, None, 3000, ev, None, 64, 1e-6, 1e-9)
-    assert fan.eligible(run)
+    problem = Problem.build(s, forces, method="verlet", dt=0.02, max_steps=3000, events=ev, record_every=64)
+    assert fan.eligible(problem)
     a = vm.simulate(s, forces, engine="compiled", **kw)
     b = vm.simulate(s, forces, engine="numpy", **kw)
     assert a.steps == b.steps
@@ -150,9 +149,10 @@ def test_parallel_run_equals_serial_run():
     ev = [vm.Plane("ground", axis, 0.0, "down", freeze=True)]
     out = []
     for par in (False, True):
-        run = _Run(s, forces, "rk4", 0.01, None, 5000, ev, None, 1, 1e-6, 1e-9)
-        run.record = "ends"
-        out.append(fan.run_fan(run, parallel=par))
+        problem = Problem.build(
+            s, forces, method="rk4", dt=0.01, max_steps=5000, events=ev, record="ends"
+        )
+        out.append(fan.run_fan(problem, parallel=par))
     np.testing.assert_array_equal(out[0].x, out[1].x)
     np.testing.assert_array_equal(out[0].v, out[1].v)
     assert [e.t for e in out[0].events] == [e.t for e in out[1].events]
@@ -160,12 +160,10 @@ def test_parallel_run_equals_serial_run():
 
 def test_not_eligible_falls_back_to_the_general_driver():
     s = launches(3, 2)
-    run = _Run(
-        s, [vm.NewtonianGravity(1.0, 0.1)], "verlet", 0.01, 1.0, None, [], None, 1, 1e-6, 1e-9
-    )
-    assert not fan.eligible(run)
-    run = _Run(s, [vm.UniformGravity([0, -9.81])], "rk45", 0.01, 1.0, None, [], None, 1, 1e-6, 1e-9)
-    assert not fan.eligible(run)
+    problem = Problem.build(s, [vm.NewtonianGravity(1.0, 0.1)], method="verlet", dt=0.01, t_end=1.0)
+    assert not fan.eligible(problem)
+    problem = Problem.build(s, [vm.UniformGravity([0, -9.81])], method="rk45", dt=0.01, t_end=1.0)
+    assert not fan.eligible(problem)
 
 
 def test_non_finite_state_on_the_compiled_path_is_reported_by_the_general_driver():
@@ -218,8 +216,8 @@ def test_record_buffers_that_run_out_are_grown_and_the_run_repeated(monkeypatch,
     monkeypatch.setattr(fan, "_launch", lambda *a: calls.append(a[3][17].shape) or launch(*a))
     monkeypatch.setattr(fan, "RECORD_BYTES", 0)
     monkeypatch.setattr(fan, "RECORD_ROWS_MIN", 4)
-    run = _Run(s, forces, "rk4", 0.01, None, 5000, ev, None, 3, 1e-6, 1e-9)
-    a = fan.run_fan(run, parallel=parallel)
+    problem = Problem.build(s, forces, method="rk4", dt=0.01, max_steps=5000, events=ev, record_every=3)
+    a = fan.run_fan(problem, parallel=parallel)
     # 4 rows, then 16, 64, 256: the longest flight takes 448 steps, 151 rows of 3 steps
     assert [c[0] for c in calls] == [4, 16, 64, 256]
     assert a.x.shape == b.x.shape == (b.t.size, 200, 2) and a.steps == b.steps
@@ -259,9 +257,10 @@ def test_compiled_nfev_is_the_most_force_evaluations_of_one_particle(method, per
     forces, axis = fields(2, drag=False)
     ev = [vm.Plane("ground", axis, 0.0, "down", freeze=True)]
     for parallel in (False, True):
-        run = _Run(s, forces, method, 0.02, None, 3000, ev, None, 1, 1e-6, 1e-9)
-        run.record = "ends"
-        r = fan.run_fan(run, parallel=parallel)
+        problem = Problem.build(
+            s, forces, method=method, dt=0.02, max_steps=3000, events=ev, record="ends"
+        )
+        r = fan.run_fan(problem, parallel=parallel)
         assert len(r.events) == 200  # every particle lands: one re-step to its event each
         # the initial evaluation, per_step per step, and per_step for the re-step
         assert r.nfev == 1 + per_step * int(r.particle_steps.max()) + per_step

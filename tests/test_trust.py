@@ -112,7 +112,7 @@ def test_damaged_checkpoint_is_detected_and_the_last_good_one_used(tmp_path, dam
 
     run = sc.build().prepare()
     session = _Session(out, "csv", scen.read_text(), ("steps", 100.0))
-    session.start(run)
+    session.start(run.problem)
     run.step_hook = lambda r: session.hook(r) or r.steps == 450
     run.run()
     cks = sorted((out / "checkpoints").glob("ckpt-*.npz"))

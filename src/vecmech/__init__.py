@@ -12,6 +12,7 @@ from typing import TYPE_CHECKING, Any
 
 if TYPE_CHECKING:
     from .boundaries import Box
+    from .engine import Problem, Run, simulate
     from .errors import SimulationError, ValidationError
     from .events import Plane
     from .forces import (
@@ -35,7 +36,6 @@ if TYPE_CHECKING:
     )
     from .integrators import get_integrator, integrator_names
     from .result import Contact, Event, Result
-    from .run import simulate
     from .system import ParticleView, System
     from .vectors import (
         acceleration,
@@ -82,7 +82,9 @@ _LAZY = {
     "Contact": "result",
     "Event": "result",
     "Result": "result",
-    "simulate": "run",
+    "Problem": "engine",
+    "Run": "engine",
+    "simulate": "engine",
     "ParticleView": "system",
     "System": "system",
     "acceleration": "vectors",
@@ -115,8 +117,10 @@ __all__ = [
     "NewtonianGravity",
     "ParticleView",
     "Plane",
+    "Problem",
     "QuadraticDrag",
     "Result",
+    "Run",
     "SimulationError",
     "Spring",
     "System",

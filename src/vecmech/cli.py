@@ -13,7 +13,7 @@ import math
 import os
 import sys
 import tempfile
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from functools import partial
 from pathlib import Path
 from typing import Any, NoReturn
@@ -400,7 +400,11 @@ class _Session:
         self.interrupted = False
         self.stream = out is not None and fmt == "csv"
 
-    def start(self, run: Any, resume_meta: dict[str, Any] | None = None) -> None:
+    def start(
+        self, problem: Any, records: Any = None, resume_meta: dict[str, Any] | None = None
+    ) -> None:
+        """Make the output directory and start the streamed trajectory (with the
+        restored ``records`` when resuming)."""
         if self.out is None:
             return
         self.out.mkdir(parents=True, exist_ok=True)
@@ -413,18 +417,18 @@ class _Session:
         from .result import trajectory_columns
         from .tables import write_csv
 
-        empty = np.zeros((0, run.sys.n, run.sys.d))
+        names = problem.system.names
+        empty = np.zeros((0, problem.system.n, problem.system.d))
         write_csv(
             self.out / "trajectory.csv",
-            trajectory_columns(run.sys.names, np.zeros(0), empty, empty),
+            trajectory_columns(names, np.zeros(0), empty, empty),
         )
         self.rows = 0
         if resume_meta is not None:
             # The checkpoint holds every recorded row: the trajectory is written again
             # from it, so a file cut short, spliced or deleted since does not matter.
             rows = int(resume_meta["rows"])
-            rec = run.rec
-            self.flush(run.sys.names, rec.t[:rows], rec.x[:rows], rec.v[:rows])
+            self.flush(names, records.t[:rows], records.x[:rows], records.v[:rows])
 
     def flush(self, names: list[str], t: Any, x: Any, v: Any) -> None:
         """Append recorded rows ``[self.rows, len(t))`` to the CSV trajectory."""
@@ -441,8 +445,9 @@ class _Session:
         self.rows = len(t)
 
     def _flush_run(self, run: Any) -> None:
-        k = run.rec.size
-        self.flush(run.sys.names, run.rec.t[:k], run.rec.x[:k], run.rec.v[:k])
+        rec = run.records
+        k = rec.size
+        self.flush(run.problem.system.names, rec.t[:k], rec.x[:k], rec.v[:k])
 
     def checkpoint(self, run: Any) -> None:
         from .checkpoint import write_checkpoint
@@ -459,8 +464,12 @@ class _Session:
         }
         write_checkpoint(self.out, run.state(), meta)
 
+    def stop_requested(self) -> bool:
+        """Whether a stop signal came (polled by the compiled executor)."""
+        return self.interrupted
+
     def hook(self, run: Any) -> bool:
-        if run.rec.size - self.rows >= self.CHUNK:
+        if run.records.size - self.rows >= self.CHUNK:
             self._flush_run(run)
         if self.every is not None:
             kind, val = self.every
@@ -517,7 +526,7 @@ def _parse_every(text: str | None) -> tuple[str, float] | None:
 _STOP_SIGNALS = ("SIGINT", "SIGTERM", "SIGHUP")
 
 
-def _execute(session: _Session, run: Any, args: argparse.Namespace, fast: Any = None) -> int:
+def _execute(session: _Session, go: Callable[..., Any], args: argparse.Namespace) -> int:
     """Run to the end (or a stop signal, or failure) and write and print what there is.
 
     SIGINT, SIGTERM and SIGHUP stop the run at the next step boundary (the compiled
@@ -541,22 +550,19 @@ def _execute(session: _Session, run: Any, args: argparse.Namespace, fast: Any = 
             sig = getattr(signal, name)
             previous[sig] = signal.signal(sig, on_signal)
     bar = _Progress(not (args.quiet or args.json))
-    run.progress = bar
-    run.step_hook = session.hook
-    run.stop_requested = lambda: session.interrupted
     try:
         with np.errstate(all="ignore"):  # a failing run says so in one line
-            return _finish_run(session, run, args, fast, bar, caught)
+            return _finish_run(session, partial(go, bar), args, bar, caught)
     finally:
         for sig, handler in previous.items():
             signal.signal(sig, handler)
 
 
 def _finish_run(
-    session: _Session, run: Any, args: argparse.Namespace, fast: Any, bar: Any, caught: list[int]
+    session: _Session, go: Callable[[], Any], args: argparse.Namespace, bar: Any, caught: list[int]
 ) -> int:
     try:
-        result = fast() if fast is not None else run.run()
+        result = go()
     except SimulationError as exc:
         if exc.result is not None:
             session.finish(exc.result)
@@ -594,21 +600,31 @@ def _cmd_run(args: argparse.Namespace) -> int:
         every = _parse_every(args.checkpoint_every)
         args.file = _scenario_file(args.file)
         scenario = Scenario.from_file(args.file)
-        setup = scenario.build()
-        run = setup.prepare()
+        problem = scenario.build().problem
         if out is not None:
             _claim(out, args.force)
     except ValidationError as exc:
         return _fail(str(exc), 2)
-    from .run import choose_engine, execute
+    from .engine import Run, choose_engine, execute
 
     session = _Session(out, args.format, Path(args.file).read_text(encoding="utf-8"), every)
-    fast = None
-    if every is None and choose_engine(run) == "compiled":
-        fast = partial(execute, run)  # independent particles: one compiled loop
-        session.stream = False  # (it has no steps to write as it goes)
-    session.start(run)
-    return _execute(session, run, args, fast)
+    if every is None and choose_engine(problem) == "compiled":
+        session.stream = False  # one compiled loop: it has no steps to write as it goes
+        session.start(problem)
+
+        def fast(bar: Any) -> Any:
+            return execute(problem, progress=bar, stop_requested=session.stop_requested)
+
+        return _execute(session, fast, args)
+    run = Run(problem, step_hook=session.hook)
+    session.start(problem)
+    return _execute(session, partial(_drive, run), args)
+
+
+def _drive(run: Any, bar: Any) -> Any:
+    """Run the numpy driver with a progress bar."""
+    run.progress = bar
+    return run.run()
 
 
 def _cmd_sweep(args: argparse.Namespace) -> int:
@@ -701,14 +717,18 @@ def _cmd_resume(args: argparse.Namespace) -> int:
         _lock(out)
         state, meta, _ = load_latest(out)
         scenario = Scenario.from_string(meta["scenario"], str(out))
-        run = scenario.build().prepare()
+        from .engine import Run
+
+        problem = scenario.build().problem
     except ValidationError as exc:
         return _fail(str(exc), 2)
+    run = Run(problem)
     run.restore(state)
     every = tuple(meta["every"]) if meta["every"] else None
     session = _Session(out, meta["format"], meta["scenario"], every)
-    session.start(run, resume_meta=meta)
-    return _execute(session, run, args)
+    run.step_hook = session.hook
+    session.start(problem, records=run.records, resume_meta=meta)
+    return _execute(session, partial(_drive, run), args)
 
 
 def _plot_run(result: Any, out: Path) -> None:

@@ -14,7 +14,7 @@ from numpy.typing import NDArray
 if TYPE_CHECKING:
     import pandas as pd
 
-__all__ = ["Contact", "Event", "EventTable", "Recorder", "Result", "load_run"]
+__all__ = ["Contact", "Event", "EventTable", "Result", "load_run"]
 
 FloatArray = NDArray[np.float64]
 
@@ -178,59 +178,6 @@ class EventTable(Sequence[Event]):
 _EventColumns = tuple[FloatArray, Sequence[str], FloatArray, FloatArray, NDArray[np.int64]]
 
 
-class Recorder:
-    """Preallocated buffers for recorded states; grows by doubling if a run
-    (adaptive, or ended early) needs more rows than estimated.
-
-    Parameters
-    ----------
-    n, d : int
-        Particles and dimensions.
-    capacity : int
-        Initial number of rows.
-    """
-
-    def __init__(self, n: int, d: int, nforces: int, capacity: int) -> None:
-        cap = max(int(capacity), 2)
-        self.work = np.empty((cap, nforces))
-        self.boundary = np.empty(cap)
-        self.t = np.empty(cap)
-        self.x = np.empty((cap, n, d))
-        self.v = np.empty((cap, n, d))
-        self.kinetic = np.empty(cap)
-        self.potential = np.empty(cap)
-        self.size = 0
-
-    def _grow(self) -> None:
-        for name in ("t", "x", "v", "kinetic", "potential", "work", "boundary"):
-            arr = getattr(self, name)
-            new = np.empty((2 * arr.shape[0], *arr.shape[1:]))
-            new[: self.size] = arr[: self.size]
-            setattr(self, name, new)
-
-    def append(
-        self,
-        t: float,
-        x: FloatArray,
-        v: FloatArray,
-        ke: float,
-        pe: float,
-        work: FloatArray,
-        boundary: float,
-    ) -> None:
-        if self.size == self.t.shape[0]:
-            self._grow()
-        i = self.size
-        self.t[i] = t
-        self.x[i] = x
-        self.v[i] = v
-        self.kinetic[i] = ke
-        self.potential[i] = pe
-        self.work[i] = work
-        self.boundary[i] = boundary
-        self.size += 1
-
-
 def trajectory_columns(
     names: Sequence[str], t: FloatArray, x: FloatArray, v: FloatArray
 ) -> dict[str, Any]:
@@ -321,7 +268,7 @@ class Result:
     particle_steps : ndarray of int, shape (n,), or None
         Steps each particle took before it stopped (independent-particle runs only).
     engine : {"numpy", "compiled"}
-        The executor that ran it (see :func:`vecmech.run.choose_engine`).
+        The executor that ran it (see :func:`vecmech.engine.choose_engine`).
     """
 
     t: FloatArray

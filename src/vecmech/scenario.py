@@ -31,12 +31,12 @@ from pydantic import (
 )
 
 from .boundaries import Box
+from .engine import Problem, Run, execute
 from .errors import ValidationError
 from .events import Plane
 from .forces import KINDS, Force, Key, SpecReader
 from .integrators import integrator_names
 from .result import Result
-from .run import _Run, execute, prepare
 from .system import System, components, first_repeat
 from .units import show, to_si
 
@@ -263,23 +263,16 @@ class Setup:
     events: list[Plane]
     boundary: Box | None
     options: dict[str, Any]
-    #: The run the scenario was validated with, handed out by the first prepare().
-    _bound: _Run | None = field(default=None, repr=False)
+    #: The validated problem (the system, forces, events and walls above, bound).
+    problem: Problem = field(repr=False)
 
-    def prepare(self) -> _Run:
-        """The general driver's run object, validated and not started."""
-        if self._bound is not None:
-            run, self._bound = self._bound, None
-            return run
-        return prepare(
-            self.system, self.forces, events=self.events, boundary=self.boundary, **self.options
-        )
+    def prepare(self) -> Run:
+        """A fresh, unstarted run of the numpy driver (for checkpointing tools)."""
+        return Run(self.problem)
 
     def run(self, progress: Callable[[float], None] | None = None) -> Result:
         """Run it, as ``simulate(system, forces, events=..., boundary=..., **options)``."""
-        run = self.prepare()
-        run.progress = progress
-        return execute(run)
+        return execute(self.problem, progress=progress)
 
 
 def _loc(loc: tuple[int | str, ...]) -> str:
@@ -422,8 +415,8 @@ class Scenario:
         """Run the scenario."""
         return self.build().run()
 
-    def prepare(self) -> _Run:
-        """A fresh, validated, unstarted run of the general driver (for checkpointing)."""
+    def prepare(self) -> Run:
+        """A fresh, validated, unstarted run of the numpy driver (for checkpointing)."""
         return self.build().prepare()
 
     def _build(self) -> Setup:
@@ -479,8 +472,8 @@ class Scenario:
             "atol": sim.atol,
         }
         # Bind everything now so that every error surfaces before a run.
-        bound = prepare(system, forces, events=events, boundary=box, **options)
-        return Setup(system, forces, events, box, options, bound)
+        problem = Problem.build(system, forces, events=events, boundary=box, **options)
+        return Setup(system, forces, events, box, options, problem)
 
 
 #: The most shots one ``[[launches]]`` grid may make (each takes 40 bytes or more).

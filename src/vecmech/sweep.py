@@ -52,6 +52,7 @@ from typing import Any
 
 import numpy as np
 
+from .engine import Problem
 from .errors import SimulationError, ValidationError
 from .result import Result, energy_scale, relative_error
 from .scenario import Scenario
@@ -233,21 +234,10 @@ def _run_chunk(
 
 
 # -- the compiled batch for the launch family ---------------------------------------------
-def _fan_kinds() -> set[str]:
-    """The force kinds of the compiled per-particle executor (fields and drags)."""
-    from .forces import FIELD_LAWS, UniformGravity
-
-    return {UniformGravity.kind} | {cls.kind for cls in FIELD_LAWS.values()}
-
-
-def _fan_methods() -> set[str]:
-    """The methods of the compiled per-particle executor."""
-    from .fan import METHODS
-
-    return set(METHODS)
-
-
-def _batchable(base: dict[str, Any], paths: Sequence[str]) -> bool:
+def _batchable(base: dict[str, Any], paths: Sequence[str], first: Problem) -> bool:
+    """Whether the runs can go as independent particles of one system to the compiled
+    executor: one particle, only its initial state swept, nothing that couples the
+    runs, and the engine rule's own yes for the first run's problem."""
     if len(base.get("particles", [])) != 1 or base.get("launches") or base.get("boundary"):
         return False
     name = str(base["particles"][0].get("name", "p0"))
@@ -257,15 +247,12 @@ def _batchable(base: dict[str, Any], paths: Sequence[str]) -> bool:
             return False
         if re.sub(r"\[\d+\]$", "", parts[2]) not in _PARTICLE_KEYS:
             return False
-    if len(base.get("events", [])) > 1:
+    if any("particles" in f for f in base.get("forces", [])):
         return False
-    kinds = {f.get("kind") for f in base.get("forces", [])}
-    if not kinds or not kinds <= _fan_kinds():
-        return False
-    return (
-        not any("particles" in f for f in base.get("forces", []))
-        and str(base.get("simulation", {}).get("method", "verlet")) in _fan_methods()
-    )
+    from .engine import choose_engine
+
+    # (a terminal event of the one particle becomes a freezing event of each in the batch)
+    return choose_engine(first, "compiled") == "compiled"
 
 
 def _run_batch(
@@ -288,10 +275,10 @@ def _run_batch(
     for ev in data.get("events", []):
         if ev.get("terminal"):  # one particle: ending the run is freezing it
             ev["terminal"], ev["freeze"] = False, True
-    from .run import execute
+    from .engine import execute
 
     setup = Scenario.from_dict(data).build()
-    result = execute(setup.prepare(), engine="compiled")
+    result = execute(setup.problem, engine="compiled")
     m = setup.system.m
     forces = setup.forces
     up = 1 if result.d >= 2 else 0
@@ -455,7 +442,7 @@ def sweep(
     for p in paths:
         _locate(base, p)  # every path must exist before anything runs
     grid = _grid(spec, zipped)
-    Scenario.from_dict(_apply(base, paths, grid[0]))  # and the scenario must be valid
+    first = Scenario.from_dict(_apply(base, paths, grid[0])).build()  # the scenario must be valid
     extra = dict(metrics or {})
     target = maximize or minimize
     if maximize and minimize:
@@ -470,7 +457,7 @@ def sweep(
     started = time.perf_counter()
     mode = "serial" if client == "serial" else "dask"
     rows = list(done_rows)
-    if todo and batch and not extra and _batchable(base, paths):
+    if todo and batch and not extra and _batchable(base, paths, first.problem):
         mode = "batch"
         new = _run_batch(base, paths, [grid[i] for i in todo])
         for r, i in zip(new, todo, strict=True):

@@ -8,10 +8,10 @@ from typing import Any, Literal
 import numpy as np
 
 from ..boundaries import Box
+from ..engine import simulate
 from ..events import Plane
 from ..forces import Constant, Force, Spring, UniformGravity
 from ..result import Result
-from ..run import simulate
 from ..system import System
 
 __all__ = ["G", "ball", "fan", "launch", "optimum", "oscillator", "projectile"]

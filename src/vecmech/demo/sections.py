@@ -12,11 +12,11 @@ import numpy as np
 
 from .. import analytic
 from .. import vectors as vec
+from ..engine import simulate
 from ..examples import example_path
 from ..forces import UniformGravity
 from ..integrators import get_integrator
 from ..result import Result
-from ..run import simulate
 from ..scenario import Scenario
 from ..system import System
 from . import problems

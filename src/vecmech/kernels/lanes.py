@@ -1,9 +1,9 @@
-"""Compiled (numba) kernels of the independent-particle path (see :mod:`vecmech.fan`).
+"""Compiled (numba) kernels of the independent-particle path (see :mod:`vecmech.engine.fan`).
 
 Design: *lanes*. A chunk of particles is integrated ``LANES`` at a time; each lane
 holds one particle, and one branch-free loop over the lanes (which the compiler
 turns into SIMD instructions) advances each lane by up to ``BLOCK`` steps (see
-:data:`vecmech.fan.BLOCK`) with its state in registers. A lane stops at the start
+:data:`vecmech.engine.fan.BLOCK`) with its state in registers. A lane stops at the start
 of the first step that needs a closer look (a possible event crossing, its end),
 or after a record step; a scalar pass then writes the record, or takes the
 stopped lane's step again with the same arithmetic, finds the event, writes the
@@ -229,10 +229,10 @@ def _chunk(METHOD, K1, K2, K3, EV, BLOCK, chunk, lo, hi, a):  # type: ignore[no-
     the plane), of a plane normal to an axis; 3 and 4 the same for an oblique
     plane. ``BLOCK``: steps per lane and pass of the vector loop, 1 to 8.
     Outputs are written at each particle's own index; an event ends its particle
-    (see :func:`vecmech.fan.eligible`), so its state is the particle's final state
+    (see :func:`vecmech.engine.fan.eligible`), so its state is the particle's final state
     ``out_x``, ``out_v``, and only its time and direction are kept apart. ``a``
     holds the arrays and parameters, in the order unpacked below (see
-    :func:`vecmech.fan.run_fan`).
+    :func:`vecmech.engine.fan.run_fan`).
     ``nfev[chunk]``: the most force evaluations of a particle of the chunk.
     Record row ``k`` holds the state after step ``k * rec_every``, and
     ``rec_w[chunk, k]`` the chunk's work summed over its particles still running then;

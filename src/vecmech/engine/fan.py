@@ -1,4 +1,4 @@
-"""Compiled path for independent particles under fields (the launch-fan family).
+"""The compiled per-particle executor: independent particles under fields (the launch fan).
 
 When every force acts on each particle alone (uniform gravity and the field
 forces: constant force, linear and quadratic drag, the Lorentz force; at most
@@ -10,8 +10,8 @@ The arithmetic is the general driver's, step for step: the same step times, the
 same interpolant and root finding for events, the same re-step to the event,
 the same work quadrature; results agree with the numpy path to rounding.
 
-:func:`vecmech.simulate` calls :func:`run_fan` when :func:`eligible` (and, for
-``engine="auto"``, :func:`worthwhile`) say so; otherwise the general driver runs.
+:func:`vecmech.engine.choose_engine` picks it when :func:`eligible` (and, for
+``engine="auto"``, :func:`worthwhile`) say so; otherwise the numpy driver runs.
 """
 
 from __future__ import annotations
@@ -24,15 +24,15 @@ from typing import TYPE_CHECKING, Any, cast
 import numpy as np
 from numpy.typing import NDArray
 
-from .forces import FieldForce, UniformGravity, field_code
-from .integrators import get_integrator, integrator_names
-from .kernels import stepper_runs
-from .result import EventTable, Result
-from .system import Labels
+from ..forces import FieldForce, UniformGravity, field_code
+from ..integrators import get_integrator, integrator_names
+from ..kernels import stepper_runs
+from ..result import EventTable, Result
+from ..system import Labels
+from .problem import Problem
 
 if TYPE_CHECKING:
-    from .events import Plane
-    from .run import _Run
+    from ..events import Plane
 
 FloatArray = NDArray[np.float64]
 
@@ -48,7 +48,7 @@ MIN_WORK = 100_000
 # many rows); a run that needs more rows runs again with four times as many. A
 # run that overflows stops as soon as its first particles reach the last row, so
 # a retry costs little; buffers sized by max_steps instead would cost their page
-# faults and clearing in every short run.
+# faults and clearing in every short problem.
 RECORD_BYTES = 1 << 20
 RECORD_ROWS_MIN = 16
 
@@ -72,33 +72,34 @@ _METHOD = {
 METHODS = tuple(_METHOD)
 
 
-def worthwhile(run: _Run) -> bool:
+def worthwhile(problem: Problem) -> bool:
     """Whether a batch is large enough to be worth the compiled loop."""
-    steps = run.max_steps if math.isfinite(run.max_steps) else run.t_end / run.dt
-    return run.sys.n >= MIN_PARTICLES or run.sys.n * steps >= MIN_WORK or _loaded(run)
+    steps = problem.max_steps if math.isfinite(problem.max_steps) else problem.t_end / problem.dt
+    n = problem.system.n
+    return n >= MIN_PARTICLES or n * steps >= MIN_WORK or _loaded(problem)
 
 
-def _loaded(run: _Run) -> bool:
+def _loaded(problem: Problem) -> bool:
     """Whether this run's kernel variant is already loaded in this process."""
-    lits = _variant(run)
+    lits = _variant(problem)
     return lits is not None and ((False, *lits) in _ENTRY or (True, *lits) in _ENTRY)
 
 
-def _variant(run: _Run) -> tuple[int, ...] | None:
+def _variant(problem: Problem) -> tuple[int, ...] | None:
     """The kernel's compile-time constants for this run (method, the three slot
     kinds, event rule, steps per lane and pass), or None when the run does not fit
     the kernel."""
-    lay = _layout(run.fs.forces)
-    if lay is None or run.integ.name not in _METHOD:
+    lay = _layout(problem.forces.forces)
+    if lay is None or problem.integrator.name not in _METHOD:
         return None
-    kinds = [field_code(run.fs.forces[k]) for k in lay[1]] + [0, 0, 0]
-    ev = run.events[0] if run.events else None
+    kinds = [field_code(problem.forces.forces[k]) for k in lay[1]] + [0, 0, 0]
+    ev = problem.events[0] if problem.events else None
     ev_kind = 0 if ev is None else (1 if ev.locate == "exact" else 2)
     if ev is not None and ev.axis_index < 0:
         ev_kind += 2  # an oblique plane
-    often = run.record == "steps" and run.record_every < BLOCK_EVERY
-    one = often or run.integ.evaluations(False) > 2
-    return (_METHOD[run.integ.name], *kinds[:3], ev_kind, 1 if one else BLOCK)
+    often = problem.record == "steps" and problem.record_every < BLOCK_EVERY
+    one = often or problem.integrator.evaluations(False) > 2
+    return (_METHOD[problem.integrator.name], *kinds[:3], ev_kind, 1 if one else BLOCK)
 
 
 def _layout(forces: list[Any]) -> tuple[list[int], list[int]] | None:
@@ -123,17 +124,17 @@ def _normal(ev: Plane | None) -> FloatArray:
     return n
 
 
-def eligible(run: _Run) -> bool:
+def eligible(problem: Problem) -> bool:
     """Whether a run is of the independent-particles-under-fields family."""
-    if run.box is not None or run.integ.name not in _METHOD:
+    if problem.boundary is not None or problem.integrator.name not in _METHOD:
         return False
-    if _layout(run.fs.forces) is None:
+    if _layout(problem.forces.forces) is None:
         return False
-    if len(run.events) > 1:
+    if len(problem.events) > 1:
         return False
-    if run.events:
-        ev = run.events[0]
-        if not (ev.freeze or (ev.terminal and run.sys.n == 1)):
+    if problem.events:
+        ev = problem.events[0]
+        if not (ev.freeze or (ev.terminal and problem.system.n == 1)):
             return False
     return True
 
@@ -146,10 +147,10 @@ _ENTRY: dict[tuple[Any, ...], Any] = {}
 
 
 def _launch(parallel: bool, lits: tuple[int, ...], nchunks: int, args: tuple[Any, ...]) -> None:
-    from .kernels.lanes import _parallel, _serial  # numba: imported when a fan first runs
+    from ..kernels.lanes import _parallel, _serial  # numba: imported when a fan first runs
 
     if not _ENTRY:  # the first launch in this process: a cache built from other definitions goes
-        from .kernels.cache import drop_stale_cache
+        from ..kernels.cache import drop_stale_cache
 
         drop_stale_cache(_parallel, _serial)
     kernel: Any = _parallel if parallel else _serial
@@ -204,14 +205,22 @@ def _launch_watched(
         raise failure[0]
 
 
-def run_fan(run: _Run, parallel: bool | None = None) -> Result:
-    """Integrate an eligible run with the compiled per-particle loop."""
+def run_fan(
+    problem: Problem,
+    parallel: bool | None = None,
+    stop_requested: Callable[[], bool] | None = None,
+) -> Result | None:
+    """Integrate an eligible problem with the compiled per-particle loop.
+
+    ``stop_requested``, polled every 50 ms on large batches, asks the loop to stop;
+    it then returns None (a compiled batch keeps no state between its start and
+    its end, so there is nothing to return but the initial state)."""
     import numba
 
-    sysm = run.sys
+    sysm = problem.system
     n, d = sysm.n, sysm.d
-    forces = run.fs.forces
-    layout, lits = _layout(forces), _variant(run)
+    forces = problem.forces.forces
+    layout, lits = _layout(forces), _variant(problem)
     if layout is None or lits is None:
         raise ValueError("run_fan needs a run that fan.eligible accepts")
     grav, slots = layout
@@ -235,7 +244,7 @@ def run_fan(run: _Run, parallel: bool | None = None) -> Result:
         f = cast(FieldForce, forces[k])
         on[q] = f.coefficient_column(n)
         sp[q] = f.params()
-    ev = run.events[0] if run.events else None
+    ev = problem.events[0] if problem.events else None
     if ev is not None and ev.particles is None:  # the event watches every particle
         ev_rows = np.ones(n, dtype=bool)
     else:
@@ -243,15 +252,15 @@ def run_fan(run: _Run, parallel: bool | None = None) -> Result:
         if ev is not None:
             ev_rows[ev.rows] = True
     down, up = ev.wants if ev is not None else (False, False)
-    rec_every = run.record_every if run.record == "steps" else 0
-    max_steps = float(run.max_steps)
-    t_end = float(run.t_end)
-    est_work = n * (max_steps if math.isfinite(max_steps) else t_end / run.dt)
+    rec_every = problem.record_every if problem.record == "steps" else 0
+    max_steps = float(problem.max_steps)
+    t_end = float(problem.t_end)
+    est_work = n * (max_steps if math.isfinite(max_steps) else t_end / problem.dt)
     if parallel is None:
         parallel = est_work >= PARALLEL_MIN_WORK and numba.get_num_threads() > 1
     nchunks = min(n, 8 * numba.get_num_threads()) if parallel else 1
     if rec_every:
-        cap_steps = max_steps if math.isfinite(max_steps) else math.ceil(t_end / run.dt)
+        cap_steps = max_steps if math.isfinite(max_steps) else math.ceil(t_end / problem.dt)
         need = int(cap_steps) // rec_every + 2
         rows = min(need, max(RECORD_ROWS_MIN, RECORD_BYTES // (n * 16 * d)))
     else:
@@ -277,7 +286,7 @@ def run_fan(run: _Run, parallel: bool | None = None) -> Result:
             np.zeros(max(nchunks, 1), dtype=np.int64),  # nfev: the most per particle, per chunk
         )
         full = np.zeros(1, dtype=np.int64)
-        stop = run.stop_requested
+        stop = stop_requested
         launch: Any = _launch
         if stop is not None and est_work >= WATCH_MIN_WORK:
             launch = partial(_launch_watched, stop=stop)
@@ -293,7 +302,7 @@ def run_fan(run: _Run, parallel: bool | None = None) -> Result:
                 by_mass,
                 on,
                 sp,
-                float(run.dt),
+                float(problem.dt),
                 t_end,
                 max_steps,
                 ev.axis_index if ev else 0,
@@ -309,19 +318,16 @@ def run_fan(run: _Run, parallel: bool | None = None) -> Result:
             ),
         )
         if full[0] == _STOP:
-            return run.stopped_at_start(
-                "interrupted during the compiled run: a compiled batch keeps no state "
-                "between its start and its end, so only the initial state is kept"
-            )
+            return None
         if full[0] != _OVERFLOW:
             break
         # (`need` is enough by construction; past it, grow anyway rather than loop)
         rows = min(need, 4 * rows) if rows < need else 2 * rows
-    return _assemble(run, rec_every, slots, ends, *rec, *out)
+    return _assemble(problem, rec_every, slots, ends, *rec, *out)
 
 
 def _assemble(
-    run: _Run,
+    problem: Problem,
     rec_every: int,
     slots: list[int],
     ends: tuple[FloatArray, FloatArray],
@@ -331,24 +337,24 @@ def _assemble(
     to ``nfev``) into a Result with the general driver's conventions. The record
     buffers (or, with record="ends", ``ends``: ``x`` and ``v``, shape ``(2, n, d)``,
     whose row 1 the kernel wrote) become the result's arrays, with no copy."""
-    from .kernels.lanes import _colsum, _fill_records, _totals
+    from ..kernels.lanes import _colsum, _fill_records, _totals
 
     rec_x, rec_v, rec_w, out_x, out_v, out_w, ev_t, ev_dir, steps, nfev = arrays
-    sysm = run.sys
+    sysm = problem.system
     m = sysm.m
-    n, nf, ns = sysm.n, len(run.fs.forces), len(slots)
+    n, nf, ns = sysm.n, len(problem.forces.forces), len(slots)
     nfired = int(np.count_nonzero(ev_dir))
     S = int(steps.max())
-    frozen_all = bool(run.events) and nfired == n
-    t_final = min(S * run.dt, run.t_end)
-    if run.events and run.events[0].terminal:
+    frozen_all = bool(problem.events) and nfired == n
+    t_final = min(S * problem.dt, problem.t_end)
+    if problem.events and problem.events[0].terminal:
         t_final = float(ev_t[0]) if ev_dir[0] != 0 else t_final
     # rows: 0, every rec_every-th step before the end, and the end
     mid = (S - 1) // rec_every if rec_every and S > 0 else 0
     k_tot = mid + 2
     times = np.empty(k_tot)
     times[0] = 0.0
-    times[1:-1] = np.minimum(np.arange(1, mid + 1) * rec_every * run.dt, run.t_end)
+    times[1:-1] = np.minimum(np.arange(1, mid + 1) * rec_every * problem.dt, problem.t_end)
     times[-1] = t_final
     if rec_every:
         # a row at or past a particle's last step holds its final state
@@ -366,10 +372,10 @@ def _assemble(
         else:
             W[1, slots] = _colsum(out_w)[:ns]
     U = np.zeros((k_tot, nf))
-    for j, f in enumerate(run.fs.forces):
+    for j, f in enumerate(problem.forces.forces):
         if isinstance(f, UniformGravity):  # the only conservative force of this family
             U[:, j] = f.potential_history(X, m, mx)
-    work = np.where(run.quad[None, :], W, run.U0[None, :] - U)
+    work = np.where(problem.quadrature[None, :], W, problem.potential0[None, :] - U)
     names = sysm.names
 
     def in_time_order() -> tuple[Any, ...]:
@@ -379,16 +385,17 @@ def _assemble(
         # (an event ends its particle: the event state is the final state)
         return ev_t[order], particles, out_x[order], out_v[order], ev_dir[order]
 
-    events = EventTable.deferred(run.events[0].name if run.events else "", nfired, in_time_order)
-    if run.events and run.events[0].terminal and nfired:
+    ev = problem.events[0] if problem.events else None
+    events = EventTable.deferred(ev.name if ev else "", nfired, in_time_order)
+    if ev is not None and ev.terminal and nfired:
         status = "terminated"
-        message = f"terminal event {run.events[0].name!r} ({sysm.names[0]}) at t = {t_final:.9g} s"
+        message = f"terminal event {ev.name!r} ({sysm.names[0]}) at t = {t_final:.9g} s"
     elif frozen_all:
         status, message = "completed", "every particle was frozen by an event"
-    elif S >= run.max_steps:
+    elif S >= problem.max_steps:
         status, message = "completed", f"max_steps = {S} reached at t = {t_final:.9g} s"
     else:
-        status, message = "completed", f"t_end = {run.t_end:.9g} s reached after {S} steps"
+        status, message = "completed", f"t_end = {problem.t_end:.9g} s reached after {S} steps"
     if S == 0:
         message = "nothing to do: t_end or max_steps already reached"
         X, V, ke, U, work = X[:1], V[:1], ke[:1], U[:1], work[:1]
@@ -397,7 +404,7 @@ def _assemble(
     pw = np.zeros((n, nf))
     if ns:
         pw[:, slots] = out_w[:, :ns]
-    for j, f in enumerate(run.fs.forces):
+    for j, f in enumerate(problem.forces.forces):
         if isinstance(f, UniformGravity):
             pw[:, j] = f.particle_work(m, sysm.x, out_x)
     return Result(
@@ -408,7 +415,7 @@ def _assemble(
         potential=U.sum(axis=1),
         names=sysm.names,  # the run's own copy
         m=m,  # the run's own copy, like the names
-        method=run.integ.name,
+        method=problem.integrator.name,
         status=status,
         message=message,
         steps=S,
@@ -416,7 +423,7 @@ def _assemble(
         events=events,
         contacts=[],
         work_history=work,
-        work_names=list(run.fs.names),
+        work_names=list(problem.forces.names),
         boundary_history=np.zeros(len(times)),
         particle_work=pw,
         particle_steps=steps,

@@ -1,0 +1,634 @@
+"""The numpy driver: a :class:`Run` of a :class:`~.problem.Problem`, one step at a time.
+
+Each step reads as its phases, in this order:
+
+1. **trial**: the integrator's step from the current state, with the forces at
+   the start (reused from the step before); an adaptive method retries with a
+   smaller step until its error estimate accepts.
+2. **locate and resolve**: wall contacts and exact events on the step's
+   interpolant, in time order; the system is re-stepped to each with the
+   integrator itself, the contact reflected (or the event logged, the particle
+   frozen, the run ended), and the rest of the step taken again.
+3. **guard the state**: a non-finite state ends the run at the last good one.
+4. **walls by the chapter's rule** (``resolve = "clamp"``) and **step-rule events**.
+5. **ledger and guards**: the work ledger took each (sub)step as it was made;
+   the energy-error and wall-clock guards are checked.
+6. **record**, progress, and the step hook.
+
+:meth:`Run.state` and :meth:`Run.restore` carry everything the loop needs
+through a checkpoint.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from collections.abc import Callable
+from typing import Any, cast
+
+import numpy as np
+from numpy.typing import NDArray
+
+from ..errors import SimulationError
+from ..events import Plane
+from ..integrators import RK45, Dynamics, StepResult
+from ..result import Event, Result
+from .ledger import Ledger
+from .locate import Hit, event_hits, sort_hits, step_rule_crossings
+from .problem import Problem
+from .recorder import Recorder
+from .walls import Walls
+
+__all__ = ["Run"]
+
+FloatArray = NDArray[np.float64]
+_MAX_SEGMENTS = 100_000  # contacts inside one step before we call it a runaway
+#: The record buffers start no larger than this many floats (they double if needed).
+_RECORD_FLOATS = 4_000_000
+
+
+class Run:
+    """One run of ``problem`` on the numpy driver: :meth:`run` to the end, or
+    :meth:`start` and :meth:`step` by hand.
+
+    Parameters
+    ----------
+    problem : Problem
+    progress : callable, optional
+        Called now and then with the fraction done (0 to 1).
+    step_hook : callable, optional
+        Called with the run after every completed step; returning True stops the
+        run cleanly (status ``interrupted``). The command line uses it for
+        checkpoints, output chunks and Ctrl-C.
+
+    Attributes
+    ----------
+    t : float
+        Time now (s).
+    steps : int
+        Steps completed.
+    x, v : ndarray, shape (n, d)
+        State now.
+    records : Recorder
+        What was recorded so far.
+    status, message : str
+        How the run ended (``completed``, ``terminated``, ``interrupted``, ``failed``).
+    """
+
+    def __init__(
+        self,
+        problem: Problem,
+        progress: Callable[[float], None] | None = None,
+        step_hook: Callable[[Run], bool] | None = None,
+    ) -> None:
+        self.problem = p = problem
+        n, d = p.system.n, p.system.d
+        self.progress = progress
+        self.step_hook = step_hook
+        self.dyn = Dynamics(p.forces, p.system.m)
+        self.t = 0.0
+        self.steps = 0
+        self.x, self.v = p.system.x, p.system.v  # the caller's arrays until start()
+        self.F = np.zeros((max(len(p.forces), 1), n, d))
+        self.h = p.dt
+        self.frozen = np.zeros(n, dtype=bool)
+        self.walls = Walls(p.boundary, n, d)
+        self.ledger = Ledger(p)
+        self.event_log: list[Event] = []
+        self.status = "completed"
+        self.message = ""
+        self._nfev0 = p.forces.nfev
+        self._started = False
+        self._resumed = False
+        self._wall_start = 0.0
+        self._records: Recorder | None = None
+        self._names = p.system.names
+
+    # -- public ---------------------------------------------------------------------
+    @property
+    def records(self) -> Recorder:
+        """The recorded rows so far (made on first use)."""
+        if self._records is None:
+            p = self.problem
+            est = p.max_steps if not p.integrator.adaptive else 1000
+            if math.isfinite(p.t_end) and not p.integrator.adaptive:
+                est = min(est, math.ceil(min(p.t_end / p.dt, 1e18)) + 1)
+            cap = 2 + (int(est) // p.record_every if math.isfinite(est) else 1000)
+            n, d = p.system.n, p.system.d
+            rows = min(cap, max(2, _RECORD_FLOATS // (n * d)))
+            self._records = Recorder(n, d, len(p.forces), rows)
+        return self._records
+
+    @property
+    def nfev(self) -> int:
+        """Force evaluations so far."""
+        return self.problem.forces.nfev - self._nfev0
+
+    @property
+    def finished(self) -> bool:
+        """Whether the run has reached its end (time, steps, an event or a failure)."""
+        p = self.problem
+        return (
+            self.status != "completed"
+            or self.steps >= p.max_steps
+            or self.t >= p.t_end
+            or bool(self.frozen.all())
+        )
+
+    def run(self) -> Result:
+        """Run to the end and return the result."""
+        # Non-finite states are detected after every step and raised as SimulationError,
+        # so numpy's floating-point warnings would only repeat that news.
+        with np.errstate(over="ignore", invalid="ignore", divide="ignore"):
+            return self._loop()
+
+    def start(self) -> None:
+        """Take the initial state (a copy of the system's), record it and evaluate
+        the forces there; a restored run needs none of this."""
+        if self._started or self._resumed:
+            return
+        self._started = True
+        self.x, self.v = self.x.copy(), self.v.copy()
+        self._record()
+        self.F = self._eval(self.t, self.x, self.v)
+        self._release(self.F)
+        self.h = self.problem.dt
+        self._wall_start = time.monotonic()
+
+    def step(self) -> bool:
+        """Take one step, phase by phase; True when the run has ended (its
+        ``status`` and ``message`` say why). Raises SimulationError on failure."""
+        self.start()
+        x0, v0, t0 = self.x, self.v, self.t
+        h, trial = self._trial_phase()
+        F, stop = self._advance(h, self.F, trial)
+        if not stop:
+            p = self.problem
+            adaptive = p.integrator.adaptive
+            self.t = t0 + h if adaptive else min((self.steps + 1) * p.dt, p.t_end)
+        self.steps += 1
+        self._check_finite(x0, v0, t0)
+        if not stop and self.walls.box is not None and not self.walls.exact:
+            F = self._clamp(F)
+        if not stop:
+            stop = self._step_rule_events(x0)
+        self._release(F)
+        self.F = F
+        self._guards()
+        return stop or self._ended()
+
+    def result(self) -> Result:
+        """What the run has recorded so far, as a Result."""
+        rec = self.records
+        p = self.problem
+        return Result(
+            t=rec.column("t"),
+            x=rec.column("x"),
+            v=rec.column("v"),
+            kinetic=rec.column("kinetic"),
+            potential=rec.column("potential"),
+            names=list(p.system.names),
+            m=p.system.m.copy(),
+            method=p.integrator.name,
+            status=self.status,
+            message=self.message,
+            steps=self.steps,
+            nfev=self.nfev,
+            events=list(self.event_log),
+            contacts=list(self.walls.log),
+            work_history=rec.column("work"),
+            work_names=list(p.forces.names),
+            boundary_history=rec.column("boundary"),
+            engine="numpy",
+        )
+
+    def stopped_at_start(self, message: str) -> Result:
+        """The result of a run stopped before anything was kept: its initial state
+        only, status ``interrupted``."""
+        self.x, self.v = self.x.copy(), self.v.copy()
+        self._record()
+        self.status, self.message = "interrupted", message
+        return self.result()
+
+    def state(self) -> dict[str, Any]:
+        """Everything the loop needs to go on exactly as if it had never stopped."""
+        return {
+            "t": self.t,
+            "steps": self.steps,
+            "h": self.h,
+            "nfev": self.nfev,
+            "x": self.x,
+            "v": self.v,
+            "F": self.F,
+            "frozen": self.frozen,
+            **self.walls.state(),
+            **self.ledger.state(),
+            **self.records.state(),
+            "events": [e.as_dict() for e in self.event_log],
+        }
+
+    def restore(self, st: dict[str, Any]) -> None:
+        """Put an unstarted run in a state saved by :meth:`state`."""
+        p = self.problem
+        self.t, self.steps, self.h = float(st["t"]), int(st["steps"]), float(st["h"])
+        self._nfev0 = p.forces.nfev - int(st["nfev"])
+        self.x, self.v, self.F = (np.array(st[k], dtype=float) for k in ("x", "v", "F"))
+        self.frozen = np.array(st["frozen"], dtype=bool)
+        self.walls.restore(st)
+        self.ledger.restore(st)
+        self._records = Recorder.from_state(st, p.system.n, p.system.d, len(p.forces))
+        self.event_log = [Event.from_dict(e) for e in st["events"]]
+        self._resumed = True
+        self._wall_start = time.monotonic()
+
+    # -- the loop ---------------------------------------------------------------------
+    def _loop(self) -> Result:
+        resumed = self._resumed
+        self.start()
+        self._wall_start = time.monotonic()
+        nothing = self._ended()
+        if nothing and not resumed:
+            self.message = "nothing to do: t_end or max_steps already reached"
+        while not nothing:
+            if self.step():
+                break
+            if self._recording_step():
+                self._record()
+            if self.progress is not None and self.steps % 256 == 0:
+                self.progress(self._fraction())
+            if self.step_hook is not None and self.step_hook(self):
+                self.status = "interrupted"
+                self.message = f"interrupted at t = {self.t:.9g} s after {self.steps} steps"
+                break
+        if self.steps > 0 and not (resumed and self.records.size and nothing):
+            self._record()  # the final state; the loop leaves it unrecorded on every exit
+        return self.result()
+
+    def _recording_step(self) -> bool:
+        p = self.problem
+        return p.record == "steps" and self.steps % p.record_every == 0
+
+    def _ended(self) -> bool:
+        """Whether the run is at its end; sets the message of a natural end."""
+        p = self.problem
+        if self.status != "completed":
+            return True
+        if self.steps and self.frozen.all():
+            self.message = "every particle was frozen by an event"
+        elif self.steps >= p.max_steps:
+            self.message = f"max_steps = {self.steps} reached at t = {self.t:.9g} s"
+        elif self.t >= p.t_end:
+            self.message = f"t_end = {p.t_end:.9g} s reached after {self.steps} steps"
+        else:
+            return False
+        return True
+
+    # -- phase 1: the trial step --------------------------------------------------------
+    def _trial_phase(self) -> tuple[float, StepResult]:
+        """The step size and the integrator's trial step of that size."""
+        p = self.problem
+        if not p.integrator.adaptive:
+            h = min((self.steps + 1) * p.dt, p.t_end) - self.t
+            return h, self._trial(self.t, self.x, self.v, h, self.F)
+        rk = cast(RK45, p.integrator)
+        h = min(self.h, p.t_end - self.t)
+        while True:
+            trial = self._trial(self.t, self.x, self.v, h, self.F)
+            err = trial.error
+            if math.isfinite(err) and err <= 1.0:
+                self.h = rk.next_step(h, err)
+                return h, trial
+            h = rk.next_step(h, err if math.isfinite(err) else 1e10)
+            if h < 1e-14 * max(abs(self.t), p.dt):
+                raise self._fail(
+                    f"adaptive step size fell below {h:.3g} s: the problem is too stiff "
+                    "or singular for rk45 at these tolerances"
+                )
+
+    def _trial(
+        self,
+        t: float,
+        x: FloatArray,
+        v: FloatArray,
+        h: float,
+        F: FloatArray,
+        hold: bool = True,
+        dyn: Dynamics | None = None,
+    ) -> StepResult:
+        try:
+            r = self.problem.integrator.step(self.dyn if dyn is None else dyn, t, x, v, h, F)
+        except SimulationError as err:
+            raise self._fail(str(err).split(" at t =")[0], err.particle) from err.__cause__
+        if hold and self._constrain(r.x, r.v, x, v):
+            r.F1 = None
+        return r
+
+    def _constrain(self, x1: FloatArray, v1: FloatArray, x0: FloatArray, v0: FloatArray) -> bool:
+        """Hold frozen particles and particles resting on walls; True if anything changed."""
+        changed = False
+        if self.frozen.any():
+            x1[self.frozen] = x0[self.frozen]
+            v1[self.frozen] = v0[self.frozen]
+            changed = True
+        return self.walls.hold(x1, v1) or changed
+
+    def _held(self) -> NDArray[np.bool_]:
+        out = self.frozen.copy()
+        if self.walls.box is not None:
+            out |= self.walls.held_rows()
+        return out
+
+    # -- phase 2: locate and resolve ----------------------------------------------------
+    def _advance(self, h: float, F: FloatArray, trial: StepResult) -> tuple[FloatArray, bool]:
+        """Finish a step of size ``h`` from the current state, given its trial: each
+        contact and exact event inside it resolved in time order.
+
+        Returns the per-force array at the new state and whether the run terminated.
+        """
+        seg = _Segment(self.t, self.x, self.v, F, h, self.steps == 0)
+        for segment in range(_MAX_SEGMENTS):
+            x1, v1 = trial.x, trial.v
+            if not (np.isfinite(x1).all() and np.isfinite(v1).all()):
+                # no contact or event is found on a NaN path: the step loop reports it
+                self.x, self.v = x1, v1
+                return F, False
+            if segment and segment % 64 == 0:
+                self._guard_time()  # a long contact cascade is bounded too
+            held = self._held()
+            seg_work = None if trial.work is None else trial.work.copy()
+            contact, ended = self._events_before_contact(seg, trial, held, seg_work)
+            if ended is not None:
+                return ended, True
+            if not contact:
+                F1 = trial.F1 if trial.F1 is not None else self._eval(seg.t + seg.h, x1, v1)
+                self.ledger.add_step(seg.x, seg.F, x1, F1, seg_work, held)
+                self.x, self.v = x1, v1
+                return F1, False
+            self._contact(seg, contact, held)
+            if seg.h <= 1e-14 * h:
+                self.x, self.v = seg.x, seg.v
+                return seg.F, False
+            trial = self._trial(seg.t, seg.x, seg.v, seg.h, seg.F)
+        raise self._fail(f"more than {_MAX_SEGMENTS} contacts inside one step")
+
+    def _hits(self, seg: _Segment, x1: FloatArray, v1: FloatArray) -> list[Hit]:
+        live = ~self.frozen
+        hits = self.walls.hits(seg.x, seg.v, x1, v1, seg.h, live) if self.walls.exact else []
+        hits += event_hits(self.problem.events, seg.x, seg.v, x1, v1, seg.h, live, seg.first)
+        return sort_hits(hits)
+
+    def _events_before_contact(
+        self,
+        seg: _Segment,
+        trial: StepResult,
+        held: NDArray[np.bool_],
+        seg_work: FloatArray | None,
+    ) -> tuple[list[Hit], FloatArray | None]:
+        """Resolve the exact events before the segment's first contact; returns the
+        first contact's hits (all at its instant) and, if a terminal event ended the
+        run, the per-force array at its state."""
+        contact: list[Hit] = []
+        for hit in self._hits(seg, trial.x, trial.v):
+            if self.frozen[hit.row]:
+                continue
+            if contact:
+                if hit.kind == 0 and hit.s <= contact[0].s * (1 + 1e-12) + 1e-15:
+                    contact.append(hit)
+                continue
+            if hit.kind == 0:
+                contact.append(hit)
+                continue
+            ended = self._event(seg, hit, trial, held, seg_work)
+            if ended is not None:
+                return contact, ended
+        return contact, None
+
+    def _event(
+        self,
+        seg: _Segment,
+        hit: Hit,
+        trial: StepResult,
+        held: NDArray[np.bool_],
+        seg_work: FloatArray | None,
+    ) -> FloatArray | None:
+        """Resolve one exact event inside the segment: log it, freeze its particle or
+        end the run (returning the per-force array at the event)."""
+        ev = self.problem.events[hit.event]
+        tau = hit.s * seg.h
+        # Only the hit particle's row of a re-step to a non-terminal event is used;
+        # unless that particle is held (it is not frozen, so: it rests on a wall), the
+        # other rows need no holding (which costs O(n) a re-step, and there is one per
+        # event), and with forces that act on each particle alone the particle is
+        # advanced by itself (row j of the re-step is the hit particle's)
+        own_row = not ev.terminal and not held[hit.row]
+        if own_row and self.problem.forces.per_particle:
+            re = self._restep(seg, tau, hold=False, rows=[hit.row])
+            j = 0
+        else:
+            re = self._restep(seg, tau, hold=not own_row)
+            j = hit.row
+        xe, ve = re.x, re.v
+        ev.place(xe[j])
+        self._log_event(hit.event, hit.row, seg.t + tau, xe[j], ve[j], hit.direction)
+        if ev.terminal:
+            Fe = self._eval(seg.t + tau, xe, ve)
+            self.ledger.add_step(seg.x, seg.F, xe, Fe, re.work, held)
+            self.t, self.x, self.v = seg.t + tau, xe, ve
+            self._terminate(ev, hit.row, seg.t + tau)
+            return Fe
+        if ev.freeze:
+            self.frozen[hit.row] = True
+            trial.x[hit.row], trial.v[hit.row] = xe[j], ve[j]
+            trial.F1 = None
+            if seg_work is not None and re.work is not None:
+                seg_work[:, hit.row] = re.work[:, j]
+        return None
+
+    def _contact(self, seg: _Segment, contact: list[Hit], held: NDArray[np.bool_]) -> None:
+        """Re-step to the contacts' instant, reflect them and move the segment's start there."""
+        tau = contact[0].s * seg.h
+        re = self._restep(seg, tau)
+        xc, vc = re.x, re.v
+        self.walls.place(contact, xc)
+        Fpre = self._eval(seg.t + tau, xc, vc)
+        self.ledger.add_step(seg.x, seg.F, xc, Fpre, re.work, held)
+        a = self.dyn.accel(Fpre)
+        before = self.walls.reflect(contact, vc, a, self.problem.dt, seg.t + tau, self._names)
+        self.ledger.add_reflections(self.problem.system.m, before, vc)
+        Fpost = self._eval(seg.t + tau, xc, vc) if self.dyn.velocity_dependent else Fpre
+        seg.move(xc, vc, Fpost, tau)
+
+    def _restep(
+        self, seg: _Segment, tau: float, hold: bool = True, rows: list[int] | None = None
+    ) -> StepResult:
+        """The whole system advanced by ``tau`` from the segment's start with the
+        integrator itself; with ``hold=False`` frozen and resting particles are not
+        held (for a caller that reads only rows that are neither); with ``rows`` (a
+        per-particle force set, ``hold=False``) only those particles, by themselves:
+        the result's rows are theirs, in that order."""
+        x, v, F = seg.x, seg.v, seg.F
+        dyn = self.dyn
+        if rows is not None:
+            idx = np.asarray(rows, dtype=np.intp)
+            x, v, F = x[idx], v[idx], F[:, idx]
+            dyn = Dynamics(self.problem.forces, self.problem.system.m[idx], idx)
+        if tau <= 0.0:
+            return StepResult(x.copy(), v.copy(), work=np.zeros((len(F), x.shape[0])))
+        return self._trial(seg.t, x, v, tau, F, hold and rows is None, dyn)
+
+    def _terminate(self, ev: Plane, row: int, t: float, rule: str = "") -> None:
+        self.status = "terminated"
+        self.message = (
+            f"terminal event {ev.name!r} ({self.problem.system.names[row]}) at t = {t:.9g} s{rule}"
+        )
+
+    def _log_event(
+        self, j: int, row: int, t: float, x: FloatArray, v: FloatArray, direction: int
+    ) -> None:
+        """Log event ``j`` of particle ``row`` at its state ``x``, ``v (d,)``."""
+        self.event_log.append(
+            Event(
+                self.problem.events[j].name,
+                float(t),
+                self.problem.system.names[row],
+                tuple(map(float, x)),
+                tuple(map(float, v)),
+                "up" if direction > 0 else "down",
+            )
+        )
+
+    # -- phases 3 and 4: the state's guard, the clamp rule, step-rule events -----------------
+    def _check_finite(self, x0: FloatArray, v0: FloatArray, t0: float) -> None:
+        """A non-finite state fails the run, which keeps the last good one."""
+        if math.isfinite(float(np.sum(self.x)) + float(np.sum(self.v))):
+            return
+        bad = ~(np.isfinite(self.x).all(axis=1) & np.isfinite(self.v).all(axis=1))
+        if not bad.any():
+            return
+        name = self.problem.system.names[int(np.nonzero(bad)[0][0])]
+        self.x, self.v, self.t = x0, v0, t0  # last good state
+        self.steps -= 1
+        raise self._fail("the state became non-finite (NaN or inf)", name)
+
+    def _clamp(self, F: FloatArray) -> FloatArray:
+        """The chapter's wall rule after a whole step: back onto the wall, reflect."""
+        x, v = self.x.copy(), self.v.copy()
+        before = self.walls.clamp(x, v, self.frozen, self.t, self.problem.system.names)
+        if before is None:
+            return F
+        # Only the reflection's kinetic-energy change is the walls' doing; the position
+        # jump is the rule's own error and shows in the residual.
+        changed = np.any(v != before, axis=1)
+        self.ledger.add_reflections(self.problem.system.m[changed], before[changed], v[changed])
+        self.x, self.v = x, v
+        return self._eval(self.t, x, v)
+
+    def _step_rule_events(self, x0: FloatArray) -> bool:
+        first = self.steps == 1
+        for j, ev in enumerate(self.problem.events):
+            if ev.locate != "step":
+                continue
+            rows, above = step_rule_crossings(ev, x0, self.x, ~self.frozen, first)
+            for r, up_side in zip(rows, above, strict=True):
+                self._log_event(j, int(r), self.t, self.x[r], self.v[r], 1 if up_side else -1)
+                if ev.freeze:
+                    self.frozen[r] = True
+            if ev.terminal and rows.size:
+                self._terminate(ev, int(rows[0]), self.t, " (first step past the plane)")
+                return True
+        return False
+
+    def _release(self, F: FloatArray) -> None:
+        """Let go of resting particles whose net force pulls them off the wall."""
+        if self.walls.box is None or not np.any(self.walls.resting >= 0):
+            return
+        self.walls.release(self.dyn.accel(F))
+
+    # -- phase 5: the guards -----------------------------------------------------------
+    def _guards(self) -> None:
+        """The optional bounds on a run: numerical energy error and wall-clock time."""
+        bound = self.problem.max_energy_error
+        if bound is not None:
+            rel = self._relative_energy_error()
+            if rel > bound:
+                self._record()
+                raise self._fail(
+                    f"numerical energy error |ΔKE − Σ work − walls| / scale = {rel:.3g} passed "
+                    f"max_energy_error = {bound:.3g}"
+                )
+        self._guard_time()
+
+    def _guard_time(self) -> None:
+        timeout = self.problem.timeout
+        if timeout is not None and time.monotonic() - self._wall_start > timeout:
+            raise self._fail(f"wall-clock timeout of {timeout:.6g} s reached")
+
+    def _relative_energy_error(self) -> float:
+        ke, _, work = self._energies()
+        rec = self.records
+        ke0 = float(rec.kinetic[0])
+        return self.ledger.relative_error(ke, work, ke0, ke0 + float(rec.potential[0]))
+
+    def _fraction(self) -> float:
+        p = self.problem
+        a = self.t / p.t_end if math.isfinite(p.t_end) and p.t_end > 0 else 0.0
+        b = self.steps / p.max_steps if math.isfinite(p.max_steps) else 0.0
+        return min(1.0, max(a, b))
+
+    # -- phase 6: the record -------------------------------------------------------------
+    def _energies(self) -> tuple[float, FloatArray, FloatArray]:
+        """The current kinetic energy (J), each force's potential and its work so far
+        (shape (k,) each)."""
+        ke = float(0.5 * np.sum(self.problem.system.m * np.sum(self.v * self.v, axis=1)))
+        U = np.asarray([self._potential(f) for f in self.problem.forces.forces])
+        return ke, U, self.ledger.work(U)
+
+    def _record(self) -> None:
+        ke, U, work = self._energies()
+        pe = float(U.sum())
+        self.records.append(self.t, self.x, self.v, ke, pe, work, self.ledger.boundary_work)
+        if self.status != "failed" and not math.isfinite(ke + pe + work.sum()):
+            m = self.problem.system.m
+            each = m * np.sum(self.v * self.v, axis=1)
+            worst = int(np.argmax(~np.isfinite(each))) if not np.isfinite(each).all() else None
+            raise self._fail(
+                f"the energy ledger is no longer finite (kinetic {ke:.3g} J, potential "
+                f"{pe:.3g} J): masses, speeds or forces too large for float64",
+                None if worst is None else self.problem.system.names[worst],
+            )
+
+    # -- evaluation and failure ------------------------------------------------------------
+    def _potential(self, force: Any) -> float:
+        try:
+            return float(force.potential(self.x, self.problem.system.m))
+        except SimulationError as err:
+            raise self._fail(str(err).split(" at t =")[0], err.particle) from err.__cause__
+
+    def _eval(self, t: float, x: FloatArray, v: FloatArray) -> FloatArray:
+        try:
+            return self.dyn.per_force(t, x, v)
+        except SimulationError as err:
+            raise self._fail(str(err).split(" at t =")[0], err.particle) from err.__cause__
+
+    def _fail(self, message: str, particle: str | None = None) -> SimulationError:
+        err = SimulationError(message, t=self.t, step=self.steps, particle=particle)
+        if self.records.last_time() != self.t:
+            self._record()
+        self.status, self.message = "failed", str(err)
+        err.result = self.result()
+        return err
+
+
+class _Segment:
+    """The start of the part of a step not yet taken (after the contacts so far)."""
+
+    def __init__(
+        self, t: float, x: FloatArray, v: FloatArray, F: FloatArray, h: float, first: bool
+    ) -> None:
+        self.t, self.x, self.v, self.F, self.h, self.first = t, x, v, F, h, first
+
+    def move(self, x: FloatArray, v: FloatArray, F: FloatArray, tau: float) -> None:
+        """Start the rest of the step at time ``t + tau``, state ``x, v``, forces ``F``."""
+        self.t, self.x, self.v, self.F = self.t + tau, x, v, F
+        self.h -= tau
+        self.first = False

@@ -1,0 +1,88 @@
+"""Which executor runs a :class:`~.problem.Problem`, and running it there.
+
+The one rule (:func:`choose_engine`), used by :func:`vecmech.simulate`, the
+command line and sweeps: the compiled per-particle executor (:mod:`.fan`) takes
+what it can, with ``engine="auto"`` only batches large enough to pay for it,
+and never a run with an energy guard or a timeout (it has no steps to watch);
+the numpy driver (:mod:`.driver`) runs everything.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from typing import Literal
+
+import numpy as np
+
+from ..errors import ValidationError
+from ..result import Result
+from .driver import Run
+from .problem import Problem
+
+__all__ = ["ENGINES", "Engine", "choose_engine", "execute"]
+
+Engine = Literal["auto", "numpy", "compiled"]
+ENGINES: tuple[str, ...] = ("auto", "numpy", "compiled")
+_STOPPED = (
+    "interrupted during the compiled run: a compiled batch keeps no state "
+    "between its start and its end, so only the initial state is kept"
+)
+
+
+def choose_engine(problem: Problem, engine: Engine = "auto") -> str:
+    """``"compiled"`` (the per-particle executor) or ``"numpy"`` (the driver).
+
+    ``engine="numpy"`` always gives the driver, ``"compiled"`` the compiled
+    executor whenever the problem allows (the two agree to rounding; these are
+    for checking one against the other)."""
+    if engine not in ENGINES:
+        raise ValidationError("engine", f"must be 'auto', 'numpy' or 'compiled', got {engine!r}")
+    if engine == "numpy" or problem.max_energy_error is not None or problem.timeout is not None:
+        return "numpy"
+    from . import fan
+
+    if fan.eligible(problem) and (engine == "compiled" or fan.worthwhile(problem)):
+        return "compiled"
+    return "numpy"
+
+
+def execute(
+    problem: Problem,
+    engine: Engine = "auto",
+    *,
+    progress: Callable[[float], None] | None = None,
+    step_hook: Callable[[Run], bool] | None = None,
+    stop_requested: Callable[[], bool] | None = None,
+) -> Result:
+    """Run ``problem`` to its end on the executor :func:`choose_engine` picks;
+    ``Result.engine`` says which ran.
+
+    ``step_hook`` (the driver only) is called after every step with the
+    :class:`Run`; ``stop_requested`` (the compiled executor) is polled on large
+    batches. A run stopped either way ends with status ``interrupted``.
+    """
+    if choose_engine(problem, engine) == "compiled":
+        res = _compiled(problem, stop_requested)
+        if isinstance(res, Result):
+            if progress is not None:
+                progress(1.0)
+            return res
+        if res == "stopped":
+            return Run(problem).stopped_at_start(_STOPPED)
+        # a state or an energy went non-finite: the driver finds where and says so
+    return Run(problem, progress, step_hook).run()
+
+
+def _compiled(problem: Problem, stop_requested: Callable[[], bool] | None) -> Result | str:
+    """The compiled executor's result; ``"stopped"`` if asked to stop, ``"non-finite"``
+    if a state or an energy is not finite."""
+    from . import fan
+
+    with np.errstate(over="ignore", invalid="ignore"):  # checked just below
+        res = fan.run_fan(problem, stop_requested=stop_requested)
+    if res is None:
+        return "stopped"
+    finite = np.isfinite(res.x[-1]).all() and np.isfinite(res.v[-1]).all()
+    if finite and np.isfinite(res.kinetic).all() and np.isfinite(res.potential).all():
+        return res
+    return "non-finite"

@@ -1,0 +1,98 @@
+"""Where in a step things happen: exact event crossings and the step rule's crossings.
+
+An exact event is a sign change of the plane's level ``g = n · x - value`` along
+the step's cubic Hermite interpolant, found by the one refiner of
+:mod:`vecmech.events` / :mod:`vecmech.roots`; a ``locate = "step"`` event fires
+on the first whole step past the plane. Wall contacts are the same kind of
+:class:`Hit` (see :mod:`.walls`).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import NDArray
+
+from ..events import Plane, hermite_coefficients, transitions
+
+__all__ = ["Hit", "event_hits", "sort_hits", "step_rule_crossings"]
+
+FloatArray = NDArray[np.float64]
+
+
+@dataclass
+class Hit:
+    """One crossing inside a step, at fraction ``s`` of it."""
+
+    s: float
+    kind: int  # 0 contact, 1 event
+    row: int
+    axis: int = 0
+    side: int = 0
+    event: int = -1
+    direction: int = 0
+
+
+def sort_hits(hits: list[Hit]) -> list[Hit]:
+    """In time order; at the same instant, contacts first."""
+    return sorted(hits, key=lambda hh: (hh.s, hh.kind))
+
+
+def event_hits(
+    events: Sequence[Plane],
+    x0: FloatArray,
+    v0: FloatArray,
+    x1: FloatArray,
+    v1: FloatArray,
+    h: float,
+    live: NDArray[np.bool_],
+    first: bool,
+) -> list[Hit]:
+    """Exact events' crossings by ``live (n,)`` particles on the step from ``x0, v0``
+    to ``x1, v1 (n, d)`` of length ``h``; ``first``: the run's first step."""
+    hits: list[Hit] = []
+    for j, ev in enumerate(events):
+        if ev.locate != "exact":
+            continue
+        rows = ev.rows[live[ev.rows]]
+        if rows.size == 0:
+            continue
+        g0, g1 = ev.level(x0[rows]), ev.level(x1[rows])
+        c = hermite_coefficients(g0, ev.rate(v0[rows]), g1, ev.rate(v1[rows]), h)
+        if first:
+            g0 = _start_side(g0, c)
+        down, up = ev.wants
+        for r, s, dirn in transitions(c, g0, g1, zero_above=False, want_down=down, want_up=up):
+            hits.append(Hit(s, 1, int(rows[r]), ev.axis_index, event=j, direction=dirn))
+    return hits
+
+
+def step_rule_crossings(
+    ev: Plane, x0: FloatArray, x1: FloatArray, live: NDArray[np.bool_], first: bool
+) -> tuple[NDArray[np.intp], NDArray[np.bool_]]:
+    """The ``live`` particles whose whole step ``x0 -> x1 (n, d)`` crossed ``ev`` in a
+    wanted direction, and for each whether it ended above the plane."""
+    rows = ev.rows[live[ev.rows]]
+    g0, g1 = ev.level(x0[rows]), ev.level(x1[rows])
+    down, up = ev.wants
+    fired = np.zeros(rows.shape, dtype=bool)
+    if down:
+        fired |= (g0 > 0) & (g1 <= 0)
+    if up:
+        fired |= (g0 <= 0) & (g1 > 0)
+    if first:
+        fired &= g0 != 0
+    return rows[fired], g1[fired] > 0
+
+
+def _start_side(g0: FloatArray, c: FloatArray) -> FloatArray:
+    """At the very start, a particle exactly on an event plane counts as on the side
+    it moves into, so nothing fires at t = 0."""
+    out = g0.copy()
+    on = g0 == 0.0
+    if on.any():
+        lead = np.where(c[:, 1] != 0, c[:, 1], np.where(c[:, 2] != 0, c[:, 2], c[:, 3]))
+        out[on] = np.sign(lead[on]) * np.finfo(float).tiny
+    return out

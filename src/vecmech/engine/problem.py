@@ -1,0 +1,197 @@
+"""What to integrate: a validated, immutable description of one run (a :class:`Problem`).
+
+Every check that can fail before a step is taken is made here, once, whichever
+executor then runs the problem: the system, forces and integrator, the step and
+the end, the events and walls (bound to the system), the record options and the
+guards. Executors read a Problem; none of them changes it.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass
+from typing import Literal
+
+import numpy as np
+from numpy.typing import NDArray
+
+from ..boundaries import Box
+from ..errors import ValidationError
+from ..events import Plane
+from ..forces import Force, ForceSet
+from ..integrators import Integrator, get_integrator
+from ..system import System, check_count, check_positive
+
+__all__ = ["MAX_IMPLIED_STEPS", "Problem"]
+
+FloatArray = NDArray[np.float64]
+#: Steps that ``t_end / dt`` may imply without an explicit ``max_steps``.
+MAX_IMPLIED_STEPS = 10**9
+
+
+@dataclass(frozen=True, eq=False)
+class Problem:
+    """One run's inputs, checked and bound together; build it with :meth:`build`.
+
+    Attributes
+    ----------
+    system : System
+        The initial state (the caller's arrays, read and never written).
+    forces : ForceSet
+        The superposed forces, bound to the system.
+    integrator : Integrator
+    dt : float
+        Step (s); for an adaptive method the first trial step.
+    t_end, max_steps : float
+        The run ends at whichever comes first; ``inf`` where not given.
+    events : tuple of Plane
+        Bound to the system.
+    boundary : Box or None
+    record_every : int
+    record : {"steps", "ends"}
+    max_energy_error, timeout : float or None
+        The optional guards (see :func:`vecmech.simulate`).
+    potential0 : ndarray, shape (k,)
+        Each force's potential energy at the start (J), finite.
+    """
+
+    system: System
+    forces: ForceSet
+    integrator: Integrator
+    dt: float
+    t_end: float
+    max_steps: float
+    events: tuple[Plane, ...]
+    boundary: Box | None
+    record_every: int
+    record: Literal["steps", "ends"]
+    max_energy_error: float | None
+    timeout: float | None
+    potential0: FloatArray
+
+    @classmethod
+    def build(
+        cls,
+        system: System,
+        forces: Sequence[Force] = (),
+        *,
+        method: str | Integrator = "verlet",
+        dt: float,
+        t_end: float | None = None,
+        max_steps: int | None = None,
+        events: Sequence[Plane] = (),
+        boundary: Box | None = None,
+        record_every: int = 1,
+        rtol: float = 1e-6,
+        atol: float = 1e-9,
+        record: Literal["steps", "ends"] = "steps",
+        max_energy_error: float | None = None,
+        timeout: float | None = None,
+        max_energy_drift: float | None = None,
+    ) -> Problem:
+        """Check and bind a run's inputs (the parameters of :func:`vecmech.simulate`).
+
+        Raises
+        ------
+        ValidationError
+            The first thing wrong, named by its field.
+        """
+        if not isinstance(system, System):
+            raise ValidationError("system", f"must be a System, got {type(system).__name__}")
+        if system.n == 0:
+            raise ValidationError("particles", "the system is empty: add at least one particle")
+        if record not in ("steps", "ends"):
+            raise ValidationError("record", f"must be 'steps' or 'ends', got {record!r}")
+        dt = check_positive(dt, "dt")
+        integrator = get_integrator(method, rtol=rtol, atol=atol)
+        t_stop, steps = _ends(t_end, max_steps, dt, integrator)
+        every = check_count(record_every, "record_every", 1)
+        # the caller's arrays until an executor starts (the numpy driver takes copies)
+        shared = system._share()
+        force_set = ForceSet(forces, shared)
+        return cls(
+            system=shared,
+            forces=force_set,
+            integrator=integrator,
+            dt=dt,
+            t_end=t_stop,
+            max_steps=steps,
+            events=_bound_events(events, shared),
+            boundary=_bound_box(boundary, shared),
+            record_every=every,
+            record=record,
+            max_energy_error=_energy_bound(max_energy_error, max_energy_drift),
+            timeout=None if timeout is None else check_positive(timeout, "timeout"),
+            potential0=_start_potentials(force_set, shared),
+        )
+
+    @property
+    def quadrature(self) -> NDArray[np.bool_]:
+        """Which forces' work is integrated step by step, shape ``(k,)``.
+
+        A conservative, velocity-independent force's work along any path is exactly
+        ``-ΔU`` (its path independence), so it is taken from its potential; every
+        other force's work is a quadrature of ``F · v`` over each step.
+        """
+        return np.asarray(
+            [not (f.conservative and not f.velocity_dependent) for f in self.forces.forces], bool
+        )
+
+
+def _ends(
+    t_end: float | None, max_steps: int | None, dt: float, integrator: Integrator
+) -> tuple[float, float]:
+    if t_end is None and max_steps is None:
+        raise ValidationError("t_end", "give `t_end`, `max_steps` or both")
+    t_stop = math.inf if t_end is None else check_positive(t_end, "t_end", allow_zero=True)
+    steps = math.inf if max_steps is None else float(check_count(max_steps, "max_steps", 0))
+    if max_steps is None and not integrator.adaptive:
+        implied = t_stop / dt
+        if implied > MAX_IMPLIED_STEPS:
+            raise ValidationError(
+                "dt",
+                f"t_end / dt is {implied:.3g} steps, more than {MAX_IMPLIED_STEPS:.0e}: "
+                "a larger dt, or an explicit max_steps to allow that many",
+            )
+    return t_stop, steps
+
+
+def _bound_events(events: Sequence[Plane], system: System) -> tuple[Plane, ...]:
+    out = tuple(events)
+    for i, ev in enumerate(out):
+        if not isinstance(ev, Plane):
+            raise ValidationError(f"events[{i}]", f"must be a Plane, got {type(ev).__name__}")
+        ev.bind(system, f"events[{i}]")
+    return out
+
+
+def _bound_box(boundary: Box | None, system: System) -> Box | None:
+    if boundary is None:
+        return None
+    if not isinstance(boundary, Box):
+        raise ValidationError("boundary", f"must be a vecmech.Box, got {type(boundary).__name__}")
+    boundary.bind(system)
+    return boundary
+
+
+def _energy_bound(bound: float | None, older: float | None) -> float | None:
+    if bound is not None and older is not None:
+        raise ValidationError(
+            "max_energy_error", "give max_energy_error or its older name max_energy_drift, not both"
+        )
+    if older is not None:
+        return check_positive(older, "max_energy_drift")
+    return None if bound is None else check_positive(bound, "max_energy_error")
+
+
+def _start_potentials(forces: ForceSet, system: System) -> FloatArray:
+    with np.errstate(over="ignore", invalid="ignore"):
+        u0 = np.asarray([f.potential(system.x, system.m) for f in forces.forces], dtype=float)
+    for k in np.nonzero(~np.isfinite(u0))[0]:
+        raise ValidationError(
+            f"forces[{k}]",
+            f"the potential energy of {forces.forces[k].name!r} at the start is not a "
+            "finite number (are the positions or parameters too large?)",
+        )
+    return u0

@@ -1,0 +1,183 @@
+"""The numpy driver's walls: contacts with a :class:`~vecmech.boundaries.Box`.
+
+Exact contacts are found on the step's interpolant (:meth:`Walls.hits`) and
+resolved at their instant (:meth:`Walls.reflect`: the normal velocity reflected
+with the restitution, or, once the bounces of a Zeno cascade are shorter than a
+fraction of a step, the particle put at rest on the wall). Resting particles are
+held on their wall until the net force pulls them off (:meth:`Walls.hold`,
+:meth:`Walls.release`). :meth:`Walls.clamp` is the chapter's rule instead: after
+a whole step, back onto the wall and reflect.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from ..boundaries import Box
+from ..events import hermite_coefficients, transitions
+from ..result import Contact
+from .locate import Hit
+
+__all__ = ["Walls"]
+
+FloatArray = NDArray[np.float64]
+
+
+class Walls:
+    """The walls of one run and which particles rest on them.
+
+    Attributes
+    ----------
+    box : Box or None
+    resting : ndarray of int8, shape (n, d)
+        ``-1`` free, ``0`` resting on the low wall of that axis, ``1`` on the high.
+    log : list of Contact
+    """
+
+    def __init__(self, box: Box | None, n: int, d: int) -> None:
+        self.box = box
+        self.resting = np.full((n, d), -1, dtype=np.int8)
+        self.log: list[Contact] = []
+
+    @property
+    def exact(self) -> bool:
+        """Whether contacts are located exactly (else: clamped after each step)."""
+        return self.box is not None and self.box.resolve == "exact"
+
+    def held_rows(self) -> NDArray[np.bool_]:
+        """Particles resting on some wall, shape ``(n,)``."""
+        return np.asarray(np.any(self.resting >= 0, axis=1))
+
+    def hold(self, x1: FloatArray, v1: FloatArray) -> bool:
+        """Put resting particles back on their walls at rest; True if any rests."""
+        if self.box is None:
+            return False
+        rp, rk = np.nonzero(self.resting >= 0)
+        if not rp.size:
+            return False
+        side = self.resting[rp, rk]
+        x1[rp, rk] = np.where(side == 0, self.box.lo[rk], self.box.hi[rk])
+        v1[rp, rk] = 0.0
+        return True
+
+    def release(self, a: FloatArray) -> None:
+        """Let go of resting particles whose acceleration ``a (n, d)`` points off the wall."""
+        rp, rk = np.nonzero(self.resting >= 0)
+        side = self.resting[rp, rk]
+        away = np.where(side == 0, a[rp, rk] > 0, a[rp, rk] < 0)
+        self.resting[rp[away], rk[away]] = -1
+
+    def hits(
+        self,
+        x0: FloatArray,
+        v0: FloatArray,
+        x1: FloatArray,
+        v1: FloatArray,
+        h: float,
+        live: NDArray[np.bool_],
+    ) -> list[Hit]:
+        """Contacts of ``live`` particles on the step from ``x0, v0`` to ``x1, v1
+        (n, d)`` of length ``h``, each at its fraction of the step."""
+        out: list[Hit] = []
+        box = self.box
+        if box is None:
+            return out
+        for k in range(x0.shape[1]):
+            for side, wall in ((0, box.lo[k]), (1, box.hi[k])):
+                if not math.isfinite(wall):
+                    continue
+                rows = np.nonzero(live & (self.resting[:, k] != side))[0]
+                if rows.size == 0:
+                    continue
+                sign = 1.0 if side == 0 else -1.0  # g >= 0 inside
+                g0 = sign * (x0[rows, k] - wall)
+                g1 = sign * (x1[rows, k] - wall)
+                c = sign * hermite_coefficients(
+                    x0[rows, k] - wall, v0[rows, k], x1[rows, k] - wall, v1[rows, k], h
+                )
+                crossings = transitions(c, g0, g1, zero_above=True, want_down=True, want_up=False)
+                out += [Hit(s, 0, int(rows[r]), k, side) for r, s, _ in crossings]
+        return out
+
+    def place(self, contact: list[Hit], xc: FloatArray) -> None:
+        """Put the contacting particles exactly on their walls (``xc (n, d)``, in place)."""
+        box = self._box()
+        for hit in contact:
+            xc[hit.row, hit.axis] = box.lo[hit.axis] if hit.side == 0 else box.hi[hit.axis]
+
+    def reflect(
+        self,
+        contact: list[Hit],
+        vc: FloatArray,
+        a: FloatArray,
+        dt: float,
+        t: float,
+        names: list[str],
+    ) -> FloatArray:
+        """Resolve simultaneous contacts at time ``t``: velocities ``vc (n, d)`` in
+        place, given the accelerations ``a (n, d)`` there; logs each contact and
+        returns the velocities before, shape ``(n, d)``."""
+        box = self._box()
+        before = vc.copy()
+        e = box.restitution
+        for hit in contact:
+            un = abs(vc[hit.row, hit.axis])
+            vc[hit.row, hit.axis] = e * un if hit.side == 0 else -e * un
+        for hit in contact:
+            r, k = hit.row, hit.axis
+            an = a[r, k] if hit.side == 0 else -a[r, k]  # > 0 pulls off the wall
+            un = abs(vc[r, k])
+            if an < 0 and 2.0 * un <= -an * box.rest_fraction * dt:
+                vc[r, k] = 0.0  # the Zeno cascade has converged: rest on the wall
+                self.resting[r, k] = hit.side
+            self._log(t, names[r], k, hit.side, before[r], vc[r])
+        return before
+
+    def clamp(
+        self, x: FloatArray, v: FloatArray, frozen: NDArray[np.bool_], t: float, names: list[str]
+    ) -> FloatArray | None:
+        """The chapter's rule on ``x, v (n, d)`` (in place): particles past a wall are
+        put on it and their normal velocity reflected. Returns the velocities
+        before, shape ``(n, d)``, or None if no particle was past a wall."""
+        box = self._box()
+        before = v.copy()
+        hit = False
+        for k in range(x.shape[1]):
+            for side, wall in ((0, box.lo[k]), (1, box.hi[k])):
+                out = np.nonzero((x[:, k] < wall) if side == 0 else (x[:, k] > wall))[0]
+                for r in out[~frozen[out]]:
+                    hit = True
+                    x[r, k] = wall
+                    un = abs(v[r, k]) * box.restitution
+                    v[r, k] = un if side == 0 else -un
+                    self._log(t, names[r], k, side, before[r], v[r])
+        return before if hit else None
+
+    def _log(
+        self, t: float, name: str, axis: int, side: int, before: FloatArray, after: FloatArray
+    ) -> None:
+        self.log.append(
+            Contact(
+                float(t),
+                name,
+                Box.wall_name(axis, side),
+                tuple(map(float, before)),
+                tuple(map(float, after)),
+            )
+        )
+
+    def _box(self) -> Box:
+        if self.box is None:
+            raise RuntimeError("no walls in this run")
+        return self.box
+
+    def state(self) -> dict[str, Any]:
+        return {"resting": self.resting, "contacts": [c.as_dict() for c in self.log]}
+
+    def restore(self, st: dict[str, Any]) -> None:
+        self.resting = np.array(st["resting"], dtype=np.int8)
+        self.log = [Contact.from_dict(c) for c in st["contacts"]]
