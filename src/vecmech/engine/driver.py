@@ -156,9 +156,13 @@ class Run:
         self._wall_start = time.monotonic()
 
     def step(self) -> bool:
-        """Take one step, phase by phase; True when the run has ended (its
-        ``status`` and ``message`` say why). Raises SimulationError on failure."""
+        """Take one step, phase by phase, and record it if it is a recording step
+        or the last; True when the run has ended (its ``status`` and ``message``
+        say why; a run that has ended takes no more steps). Raises
+        SimulationError on failure."""
         self.start()
+        if self._ended():
+            return True
         x0, v0, t0 = self.x, self.v, self.t
         h, trial = self._trial_phase()
         F, stop = self._advance(h, self.F, trial)
@@ -175,7 +179,10 @@ class Run:
         self._release(F)
         self.F = F
         self._guards()
-        return stop or self._ended()
+        ended = stop or self._ended()
+        if ended or self._recording_step():
+            self._record()
+        return ended
 
     def result(self) -> Result:
         """What the run has recorded so far, as a Result."""
@@ -246,22 +253,19 @@ class Run:
         resumed = self._resumed
         self.start()
         self._wall_start = time.monotonic()
-        nothing = self._ended()
-        if nothing and not resumed:
-            self.message = "nothing to do: t_end or max_steps already reached"
-        while not nothing:
-            if self.step():
-                break
-            if self._recording_step():
-                self._record()
+        if self._ended():
+            if not resumed:
+                self.message = "nothing to do: t_end or max_steps already reached"
+            return self.result()
+        while not self.step():
             if self.progress is not None and self.steps % 256 == 0:
                 self.progress(self._fraction())
             if self.step_hook is not None and self.step_hook(self):
                 self.status = "interrupted"
                 self.message = f"interrupted at t = {self.t:.9g} s after {self.steps} steps"
+                if self.records.last_time() != self.t:
+                    self._record()  # the state it stopped in
                 break
-        if self.steps > 0 and not (resumed and self.records.size and nothing):
-            self._record()  # the final state; the loop leaves it unrecorded on every exit
         return self.result()
 
     def _recording_step(self) -> bool:

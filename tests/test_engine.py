@@ -1,0 +1,120 @@
+"""The engine's public pieces: a Problem is validated once and can be run again;
+a Run steps by hand exactly as it runs to the end; the executor choice."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+import vecmech as vm
+from vecmech.engine import Problem, Run, choose_engine, execute
+
+
+def bouncing(record_every=3, **kw):
+    s = vm.System(2)
+    s.add_particle("a", 1.0, [0.0, 1.0], [0.7, 0.0])
+    s.add_particle("b", 2.0, [0.5, 2.0], [-0.3, 1.0])
+    return Problem.build(
+        s,
+        [vm.UniformGravity([0, -9.81]), vm.LinearDrag(0.05)],
+        method="verlet",
+        dt=0.01,
+        t_end=3.0,
+        boundary=vm.Box([-1.0, 0.0], [1.0, 5.0], restitution=0.8),
+        events=[vm.Plane("apex", "y", 1.5, direction="down")],
+        record_every=record_every,
+        **kw,
+    )
+
+
+def same(a, b):
+    for name in ("t", "x", "v", "kinetic", "potential", "work_history", "boundary_history"):
+        np.testing.assert_array_equal(getattr(a, name), getattr(b, name), err_msg=name)
+    assert a.summary() == b.summary()
+    assert [c.as_dict() for c in a.contacts] == [c.as_dict() for c in b.contacts]
+
+
+def test_stepping_by_hand_is_running_to_the_end():
+    p = bouncing(record_every=7)  # 300 steps: the last is not a recording step
+    whole = Run(p).run()
+    run = Run(p)
+    taken = 0
+    while not run.step():
+        taken += 1
+    by_hand = run.result()
+    assert taken + 1 == by_hand.steps == 300
+    assert len(by_hand.contacts) > 3 and len(by_hand.events) > 0
+    same(whole, by_hand)
+    # rows: the start, every 7th step, and the end
+    np.testing.assert_allclose(by_hand.t, [*np.arange(0, 300, 7) * 0.01, 3.0], rtol=0, atol=1e-12)
+    np.testing.assert_array_equal(by_hand.x[-1], run.x)
+    # a run that has ended takes no more steps
+    assert run.step() and run.steps == 300
+
+
+def test_a_problem_runs_again_to_the_same_result():
+    p = bouncing()
+    first, second = Run(p).run(), Run(p).run()
+    same(first, second)
+    assert first.nfev == second.nfev > 0
+    again = vm.simulate(
+        p.system,
+        p.forces.forces,
+        method="verlet",
+        dt=0.01,
+        t_end=3.0,
+        boundary=p.boundary,
+        events=list(p.events),
+        record_every=3,
+    )
+    same(first, again)
+
+
+def test_an_interrupted_run_keeps_the_state_it_stopped_in_once():
+    p = bouncing(record_every=1)
+    run = Run(p, step_hook=lambda r: r.steps == 5)
+    res = run.run()
+    assert res.status == "interrupted" and res.steps == 5
+    np.testing.assert_allclose(res.t, np.arange(6) * 0.01, rtol=0, atol=1e-15)
+
+
+@pytest.mark.parametrize(
+    ("kw", "field"),
+    [
+        ({"dt": -1.0}, "dt"),
+        ({"record": "often"}, "record"),
+        ({"t_end": None, "max_steps": None}, "t_end"),
+        ({"max_energy_error": 0.1, "max_energy_drift": 0.1}, "max_energy_error"),
+        ({"timeout": 0.0}, "timeout"),
+        ({"events": ["ground"]}, "events[0]"),
+    ],
+)
+def test_a_problem_names_the_field_it_rejects(kw, field):
+    s = vm.System(2)
+    s.add_particle("a", 1.0, [0.0, 1.0], [1.0, 0.0])
+    args = {"method": "verlet", "dt": 0.01, "t_end": 1.0, **kw}
+    with pytest.raises(vm.ValidationError) as err:
+        Problem.build(s, [vm.UniformGravity([0, -9.81])], **args)
+    assert err.value.field == field
+
+
+def test_the_engine_rule_and_what_the_result_says():
+    s = vm.System(2)
+    for i in range(3):
+        s.add_particle(f"p{i}", 1.0, [0.0, 0.0], [1.0 + i, 2.0])
+    p = Problem.build(s, [vm.UniformGravity([0, -9.81])], method="verlet", dt=0.01, t_end=0.5)
+    assert choose_engine(p, "numpy") == "numpy"
+    assert choose_engine(p, "compiled") == "compiled"
+    assert choose_engine(p) == "numpy"  # three particles: not worth a compile
+    guarded = Problem.build(
+        s, [vm.UniformGravity([0, -9.81])], method="verlet", dt=0.01, t_end=0.5, timeout=60
+    )
+    assert choose_engine(guarded, "compiled") == "numpy"  # it has no steps to watch
+    assert execute(p, "numpy").engine == "numpy"
+    with pytest.raises(vm.ValidationError) as err:
+        choose_engine(p, "gpu")
+    assert err.value.field == "engine"
+
+
+def test_the_public_names():
+    assert vm.Problem is Problem and vm.Run is Run
