@@ -108,10 +108,10 @@ def test_damaged_checkpoint_is_detected_and_the_last_good_one_used(tmp_path, dam
     assert main(["run", str(scen), "--out", str(ref), "--quiet"]) == 0
     # interrupt after the run wrote checkpoints: run it in-process and stop via the hook
     sc = Scenario.from_file(scen)
-    from vecmech.cli import _Session
+    from vecmech.cli.session import Session
 
     run = sc.build().prepare()
-    session = _Session(out, "csv", scen.read_text(), ("steps", 100.0))
+    session = Session(out, "csv", scen.read_text(), ("steps", 100.0))
     session.start(run.problem)
     run.step_hook = lambda r: session.hook(r) or r.steps == 450
     run.run()

@@ -1,0 +1,113 @@
+"""What the command prints: error lines, the progress bar, the summary table."""
+
+from __future__ import annotations
+
+import sys
+from typing import Any
+
+
+def fail(message: str, code: int) -> int:
+    sys.stderr.write(f"vecmech: error: {message}\n")
+    return code
+
+
+class Progress:
+    """A progress bar on stderr, only when stderr is a terminal."""
+
+    def __init__(self, enabled: bool) -> None:
+        self.bar: Any = None
+        if enabled and sys.stderr.isatty():
+            from tqdm import tqdm
+
+            self.bar = tqdm(
+                total=1000,
+                unit="‰",
+                leave=False,
+                file=sys.stderr,
+                bar_format="{l_bar}{bar}| {elapsed}<{remaining}",
+            )
+
+    def __call__(self, fraction: float) -> None:
+        if self.bar is not None:
+            self.bar.update(int(1000 * fraction) - self.bar.n)
+
+    def close(self) -> None:
+        if self.bar is not None:
+            self.bar.close()
+
+
+def _fmt(v: Any) -> str:
+    if v is None:
+        return "-"
+    if isinstance(v, list):
+        return "(" + ", ".join(_fmt(x) for x in v) + ")"
+    if isinstance(v, float):
+        return f"{v:.6g}"
+    return str(v)
+
+
+def print_summary(s: dict[str, Any]) -> None:
+    w = sys.stdout.write
+    w(f"{s['status']}: {s['message']}\n")
+    w(
+        f"  method {s['method']} ({s['engine']} engine), {s['steps']} steps, "
+        f"{s['nfev']} force evaluations, {s['recorded_points']} recorded points, "
+        f"t = {_fmt(s['t'])} s\n"
+    )
+    _print_particles(s["particles"])
+    en = s["energy"]
+    parts = [
+        f"{key} {_fmt(en[key]['initial'])} -> {_fmt(en[key]['final'])}"
+        for key in ("kinetic", "potential", "total")
+    ]
+    w(f"  energy (J): {', '.join(parts)} (change {_fmt(en['change'])})\n")
+    err = en["numerical_error"]
+    w(
+        f"  numerical energy error (J): max {_fmt(err['max'])}, final {_fmt(err['final'])}; "
+        f"{_fmt(err['max_relative'])} of the energy scale {_fmt(err['scale'])}\n"
+    )
+    works = ", ".join(f"{k} {_fmt(v)}" for k, v in s["work"].items()) or "no forces"
+    w(f"  work (J): {works}; walls {_fmt(s['boundary_work'])}\n")
+    _print_events(s["events"])
+    contacts = s["contacts"]
+    if isinstance(contacts, dict):
+        w(f"  {contacts['count']} wall contacts, last at t = {_fmt(contacts['t']['max'])} s\n")
+    elif contacts:
+        w(f"  {len(contacts)} wall contacts, last at t = {_fmt(contacts[-1]['t'])} s\n")
+
+
+def _print_particles(parts: Any) -> None:
+    w = sys.stdout.write
+    if isinstance(parts, dict):  # a summarised many
+        pos, vel = parts["position"], parts["velocity"]
+        w(
+            f"  {parts['count']} particles, final x from {_fmt(pos['min'])} to "
+            f"{_fmt(pos['max'])} m (median {_fmt(pos['median'])}), v from "
+            f"{_fmt(vel['min'])} to {_fmt(vel['max'])} m/s\n"
+        )
+        return
+    shown = parts[:10]
+    width = max(len(p["name"]) for p in shown)
+    for p in shown:
+        w(f"  {p['name']:<{width}}  x = {_fmt(p['position'])} m   v = {_fmt(p['velocity'])} m/s\n")
+    if len(parts) > len(shown):
+        w(f"  ... and {len(parts) - len(shown)} more particles\n")
+
+
+def _print_events(events: Any) -> None:
+    w = sys.stdout.write
+    if isinstance(events, dict):  # a summarised many
+        for name, ev in events["by_event"].items():
+            t = ev["t"]
+            w(
+                f"  event {name}: {ev['count']} times, t from {_fmt(t['min'])} to "
+                f"{_fmt(t['max'])} s (median {_fmt(t['median'])})\n"
+            )
+        return
+    for ev in events[:10]:
+        w(
+            f"  event {ev['name']} ({ev['particle']}, {ev['direction']}) at t = {_fmt(ev['t'])} s, "
+            f"x = {_fmt(ev['position'])} m\n"
+        )
+    if len(events) > 10:
+        w(f"  ... and {len(events) - 10} more events\n")

@@ -1,0 +1,190 @@
+"""A sweep's runs and their metrics: one run, a chunk of runs (a Dask task), or the
+whole sweep as one compiled batch of independent particles."""
+
+from __future__ import annotations
+
+import copy
+import math
+import re
+from collections.abc import Callable, Mapping, Sequence
+from typing import Any
+
+import numpy as np
+
+from ..engine import Problem
+from ..errors import SimulationError, ValidationError
+from ..result import Result, energy_scale, relative_error
+from ..scenario import Scenario
+from .grid import apply_values
+
+Metric = Callable[[Result], float]
+
+
+METRICS = (
+    "status",
+    "error",
+    "t_final",
+    "range",
+    "flight_time",
+    "apex_height",
+    "final_energy",
+    "energy_change",
+    "energy_error",
+)
+
+
+_PARTICLE_KEYS = {"mass", "position", "velocity", "speed", "angle"}
+
+
+# -- metrics ------------------------------------------------------------------------------
+def _metrics(result: Result, extra: Mapping[str, Metric]) -> dict[str, Any]:
+    up = 1 if result.d >= 2 else 0
+    first = [e for e in result.events if e.particle == result.names[0]]
+    row: dict[str, Any] = {
+        "status": result.status,
+        "error": "",
+        "t_final": float(result.t[-1]),
+        "range": float(result.x[-1, 0, 0] - result.x[0, 0, 0]),
+        "flight_time": first[0].t if first else math.nan,
+        "apex_height": float(result.x[:, 0, up].max()),
+        "final_energy": float(result.total_energy[-1]),
+        "energy_change": result.energy_change,
+        "energy_error": relative_error(result.work_residual, result.energy_scale),
+    }
+    for name, w in result.work.items():
+        row[f"work:{name}"] = w
+    for e in first:
+        row.setdefault(f"event_t:{e.name}", e.t)
+        row.setdefault(f"event_x:{e.name}", e.position[0])
+    for name, fn in extra.items():
+        row[name] = float(fn(result))
+    return row
+
+
+def run_one(data: dict[str, Any], extra: Mapping[str, Metric]) -> dict[str, Any]:
+    try:
+        result = Scenario.from_dict(data).run()
+    except (ValidationError, SimulationError) as exc:
+        return {"status": "failed", "error": str(exc)}
+    return _metrics(result, extra)
+
+
+def run_chunk(
+    base: dict[str, Any],
+    paths: list[str],
+    points: list[tuple[int, list[Any]]],
+    extra: Mapping[str, Metric],
+) -> list[dict[str, Any]]:
+    """A chunk of runs on a worker: one row per ``(index, values)``."""
+    rows = []
+    for index, values in points:
+        try:
+            data = apply_values(base, paths, values)
+        except ValidationError as exc:
+            rows.append({"run": index, "status": "failed", "error": str(exc)})
+            continue
+        rows.append({"run": index, **run_one(data, extra)})
+    return rows
+
+
+# -- the compiled batch for the launch family ---------------------------------------------
+def batchable(base: dict[str, Any], paths: Sequence[str], first: Problem) -> bool:
+    """Whether the runs can go as independent particles of one system to the compiled
+    executor: one particle, only its initial state swept, nothing that couples the
+    runs, and the engine rule's own yes for the first run's problem."""
+    if len(base.get("particles", [])) != 1 or base.get("launches") or base.get("boundary"):
+        return False
+    name = str(base["particles"][0].get("name", "p0"))
+    for p in paths:
+        parts = p.split(".")
+        if len(parts) != 3 or parts[0] != "particles" or parts[1] not in (name, "0"):
+            return False
+        if re.sub(r"\[\d+\]$", "", parts[2]) not in _PARTICLE_KEYS:
+            return False
+    if any("particles" in f for f in base.get("forces", [])):
+        return False
+    from ..engine import choose_engine
+
+    # (a terminal event of the one particle becomes a freezing event of each in the batch)
+    return choose_engine(first, "compiled") == "compiled"
+
+
+def run_batch(
+    base: dict[str, Any], paths: list[str], grid: list[list[Any]]
+) -> list[dict[str, Any]]:
+    """All runs as independent particles of one system: one compiled fan run."""
+    data = copy.deepcopy(base)
+    proto = data["particles"][0]
+    name = str(proto.get("name", "p0"))
+    parts = []
+    for i, values in enumerate(grid):
+        one = apply_values(
+            {"particles": [copy.deepcopy(proto)]},
+            [p.replace(f"particles.{name}.", "particles.0.", 1) for p in paths],
+            values,
+        )["particles"][0]
+        one["name"] = f"run[{i}]"
+        parts.append(one)
+    data["particles"] = parts
+    for ev in data.get("events", []):
+        if ev.get("terminal"):  # one particle: ending the run is freezing it
+            ev["terminal"], ev["freeze"] = False, True
+    from ..engine import execute
+
+    setup = Scenario.from_dict(data).build()
+    result = execute(setup.problem, engine="compiled")
+    m = setup.system.m
+    forces = setup.forces
+    up = 1 if result.d >= 2 else 0
+    first_event: dict[str, Any] = {}
+    e: Any
+    for e in result.events:
+        first_event.setdefault(e.particle, e)
+    per_work = result.particle_work
+    per_steps = result.particle_steps
+    terminal = bool(base.get("events")) and bool(base["events"][0].get("terminal"))
+    dt = float(setup.options["dt"])
+    t_end = setup.options["t_end"]
+    rows = []
+    for i in range(len(grid)):
+        e = first_event.get(f"run[{i}]")
+        if terminal and e is not None:
+            status, t_final = "terminated", e.t
+        else:
+            status = "completed"
+            steps = int(per_steps[i]) if per_steps is not None else result.steps
+            t_final = min(steps * dt, t_end if t_end is not None else math.inf)
+        ke = 0.5 * m[i] * np.sum(result.v[:, i] ** 2, axis=1)
+        tot = ke + _field_potential(forces, result.x[:, i], m[i])
+        work = per_work[i] if per_work is not None else np.full(len(forces), math.nan)
+        residual = float(ke[-1] - ke[0] - work.sum())
+        row: dict[str, Any] = {
+            "run": i,
+            "status": status,
+            "error": "",
+            "t_final": float(t_final),
+            "range": float(result.x[-1, i, 0] - result.x[0, i, 0]),
+            "flight_time": e.t if e is not None else math.nan,
+            "apex_height": float(result.x[:, i, up].max()),
+            "final_energy": float(tot[-1]),
+            "energy_change": float(tot[-1] - tot[0]),
+            "energy_error": relative_error(residual, energy_scale(tot[0], float(ke.max()))),
+        }
+        for k, f in enumerate(forces):
+            row[f"work:{f.name}"] = float(work[k])
+        if e is not None:
+            row[f"event_t:{e.name}"] = e.t
+            row[f"event_x:{e.name}"] = e.position[0]
+        rows.append(row)
+    return rows
+
+
+def _field_potential(forces: Sequence[Any], x: np.ndarray, m: float) -> np.ndarray:
+    """Potential energy over time of one particle under field forces (uniform gravity)."""
+    from ..forces import UniformGravity
+
+    out = np.zeros(x.shape[0])
+    for f in forces:
+        if isinstance(f, UniformGravity):  # (acting on every particle: batches name none)
+            out += f.potential_history(x[:, None, :], np.array([m]), m * x)
+    return out
