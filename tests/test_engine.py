@@ -70,6 +70,33 @@ def test_a_problem_runs_again_to_the_same_result():
     same(first, again)
 
 
+def test_a_restored_run_goes_on_from_its_state_and_an_ended_one_stays_ended():
+    p = bouncing(record_every=1)
+    whole = Run(p).run()
+    first = Run(p)
+    for _ in range(120):
+        first.step()
+    second = Run(p)
+    second.restore(first.state())
+    same(whole, second.run())
+    # a run ended by a terminal event, restored, takes no step past it
+    s = vm.System(2)
+    s.add_particle("a", 1.0, [0.0, 1.0], [0.7, 0.0])
+    landing = Problem.build(
+        s,
+        [vm.UniformGravity([0, -9.81])],
+        dt=0.01,
+        t_end=3.0,
+        events=[vm.Plane("low", "y", 0.2, direction="down", terminal=True)],
+    )
+    finished = Run(landing)
+    assert finished.run().status == "terminated" and finished.steps < 300
+    again = Run(landing)
+    again.restore(finished.state())
+    assert again.step() and again.steps == finished.steps
+    assert again.result().status == "terminated"
+
+
 def test_an_interrupted_run_keeps_the_state_it_stopped_in_once():
     p = bouncing(record_every=1)
     run = Run(p, step_hook=lambda r: r.steps == 5)

@@ -232,6 +232,8 @@ class Run:
             **self.ledger.state(),
             **self.records.state(),
             "events": [e.as_dict() for e in self.event_log],
+            "status": self.status,
+            "message": self.message,
         }
 
     def restore(self, st: dict[str, Any]) -> None:
@@ -245,6 +247,9 @@ class Run:
         self.ledger.restore(st)
         self._records = Recorder.from_state(st, p.system.n, p.system.d, len(p.forces))
         self.event_log = [Event.from_dict(e) for e in st["events"]]
+        # (a checkpoint written by an older version has neither: it was running)
+        self.status = str(st.get("status", "completed"))
+        self.message = str(st.get("message", ""))
         self._resumed = True
         self._wall_start = time.monotonic()
 
