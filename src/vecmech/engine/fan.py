@@ -19,20 +19,18 @@ from __future__ import annotations
 import math
 from collections.abc import Callable
 from functools import partial
-from typing import TYPE_CHECKING, Any, cast
+from typing import Any, cast
 
 import numpy as np
 from numpy.typing import NDArray
 
+from ..events import Plane
 from ..forces import FieldForce, UniformGravity, field_code
 from ..integrators import get_integrator, integrator_names
 from ..kernels import stepper_runs
 from ..result import EventTable, Result
 from ..system import Labels
 from .problem import Problem
-
-if TYPE_CHECKING:
-    from ..events import Plane
 
 FloatArray = NDArray[np.float64]
 
@@ -205,6 +203,76 @@ def _launch_watched(
         raise failure[0]
 
 
+def _field_inputs(
+    problem: Problem, grav: list[int], slots: list[int]
+) -> tuple[FloatArray, bool, FloatArray, FloatArray]:
+    """The kernel's force inputs: ``fc`` and ``by_mass``, the gravity forces' sum, as
+    the driver adds it (zero where a force does not act), per particle, shape
+    ``(n, d)``; or, for one field on every particle (or none), the field, shape
+    ``(1, d)``, which the kernel multiplies by each mass as the force itself does;
+    ``on (slots, n)``, the slots' coefficients (zero where a force does not act; the
+    kernel reads zero past them), and ``sp (3, 6)``, their laws' parameters."""
+    sysm = problem.system
+    forces = problem.forces.forces
+    n, d = sysm.n, sysm.d
+    by_mass = len(grav) == 0 or (len(grav) == 1 and forces[grav[0]]._idx is None)
+    fc = np.zeros((1, d))
+    if by_mass and grav:
+        fc[0] = cast(UniformGravity, forces[grav[0]]).g
+    elif not by_mass:
+        for i, k in enumerate(grav):
+            g = forces[k].force(0.0, sysm.x, sysm.v, sysm.m)
+            fc = g if i == 0 else fc + g
+    on = np.zeros((len(slots), n))
+    sp = np.zeros((3, 6))
+    for q, k in enumerate(slots):
+        f = cast(FieldForce, forces[k])
+        on[q] = f.coefficient_column(n)
+        sp[q] = f.params()
+    return fc, by_mass, on, sp
+
+
+def _event_inputs(problem: Problem) -> tuple[Plane | None, NDArray[np.bool_]]:
+    """The event (at most one) and which particles it watches, shape ``(n,)``."""
+    n = problem.system.n
+    ev = problem.events[0] if problem.events else None
+    if ev is not None and ev.particles is None:  # the event watches every particle
+        return ev, np.ones(n, dtype=bool)
+    ev_rows = np.zeros(n, dtype=bool)
+    if ev is not None:
+        ev_rows[ev.rows] = True
+    return ev, ev_rows
+
+
+def _buffers(
+    n: int, d: int, rows: int, rec_every: int, nslots: int, nchunks: int
+) -> tuple[tuple[Any, ...], tuple[FloatArray, FloatArray], tuple[Any, ...], NDArray[np.int64]]:
+    """The kernel's output arrays: the record buffers ``rec_x, rec_v (rows, n, d)``
+    and ``rec_w (nchunks, rows, 3)``; with record="ends" (``rec_every`` 0) ``ends``,
+    the result's ``x, v (2, n, d)``, whose row 1 the kernel writes as ``out_x,
+    out_v``; the per-particle outputs; and the flag word ``full (1,)``."""
+    # not cleared: every row the result keeps is written (by the kernel, or by
+    # _fill_records for particles that stopped), and the rest are never touched
+    # (x and v in one block: one allocation, reused by the allocator when a loop
+    # of small runs drops each result, where two were returned to the system)
+    xv = np.empty((2, rows, n if rec_every else 1, d))
+    rec = (xv[0], xv[1], np.zeros((nchunks, rows, 3)))  # rec_x, rec_v, rec_w (per chunk)
+    # with record="ends" the final states go straight into the result's arrays
+    k_ends = 0 if rec_every else n
+    ends_xv = np.empty((2, 2, k_ends, d))  # x, v: (2, n, d) each, one block
+    ends = (ends_xv[0], ends_xv[1])
+    out = (
+        ends[0][1] if not rec_every else np.empty((n, d)),  # out_x
+        ends[1][1] if not rec_every else np.empty((n, d)),  # out_v
+        np.empty((n, nslots)),  # out_w, per slot
+        np.empty(n),  # ev_t (read only where ev_dir says an event fired)
+        np.zeros(n, dtype=np.int8),  # ev_dir: +1 up, -1 down, 0 none
+        np.zeros(n, dtype=np.int32),  # steps
+        np.zeros(max(nchunks, 1), dtype=np.int64),  # nfev: the most per particle, per chunk
+    )
+    return rec, ends, out, np.zeros(1, dtype=np.int64)
+
+
 def run_fan(
     problem: Problem,
     parallel: bool | None = None,
@@ -225,32 +293,8 @@ def run_fan(
         raise ValueError("run_fan needs a run that fan.eligible accepts")
     grav, slots = layout
     m = sysm.m
-    # The gravity forces' sum, as the driver adds it (zero where a force does not
-    # act), per particle; or, for one field on every particle (or none), the field,
-    # which the kernel multiplies by each mass as the force itself does.
-    by_mass = len(grav) == 0 or (len(grav) == 1 and forces[grav[0]]._idx is None)
-    fc = np.zeros((1, d))
-    if by_mass and grav:
-        fc[0] = cast(UniformGravity, forces[grav[0]]).g
-    elif not by_mass:
-        for i, k in enumerate(grav):
-            g = forces[k].force(0.0, sysm.x, sysm.v, m)
-            fc = g if i == 0 else fc + g
-    # the slots' coefficients (zero where a force does not act; the kernel reads
-    # zero past them) and their laws' parameters
-    on = np.zeros((len(slots), n))
-    sp = np.zeros((3, 6))
-    for q, k in enumerate(slots):
-        f = cast(FieldForce, forces[k])
-        on[q] = f.coefficient_column(n)
-        sp[q] = f.params()
-    ev = problem.events[0] if problem.events else None
-    if ev is not None and ev.particles is None:  # the event watches every particle
-        ev_rows = np.ones(n, dtype=bool)
-    else:
-        ev_rows = np.zeros(n, dtype=bool)
-        if ev is not None:
-            ev_rows[ev.rows] = True
+    fc, by_mass, on, sp = _field_inputs(problem, grav, slots)
+    ev, ev_rows = _event_inputs(problem)
     down, up = ev.wants if ev is not None else (False, False)
     rec_every = problem.record_every if problem.record == "steps" else 0
     max_steps = float(problem.max_steps)
@@ -266,26 +310,7 @@ def run_fan(
     else:
         need = rows = 1
     while True:
-        # not cleared: every row the result keeps is written (by the kernel, or by
-        # _fill_records for particles that stopped), and the rest are never touched
-        # (x and v in one block: one allocation, reused by the allocator when a loop
-        # of small runs drops each result, where two were returned to the system)
-        xv = np.empty((2, rows, n if rec_every else 1, d))
-        rec = (xv[0], xv[1], np.zeros((nchunks, rows, 3)))  # rec_x, rec_v, rec_w (per chunk)
-        # with record="ends" the final states go straight into the result's arrays
-        k_ends = 0 if rec_every else n
-        ends_xv = np.empty((2, 2, k_ends, d))  # x, v: (2, n, d) each, one block
-        ends = (ends_xv[0], ends_xv[1])
-        out = (
-            ends[0][1] if not rec_every else np.empty((n, d)),  # out_x
-            ends[1][1] if not rec_every else np.empty((n, d)),  # out_v
-            np.empty((n, len(slots))),  # out_w, per slot
-            np.empty(n),  # ev_t (read only where ev_dir says an event fired)
-            np.zeros(n, dtype=np.int8),  # ev_dir: +1 up, -1 down, 0 none
-            np.zeros(n, dtype=np.int32),  # steps
-            np.zeros(max(nchunks, 1), dtype=np.int64),  # nfev: the most per particle, per chunk
-        )
-        full = np.zeros(1, dtype=np.int64)
+        rec, ends, out, full = _buffers(n, d, rows, rec_every, len(slots), nchunks)
         stop = stop_requested
         launch: Any = _launch
         if stop is not None and est_work >= WATCH_MIN_WORK:
@@ -337,25 +362,17 @@ def _assemble(
     to ``nfev``) into a Result with the general driver's conventions. The record
     buffers (or, with record="ends", ``ends``: ``x`` and ``v``, shape ``(2, n, d)``,
     whose row 1 the kernel wrote) become the result's arrays, with no copy."""
-    from ..kernels.lanes import _colsum, _fill_records, _totals
+    from ..kernels.lanes import _fill_records, _totals
 
     rec_x, rec_v, rec_w, out_x, out_v, out_w, ev_t, ev_dir, steps, nfev = arrays
     sysm = problem.system
-    m = sysm.m
-    n, nf, ns = sysm.n, len(problem.forces.forces), len(slots)
     nfired = int(np.count_nonzero(ev_dir))
     S = int(steps.max())
-    frozen_all = bool(problem.events) and nfired == n
     t_final = min(S * problem.dt, problem.t_end)
     if problem.events and problem.events[0].terminal:
         t_final = float(ev_t[0]) if ev_dir[0] != 0 else t_final
-    # rows: 0, every rec_every-th step before the end, and the end
-    mid = (S - 1) // rec_every if rec_every and S > 0 else 0
-    k_tot = mid + 2
-    times = np.empty(k_tot)
-    times[0] = 0.0
-    times[1:-1] = np.minimum(np.arange(1, mid + 1) * rec_every * problem.dt, problem.t_end)
-    times[-1] = t_final
+    times = _record_times(problem, S, rec_every, t_final)
+    k_tot = len(times)
     if rec_every:
         # a row at or past a particle's last step holds its final state
         rec_x[0], rec_v[0] = sysm.x, sysm.v
@@ -364,18 +381,8 @@ def _assemble(
     else:
         X, V = ends
         X[0], V[0] = sysm.x, sysm.v
-    ke, mx = _totals(m, X, V)
-    W = np.zeros((k_tot, nf))  # summed over particles
-    if ns:  # (a run of fields alone has no work slots)
-        if rec_every:
-            W[:, slots] = rec_w[:, :k_tot, :ns].sum(axis=0)
-        else:
-            W[1, slots] = _colsum(out_w)[:ns]
-    U = np.zeros((k_tot, nf))
-    for j, f in enumerate(problem.forces.forces):
-        if isinstance(f, UniformGravity):  # the only conservative force of this family
-            U[:, j] = f.potential_history(X, m, mx)
-    work = np.where(problem.quadrature[None, :], W, problem.potential0[None, :] - U)
+    ke, mx = _totals(sysm.m, X, V)
+    U, work = _work_history(problem, slots, rec_every, rec_w, out_w, X, mx)
     names = sysm.names
 
     def in_time_order() -> tuple[Any, ...]:
@@ -387,26 +394,10 @@ def _assemble(
 
     ev = problem.events[0] if problem.events else None
     events = EventTable.deferred(ev.name if ev else "", nfired, in_time_order)
-    if ev is not None and ev.terminal and nfired:
-        status = "terminated"
-        message = f"terminal event {ev.name!r} ({sysm.names[0]}) at t = {t_final:.9g} s"
-    elif frozen_all:
-        status, message = "completed", "every particle was frozen by an event"
-    elif S >= problem.max_steps:
-        status, message = "completed", f"max_steps = {S} reached at t = {t_final:.9g} s"
-    else:
-        status, message = "completed", f"t_end = {problem.t_end:.9g} s reached after {S} steps"
+    status, message = _ending(problem, S, nfired, t_final)
     if S == 0:
-        message = "nothing to do: t_end or max_steps already reached"
         X, V, ke, U, work = X[:1], V[:1], ke[:1], U[:1], work[:1]
         times = times[:1]
-    # each particle's work: the slots' quadrature, and -ΔU for the gravity forces
-    pw = np.zeros((n, nf))
-    if ns:
-        pw[:, slots] = out_w[:, :ns]
-    for j, f in enumerate(problem.forces.forces):
-        if isinstance(f, UniformGravity):
-            pw[:, j] = f.particle_work(m, sysm.x, out_x)
     return Result(
         t=times,
         x=X,
@@ -414,7 +405,7 @@ def _assemble(
         kinetic=ke,
         potential=U.sum(axis=1),
         names=sysm.names,  # the run's own copy
-        m=m,  # the run's own copy, like the names
+        m=sysm.m,  # the run's own copy, like the names
         method=problem.integrator.name,
         status=status,
         message=message,
@@ -425,7 +416,77 @@ def _assemble(
         work_history=work,
         work_names=list(problem.forces.names),
         boundary_history=np.zeros(len(times)),
-        particle_work=pw,
+        particle_work=_particle_work(problem, slots, out_w, out_x),
         particle_steps=steps,
         engine="compiled",
     )
+
+
+def _record_times(problem: Problem, S: int, rec_every: int, t_final: float) -> FloatArray:
+    """The recorded times, shape ``(k,)``: 0, every ``rec_every``-th step before the
+    end, and the end (``S`` steps, at ``t_final``)."""
+    mid = (S - 1) // rec_every if rec_every and S > 0 else 0
+    times = np.empty(mid + 2)
+    times[0] = 0.0
+    times[1:-1] = np.minimum(np.arange(1, mid + 1) * rec_every * problem.dt, problem.t_end)
+    times[-1] = t_final
+    return times
+
+
+def _work_history(
+    problem: Problem,
+    slots: list[int],
+    rec_every: int,
+    rec_w: FloatArray,
+    out_w: FloatArray,
+    X: FloatArray,
+    mx: FloatArray,
+) -> tuple[FloatArray, FloatArray]:
+    """Each force's potential and work at the recorded rows, summed over the
+    particles, shape ``(k, forces)`` each: the slots' quadrature, and ``U0 - U`` for
+    the gravity forces (``X (k, n, d)``, ``mx (k, d)``: the mass-weighted sums)."""
+    from ..kernels.lanes import _colsum
+
+    k_tot, nf, ns = X.shape[0], len(problem.forces), len(slots)
+    W = np.zeros((k_tot, nf))
+    if ns:  # (a run of fields alone has no work slots)
+        if rec_every:
+            W[:, slots] = rec_w[:, :k_tot, :ns].sum(axis=0)
+        else:
+            W[1, slots] = _colsum(out_w)[:ns]
+    U = np.zeros((k_tot, nf))
+    for j, f in enumerate(problem.forces.forces):
+        if isinstance(f, UniformGravity):  # the only conservative force of this family
+            U[:, j] = f.potential_history(X, problem.system.m, mx)
+    return U, np.where(problem.quadrature[None, :], W, problem.potential0[None, :] - U)
+
+
+def _particle_work(
+    problem: Problem, slots: list[int], out_w: FloatArray, out_x: FloatArray
+) -> FloatArray:
+    """Each particle's work by each force, shape ``(n, forces)``: the slots'
+    quadrature, and ``-ΔU`` for the gravity forces."""
+    sysm = problem.system
+    pw = np.zeros((sysm.n, len(problem.forces)))
+    if slots:
+        pw[:, slots] = out_w[:, : len(slots)]
+    for j, f in enumerate(problem.forces.forces):
+        if isinstance(f, UniformGravity):
+            pw[:, j] = f.particle_work(sysm.m, sysm.x, out_x)
+    return pw
+
+
+def _ending(problem: Problem, S: int, nfired: int, t_final: float) -> tuple[str, str]:
+    """The status and message of a run of ``S`` steps in which ``nfired`` particles'
+    events fired."""
+    ev = problem.events[0] if problem.events else None
+    if S == 0:
+        return "completed", "nothing to do: t_end or max_steps already reached"
+    if ev is not None and ev.terminal and nfired:
+        name = problem.system.names[0]
+        return "terminated", f"terminal event {ev.name!r} ({name}) at t = {t_final:.9g} s"
+    if ev is not None and nfired == problem.system.n:
+        return "completed", "every particle was frozen by an event"
+    if S >= problem.max_steps:
+        return "completed", f"max_steps = {S} reached at t = {t_final:.9g} s"
+    return "completed", f"t_end = {problem.t_end:.9g} s reached after {S} steps"
