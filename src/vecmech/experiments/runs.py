@@ -38,26 +38,53 @@ _PARTICLE_KEYS = {"mass", "position", "velocity", "speed", "angle"}
 
 # -- metrics ------------------------------------------------------------------------------
 def _metrics(result: Result, extra: Mapping[str, Metric]) -> dict[str, Any]:
-    up = 1 if result.d >= 2 else 0
+    """The metrics of a one-run result (its first particle's), and the user's own."""
     first = [e for e in result.events if e.particle == result.names[0]]
-    row: dict[str, Any] = {
-        "status": result.status,
-        "error": "",
-        "t_final": float(result.t[-1]),
-        "range": float(result.x[-1, 0, 0] - result.x[0, 0, 0]),
-        "flight_time": first[0].t if first else math.nan,
-        "apex_height": float(result.x[:, 0, up].max()),
-        "final_energy": float(result.total_energy[-1]),
-        "energy_change": result.energy_change,
-        "energy_error": relative_error(result.work_residual, result.energy_scale),
-    }
-    for name, w in result.work.items():
-        row[f"work:{name}"] = w
-    for e in first:
-        row.setdefault(f"event_t:{e.name}", e.t)
-        row.setdefault(f"event_x:{e.name}", e.position[0])
+    row = _row(
+        result.status,
+        float(result.t[-1]),
+        result.x[:, 0],
+        result.kinetic,
+        result.total_energy,
+        result.work,
+        result.work_residual,
+        first,
+    )
     for name, fn in extra.items():
         row[name] = float(fn(result))
+    return row
+
+
+def _row(
+    status: str,
+    t_final: float,
+    x: np.ndarray,
+    ke: np.ndarray,
+    total: np.ndarray,
+    work: Mapping[str, float],
+    residual: float,
+    events: Sequence[Any],
+) -> dict[str, Any]:
+    """One run's row of the built-in metrics, from its particle's positions ``x (k, d)``,
+    kinetic and total energy ``(k,)`` at the recorded times, each force's work, the
+    work-energy residual at the end (J) and the particle's events in time order."""
+    up = 1 if x.shape[1] >= 2 else 0
+    row: dict[str, Any] = {
+        "status": status,
+        "error": "",
+        "t_final": float(t_final),
+        "range": float(x[-1, 0] - x[0, 0]),
+        "flight_time": events[0].t if events else math.nan,
+        "apex_height": float(x[:, up].max()),
+        "final_energy": float(total[-1]),
+        "energy_change": float(total[-1] - total[0]),
+        "energy_error": relative_error(residual, energy_scale(float(total[0]), float(ke.max()))),
+    }
+    for name, w in work.items():
+        row[f"work:{name}"] = float(w)
+    for e in events:
+        row.setdefault(f"event_t:{e.name}", e.t)
+        row.setdefault(f"event_x:{e.name}", e.position[0])
     return row
 
 
@@ -135,7 +162,6 @@ def run_batch(
     result = execute(setup.problem, engine="compiled")
     m = setup.system.m
     forces = setup.forces
-    up = 1 if result.d >= 2 else 0
     first_event: dict[str, Any] = {}
     e: Any
     for e in result.events:
@@ -158,24 +184,10 @@ def run_batch(
         tot = ke + _field_potential(forces, result.x[:, i], m[i])
         work = per_work[i] if per_work is not None else np.full(len(forces), math.nan)
         residual = float(ke[-1] - ke[0] - work.sum())
-        row: dict[str, Any] = {
-            "run": i,
-            "status": status,
-            "error": "",
-            "t_final": float(t_final),
-            "range": float(result.x[-1, i, 0] - result.x[0, i, 0]),
-            "flight_time": e.t if e is not None else math.nan,
-            "apex_height": float(result.x[:, i, up].max()),
-            "final_energy": float(tot[-1]),
-            "energy_change": float(tot[-1] - tot[0]),
-            "energy_error": relative_error(residual, energy_scale(tot[0], float(ke.max()))),
-        }
-        for k, f in enumerate(forces):
-            row[f"work:{f.name}"] = float(work[k])
-        if e is not None:
-            row[f"event_t:{e.name}"] = e.t
-            row[f"event_x:{e.name}"] = e.position[0]
-        rows.append(row)
+        named = {f.name: float(work[k]) for k, f in enumerate(forces)}
+        events = [] if e is None else [e]
+        row = _row(status, t_final, result.x[:, i], ke, tot, named, residual, events)
+        rows.append({"run": i, **row})
     return rows
 
 
