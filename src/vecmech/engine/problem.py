@@ -34,6 +34,11 @@ MAX_IMPLIED_STEPS = 10**9
 class Problem:
     """One run's inputs, checked and bound together; build it with :meth:`build`.
 
+    A problem can be run again (each :class:`~vecmech.engine.Run` starts from its
+    initial state), one run at a time: runs count force evaluations on the
+    problem's :class:`~vecmech.forces.ForceSet`, so two runs stepped in turn
+    would count each other's.
+
     Attributes
     ----------
     system : System
