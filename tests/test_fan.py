@@ -53,7 +53,9 @@ def test_compiled_equals_numpy(d, method, locate, every):
     kw = dict(method=method, dt=0.02, max_steps=3000, events=ev, record_every=every)
     a = vm.simulate(s, forces, engine="compiled", **kw)
     b = vm.simulate(s, forces, engine="numpy", **kw)
-    problem = Problem.build(s, forces, method=method, dt=0.02, max_steps=3000, events=ev, record_every=every)
+    problem = Problem.build(
+        s, forces, method=method, dt=0.02, max_steps=3000, events=ev, record_every=every
+    )
     assert fan.eligible(problem)
     one = every < fan.BLOCK_EVERY or method in ("rk4", "forest-ruth")
     assert fan._variant(problem)[-1] == (1 if one else fan.BLOCK)
@@ -86,7 +88,9 @@ def test_compiled_equals_numpy_with_gravity_on_some_particles(d):
     forces = [some, *forces]
     ev = [vm.Plane("ground", axis, 0.0, "down", freeze=True)]
     kw = dict(method="verlet", dt=0.02, max_steps=3000, events=ev, record_every=64)
-    problem = Problem.build(s, forces, method="verlet", dt=0.02, max_steps=3000, events=ev, record_every=64)
+    problem = Problem.build(
+        s, forces, method="verlet", dt=0.02, max_steps=3000, events=ev, record_every=64
+    )
     assert fan.eligible(problem)
     a = vm.simulate(s, forces, engine="compiled", **kw)
     b = vm.simulate(s, forces, engine="numpy", **kw)
@@ -216,7 +220,9 @@ def test_record_buffers_that_run_out_are_grown_and_the_run_repeated(monkeypatch,
     monkeypatch.setattr(fan, "_launch", lambda *a: calls.append(a[3][17].shape) or launch(*a))
     monkeypatch.setattr(fan, "RECORD_BYTES", 0)
     monkeypatch.setattr(fan, "RECORD_ROWS_MIN", 4)
-    problem = Problem.build(s, forces, method="rk4", dt=0.01, max_steps=5000, events=ev, record_every=3)
+    problem = Problem.build(
+        s, forces, method="rk4", dt=0.01, max_steps=5000, events=ev, record_every=3
+    )
     a = fan.run_fan(problem, parallel=parallel)
     # 4 rows, then 16, 64, 256: the longest flight takes 448 steps, 151 rows of 3 steps
     assert [c[0] for c in calls] == [4, 16, 64, 256]
