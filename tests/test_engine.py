@@ -145,3 +145,28 @@ def test_the_engine_rule_and_what_the_result_says():
 
 def test_the_public_names():
     assert vm.Problem is Problem and vm.Run is Run
+
+
+def test_the_bound_that_skips_far_particles_drops_no_wall_contact(monkeypatch):
+    from vecmech.engine import walls as walls_mod
+
+    rng = np.random.default_rng(5)
+    n, h = 20_000, 0.01
+    s = vm.System.from_arrays(np.full((n, 2), 0.5), np.zeros((n, 2)), np.ones(n))
+    box = vm.Box([0.0, 0.0], [1.0, 1.0])
+    box.bind(s)
+    # ends within a few millimetres of a wall, velocities of 1 m/s: steps that dip
+    # through a wall and come back out, steps that end outside, and steps that miss
+    far = rng.random((n, 2)) < 0.5  # near the high wall, else the low one
+    x0, x1 = (np.where(far, 1.0 - g, g) for g in rng.uniform(-0.001, 0.004, (2, n, 2)))
+    v0, v1 = rng.normal(0, 1, (n, 2)), rng.normal(0, 1, (n, 2))
+    live = np.ones(n, dtype=bool)
+    w = walls_mod.Walls(box, n, 2)
+    found = [(hit.s, hit.row, hit.axis, hit.side) for hit in w.hits(x0, v0, x1, v1, h, live)]
+    monkeypatch.setattr(walls_mod, "_near_walls", lambda *a: np.ones((n, 2, 2), dtype=bool))
+    every = [(hit.s, hit.row, hit.axis, hit.side) for hit in w.hits(x0, v0, x1, v1, h, live)]
+    assert len(every) > 1000
+    # contacts of steps whose ends are both inside: the interpolant dipped through
+    inside = [(r, k, side) for _, r, k, side in every if 0 < x0[r, k] < 1 and 0 < x1[r, k] < 1]
+    assert len(inside) > 50
+    assert found == every

@@ -86,11 +86,14 @@ class Walls:
         box = self.box
         if box is None:
             return out
+        near = _near_walls(box, x0, v0, x1, v1, h) & live[:, None, None]
+        if not near.any():
+            return out
         for k in range(x0.shape[1]):
             for side, wall in ((0, box.lo[k]), (1, box.hi[k])):
                 if not math.isfinite(wall):
                     continue
-                rows = np.nonzero(live & (self.resting[:, k] != side))[0]
+                rows = np.nonzero(near[:, k, side] & (self.resting[:, k] != side))[0]
                 if rows.size == 0:
                     continue
                 sign = 1.0 if side == 0 else -1.0  # g >= 0 inside
@@ -181,3 +184,24 @@ class Walls:
     def restore(self, st: dict[str, Any]) -> None:
         self.resting = np.array(st["resting"], dtype=np.int8)
         self.log = [Contact.from_dict(c) for c in st["contacts"]]
+
+
+def _near_walls(
+    box: Box, x0: FloatArray, v0: FloatArray, x1: FloatArray, v1: FloatArray, h: float
+) -> NDArray[np.bool_]:
+    """Which particles may reach which wall within the step, shape ``(n, d, 2)`` (the
+    last axis: low wall, high wall): a bound that skips the interpolant's search for
+    the rest. Along an axis the step's cubic Hermite interpolant
+    ``g0 H00 + g1 H01 + h v0 H10 + h v1 H11`` stays within ``4/27 h (|v0| + |v1|)``
+    of ``[min(g0, g1), max(g0, g1)]`` on ``[0, 1]``, so a particle whose distance to a
+    wall at both ends is more than that cannot touch it (0.15 > 4/27, and a margin
+    for rounding; the compiled lanes flag their steps by the same bound). An
+    infinite wall is never near."""
+    reach = 0.150000000001 * h * (np.abs(v0) + np.abs(v1))
+    out = np.empty((*x0.shape, 2), dtype=bool)
+    with np.errstate(invalid="ignore"):
+        for side, wall, sign in ((0, box.lo, 1.0), (1, box.hi, -1.0)):
+            g0, g1 = sign * (x0 - wall), sign * (x1 - wall)
+            close = np.minimum(g0, g1) <= reach + 1e-12 * (np.abs(g0) + np.abs(g1))
+            out[..., side] = close & np.isfinite(wall)
+    return out
