@@ -232,6 +232,8 @@ def bench_gravity(
     Each run takes about ``budget`` pair evaluations."""
     import numba
 
+    from vecmech.kernels.gravity import gravity_forces
+
     try:
         import rebound
     except ImportError:
@@ -271,7 +273,7 @@ def bench_gravity(
         sim = base.copy()
         sim.steps(1)
         a_reb = np.array([[p.ax, p.ay, p.az] for p in sim.particles])
-        fmid, _ = vm.kernels.gravity_forces(x + 0.5e-4 * v, m, 1.0, eps**2)
+        fmid, _ = gravity_forces(x + 0.5e-4 * v, m, 1.0, eps**2)
         rel = float(np.max(np.abs(fmid / m[:, None] - a_reb)) / np.max(np.abs(a_reb)))
         pairs = n * (n - 1) / 2 * steps
         threads = numba.get_num_threads()
