@@ -170,3 +170,11 @@ def test_the_bound_that_skips_far_particles_drops_no_wall_contact(monkeypatch):
     inside = [(r, k, side) for _, r, k, side in every if 0 < x0[r, k] < 1 and 0 < x1[r, k] < 1]
     assert len(inside) > 50
     assert found == every
+
+
+def test_finished_says_what_step_will_say():
+    run = Run(bouncing())
+    assert not run.finished
+    while not run.step():
+        assert not run.finished
+    assert run.finished and run.message.startswith("t_end = 3 s reached")

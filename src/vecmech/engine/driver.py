@@ -127,13 +127,7 @@ class Run:
     @property
     def finished(self) -> bool:
         """Whether the run has reached its end (time, steps, an event or a failure)."""
-        p = self.problem
-        return (
-            self.status != "completed"
-            or self.steps >= p.max_steps
-            or self.t >= p.t_end
-            or bool(self.frozen.all())
-        )
+        return self.status != "completed" or self._natural_end() is not None
 
     def run(self) -> Result:
         """Run to the end and return the result."""
@@ -279,18 +273,25 @@ class Run:
 
     def _ended(self) -> bool:
         """Whether the run is at its end; sets the message of a natural end."""
-        p = self.problem
         if self.status != "completed":
             return True
-        if self.steps and self.frozen.all():
-            self.message = "every particle was frozen by an event"
-        elif self.steps >= p.max_steps:
-            self.message = f"max_steps = {self.steps} reached at t = {self.t:.9g} s"
-        elif self.t >= p.t_end:
-            self.message = f"t_end = {p.t_end:.9g} s reached after {self.steps} steps"
-        else:
+        message = self._natural_end()
+        if message is None:
             return False
+        self.message = message
         return True
+
+    def _natural_end(self) -> str | None:
+        """Why a running run ends now (every particle frozen, the steps, the time),
+        or None while it goes on."""
+        p = self.problem
+        if self.steps and self.frozen.all():
+            return "every particle was frozen by an event"
+        if self.steps >= p.max_steps:
+            return f"max_steps = {self.steps} reached at t = {self.t:.9g} s"
+        if self.t >= p.t_end:
+            return f"t_end = {p.t_end:.9g} s reached after {self.steps} steps"
+        return None
 
     # -- phase 1: the trial step --------------------------------------------------------
     def _trial_phase(self) -> tuple[float, StepResult]:
