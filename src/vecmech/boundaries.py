@@ -1,18 +1,26 @@
 """Walls that particles bounce off.
 
 :class:`Box` holds axis-aligned walls with a coefficient of restitution. The
-driver finds the contact time inside each step on the step interpolant (see
-:mod:`vecmech.events`), advances the whole system to it with the integrator,
-reflects the normal velocity ``v_n -> -e v_n`` there and finishes the step.
+executors find the contact time inside each step on the step interpolant (see
+:mod:`vecmech.events`), advance to it with the integrator (the numpy driver the
+whole system, the compiled per-particle executor the particle alone), reflect
+the normal velocity ``v_n -> -e v_n`` there and finish the step.
 A ball whose bounces become shorter than ``rest_fraction`` of a step (the
 Zeno cascade of restitution < 1 converges in finite time) is set to rest on
 the wall: its normal velocity is zero and its normal coordinate stays on the
 wall for as long as the net force presses it there.
+
+The contact rules (:func:`reflected`, :func:`settles`, :func:`pulls_off`) are
+plain arithmetic on floats or arrays, defined once: the numpy driver calls them,
+and the compiled lanes compile the same functions (:mod:`vecmech.kernels.walls`).
+``side`` is 0 for a wall at a box's ``min``, 1 at its ``max``; ``1 - 2 side`` is
+the direction into the box.
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -20,10 +28,30 @@ from numpy.typing import ArrayLike, NDArray
 from .errors import ValidationError
 from .system import System, as_floats
 
-__all__ = ["Box"]
+__all__ = ["Box", "pulls_off", "reflected", "settles"]
 
 FloatArray = NDArray[np.float64]
 AXIS_NAMES = "xyz"
+
+
+def reflected(u: Any, e: float, side: Any) -> Any:
+    """The normal velocity ``u`` after a contact with restitution ``e``: ``e |u|``
+    into the box."""
+    return (e * abs(u)) * (1 - 2 * side)
+
+
+def settles(u: Any, a: Any, side: Any, rest_fraction: float, dt: float) -> Any:
+    """Whether a bounce has converged (the Zeno cascade of ``e < 1``): the net
+    acceleration ``a`` presses the particle on the wall and the flight time
+    ``2 |u| / |a|`` of the bounce that starts with normal speed ``|u|`` is at most
+    ``rest_fraction`` of a step ``dt``."""
+    inward = a * (1 - 2 * side)
+    return (inward < 0) & (2.0 * abs(u) <= -inward * rest_fraction * dt)
+
+
+def pulls_off(a: Any, side: Any) -> Any:
+    """Whether the net acceleration ``a`` pulls a particle resting on the wall off it."""
+    return a * (1 - 2 * side) > 0
 
 
 @dataclass

@@ -22,7 +22,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from .errors import ValidationError
-from .roots import first_crossing
+from .roots import first_crossing, hermite
 from .system import System, as_floats, check_finite
 
 __all__ = ["Plane", "hermite_coefficients", "hermite_state", "transitions"]
@@ -35,7 +35,8 @@ AXES = {"x": 0, "y": 1, "z": 2}
 def hermite_coefficients(
     x0: FloatArray, v0: FloatArray, x1: FloatArray, v1: FloatArray, h: float
 ) -> FloatArray:
-    """Power-basis coefficients of the cubic Hermite interpolant on ``s in [0, 1]``.
+    """Power-basis coefficients of the cubic Hermite interpolant on ``s in [0, 1]``
+    (:func:`vecmech.roots.hermite`, stacked).
 
     Parameters
     ----------
@@ -49,11 +50,7 @@ def hermite_coefficients(
     ndarray, shape (..., 4)
         ``c`` with ``p(s) = c0 + c1 s + c2 s² + c3 s³``.
     """
-    c0 = x0
-    c1 = h * v0
-    c2 = 3.0 * (x1 - x0) - h * (2.0 * v0 + v1)
-    c3 = 2.0 * (x0 - x1) + h * (v0 + v1)
-    return np.stack([c0, c1, c2, c3], axis=-1)
+    return np.stack(hermite(x0, v0, x1, v1, h), axis=-1)
 
 
 def hermite_state(

@@ -19,13 +19,37 @@ walls (``zero_above``).
 from __future__ import annotations
 
 import math
+from typing import Any
 
-__all__ = ["BRACKET", "cubic", "first_crossing", "refine", "turning_points"]
+__all__ = ["BRACKET", "cubic", "first_crossing", "hermite", "reach", "refine", "turning_points"]
 
 #: Brackets are refined until they are this narrow (2**-60), their ends are
 #: neighbouring floats, or the cubic is exactly zero at a point on the new side:
 #: a point on the new side within the cubic's rounding of the crossing.
 BRACKET = 2.0**-60
+
+
+def hermite(g0: Any, v0: Any, g1: Any, v1: Any, h: float) -> tuple[Any, Any, Any, Any]:
+    """The power-basis coefficients ``(c0, c1, c2, c3)`` of the cubic Hermite
+    interpolant on ``s in [0, 1]`` through the values ``g0``, ``g1`` and the time
+    derivatives ``v0``, ``v1`` at a step's ends (step length ``h``); floats or
+    arrays of one shape alike."""
+    return (
+        g0,
+        h * v0,
+        3.0 * (g1 - g0) - h * (2.0 * v0 + v1),
+        2.0 * (g0 - g1) + h * (v0 + v1),
+    )
+
+
+def reach(h: float, v0: Any, v1: Any, g0: Any, g1: Any) -> Any:
+    """How far the step's interpolant of ``g`` may go beyond ``[min(g0, g1),
+    max(g0, g1)]``: on ``[0, 1]`` it is ``g0 H00 + g1 H01 + h v0 H10 + h v1 H11``
+    with ``H00 + H01 = 1`` and ``|H10|, |H11| <= 4/27``, so within
+    ``4/27 h (|v0| + |v1|)``. Returned with margins (0.15 > 4/27, and a relative
+    one for rounding): a bound that lets a search skip the rows that cannot reach
+    zero. Floats or arrays alike."""
+    return 0.150000000001 * (h * (abs(v0) + abs(v1))) + 1e-12 * (abs(g0) + abs(g1))
 
 
 def cubic(c0: float, c1: float, c2: float, c3: float, s: float) -> float:

@@ -17,9 +17,10 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from ..boundaries import Box
+from ..boundaries import Box, pulls_off, reflected, settles
 from ..events import hermite_coefficients, transitions
 from ..result import Contact
+from ..roots import reach
 from .locate import Hit
 
 __all__ = ["Walls"]
@@ -67,8 +68,7 @@ class Walls:
     def release(self, a: FloatArray) -> None:
         """Let go of resting particles whose acceleration ``a (n, d)`` points off the wall."""
         rp, rk = np.nonzero(self.resting >= 0)
-        side = self.resting[rp, rk]
-        away = np.where(side == 0, a[rp, rk] > 0, a[rp, rk] < 0)
+        away = pulls_off(a[rp, rk], self.resting[rp, rk].astype(np.int64))
         self.resting[rp[away], rk[away]] = -1
 
     def hits(
@@ -128,13 +128,10 @@ class Walls:
         before = vc.copy()
         e = box.restitution
         for hit in contact:
-            un = abs(vc[hit.row, hit.axis])
-            vc[hit.row, hit.axis] = e * un if hit.side == 0 else -e * un
+            vc[hit.row, hit.axis] = reflected(float(vc[hit.row, hit.axis]), e, hit.side)
         for hit in contact:
             r, k = hit.row, hit.axis
-            an = a[r, k] if hit.side == 0 else -a[r, k]  # > 0 pulls off the wall
-            un = abs(vc[r, k])
-            if an < 0 and 2.0 * un <= -an * box.rest_fraction * dt:
+            if settles(float(vc[r, k]), float(a[r, k]), hit.side, box.rest_fraction, dt):
                 vc[r, k] = 0.0  # the Zeno cascade has converged: rest on the wall
                 self.resting[r, k] = hit.side
             self._log(t, names[r], k, hit.side, before[r], vc[r])
@@ -155,8 +152,7 @@ class Walls:
                 for r in out[~frozen[out]]:
                     hit = True
                     x[r, k] = wall
-                    un = abs(v[r, k]) * box.restitution
-                    v[r, k] = un if side == 0 else -un
+                    v[r, k] = reflected(float(v[r, k]), box.restitution, side)
                     self._log(t, names[r], k, side, before[r], v[r])
         return before if hit else None
 
@@ -192,16 +188,14 @@ def _near_walls(
     """Which particles may reach which wall within the step, shape ``(n, d, 2)`` (the
     last axis: low wall, high wall): a bound that skips the interpolant's search for
     the rest. Along an axis the step's cubic Hermite interpolant
-    ``g0 H00 + g1 H01 + h v0 H10 + h v1 H11`` stays within ``4/27 h (|v0| + |v1|)``
-    of ``[min(g0, g1), max(g0, g1)]`` on ``[0, 1]``, so a particle whose distance to a
-    wall at both ends is more than that cannot touch it (0.15 > 4/27, and a margin
-    for rounding; the compiled lanes flag their steps by the same bound). An
-    infinite wall is never near."""
-    reach = 0.150000000001 * h * (np.abs(v0) + np.abs(v1))
+    stays within :func:`vecmech.roots.reach` of ``[min(g0, g1), max(g0, g1)]``, so a
+    particle whose distance to a wall at both ends is more than that cannot touch
+    it (the compiled lanes flag their steps by the same bound). An infinite wall is
+    never near."""
     out = np.empty((*x0.shape, 2), dtype=bool)
     with np.errstate(invalid="ignore"):
         for side, wall, sign in ((0, box.lo, 1.0), (1, box.hi, -1.0)):
             g0, g1 = sign * (x0 - wall), sign * (x1 - wall)
-            close = np.minimum(g0, g1) <= reach + 1e-12 * (np.abs(g0) + np.abs(g1))
+            close = np.minimum(g0, g1) <= reach(h, v0, v1, g0, g1)
             out[..., side] = close & np.isfinite(wall)
     return out
