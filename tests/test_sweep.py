@@ -156,7 +156,7 @@ def test_local_cluster_of_two_processes_equals_serial(tmp_path):
     serial = sweep(f, params, client="serial")
     with (
         LocalCluster(
-            n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None
+            n_workers=2, threads_per_worker=1, processes=True, dashboard_address=":0"
         ) as cluster,
         Client(cluster) as client,
     ):

@@ -61,8 +61,10 @@ def _connect(client: Any, scheduler: str | None) -> tuple[Any, Any, bool]:
     address = scheduler or os.environ.get("DASK_SCHEDULER_ADDRESS")
     if address:
         return Client(address), None, True
+    # (``dashboard_address=None`` would mean dask's default port, 8787, which a second
+    # cluster on the machine finds taken; ":0" is any free port)
     cluster = LocalCluster(
-        n_workers=os.cpu_count() or 1, threads_per_worker=1, processes=True, dashboard_address=None
+        n_workers=os.cpu_count() or 1, threads_per_worker=1, processes=True, dashboard_address=":0"
     )
     return Client(cluster), cluster, True
 
