@@ -216,8 +216,8 @@ def test_record_buffers_that_run_out_are_grown_and_the_run_repeated(monkeypatch,
     b = vm.simulate(s, forces, engine="numpy", **kw)
     calls = []
     launch = fan._launch
-    # (argument 17 of the kernel: rec_x)
-    monkeypatch.setattr(fan, "_launch", lambda *a: calls.append(a[3][17].shape) or launch(*a))
+    # (argument 18 of the kernel: rec_x)
+    monkeypatch.setattr(fan, "_launch", lambda *a: calls.append(a[3][18].shape) or launch(*a))
     monkeypatch.setattr(fan, "RECORD_BYTES", 0)
     monkeypatch.setattr(fan, "RECORD_ROWS_MIN", 4)
     problem = Problem.build(

@@ -14,7 +14,7 @@ from numpy.typing import NDArray
 if TYPE_CHECKING:
     import pandas as pd
 
-__all__ = ["Contact", "Event", "EventTable", "Result", "load_run"]
+__all__ = ["Contact", "ContactTable", "Event", "EventTable", "Result", "load_run"]
 
 FloatArray = NDArray[np.float64]
 
@@ -178,6 +178,52 @@ class EventTable(Sequence[Event]):
 _EventColumns = tuple[FloatArray, Sequence[str], FloatArray, FloatArray, NDArray[np.int64]]
 
 
+class ContactTable(Sequence[Contact]):
+    """Wall contacts kept as arrays, each turned into a :class:`Contact` only when
+    read (a box of ten thousand balls makes millions of contacts).
+
+    Parameters
+    ----------
+    t : ndarray, shape (k,)
+        Contact times, in order.
+    particles : sequence of str, length k
+    walls : sequence of str, length k
+        Wall names (``"y-min"``).
+    before, after : ndarray, shape (k, d)
+        Velocities before and after each contact.
+    """
+
+    def __init__(
+        self,
+        t: FloatArray,
+        particles: Sequence[str],
+        walls: Sequence[str],
+        before: FloatArray,
+        after: FloatArray,
+    ) -> None:
+        self.t, self.particles, self.walls = t, particles, walls
+        self.before, self.after = before, after
+
+    def __len__(self) -> int:
+        return int(self.t.shape[0])
+
+    @overload
+    def __getitem__(self, i: int) -> Contact: ...
+    @overload
+    def __getitem__(self, i: slice) -> list[Contact]: ...
+    def __getitem__(self, i: int | slice) -> Contact | list[Contact]:
+        if isinstance(i, slice):
+            return [self[j] for j in range(*i.indices(len(self)))]
+        j = range(len(self))[i]
+        return Contact(
+            float(self.t[j]),
+            self.particles[j],
+            self.walls[j],
+            tuple(map(float, self.before[j])),
+            tuple(map(float, self.after[j])),
+        )
+
+
 def trajectory_columns(
     names: Sequence[str], t: FloatArray, x: FloatArray, v: FloatArray
 ) -> dict[str, Any]:
@@ -284,7 +330,7 @@ class Result:
     steps: int = 0
     nfev: int = 0
     events: Sequence[Event] = field(default_factory=list)
-    contacts: list[Contact] = field(default_factory=list)
+    contacts: Sequence[Contact] = field(default_factory=list)
     work_history: FloatArray = field(default_factory=lambda: np.zeros((0, 0)))
     work_names: list[str] = field(default_factory=list)
     boundary_history: FloatArray = field(default_factory=lambda: np.zeros(0))

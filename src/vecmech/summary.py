@@ -11,7 +11,7 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from .result import Event, EventTable, _num, _vec
+from .result import ContactTable, Event, EventTable, _num, _vec
 
 if TYPE_CHECKING:
     from .result import Result
@@ -126,8 +126,10 @@ def _events(result: Result) -> tuple[Any, bool]:
 
 
 def _contacts(result: Result) -> tuple[Any, bool]:
-    if len(result.contacts) > SUMMARY_ROWS:
-        return {"count": len(result.contacts), "t": _spread([c.t for c in result.contacts])}, True
+    contacts = result.contacts
+    if len(contacts) > SUMMARY_ROWS:
+        t = contacts.t if isinstance(contacts, ContactTable) else [c.t for c in contacts]
+        return {"count": len(contacts), "t": _spread(t)}, True
     return [c.as_dict() for c in result.contacts], False
 
 

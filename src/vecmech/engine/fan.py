@@ -5,10 +5,18 @@ forces: constant force, linear and quadratic drag, the Lorentz force; at most
 three field forces), particles do not interact, so each
 one is integrated to its end in one compiled loop, sixteen at a time in SIMD
 lanes (see :mod:`vecmech.kernels.lanes`), in parallel over chunks of particles when
-the batch is large enough to pay for the threads.
+the batch is large enough to pay for the threads. Each particle meets its own
+event plane, or the walls of a box (:mod:`vecmech.kernels.walls`: each contact
+at its exact time, O(1) a contact).
 The arithmetic is the general driver's, step for step: the same step times, the
-same interpolant and root finding for events, the same re-step to the event,
-the same work quadrature; results agree with the numpy path to rounding.
+same interpolant and root finding for events and contacts, the same re-step to
+them, the same work quadrature; a particle's result agrees with the numpy
+driver's run of that particle alone to rounding (to the bit in the tests).
+
+(With walls, the numpy driver takes a system as one: a contact splits every
+particle's step, where here it splits its own particle's only. The two agree to
+rounding for a method that is exact on the forces, such as Verlet under gravity,
+and otherwise to the method's error.)
 
 :func:`vecmech.engine.choose_engine` picks it when :func:`eligible` (and, for
 ``engine="auto"``, :func:`worthwhile`) say so; otherwise the numpy driver runs.
@@ -24,11 +32,12 @@ from typing import Any, cast
 import numpy as np
 from numpy.typing import NDArray
 
+from ..boundaries import Box
 from ..events import Plane
 from ..forces import FieldForce, UniformGravity, field_code
 from ..integrators import get_integrator, integrator_names
 from ..kernels import stepper_runs
-from ..result import EventTable, Result
+from ..result import ContactTable, EventTable, Result
 from ..system import Labels
 from .problem import Problem
 
@@ -60,6 +69,11 @@ BLOCK = 8
 BLOCK_EVERY = 64
 
 _GRAVITY = UniformGravity
+#: The kernel's locate rule for a box (0: nothing, 1-4: an event plane).
+_WALLS = 5
+# The contact log holds at least this many contacts, and this many a particle, at
+# the first try; a run that makes more runs again with four times as many.
+LOG_MIN, LOG_PER_PARTICLE = 4096, 16
 #: The methods the compiled lanes run (every fixed-step method whose scheme the
 #: compiled stepper interprets), by their codes there.
 _METHOD = {
@@ -95,6 +109,8 @@ def _variant(problem: Problem) -> tuple[int, ...] | None:
     ev_kind = 0 if ev is None else (1 if ev.locate == "exact" else 2)
     if ev is not None and ev.axis_index < 0:
         ev_kind += 2  # an oblique plane
+    if problem.boundary is not None:
+        ev_kind = _WALLS
     often = problem.record == "steps" and problem.record_every < BLOCK_EVERY
     one = often or problem.integrator.evaluations(False) > 2
     return (_METHOD[problem.integrator.name], *kinds[:3], ev_kind, 1 if one else BLOCK)
@@ -114,6 +130,18 @@ def _layout(forces: list[Any]) -> tuple[list[int], list[int]] | None:
     return grav, slots
 
 
+def _walls(problem: Problem) -> FloatArray:
+    """The box as the kernel reads it, shape (8,): the low and the high walls,
+    padded to three axes with open sides, the restitution and the rest fraction."""
+    box = problem.boundary
+    out = np.array([-np.inf] * 3 + [np.inf] * 3 + [1.0, 0.0])
+    if box is not None:
+        d = problem.system.d
+        out[:d], out[3 : 3 + d] = box.lo, box.hi
+        out[6], out[7] = box.restitution, box.rest_fraction
+    return out
+
+
 def _normal(ev: Plane | None) -> FloatArray:
     """The event plane's unit normal, padded to three components, shape (3,)."""
     n = np.zeros(3)
@@ -123,8 +151,14 @@ def _normal(ev: Plane | None) -> FloatArray:
 
 
 def eligible(problem: Problem) -> bool:
-    """Whether a run is of the independent-particles-under-fields family."""
-    if problem.boundary is not None or problem.integrator.name not in _METHOD:
+    """Whether a run is of the independent-particles-under-fields family: forces
+    that fit the kernel, a fixed-step method, and at most one event plane that
+    freezes its particle (or ends a one-particle run), or else a box whose contacts
+    are resolved exactly."""
+    box = problem.boundary
+    if box is not None and (box.resolve != "exact" or problem.events):
+        return False
+    if problem.integrator.name not in _METHOD:
         return False
     if _layout(problem.forces.forces) is None:
         return False
@@ -165,8 +199,9 @@ def _launch(parallel: bool, lits: tuple[int, ...], nchunks: int, args: tuple[Any
 
 
 #: Flag values of the kernel's ``full`` word: the record buffers overflowed (the run
-#: is repeated with more rows), or the caller asked it to stop.
-_OVERFLOW, _STOP = 1, 2
+#: is repeated with more rows), the caller asked it to stop, or the contact log
+#: overflowed (the run is repeated with a longer one).
+_OVERFLOW, _STOP, _LOG_FULL = 1, 2, 3
 #: From this many particle-steps a run that can be interrupted runs the kernel on
 #: a thread of its own, and this thread watches for the request to stop.
 WATCH_MIN_WORK = 1_000_000
@@ -248,7 +283,8 @@ def _buffers(
     n: int, d: int, rows: int, rec_every: int, nslots: int, nchunks: int
 ) -> tuple[tuple[Any, ...], tuple[FloatArray, FloatArray], tuple[Any, ...], NDArray[np.int64]]:
     """The kernel's output arrays: the record buffers ``rec_x, rec_v (rows, n, d)``
-    and ``rec_w (nchunks, rows, 3)``; with record="ends" (``rec_every`` 0) ``ends``,
+    and ``rec_w (nchunks, rows, 4)`` (the slots' work and the walls'); with
+    record="ends" (``rec_every`` 0) ``ends``,
     the result's ``x, v (2, n, d)``, whose row 1 the kernel writes as ``out_x,
     out_v``; the per-particle outputs; and the flag word ``full (1,)``."""
     # not cleared: every row the result keeps is written (by the kernel, or by
@@ -256,7 +292,7 @@ def _buffers(
     # (x and v in one block: one allocation, reused by the allocator when a loop
     # of small runs drops each result, where two were returned to the system)
     xv = np.empty((2, rows, n if rec_every else 1, d))
-    rec = (xv[0], xv[1], np.zeros((nchunks, rows, 3)))  # rec_x, rec_v, rec_w (per chunk)
+    rec = (xv[0], xv[1], np.zeros((nchunks, rows, 4)))  # rec_x, rec_v, rec_w (per chunk)
     # with record="ends" the final states go straight into the result's arrays
     k_ends = 0 if rec_every else n
     ends_xv = np.empty((2, 2, k_ends, d))  # x, v: (2, n, d) each, one block
@@ -265,12 +301,26 @@ def _buffers(
         ends[0][1] if not rec_every else np.empty((n, d)),  # out_x
         ends[1][1] if not rec_every else np.empty((n, d)),  # out_v
         np.empty((n, nslots)),  # out_w, per slot
+        np.empty(n),  # out_b, the walls' work
         np.empty(n),  # ev_t (read only where ev_dir says an event fired)
         np.zeros(n, dtype=np.int8),  # ev_dir: +1 up, -1 down, 0 none
         np.zeros(n, dtype=np.int32),  # steps
         np.zeros(max(nchunks, 1), dtype=np.int64),  # nfev: the most per particle, per chunk
     )
     return rec, ends, out, np.zeros(1, dtype=np.int64)
+
+
+def _contact_log(rows: int, nchunks: int) -> tuple[NDArray[Any], ...]:
+    """The contact log, ``rows`` rows shared out evenly to the chunks: each
+    contact's time, particle, wall (``2 axis + side``), and velocity before and
+    after, shape ``(rows, 2, 3)``; and each chunk's count, shape ``(nchunks,)``."""
+    return (
+        np.empty(rows),
+        np.empty(rows, dtype=np.int64),
+        np.empty(rows, dtype=np.int8),
+        np.empty((rows, 2, 3)),
+        np.zeros(nchunks, dtype=np.int64),
+    )
 
 
 def run_fan(
@@ -309,8 +359,11 @@ def run_fan(
         rows = min(need, max(RECORD_ROWS_MIN, RECORD_BYTES // (n * 16 * d)))
     else:
         need = rows = 1
+    walls = _walls(problem)
+    log_rows = max(LOG_MIN, LOG_PER_PARTICLE * n) if problem.boundary is not None else nchunks
     while True:
         rec, ends, out, full = _buffers(n, d, rows, rec_every, len(slots), nchunks)
+        log = _contact_log(log_rows, max(nchunks, 1))
         stop = stop_requested
         launch: Any = _launch
         if stop is not None and est_work >= WATCH_MIN_WORK:
@@ -336,19 +389,49 @@ def run_fan(
                 down,
                 up,
                 ev_rows,
+                walls,
                 rec_every,
                 *rec,
                 *out,
+                *log,
                 full,
             ),
         )
         if full[0] == _STOP:
             return None
-        if full[0] != _OVERFLOW:
+        if full[0] == _LOG_FULL:
+            log_rows *= 4
+        elif full[0] == _OVERFLOW:
+            # (`need` is enough by construction; past it, grow anyway rather than loop)
+            rows = min(need, 4 * rows) if rows < need else 2 * rows
+        else:
             break
-        # (`need` is enough by construction; past it, grow anyway rather than loop)
-        rows = min(need, 4 * rows) if rows < need else 2 * rows
-    return _assemble(problem, rec_every, slots, ends, *rec, *out)
+    contacts = _contacts(problem, *log)
+    return _assemble(problem, rec_every, slots, ends, contacts, *rec, *out)
+
+
+def _contacts(
+    problem: Problem,
+    t: FloatArray,
+    particle: NDArray[np.int64],
+    wall: NDArray[np.int8],
+    velocities: FloatArray,
+    counts: NDArray[np.int64],
+) -> ContactTable:
+    """The chunks' contact logs (as :func:`_contact_log` lays them out) as one
+    table in time order."""
+    per = t.shape[0] // counts.shape[0]
+    rows = np.concatenate([np.arange(c * per, c * per + k) for c, k in enumerate(counts)])
+    rows = rows[np.argsort(t[rows], kind="stable")]
+    d = problem.system.d
+    names = [Box.wall_name(k, side) for k in range(3) for side in (0, 1)]
+    return ContactTable(
+        t[rows],
+        Labels(particle[rows], problem.system.names),
+        Labels(wall[rows].astype(np.intp), names),
+        velocities[rows, 0, :d],
+        velocities[rows, 1, :d],
+    )
 
 
 def _assemble(
@@ -356,6 +439,7 @@ def _assemble(
     rec_every: int,
     slots: list[int],
     ends: tuple[FloatArray, FloatArray],
+    contacts: ContactTable,
     *arrays: NDArray[Any],
 ) -> Result:
     """Turn the kernel's output arrays (in the kernel's argument order, from ``rec_x``
@@ -364,7 +448,7 @@ def _assemble(
     whose row 1 the kernel wrote) become the result's arrays, with no copy."""
     from ..kernels.lanes import _fill_records, _totals
 
-    rec_x, rec_v, rec_w, out_x, out_v, out_w, ev_t, ev_dir, steps, nfev = arrays
+    rec_x, rec_v, rec_w, out_x, out_v, out_w, out_b, ev_t, ev_dir, steps, nfev = arrays
     sysm = problem.system
     nfired = int(np.count_nonzero(ev_dir))
     S = int(steps.max())
@@ -376,11 +460,13 @@ def _assemble(
     if rec_every:
         # a row at or past a particle's last step holds its final state
         rec_x[0], rec_v[0] = sysm.x, sysm.v
-        _fill_records(rec_every, steps, out_x, out_v, out_w, rec_x, rec_v, rec_w, k_tot)
+        _fill_records(rec_every, steps, out_x, out_v, out_w, out_b, rec_x, rec_v, rec_w, k_tot)
         X, V = rec_x[:k_tot], rec_v[:k_tot]
+        walls = rec_w[:, :k_tot, 3].sum(axis=0)
     else:
         X, V = ends
         X[0], V[0] = sysm.x, sysm.v
+        walls = np.array([0.0, float(np.sum(out_b))])
     ke, mx = _totals(sysm.m, X, V)
     U, work = _work_history(problem, slots, rec_every, rec_w, out_w, X, mx)
     names = sysm.names
@@ -396,7 +482,7 @@ def _assemble(
     events = EventTable.deferred(ev.name if ev else "", nfired, in_time_order)
     status, message = _ending(problem, S, nfired, t_final)
     if S == 0:
-        X, V, ke, U, work = X[:1], V[:1], ke[:1], U[:1], work[:1]
+        X, V, ke, U, work, walls = X[:1], V[:1], ke[:1], U[:1], work[:1], walls[:1]
         times = times[:1]
     return Result(
         t=times,
@@ -412,10 +498,10 @@ def _assemble(
         steps=S,
         nfev=int(nfev.max()),
         events=events,
-        contacts=[],
+        contacts=contacts,
         work_history=work,
         work_names=list(problem.forces.names),
-        boundary_history=np.zeros(len(times)),
+        boundary_history=walls,
         particle_work=_particle_work(problem, slots, out_w, out_x),
         particle_steps=steps,
         engine="compiled",

@@ -2,11 +2,13 @@
 :mod:`.laws` (a field force's law, the force module's own function, reached by its
 code in compiled code), :mod:`.steppers` (each fixed-step method's scheme,
 interpreted in compiled code), :mod:`.roots` (the crossing search, compiled),
+:mod:`.walls` (one particle's step through its wall contacts),
 :mod:`.lanes` (independent particles, sixteen at a time in SIMD lanes),
 :mod:`.cache` (the freshness of their disk cache).
 
 The lanes take their force laws from :mod:`vecmech.forces` through :mod:`.laws`,
-their methods from :mod:`vecmech.integrators` through :mod:`.steppers`, and their
+their methods from :mod:`vecmech.integrators` through :mod:`.steppers`, their
+contact rules from :mod:`vecmech.boundaries` through :mod:`.walls`, and their
 crossing search and root refiner from :mod:`vecmech.roots` through :mod:`.roots`:
 one definition each, which the numpy driver runs too (the tests compare the two
 executors).

@@ -21,7 +21,7 @@ __all__ = ["definitions_stamp", "drop_stale_cache"]
 
 #: The kernel modules whose code the lanes inline (numba's cache of the lanes does
 #: not see them change either).
-_INLINED = ("laws.py", "steppers.py", "roots.py", "../roots.py")
+_INLINED = ("laws.py", "steppers.py", "roots.py", "walls.py", "../roots.py", "../boundaries.py")
 
 
 def definitions_stamp() -> str:

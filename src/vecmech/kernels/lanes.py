@@ -6,7 +6,8 @@ turns into SIMD instructions) advances each lane by up to ``BLOCK`` steps (see
 :data:`vecmech.engine.fan.BLOCK`) with its state in registers. A lane stops at the start
 of the first step that needs a closer look (a possible event crossing, its end),
 or after a record step; a scalar pass then writes the record, or takes the
-stopped lane's step again with the same arithmetic, finds the event, writes the
+stopped lane's step again with the same arithmetic, finds the event (or takes
+the step through its wall contacts, :mod:`.walls`, logging each), writes the
 outputs, and refills a lane whose particle ended with the next particle of the
 chunk. Nothing is compacted, and the lane table stays in the first-level cache.
 
@@ -45,12 +46,16 @@ from numba import literally, njit, prange  # type: ignore[attr-defined]
 from numpy.typing import NDArray
 
 from .gravity import SUM_FASTMATH
-from .roots import first_crossing
+from .roots import first_crossing, hermite, reach
 from .steppers import evaluations, forces, step, trapezoid, uses_trapezoid
+from .walls import LOG_FULL, RUNAWAY, release, wall_step
 
 FloatArray = NDArray[np.float64]
 
 LANES = 16
+#: The flag word's value when a chunk's contact log is full (see
+#: :mod:`vecmech.engine.fan`: records overflowing set 1, a request to stop 2).
+_LOG_FULL = 3
 
 
 @njit(cache=True, error_model="numpy", inline="always")
@@ -80,10 +85,13 @@ def _place(EV, ev_axis, ev_value, ev_n, x, y, z):  # type: ignore[no-untyped-def
 # the slot masks, the work up to the state and over the flagged step, steps
 # taken, the step of the next record, whether the event watches the lane, whether
 # the lane holds a particle, whether it stopped: 1 at the start of a flagged step
-# (a possible event, the end), 2 after a record step.
+# (a possible event or contact, the end), 2 after a record step.
 _X, _V, _X1, _V1, _FC, _ON, _W, _DW = 0, 3, 6, 9, 12, 15, 18, 21
 _IM, _S, _NR, _WAT, _LIVE, _FLAG = 24, 25, 26, 27, 28, 29
-_NROWS = 30
+# with walls: the wall each component rests on (-1: none; see .walls), whether any
+# does, the walls' work up to the state, the force evaluations beyond one a step
+_R, _HELD, _BW, _NF = 30, 33, 34, 35
+_NROWS = 36
 
 
 @njit(cache=True, error_model="numpy", inline="always")
@@ -97,7 +105,11 @@ def _load(d, ln, i, x0, v0, m, FCn, by_mass, ONn, ev_rows, T, ID, rec):  # type:
     T[_WAT, ln] = 1.0 if i >= 0 and ev_rows[i] else 0.0
     T[_LIVE, ln] = 1.0 if i >= 0 else 0.0
     T[_IM, ln] = 1.0 if i < 0 else 1.0 / m[i]
+    T[_HELD, ln] = 0.0
+    T[_BW, ln] = 0.0
+    T[_NF, ln] = 0.0
     for k in range(3):
+        T[_R + k, ln] = -1.0
         T[_W + k, ln] = 0.0
         T[_DW + k, ln] = 0.0
         T[_ON + k, ln] = ONn[k, i] if i >= 0 and k < ONn.shape[0] else 0.0
@@ -125,6 +137,7 @@ def _record(d, ns, ln, i, T, every, rec_x, rec_v, rec_w, chunk):  # type: ignore
         rec_v[rr, i, j] = T[_V + j, ln]
     for k in range(ns):
         rec_w[chunk, rr, k] += T[_W + k, ln]
+    rec_w[chunk, rr, 3] += T[_BW, ln]
     T[_NR, ln] += every
     return True
 
@@ -155,6 +168,17 @@ def _along(EV, ev_axis, ev_n, x, y, z):  # type: ignore[no-untyped-def]
 
 
 @njit(cache=True, error_model="numpy", forceinline=True)
+def _near(h, xa, va, xb, vb, lo, hi):  # type: ignore[no-untyped-def]
+    """Whether a component may reach its low or high wall on the step from ``xa,
+    va`` to ``xb, vb``: :func:`vecmech.roots.reach`, the bound the numpy driver's walls
+    search with (an infinite wall is never near)."""
+    g0, g1 = xa - lo, xb - lo
+    a = (min(g0, g1) <= reach(h, va, vb, g0, g1)) & (lo > -math.inf)
+    g0, g1 = hi - xa, hi - xb
+    return a | ((min(g0, g1) <= reach(h, va, vb, g0, g1)) & (hi < math.inf))
+
+
+@njit(cache=True, error_model="numpy", forceinline=True)
 def _sub(METHOD, K1, K2, K3, EV, q, st):  # type: ignore[no-untyped-def]
     """One step of a lane in the vector loop, on its state ``st = (x, y, z, vx, vy,
     vz, w1, w2, w3, s, stop, after)`` held in registers. A lane whose step is
@@ -165,7 +189,7 @@ def _sub(METHOD, K1, K2, K3, EV, q, st):  # type: ignore[no-untyped-def]
     run's and the lane's parameters. (Compiled once and inlined by the compiler;
     numba's own inlining of eight copies would take minutes to compile.)"""
     (dt, t_end, max_steps, nr, ev_axis, ev_value, ev_n, ev_down, ev_up, wat,
-     fc, im, P1, P2, P3) = q  # fmt: skip
+     fc, im, P1, P2, P3, lo, hi, held) = q  # fmt: skip
     x, y, z, vx, vy, vz, w1, w2, w3, s, stop, after = st
     ts = min(s * dt, t_end)
     tn = min((s + 1.0) * dt, t_end)
@@ -173,7 +197,12 @@ def _sub(METHOD, K1, K2, K3, EV, q, st):  # type: ignore[no-untyped-def]
     r = step(METHOD, K1, K2, K3, h, x, y, z, vx, vy, vz, fc, im, P1, P2, P3)
     sn = s + 1.0
     f = (sn >= max_steps) | (tn >= t_end)
-    if EV > 0:
+    if EV == 5:
+        # a wall within reach of the step (the bound the walls' search uses), or a
+        # particle resting on one: the scalar pass takes the step through its contacts
+        near = _near(h, x, vx, r[0], r[3], lo[0], hi[0]) | _near(h, y, vy, r[1], r[4], lo[1], hi[1])
+        f = f | near | _near(h, z, vz, r[2], r[5], lo[2], hi[2]) | held
+    elif EV > 0:
         # (the components are picked by selects, not by a computed index or
         # branches, so that the compiler can still vectorise the loop)
         xa = _along(EV, ev_axis, ev_n, x, y, z)
@@ -184,19 +213,16 @@ def _sub(METHOD, K1, K2, K3, EV, q, st):  # type: ignore[no-untyped-def]
             # the step rule looks at the step's ends only
             c = (ev_down & (g0 > 0.0) & (g1 <= 0.0)) | (ev_up & (g0 <= 0.0) & (g1 > 0.0))
         else:
-            # Could the particle have crossed inside this step? A branch-free bound
-            # on the step's cubic Hermite interpolant
-            # p = g0 H00 + g1 H01 + h va H10 + h vb H11 on [0, 1]: H00 + H01 = 1 and
-            # |H10|, |H11| <= 4/27, so p lies within e of [min(g0, g1), max(g0, g1)].
-            # A crossing either way needs p to reach both sides: <= 0 somewhere and
-            # > 0 somewhere, so lb = min(g0, g1) - e <= 0 < max(g0, g1) + e. (This
-            # holds for a downward and an upward crossing alike, and every event
-            # watches at least one direction.) Conservative (0.15 > 4/27, and a
-            # relative margin for rounding); the exact test is the scalar pass's.
+            # Could the particle have crossed inside this step? A branch-free bound:
+            # the step's cubic Hermite interpolant lies within e = reach(..) of
+            # [min(g0, g1), max(g0, g1)]. A crossing either way needs it to reach
+            # both sides: <= 0 somewhere and > 0 somewhere, so min(g0, g1) - e <= 0 <
+            # max(g0, g1) + e. (This holds for a downward and an upward crossing
+            # alike, and every event watches at least one direction.) The exact
+            # test is the scalar pass's.
             va = _along(EV, ev_axis, ev_n, vx, vy, vz)
             vb = _along(EV, ev_axis, ev_n, r[3], r[4], r[5])
-            a = h * (abs(va) + abs(vb))
-            e = 0.150000000001 * a + 1e-12 * (abs(g0) + abs(g1))
+            e = reach(h, va, vb, g0, g1)
             c = (min(g0, g1) <= e) & (max(g0, g1) + e > 0.0)
         f = f | (c & wat)
     go = not (stop | f)
@@ -227,7 +253,9 @@ def _chunk(METHOD, K1, K2, K3, EV, BLOCK, chunk, lo, hi, a):  # type: ignore[no-
 
     ``EV``: 0 no event, 1 exact crossing, 2 the step rule (the first step end past
     the plane), of a plane normal to an axis; 3 and 4 the same for an oblique
-    plane. ``BLOCK``: steps per lane and pass of the vector loop, 1 to 8.
+    plane; 5 the walls of a box (``BOX``), contacts resolved exactly and logged to
+    the chunk's part of ``log_*`` (a full part stops the run with ``full[0] = 3``).
+    ``BLOCK``: steps per lane and pass of the vector loop, 1 to 8.
     Outputs are written at each particle's own index; an event ends its particle
     (see :func:`vecmech.engine.fan.eligible`), so its state is the particle's final state
     ``out_x``, ``out_v``, and only its time and direction are kept apart. ``a``
@@ -240,8 +268,8 @@ def _chunk(METHOD, K1, K2, K3, EV, BLOCK, chunk, lo, hi, a):  # type: ignore[no-
     chunk stops and sets ``full[0]``.
     """
     (x0, v0, m, FCn, by_mass, ONn, SP, dt, t_end, max_steps, ev_axis, ev_value, EVN,
-     ev_down, ev_up, ev_rows, rec_every, rec_x, rec_v, rec_w, out_x, out_v, out_w, ev_t,
-     ev_dir, steps, nfev, full) = a  # fmt: skip
+     ev_down, ev_up, ev_rows, BOX, rec_every, rec_x, rec_v, rec_w, out_x, out_v, out_w,
+     out_b, ev_t, ev_dir, steps, nfev, log_t, log_i, log_w, log_v, log_n, full) = a  # fmt: skip
     METHOD = literally(METHOD)
     K1 = literally(K1)
     K2 = literally(K2)
@@ -253,6 +281,15 @@ def _chunk(METHOD, K1, K2, K3, EV, BLOCK, chunk, lo, hi, a):  # type: ignore[no-
     # the plane's unit normal (an array in ``a``: the parallel loop takes arrays and
     # scalars, not tuples)
     ev_n = (EVN[0], EVN[1], EVN[2])
+    # the walls (BOX: lo, hi, restitution, rest fraction), and the chunk's part of
+    # the contact log
+    bl, bh = (BOX[0], BOX[1], BOX[2]), (BOX[3], BOX[4], BOX[5])
+    box = (bl, bh, BOX[6], BOX[7], dt)
+    run = (dt, t_end, ev_axis, ev_value, ev_n, ev_down, ev_up)
+    per = log_t.shape[0] // log_n.shape[0]
+    part = slice(chunk * per, (chunk + 1) * per)
+    log = (log_t[part], log_i[part], log_w[part], log_v[part], log_n, np.zeros(6, np.int64))
+    hs = np.empty(6)
     per_step = evaluations(METHOD, K1, K2, K3)
     NS = (1 if K1 > 0 else 0) + (1 if K2 > 0 else 0) + (1 if K3 > 0 else 0)
     T = np.zeros((_NROWS, L))
@@ -282,7 +319,7 @@ def _chunk(METHOD, K1, K2, K3, EV, BLOCK, chunk, lo, hi, a):  # type: ignore[no-
             fc, im, P1, P2, P3 = _lane(T, ln, S)
             q = (
                 dt, t_end, max_steps, T[_NR, ln], ev_axis, ev_value, ev_n, ev_down, ev_up,
-                T[_WAT, ln] > 0.0, fc, im, P1, P2, P3,
+                T[_WAT, ln] > 0.0, fc, im, P1, P2, P3, bl, bh, T[_HELD, ln] > 0.0,
             )  # fmt: skip
             st = (
                 T[_X, ln], T[_X + 1, ln], T[_X + 2, ln], T[_V, ln], T[_V + 1, ln], T[_V + 2, ln],
@@ -328,104 +365,25 @@ def _chunk(METHOD, K1, K2, K3, EV, BLOCK, chunk, lo, hi, a):  # type: ignore[no-
                     step_again |= T[_FLAG, ln] == 1.0
         if step_again:
             for ln in range(L):
-                i = ID[ln]
                 if T[_FLAG, ln] == 0.0:
                     continue
-                # the flagged step again, from its start (the same arithmetic as in
-                # the vector loop, so the same result)
-                s1 = T[_S, ln] + 1.0
-                ts = min((s1 - 1.0) * dt, t_end)
+                i = ID[ln]
+                if not _flagged(
+                    METHOD, K1, K2, K3, EV, ln, i, T, S, run, box, m, log, hs, chunk, ev_t, ev_dir
+                ):
+                    full[0] = _LOG_FULL
+                    return
+                s1 = T[_S, ln]
                 tn = min(s1 * dt, t_end)
-                h = tn - ts
-                fc, im, P1, P2, P3 = _lane(T, ln, S)
-                r = step(
-                    METHOD, K1, K2, K3, h,
-                    T[_X, ln], T[_X + 1, ln], T[_X + 2, ln],
-                    T[_V, ln], T[_V + 1, ln], T[_V + 2, ln],
-                    fc, im, P1, P2, P3,
-                )  # fmt: skip
-                for k in range(3):
-                    T[_X1 + k, ln] = r[k]
-                    T[_V1 + k, ln] = r[3 + k]
-                T[_DW, ln], T[_DW + 1, ln], T[_DW + 2, ln] = r[6], r[7], r[8]
-                T[_S, ln] = s1
-                done = False
-                nf_ev = 0  # the re-step to an event
-                if EV > 0 and T[_WAT, ln] > 0.0:
-                    g0 = _row_along(EV, ev_axis, ev_n, T, _X, ln) - ev_value
-                    g1 = _row_along(EV, ev_axis, ev_n, T, _X1, ln) - ev_value
-                    if EV == 2 or EV == 4:
-                        fired = (ev_down and g0 > 0 and g1 <= 0) or (ev_up and g0 <= 0 and g1 > 0)
-                        if s1 == 1.0 and g0 == 0.0:
-                            fired = False
-                        if fired:
-                            ev_t[i] = tn
-                            ev_dir[i] = 1 if g1 > 0 else -1
-                            done = True
-                    else:
-                        va = _row_along(EV, ev_axis, ev_n, T, _V, ln)
-                        vb = _row_along(EV, ev_axis, ev_n, T, _V1, ln)
-                        q0 = g0
-                        q1 = h * va
-                        q2 = 3.0 * (g1 - g0) - h * (2.0 * va + vb)
-                        q3 = 2.0 * (g0 - g1) + h * (va + vb)
-                        gs = g0
-                        if s1 == 1.0 and g0 == 0.0:
-                            lead = q1 if q1 != 0 else (q2 if q2 != 0 else q3)
-                            gs = math.copysign(2.2250738585072014e-308, lead) if lead != 0 else 0.0
-                        maybe = True
-                        if (gs > 0.0) == (g1 > 0.0) and va * vb > 0.0:
-                            # no sign change at the ends: a crossing needs a turning
-                            # point of the cubic inside the step, below the plane
-                            if q3 == 0.0:
-                                maybe = False
-                            else:
-                                sv = -q2 / (3.0 * q3)
-                                if (
-                                    not (sv > 0.0 and sv < 1.0)
-                                    or (q1 - q2 * q2 / (3.0 * q3)) * q1 > 0.0
-                                ):
-                                    maybe = False
-                        dirn = 0
-                        sstar = -1.0
-                        if maybe:
-                            sstar, dirn, _ = first_crossing(
-                                q0, q1, q2, q3, gs, g1, False, ev_down, ev_up, 0
-                            )
-                        if dirn != 0:
-                            # re-step to the event with the method itself
-                            tau = sstar * h
-                            xa = (T[_X, ln], T[_X + 1, ln], T[_X + 2, ln])
-                            vs = (T[_V, ln], T[_V + 1, ln], T[_V + 2, ln])
-                            e = (xa[0], xa[1], xa[2], vs[0], vs[1], vs[2], 0.0, 0.0, 0.0)
-                            if tau > 0.0:
-                                e = step(
-                                    METHOD, K1, K2, K3, tau, xa[0], xa[1], xa[2],
-                                    vs[0], vs[1], vs[2], fc, im, P1, P2, P3,
-                                )  # fmt: skip
-                            ex, ey, ez = _place(EV, ev_axis, ev_value, ev_n, e[0], e[1], e[2])
-                            we = (e[6], e[7], e[8])
-                            if uses_trapezoid(METHOD) and tau > 0.0:
-                                # the trapezoid, to the event position itself
-                                Fa = forces(K1, K2, K3, P1, P2, P3, vs[0], vs[1], vs[2])
-                                Fb = forces(K1, K2, K3, P1, P2, P3, e[3], e[4], e[5])
-                                we = trapezoid(Fa, Fb, ex - xa[0], ey - xa[1], ez - xa[2])
-                            T[_X1, ln], T[_X1 + 1, ln], T[_X1 + 2, ln] = ex, ey, ez
-                            T[_V1, ln], T[_V1 + 1, ln], T[_V1 + 2, ln] = e[3], e[4], e[5]
-                            T[_DW, ln], T[_DW + 1, ln], T[_DW + 2, ln] = we[0], we[1], we[2]
-                            ev_t[i] = ts + tau
-                            ev_dir[i] = dirn
-                            nf_ev = per_step
-                            done = True
-                ended = done or s1 >= max_steps or tn >= t_end
-                if ended:
+                if T[_FLAG, ln] == 3.0 or s1 >= max_steps or tn >= t_end:
                     for j in range(d):
                         out_x[i, j] = T[_X1 + j, ln]
                         out_v[i, j] = T[_V1 + j, ln]
                     for k in range(out_w.shape[1]):
                         out_w[i, k] = T[_W + k, ln] + T[_DW + k, ln]
+                    out_b[i] = T[_BW, ln]
                     steps[i] = int(s1)
-                    nfev[chunk] = max(nfev[chunk], nf_ev + 1 + per_step * int(s1))
+                    nfev[chunk] = max(nfev[chunk], int(T[_NF, ln]) + 1 + per_step * int(s1))
                     # the lane takes the chunk's next particle
                     inext = -1
                     if nxt < hi:
@@ -450,6 +408,138 @@ def _chunk(METHOD, K1, K2, K3, EV, BLOCK, chunk, lo, hi, a):  # type: ignore[no-
                 T[_FLAG, ln] = 0.0
 
 
+@njit(cache=True, error_model="numpy")
+def _flagged(METHOD, K1, K2, K3, EV, ln, i, T, S, run, box, m, log, hs, chunk, ev_t, ev_dir):  # type: ignore[no-untyped-def]
+    """Take lane ``ln``'s flagged step (particle ``i``) again, from its start and
+    with the vector loop's arithmetic, and resolve it: its end goes to the rows
+    ``_X1``, ``_V1`` and its work to ``_DW`` (with walls, the work goes straight
+    to ``_W`` and ``_BW``); the flag becomes 3 when an event ended the particle.
+    False when the contact log is full (the run is repeated with a longer one)."""
+    METHOD, K1, K2, K3, EV = (
+        literally(METHOD), literally(K1), literally(K2), literally(K3), literally(EV),
+    )  # fmt: skip
+    dt, t_end = run[0], run[1]
+    s1 = T[_S, ln] + 1.0
+    ts = min((s1 - 1.0) * dt, t_end)
+    h = min(s1 * dt, t_end) - ts
+    T[_S, ln] = s1
+    fc, im, P1, P2, P3 = _lane(T, ln, S)
+    x = (T[_X, ln], T[_X + 1, ln], T[_X + 2, ln])
+    v = (T[_V, ln], T[_V + 1, ln], T[_V + 2, ln])
+    if EV == 5:
+        return _walls(METHOD, K1, K2, K3, ln, i, T, S, h, ts, x, v, box, m, log, hs, chunk)
+    r = step(METHOD, K1, K2, K3, h, x[0], x[1], x[2], v[0], v[1], v[2], fc, im, P1, P2, P3)
+    for k in range(3):
+        T[_X1 + k, ln] = r[k]
+        T[_V1 + k, ln] = r[3 + k]
+        T[_DW + k, ln] = r[6 + k]
+    if EV > 0 and T[_WAT, ln] > 0.0:
+        # (the output arrays are passed as arrays: stores into arrays that reached
+        # here inside a tuple were lost)
+        if _event(METHOD, K1, K2, K3, EV, ln, i, T, S, run, h, ts, ev_t, ev_dir):
+            T[_FLAG, ln] = 3.0
+    return True
+
+
+@njit(cache=True, error_model="numpy")
+def _event(METHOD, K1, K2, K3, EV, ln, i, T, S, run, h, ts, ev_t, ev_dir):  # type: ignore[no-untyped-def]
+    """Whether lane ``ln``'s event fires on its flagged step (of length ``h`` from
+    ``ts``, taken to the rows ``_X1``, ``_V1``, ``_DW``); if it does, its time and
+    direction go to ``ev_t[i]``, ``ev_dir[i]``, and with an exact crossing the
+    rows hold the method's re-step to it, put on the plane."""
+    METHOD, K1, K2, K3, EV = (
+        literally(METHOD), literally(K1), literally(K2), literally(K3), literally(EV),
+    )  # fmt: skip
+    dt, t_end, ev_axis, ev_value, ev_n, ev_down, ev_up = run
+    s1 = T[_S, ln]
+    g0 = _row_along(EV, ev_axis, ev_n, T, _X, ln) - ev_value
+    g1 = _row_along(EV, ev_axis, ev_n, T, _X1, ln) - ev_value
+    if EV == 2 or EV == 4:
+        fired = (ev_down and g0 > 0 and g1 <= 0) or (ev_up and g0 <= 0 and g1 > 0)
+        if s1 == 1.0 and g0 == 0.0:
+            fired = False
+        if fired:
+            ev_t[i] = min(s1 * dt, t_end)  # the step's end
+            ev_dir[i] = 1 if g1 > 0 else -1
+        return fired
+    va = _row_along(EV, ev_axis, ev_n, T, _V, ln)
+    vb = _row_along(EV, ev_axis, ev_n, T, _V1, ln)
+    q0, q1, q2, q3 = hermite(g0, va, g1, vb, h)
+    gs = g0
+    if s1 == 1.0 and g0 == 0.0:
+        lead = q1 if q1 != 0 else (q2 if q2 != 0 else q3)
+        gs = math.copysign(2.2250738585072014e-308, lead) if lead != 0 else 0.0
+    if (gs > 0.0) == (g1 > 0.0) and va * vb > 0.0:
+        # no sign change at the ends: a crossing needs a turning point of the
+        # cubic inside the step, below the plane
+        if q3 == 0.0:
+            return False
+        sv = -q2 / (3.0 * q3)
+        if not (sv > 0.0 and sv < 1.0) or (q1 - q2 * q2 / (3.0 * q3)) * q1 > 0.0:
+            return False
+    sstar, dirn, _ = first_crossing(q0, q1, q2, q3, gs, g1, False, ev_down, ev_up, 0)
+    if dirn == 0:
+        return False
+    # re-step to the event with the method itself
+    fc, im, P1, P2, P3 = _lane(T, ln, S)
+    tau = sstar * h
+    xa = (T[_X, ln], T[_X + 1, ln], T[_X + 2, ln])
+    vs = (T[_V, ln], T[_V + 1, ln], T[_V + 2, ln])
+    e = (xa[0], xa[1], xa[2], vs[0], vs[1], vs[2], 0.0, 0.0, 0.0)
+    if tau > 0.0:
+        e = step(
+            METHOD, K1, K2, K3, tau, xa[0], xa[1], xa[2], vs[0], vs[1], vs[2],
+            fc, im, P1, P2, P3,
+        )  # fmt: skip
+    ex, ey, ez = _place(EV, ev_axis, ev_value, ev_n, e[0], e[1], e[2])
+    we = (e[6], e[7], e[8])
+    if uses_trapezoid(METHOD) and tau > 0.0:
+        # the trapezoid, to the event position itself
+        Fa = forces(K1, K2, K3, P1, P2, P3, vs[0], vs[1], vs[2])
+        Fb = forces(K1, K2, K3, P1, P2, P3, e[3], e[4], e[5])
+        we = trapezoid(Fa, Fb, ex - xa[0], ey - xa[1], ez - xa[2])
+    T[_X1, ln], T[_X1 + 1, ln], T[_X1 + 2, ln] = ex, ey, ez
+    T[_V1, ln], T[_V1 + 1, ln], T[_V1 + 2, ln] = e[3], e[4], e[5]
+    T[_DW, ln], T[_DW + 1, ln], T[_DW + 2, ln] = we[0], we[1], we[2]
+    ev_t[i] = ts + tau
+    ev_dir[i] = dirn
+    T[_NF, ln] += evaluations(METHOD, K1, K2, K3)  # the re-step
+    return True
+
+
+@njit(cache=True, error_model="numpy")
+def _walls(METHOD, K1, K2, K3, ln, i, T, S, h, ts, x, v, box, m, log, hs, chunk):  # type: ignore[no-untyped-def]
+    """The flagged step of a lane in a box: :func:`.walls.wall_step`, then the
+    lane's resting walls let go where the force pulls off them. False when the
+    chunk's contact log is full."""
+    METHOD, K1, K2, K3 = literally(METHOD), literally(K1), literally(K2), literally(K3)
+    fc, im, P1, P2, P3 = _lane(T, ln, S)
+    log_t, log_i, log_w, log_v, log_n, oj = log
+    W = (T[_W, ln], T[_W + 1, ln], T[_W + 2, ln])
+    R = (T[_R, ln], T[_R + 1, ln], T[_R + 2, ln])
+    x1, v1, W, BW, R, extra, pos, outcome = wall_step(
+        METHOD, K1, K2, K3, h, ts, x, v, W, T[_BW, ln], R, box, fc, im, m[i],
+        (P1, P2, P3), i, (log_t, log_i, log_w, log_v), log_n[chunk], hs, oj,
+    )  # fmt: skip
+    if outcome == LOG_FULL:
+        return False
+    log_n[chunk] = pos
+    if R[0] >= 0.0 or R[1] >= 0.0 or R[2] >= 0.0:
+        R = release(K1, K2, K3, R, v1, fc, im, (P1, P2, P3))
+    for k in range(3):
+        T[_X1 + k, ln] = x1[k]
+        T[_V1 + k, ln] = v1[k]
+        T[_W + k, ln] = W[k]
+        T[_DW + k, ln] = 0.0
+        T[_R + k, ln] = R[k]
+    T[_HELD, ln] = 1.0 if R[0] >= 0.0 or R[1] >= 0.0 or R[2] >= 0.0 else 0.0
+    T[_BW, ln] = BW
+    T[_NF, ln] += extra
+    if outcome == RUNAWAY:  # a non-finite end hands the run to the driver, which says why
+        T[_X1, ln] = math.nan
+    return True
+
+
 @njit(cache=True, error_model="numpy", nogil=True)
 def _serial(METHOD, K1, K2, K3, EV, BLOCK, nchunks, a):  # type: ignore[no-untyped-def]
     """Every particle on this thread, as one chunk (``nchunks`` is not used)."""
@@ -470,11 +560,11 @@ def _parallel(METHOD, K1, K2, K3, EV, BLOCK, nchunks, a):  # type: ignore[no-unt
 
 
 @njit(cache=True, error_model="numpy")
-def _fill_records(every, steps, out_x, out_v, out_w, rec_x, rec_v, rec_w, rows):  # type: ignore[no-untyped-def]
+def _fill_records(every, steps, out_x, out_v, out_w, out_b, rec_x, rec_v, rec_w, rows):  # type: ignore[no-untyped-def]
     """Record rows ``1 .. rows - 1`` at or past a particle's last step (row ``k``
     stands for step ``k * every``) hold its final state, as the general driver
-    records a stopped particle; its final work joins those rows' sums in
-    ``rec_w[0]``."""
+    records a stopped particle; its final work (the slots' and the walls') joins
+    those rows' sums in ``rec_w[0]``."""
     n, d = out_x.shape
     for i in range(n):
         k0 = max(1, (steps[i] + every - 1) // every)
@@ -484,6 +574,7 @@ def _fill_records(every, steps, out_x, out_v, out_w, rec_x, rec_v, rec_w, rows):
                 rec_v[k, i, j] = out_v[i, j]
             for q in range(out_w.shape[1]):
                 rec_w[0, k, q] += out_w[i, q]
+            rec_w[0, k, 3] += out_b[i]
 
 
 @njit(cache=True, error_model="numpy", fastmath=SUM_FASTMATH)

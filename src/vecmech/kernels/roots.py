@@ -1,4 +1,4 @@
-"""The crossing search and root refiner of :mod:`vecmech.roots`, compiled.
+"""The crossing search, root refiner, interpolant and bound of :mod:`vecmech.roots`, compiled.
 
 The functions there are plain Python; :func:`numba.extending.register_jitable`
 makes each callable from compiled code as it is, so the interpreter (the numpy
@@ -13,10 +13,13 @@ from numba.extending import register_jitable
 
 from .. import roots
 
-__all__ = ["first_crossing", "refine"]
+__all__ = ["first_crossing", "hermite", "reach", "refine"]
 
 for _f in (roots.cubic, roots.turning_points, roots._above, roots.refine):
     register_jitable(error_model="numpy")(_f)
+#: :func:`vecmech.roots.hermite` and :func:`vecmech.roots.reach`, callable from compiled code.
+hermite = register_jitable(error_model="numpy")(roots.hermite)
+reach = register_jitable(error_model="numpy")(roots.reach)
 
 #: :func:`vecmech.roots.first_crossing`, compiled.
 first_crossing = njit(cache=True, error_model="numpy")(roots.first_crossing)

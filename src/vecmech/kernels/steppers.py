@@ -44,7 +44,7 @@ from ..integrators import (
 from . import stepper_runs
 from .laws import field_force, literal_code
 
-__all__ = ["evaluations", "forces", "step", "trapezoid", "uses_trapezoid"]
+__all__ = ["accel", "evaluations", "forces", "step", "trapezoid", "uses_trapezoid"]
 
 
 @njit(cache=True, error_model="numpy")
@@ -58,7 +58,7 @@ def forces(K1, K2, K3, P1, P2, P3, vx, vy, vz):  # type: ignore[no-untyped-def]
 
 
 @njit(cache=True, error_model="numpy")
-def _accel(K1, K2, K3, fc, im, F):  # type: ignore[no-untyped-def]
+def accel(K1, K2, K3, fc, im, F):  # type: ignore[no-untyped-def]
     """``(FC + S1 + S2 + S3) / m`` in the driver's order, present slots only."""
     K1, K2, K3 = literally(K1), literally(K2), literally(K3)
     ax, ay, az = fc
@@ -174,7 +174,7 @@ def _rk_stage(row: tuple[float, ...], nxt: Any) -> Any:
         # (the lanes' forces do not read the position: the stage's is not needed)
         vs = combine(v, h, ks)
         F = forces(K1, K2, K3, P1, P2, P3, vs[0], vs[1], vs[2])
-        a = _accel(K1, K2, K3, fc, im, F)
+        a = accel(K1, K2, K3, fc, im, F)
         p = _power(F, vs)
         k = (vs[0], vs[1], vs[2], a[0], a[1], a[2], p[0], p[1], p[2])
         # (numba builds a longer tuple by concatenation, not by unpacking)
@@ -215,7 +215,7 @@ def _runge_kutta(tab: Tableau) -> Any:
 
     def impl(METHOD, K1, K2, K3, h, x, y, z, vx, vy, vz, fc, im, P1, P2, P3):  # type: ignore[no-untyped-def]
         F0 = forces(K1, K2, K3, P1, P2, P3, vx, vy, vz)
-        a = _accel(K1, K2, K3, fc, im, F0)
+        a = accel(K1, K2, K3, fc, im, F0)
         p = _power(F0, (vx, vy, vz))
         k0 = (vx, vy, vz, a[0], a[1], a[2], p[0], p[1], p[2])
         return chain(K1, K2, K3, h, (x, y, z), (vx, vy, vz), (k0,), fc, im, P1, P2, P3)
@@ -248,14 +248,14 @@ def _forces_at(refresh: bool, predict: bool, b: float) -> Any:
         def predicted(K1, K2, K3, h, v, F, acc, fc, im, P1, P2, P3):  # type: ignore[no-untyped-def]
             vk = _axpy(v, b * h, acc)
             Fk = forces(K1, K2, K3, P1, P2, P3, vk[0], vk[1], vk[2])
-            return Fk, _accel(K1, K2, K3, fc, im, Fk)
+            return Fk, accel(K1, K2, K3, fc, im, Fk)
 
         return predicted
 
     @njit(error_model="numpy", forceinline=True)
     def fresh(K1, K2, K3, h, v, F, acc, fc, im, P1, P2, P3):  # type: ignore[no-untyped-def]
         Fk = forces(K1, K2, K3, P1, P2, P3, v[0], v[1], v[2])
-        return Fk, _accel(K1, K2, K3, fc, im, Fk)
+        return Fk, accel(K1, K2, K3, fc, im, Fk)
 
     return fresh
 
@@ -331,7 +331,7 @@ def _last_kick(b: float, end_forces: bool, veldep: bool) -> Any:
         def predicted(K1, K2, K3, h, x, v, F, acc, w, fc, im, P1, P2, P3):  # type: ignore[no-untyped-def]
             vp = _axpy(v, b * h, acc)  # the end velocity, predicted
             Fp = forces(K1, K2, K3, P1, P2, P3, vp[0], vp[1], vp[2])
-            v1 = _axpy(v, b * h, _accel(K1, K2, K3, fc, im, Fp))
+            v1 = _axpy(v, b * h, accel(K1, K2, K3, fc, im, Fp))
             # the driver's forces at the end velocity
             return x, v1, forces(K1, K2, K3, P1, P2, P3, v1[0], v1[1], v1[2]), w
 
@@ -340,7 +340,7 @@ def _last_kick(b: float, end_forces: bool, veldep: bool) -> Any:
     @njit(error_model="numpy", forceinline=True)
     def last(K1, K2, K3, h, x, v, F, acc, w, fc, im, P1, P2, P3):  # type: ignore[no-untyped-def]
         F1 = forces(K1, K2, K3, P1, P2, P3, v[0], v[1], v[2])  # (the velocity is not read)
-        return x, _axpy(v, b * h, _accel(K1, K2, K3, fc, im, F1)), F1, w
+        return x, _axpy(v, b * h, accel(K1, K2, K3, fc, im, F1)), F1, w
 
     return last
 
@@ -372,7 +372,7 @@ def _splitting(co: SplittingCoefficients, veldep: bool) -> Any:
 
     def impl(METHOD, K1, K2, K3, h, x, y, z, vx, vy, vz, fc, im, P1, P2, P3):  # type: ignore[no-untyped-def]
         F0 = forces(K1, K2, K3, P1, P2, P3, vx, vy, vz)
-        a0 = _accel(K1, K2, K3, fc, im, F0)
+        a0 = accel(K1, K2, K3, fc, im, F0)
         x0 = (x, y, z)
         x1, v1, F1, w = chain(
             K1, K2, K3, h, x0, (vx, vy, vz), F0, a0, (0.0, 0.0, 0.0), fc, im, P1, P2, P3
