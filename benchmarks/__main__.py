@@ -659,6 +659,66 @@ def bench_sweeps(repeats: int, quick: bool) -> None:
     row(f"6b. launch sweep, {n} angles", "one compiled batch", ta, "one Dask task per run", tb)
 
 
+def bench_box(repeats: int) -> None:
+    """Balls bouncing in a box (restitution 0.9, 10 s): the compiled executor takes
+    each ball through its own contacts (O(1) a contact); the numpy driver re-steps
+    the whole system at every contact, so it is timed on a hundred of the balls,
+    beside the compiled executor on the same hundred."""
+    from vecmech.scenario import Scenario
+
+    path = SCENARIOS / "box-10k.toml"
+    setup = Scenario.from_file(path).build()
+    problem = setup.problem
+    kw: dict[str, Any] = dict(
+        method="verlet", dt=problem.dt, t_end=problem.t_end, boundary=problem.boundary,
+        record="ends",
+    )  # fmt: skip
+    forces = problem.forces.forces
+    sysm = problem.system
+    res: list[Any] = []
+
+    def run(s: vm.System, engine: str) -> None:
+        res.append(vm.simulate(s, forces, engine=engine, **kw))
+
+    run(sysm, "compiled")
+    contacts = len(res[-1].contacts)
+    ts = [timed(lambda: run(sysm, "compiled")) for _ in range(repeats)]
+    row(
+        "9a. 10,000 balls in a box, e = 0.9, 10 s, verlet dt 0.01",
+        "compiled",
+        ts,
+        rate=(contacts, "contacts/s"),
+        note=f"{contacts} contacts, each at its exact time; {os.cpu_count()} cores",
+    )
+    idx = np.arange(0, sysm.n, sysm.n // 100)
+    small = vm.System.from_arrays(sysm.x[idx], sysm.v[idx], sysm.m[idx])
+    res.clear()
+    tc, tn = pair(lambda: run(small, "compiled"), lambda: run(small, "numpy"), repeats)
+    a, b = res[-2], res[-1]
+    # (the driver splits every ball's step at each contact; verlet is exact under
+    # gravity, so the two differ by rounding only)
+    dx = float(np.abs(a.x[-1] - b.x[-1]).max())
+    row(
+        "9b. 100 of those balls: compiled vs the numpy driver",
+        "compiled",
+        tc,
+        "numpy driver",
+        tn,
+        rate=(len(a.contacts), "contacts/s"),
+        note=f"{len(a.contacts)} and {len(b.contacts)} contacts; final positions within {dx:.1g} m",
+    )
+    peaks: list[float] = []
+    ft = fresh(["run", str(path), "--out", "{out}", "--quiet"], repeats, peaks)
+    row(
+        "9c. vecmech run box-10k.toml --out (fresh process)",
+        "10,000 balls",
+        ft,
+        rate=(contacts, "contacts/s"),
+        note=f"process start to exit, tables written; peak memory "
+        f"{statistics.median(peaks):.0f} MiB",
+    )
+
+
 def cpu_model() -> str:
     try:
         for line in Path("/proc/cpuinfo").read_text().splitlines():
@@ -674,7 +734,7 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--quick", action="store_true", help="smaller problems")
     p.add_argument("--repeats", type=int, default=3)
     p.add_argument("--json", metavar="FILE")
-    p.add_argument("--only", nargs="*", help="run only these comparisons (0 1 2 3 4 5 6 7 8)")
+    p.add_argument("--only", nargs="*", help="run only these comparisons (0 1 2 3 4 5 6 7 8 9)")
     p.add_argument("--out", metavar="DIR", help="where figures go (default benchmarks/out)")
     a = p.parse_args(argv)
     global OUT
@@ -701,7 +761,7 @@ def main(argv: list[str] | None = None) -> int:
     except ImportError:
         pass
     print("machine:", json.dumps(machine))
-    only = set(a.only or "012345678")
+    only = set(a.only or "0123456789")
     r = a.repeats
     if "0" in only:
         bench_latency(r)
@@ -725,6 +785,8 @@ def main(argv: list[str] | None = None) -> int:
         bench_sweeps(r, a.quick)
     if "7" in only:
         bench_busy(r, (250, 1000))
+    if "9" in only:
+        bench_box(r)
     if a.json:
         Path(a.json).write_text(json.dumps({"machine": machine, "rows": ROWS}, indent=2))
     return 0
