@@ -408,7 +408,7 @@ def _chunk(METHOD, K1, K2, K3, EV, BLOCK, chunk, lo, hi, a):  # type: ignore[no-
                 T[_FLAG, ln] = 0.0
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", forceinline=True)
 def _flagged(METHOD, K1, K2, K3, EV, ln, i, T, S, run, box, m, log, hs, chunk, ev_t, ev_dir):  # type: ignore[no-untyped-def]
     """Take lane ``ln``'s flagged step (particle ``i``) again, from its start and
     with the vector loop's arithmetic, and resolve it: its end goes to the rows
@@ -441,7 +441,7 @@ def _flagged(METHOD, K1, K2, K3, EV, ln, i, T, S, run, box, m, log, hs, chunk, e
     return True
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", forceinline=True)
 def _event(METHOD, K1, K2, K3, EV, ln, i, T, S, run, h, ts, ev_t, ev_dir):  # type: ignore[no-untyped-def]
     """Whether lane ``ln``'s event fires on its flagged step (of length ``h`` from
     ``ts``, taken to the rows ``_X1``, ``_V1``, ``_DW``); if it does, its time and
