@@ -17,7 +17,15 @@ from typing import Any, NoReturn
 
 from .. import __version__
 from ..errors import ValidationError
-from .commands import cmd_demo, cmd_examples, cmd_plot, cmd_resume, cmd_run, cmd_sweep
+from .commands import (
+    cmd_demo,
+    cmd_examples,
+    cmd_plot,
+    cmd_resume,
+    cmd_run,
+    cmd_serve,
+    cmd_sweep,
+)
 from .files import release
 from .printing import fail
 
@@ -123,6 +131,17 @@ def _add_others(sub: Any) -> None:
     e = sub.add_parser("examples", help="list the built-in scenarios, or print one as TOML")
     e.add_argument("name", nargs="?", help="scenario to print")
 
+    sv = sub.add_parser("serve", help="the explorer: the chapter live in a browser")
+    sv.add_argument(
+        "--port", type=int, default=8000, help="port to listen on (default 8000; 0: any free port)"
+    )
+    sv.add_argument(
+        "--host",
+        default="127.0.0.1",
+        help="address to listen on (default 127.0.0.1: this machine only)",
+    )
+    sv.add_argument("--no-browser", action="store_true", help="do not open a browser")
+
 
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of the ``vecmech`` command; returns the exit status."""
@@ -135,6 +154,7 @@ def main(argv: Sequence[str] | None = None) -> int:
             "plot": cmd_plot,
             "demo": cmd_demo,
             "examples": cmd_examples,
+            "serve": cmd_serve,
         }
         return commands[args.command](args)
     except BrokenPipeError:  # output piped into `head` and the like

@@ -1,4 +1,4 @@
-"""The subcommands: ``run``, ``resume``, ``sweep``, ``plot``, ``demo``, ``examples``."""
+"""The subcommands: ``run``, ``resume``, ``sweep``, ``plot``, ``demo``, ``examples``, ``serve``."""
 
 from __future__ import annotations
 
@@ -201,4 +201,18 @@ def cmd_examples(args: argparse.Namespace) -> int:
     if args.name not in example_names():
         return fail(f"no example named {args.name!r}; known: {', '.join(example_names())}", 2)
     sys.stdout.write(example_text(args.name))
+    return 0
+
+
+def cmd_serve(args: argparse.Namespace) -> int:
+    from ..explorer.server import serve
+
+    def say(line: str) -> None:
+        sys.stderr.write(line + "\n")
+        sys.stderr.flush()
+
+    try:
+        serve(args.host, args.port, open_browser=not args.no_browser, say=say)
+    except KeyboardInterrupt:
+        pass
     return 0

@@ -1,0 +1,208 @@
+"""The explorer's JSON API, as plain functions of a request's JSON body.
+
+Each handler takes the decoded body and returns ``(status, payload)``: the
+server (:mod:`.app`) only moves bytes. A scenario arrives as TOML text and is
+validated exactly as ``vecmech run`` validates a file; a bad one is a 422 whose
+``error`` names the field with the command line's message. Requests past the
+:class:`Limits` are refused with a 4xx that names the limit, before anything
+runs. Nothing here touches the file system.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import asdict, dataclass
+from typing import Any
+
+import numpy as np
+
+from ..errors import SimulationError, ValidationError
+from ..result import Result
+from ..scenario import Scenario
+from ..summary import summarize
+
+__all__ = ["LIMITS", "Limits", "handle_run", "handle_sweep", "handle_validate"]
+
+Reply = tuple[int, dict[str, Any]]
+
+
+@dataclass(frozen=True)
+class Limits:
+    """What one request may ask for.
+
+    Attributes
+    ----------
+    body_bytes : int
+        Size of a request body.
+    particles : int
+        Particles of a scenario.
+    steps : int
+        Steps of a run: ``max_steps``, or ``t_end / dt``.
+    points : int
+        Recorded values sent back: recorded times × particles.
+    runs : int
+        Runs of a sweep.
+    """
+
+    body_bytes: int = 256 * 1024
+    particles: int = 2000
+    steps: int = 200_000
+    points: int = 200_000
+    runs: int = 400
+
+
+LIMITS = Limits()
+
+
+def _error(status: int, field: str, message: str) -> Reply:
+    return status, {"error": {"field": field, "message": message}}
+
+
+def _scenario(body: Any) -> Scenario:
+    """The scenario of a request body ``{"scenario": "<TOML text>"}``."""
+    if not isinstance(body, dict) or not isinstance(body.get("scenario"), str):
+        raise ValidationError("scenario", 'the body must be {"scenario": "<TOML text>"}')
+    return Scenario.from_string(body["scenario"], "scenario")
+
+
+def _check_size(scenario: Scenario, limits: Limits, trajectory: bool = True) -> Reply | None:
+    """A 413 naming the limit a scenario's run would pass (the recorded values
+    only when its ``trajectory`` is sent back), or None."""
+    problem = scenario.build().problem
+    n = problem.system.n
+    if n > limits.particles:
+        return _error(413, "limits.particles", f"{n} particles; at most {limits.particles}")
+    steps = problem.max_steps
+    if not math.isfinite(steps):
+        steps = problem.t_end / problem.dt if math.isfinite(problem.t_end) else math.inf
+    if steps > limits.steps:
+        return _error(413, "limits.steps", f"about {steps:.4g} steps; at most {limits.steps}")
+    rows = steps / problem.record_every + 2 if problem.record == "steps" else 2
+    if trajectory and rows * n > limits.points:
+        return _error(
+            413,
+            "limits.points",
+            f"about {rows * n:.4g} recorded values (times × particles); at most "
+            f'{limits.points}: record every more steps, or record = "ends"',
+        )
+    return None
+
+
+def _trajectory(result: Result) -> dict[str, Any]:
+    """The recorded trajectory as JSON: the particles' names, ``t (k,)``, ``x, v
+    (k, n, d)``, the energies ``(k,)``, each force's work ``(k,)`` and the walls'."""
+    return {
+        "names": list(result.names),
+        "t": _json(result.t),
+        "x": _json(result.x),
+        "v": _json(result.v),
+        "kinetic": _json(result.kinetic),
+        "potential": _json(result.potential),
+        "work": {k: _json(result.work_history[:, j]) for j, k in enumerate(result.work_names)},
+        "boundary_work": _json(result.boundary_history),
+    }
+
+
+def _json(a: Any) -> Any:
+    """An array as nested lists, non-finite numbers (a failed run's last rows) as null."""
+    a = np.asarray(a, dtype=float)
+    if np.isfinite(a).all():
+        return a.tolist()
+    out = a.astype(object)
+    out[~np.isfinite(a)] = None
+    return out.tolist()
+
+
+def handle_validate(body: Any, limits: Limits = LIMITS) -> Reply:
+    """``POST /api/validate``: 200 ``{"ok": true, "particles": n, "dimensions": d}``,
+    or 422 with the field-named error."""
+    try:
+        scenario = _scenario(body)
+        refused = _check_size(scenario, limits)
+    except ValidationError as exc:
+        return _error(422, exc.field, exc.reason)
+    if refused is not None:
+        return refused
+    system = scenario.build().problem.system
+    return 200, {"ok": True, "particles": system.n, "dimensions": system.d}
+
+
+def handle_run(body: Any, limits: Limits = LIMITS) -> Reply:
+    """``POST /api/run``: 200 ``{"summary": {...}, "trajectory": {...}}`` (the
+    summary is ``vecmech run``'s ``summary.json``); 422 for a bad scenario; a run
+    that fails answers 200 with its summary (status ``failed``) and what was
+    recorded before the failure."""
+    try:
+        scenario = _scenario(body)
+        refused = _check_size(scenario, limits)
+        if refused is not None:
+            return refused
+        try:
+            result = scenario.run()
+        except SimulationError as err:
+            if not isinstance(err.result, Result):
+                raise
+            result = err.result
+    except ValidationError as exc:
+        return _error(422, exc.field, exc.reason)
+    return 200, {"summary": summarize(result), "trajectory": _trajectory(result)}
+
+
+def handle_sweep(body: Any, limits: Limits = LIMITS) -> Reply:
+    """``POST /api/sweep``: ``{"scenario": TOML, "parameters": {path: spec}}``
+    (the command line's ``--param path=spec``) and optionally ``"maximize"`` or
+    ``"minimize"``: a metric, refined past the grid as ``vecmech sweep`` does;
+    run in this process. 200 ``{"columns": [...], "rows": [[...], ...],
+    "optimum": {...} or null}``, one row per run."""
+    from ..sweep import parse_spec, sweep
+
+    try:
+        scenario = _scenario(body)
+        params = body.get("parameters")
+        if not isinstance(params, dict) or not params:
+            raise ValidationError("parameters", "must map scenario paths to value specs")
+        runs = 1
+        for path, spec in params.items():
+            if not isinstance(spec, str):
+                raise ValidationError(f"parameters.{path}", "must be a spec string, like 5:85:81")
+            runs *= len(parse_spec(spec))
+        if runs > limits.runs:
+            return _error(413, "limits.runs", f"{runs} runs; at most {limits.runs}")
+        refused = _check_size(scenario, limits, trajectory=False)
+        if refused is not None:
+            return refused
+        goal = {k: body[k] for k in ("maximize", "minimize") if body.get(k) is not None}
+        for k, metric in goal.items():
+            if not isinstance(metric, str):
+                raise ValidationError(k, "must be the name of a metric, like range")
+        df = sweep(scenario, params, client="serial", **goal)
+    except ValidationError as exc:
+        return _error(422, exc.field, exc.reason)
+    columns = [str(c) for c in df.columns]
+    rows = [[_cell(v) for v in row] for row in df.itertuples(index=False)]
+    return 200, {"columns": columns, "rows": rows, "optimum": _plain(df.attrs.get("optimum"))}
+
+
+def _plain(v: Any) -> Any:
+    """Nested dicts and lists of numbers as JSON (non-finite numbers as null)."""
+    if isinstance(v, dict):
+        return {str(k): _plain(x) for k, x in v.items()}
+    if isinstance(v, (list, tuple)):
+        return [_plain(x) for x in v]
+    return _cell(v)
+
+
+def _cell(v: Any) -> Any:
+    """A data frame cell as JSON (non-finite numbers as null)."""
+    if isinstance(v, (float, np.floating)):
+        return float(v) if math.isfinite(v) else None
+    if isinstance(v, np.integer):
+        return int(v)
+    if isinstance(v, np.bool_):
+        return bool(v)
+    return v if isinstance(v, (str, int, bool)) or v is None else str(v)
+
+
+def limits_dict(limits: Limits = LIMITS) -> dict[str, int]:
+    """The limits as JSON (``GET /api/limits``)."""
+    return asdict(limits)

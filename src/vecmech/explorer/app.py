@@ -1,0 +1,151 @@
+"""The explorer's web application (Starlette): pages, static assets and the JSON API.
+
+The pages and their scripts ship inside the package (``explorer/static``) and
+are read into memory when the application is made: a request never reads or
+writes a file. The Host header must name this machine (or the address the
+server was told to bind), which keeps other sites' pages from reaching the API
+through DNS rebinding. A request body past the size limit is refused with a 413
+before it is read whole; a handler that fails answers 500 with the error and
+the server goes on.
+"""
+
+from __future__ import annotations
+
+import json
+from collections.abc import Callable
+from importlib import resources
+from typing import Any
+
+from starlette.applications import Starlette
+from starlette.concurrency import run_in_threadpool
+from starlette.middleware import Middleware
+from starlette.requests import Request
+from starlette.responses import JSONResponse, Response
+from starlette.routing import Route
+from starlette.types import ASGIApp, Receive, Scope, Send
+
+from .api import LIMITS, Limits, handle_run, handle_sweep, handle_validate, limits_dict
+
+__all__ = ["PAGES", "create_app"]
+
+#: The pages, by path.
+PAGES = {
+    "/": "index.html",
+    "/projectile": "projectile.html",
+    "/launch": "launch.html",
+    "/bounce": "bounce.html",
+    "/scenario": "scenario.html",
+}
+_TYPES = {
+    ".html": "text/html; charset=utf-8",
+    ".js": "text/javascript",
+    ".css": "text/css",
+    ".svg": "image/svg+xml",
+}
+#: Host names a local server answers to (its bind address is added).
+LOCAL_HOSTS = ("127.0.0.1", "localhost", "::1", "[::1]")
+
+
+def _assets() -> dict[str, tuple[bytes, str]]:
+    """Every file of ``explorer/static`` by name, with its media type."""
+    out = {}
+    for entry in resources.files(__package__).joinpath("static").iterdir():
+        suffix = "." + entry.name.rsplit(".", 1)[-1]
+        if suffix in _TYPES:
+            out[entry.name] = (entry.read_bytes(), _TYPES[suffix])
+    return out
+
+
+class HostCheck:
+    """ASGI middleware: a request whose Host header (without its port) is not one
+    of ``allowed`` is answered 400 with a JSON error, and goes no further."""
+
+    def __init__(self, app: ASGIApp, allowed: tuple[str, ...]) -> None:
+        self.app, self.allowed = app, allowed
+
+    async def __call__(self, scope: Scope, receive: Receive, send: Send) -> None:
+        if scope["type"] == "http":
+            headers = dict(scope["headers"])
+            host = headers.get(b"host", b"").decode("latin-1")
+            name = host.rsplit(":", 1)[0] if not host.endswith("]") else host
+            if name not in self.allowed:
+                message = f"Host {host!r} is not this server (allowed: {', '.join(self.allowed)})"
+                reply = JSONResponse({"error": {"field": "host", "message": message}}, 400)
+                await reply(scope, receive, send)
+                return
+        await self.app(scope, receive, send)
+
+
+class _TooLarge(Exception):
+    pass
+
+
+async def _json_body(request: Request, limit: int) -> Any:
+    """The request's JSON body, read up to ``limit`` bytes (past it: _TooLarge)."""
+    declared = request.headers.get("content-length")
+    if declared is not None and declared.isdigit() and int(declared) > limit:
+        raise _TooLarge
+    chunks, size = [], 0
+    async for chunk in request.stream():
+        size += len(chunk)
+        if size > limit:
+            raise _TooLarge
+        chunks.append(chunk)
+    return json.loads(b"".join(chunks) or b"null")
+
+
+def _endpoint(handler: Callable[[Any, Limits], tuple[int, dict[str, Any]]], limits: Limits) -> Any:
+    async def endpoint(request: Request) -> Response:
+        try:
+            body = await _json_body(request, limits.body_bytes)
+        except _TooLarge:
+            message = f"the request body is larger than {limits.body_bytes} bytes"
+            return JSONResponse({"error": {"field": "limits.body_bytes", "message": message}}, 413)
+        except (ValueError, UnicodeDecodeError):
+            return JSONResponse({"error": {"field": "", "message": "the body is not JSON"}}, 400)
+        try:
+            status, payload = await run_in_threadpool(handler, body, limits)
+        except Exception as exc:  # a failing run must not take the server down
+            return JSONResponse(
+                {"error": {"field": "", "message": f"{type(exc).__name__}: {exc}"}}, 500
+            )
+        return JSONResponse(payload, status)
+
+    return endpoint
+
+
+def create_app(limits: Limits = LIMITS, hosts: tuple[str, ...] = ()) -> Starlette:
+    """The explorer application; ``hosts``: Host names it answers to beside the
+    local ones (the address it is bound to, when that is not local)."""
+    assets = _assets()
+
+    def page(name: str) -> Any:
+        async def endpoint(request: Request) -> Response:
+            body, media = assets[name]
+            return Response(body, media_type=media)
+
+        return endpoint
+
+    async def static(request: Request) -> Response:
+        found = assets.get(request.path_params["name"])
+        if found is None:
+            return Response("not found", 404, media_type="text/plain")
+        return Response(found[0], media_type=found[1])
+
+    async def get_limits(request: Request) -> Response:
+        return JSONResponse(limits_dict(limits))
+
+    async def icon(request: Request) -> Response:
+        return Response(assets["favicon.svg"][0], media_type="image/svg+xml")
+
+    routes = [Route(path, page(name)) for path, name in PAGES.items()]
+    routes += [
+        Route("/favicon.ico", icon),
+        Route("/static/{name}", static),
+        Route("/api/limits", get_limits),
+        Route("/api/validate", _endpoint(handle_validate, limits), methods=["POST"]),
+        Route("/api/run", _endpoint(handle_run, limits), methods=["POST"]),
+        Route("/api/sweep", _endpoint(handle_sweep, limits), methods=["POST"]),
+    ]
+    allowed = tuple(dict.fromkeys([*LOCAL_HOSTS, *hosts]))
+    return Starlette(routes=routes, middleware=[Middleware(HostCheck, allowed=allowed)])

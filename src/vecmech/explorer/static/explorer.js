@@ -1,0 +1,79 @@
+// Shared by the explorer's pages: the JSON API, number formatting, and drawing
+// trajectories on a canvas in world coordinates (metres, y up).
+
+export async function api(path, body) {
+  const response = await fetch(path, {
+    method: "POST",
+    headers: { "Content-Type": "application/json" },
+    body: JSON.stringify(body),
+  });
+  return { status: response.status, data: await response.json() };
+}
+
+export function fmt(x, digits = 4) {
+  if (x === null || x === undefined || !Number.isFinite(x)) return "–";
+  return Number(x).toPrecision(digits).replace(/\.?0+$/, "").replace(/\.?0+e/, "e");
+}
+
+export function errorText(error) {
+  return error.field ? `${error.field}: ${error.message}` : error.message;
+}
+
+// A view of world rectangle [x0, x1] x [y0, y1] on the canvas, same scale both ways.
+export function view(canvas, x0, x1, y0, y1, pad = 30) {
+  const w = canvas.width, h = canvas.height;
+  const s = Math.min((w - 2 * pad) / Math.max(x1 - x0, 1e-9), (h - 2 * pad) / Math.max(y1 - y0, 1e-9));
+  return {
+    s,
+    px: (x) => pad + (x - x0) * s,
+    py: (y) => h - pad - (y - y0) * s,
+    wx: (px) => x0 + (px - pad) / s,
+    wy: (py) => y0 + (h - pad - py) / s,
+  };
+}
+
+export function bounds(paths, floor = 0) {
+  let x0 = 0, x1 = 1, y0 = floor, y1 = 1;
+  for (const p of paths) for (const [x, y] of p) {
+    x0 = Math.min(x0, x); x1 = Math.max(x1, x); y0 = Math.min(y0, y); y1 = Math.max(y1, y);
+  }
+  return [x0, x1, y0, y1];
+}
+
+export function polyline(ctx, v, points, style, width = 2) {
+  ctx.strokeStyle = style; ctx.lineWidth = width; ctx.beginPath();
+  points.forEach(([x, y], i) => (i ? ctx.lineTo(v.px(x), v.py(y)) : ctx.moveTo(v.px(x), v.py(y))));
+  ctx.stroke();
+}
+
+export function arrow(ctx, v, x, y, dx, dy, style, scale) {
+  const x1 = v.px(x), y1 = v.py(y), x2 = x1 + dx * scale, y2 = y1 - dy * scale;
+  ctx.strokeStyle = style; ctx.fillStyle = style; ctx.lineWidth = 2;
+  ctx.beginPath(); ctx.moveTo(x1, y1); ctx.lineTo(x2, y2); ctx.stroke();
+  const a = Math.atan2(y2 - y1, x2 - x1);
+  ctx.beginPath(); ctx.moveTo(x2, y2);
+  ctx.lineTo(x2 - 8 * Math.cos(a - 0.4), y2 - 8 * Math.sin(a - 0.4));
+  ctx.lineTo(x2 - 8 * Math.cos(a + 0.4), y2 - 8 * Math.sin(a + 0.4));
+  ctx.fill();
+}
+
+// The paths of a run's trajectory: one list of [x, y] a particle.
+export function paths(trajectory) {
+  const n = trajectory.names.length;
+  const out = [];
+  for (let i = 0; i < n; i++) out.push(trajectory.x.map((row) => [row[i][0], row[i].length > 1 ? row[i][1] : 0]));
+  return out;
+}
+
+export function download(name, text, type = "text/plain") {
+  const a = document.createElement("a");
+  a.href = URL.createObjectURL(new Blob([text], { type }));
+  a.download = name;
+  a.click();
+  URL.revokeObjectURL(a.href);
+}
+
+// The page that opens a scenario: the scenario page with the TOML in the fragment.
+export function scenarioLink(toml) {
+  return "/scenario#" + encodeURIComponent(toml);
+}

@@ -1,0 +1,193 @@
+"""The explorer's server and JSON API, over real HTTP on a free port (no browser)."""
+
+from __future__ import annotations
+
+import json
+import socket
+import urllib.error
+import urllib.request
+from pathlib import Path
+
+import pytest
+
+import vecmech as vm
+from vecmech.examples import example_path
+from vecmech.explorer.api import Limits
+from vecmech.explorer.server import bind, start
+from vecmech.scenario import Scenario
+from vecmech.summary import summarize
+from vecmech.sweep import sweep
+
+PROJECTILE = Path(example_path("projectile")).read_text(encoding="utf-8")
+LAUNCH = Path(example_path("launch")).read_text(encoding="utf-8")
+
+
+@pytest.fixture(scope="module")
+def server():
+    served = start(limits=Limits(particles=50, steps=20_000, points=2000, runs=30))
+    yield served
+    served.stop()
+
+
+def call(server, path, body=None, host=None, raw=None):
+    data = raw if raw is not None else (None if body is None else json.dumps(body).encode())
+    req = urllib.request.Request(server.url.rstrip("/") + path, data=data)
+    req.add_header("Content-Type", "application/json")
+    if host is not None:
+        req.add_header("Host", host)
+    try:
+        # (a long limit: a sweep's first run in a fresh checkout compiles its kernel)
+        with urllib.request.urlopen(req, timeout=600) as r:
+            return r.status, r.headers.get("content-type", ""), r.read()
+    except urllib.error.HTTPError as err:
+        return err.code, err.headers.get("content-type", ""), err.read()
+
+
+def post(server, path, body, **kw):
+    status, _, payload = call(server, path, body, **kw)
+    return status, json.loads(payload)
+
+
+def test_run_answers_the_command_lines_summary_and_the_trajectory(server):
+    status, reply = post(server, "/api/run", {"scenario": PROJECTILE})
+    assert status == 200
+    result = Scenario.from_string(PROJECTILE).run()
+    want = json.loads(json.dumps(summarize(result)))
+    assert reply["summary"] == want
+    tr = reply["trajectory"]
+    assert tr["names"] == ["ball"] and tr["t"] == result.t.tolist()
+    assert tr["x"] == result.x.tolist() and tr["v"] == result.v.tolist()
+    assert tr["work"]["wind"] == result.work_history[:, 1].tolist()
+
+
+def test_a_bad_scenario_is_a_422_naming_the_field_as_the_command_line_does(server):
+    bad = PROJECTILE.replace("mass = ", "mas = ")
+    with pytest.raises(vm.ValidationError) as cli:
+        Scenario.from_string(bad, "scenario")
+    for path in ("/api/validate", "/api/run"):
+        status, reply = post(server, path, {"scenario": bad})
+        assert status == 422
+        assert reply["error"] == {"field": cli.value.field, "message": cli.value.reason}
+        assert reply["error"]["field"] == "particles[0]" and "'mas'" in reply["error"]["message"]
+    status, reply = post(server, "/api/validate", {"scenario": PROJECTILE})
+    assert status == 200 and reply == {"ok": True, "particles": 1, "dimensions": 2}
+    status, reply = post(server, "/api/run", {"nothing": 1})
+    assert status == 422 and reply["error"]["field"] == "scenario"
+    status, _, payload = call(server, "/api/run", raw=b"{not json")
+    assert status == 400 and json.loads(payload)["error"]["message"] == "the body is not JSON"
+
+
+@pytest.mark.parametrize(
+    ("change", "limit"),
+    [
+        (("max_steps = 120", "max_steps = 100000"), "limits.steps"),
+        (("max_steps = 120", "max_steps = 4000\nrecord_every = 1"), "limits.points"),
+    ],
+)
+def test_requests_past_a_limit_are_refused_naming_it(server, change, limit):
+    status, reply = post(server, "/api/run", {"scenario": PROJECTILE.replace(*change)})
+    assert status == 413 and reply["error"]["field"] == limit
+
+
+def test_too_many_particles_and_too_large_a_body_are_refused(server):
+    many = LAUNCH + "".join(
+        f'\n[[particles]]\nname = "b{i}"\nmass = "1 kg"\nposition = [0, 0]\nvelocity = [1, 1]\n'
+        for i in range(60)
+    )
+    status, reply = post(server, "/api/validate", {"scenario": many})
+    assert status == 413 and reply["error"]["field"] == "limits.particles"
+    status, reply = post(server, "/api/run", {"scenario": "#" * 300_000})
+    assert status == 413 and reply["error"]["field"] == "limits.body_bytes"
+
+
+def test_the_host_header_must_name_this_machine(server):
+    status, reply = post(server, "/api/run", {"scenario": PROJECTILE}, host="attacker.example")
+    assert status == 400 and reply["error"]["field"] == "host"
+    port = server.url.rsplit(":", 1)[1].strip("/")
+    status, _ = post(server, "/api/validate", {"scenario": PROJECTILE}, host=f"localhost:{port}")
+    assert status == 200
+
+
+def test_a_failing_run_answers_and_the_server_goes_on(server):
+    # a spring that blows up: the run fails (non-finite state) and says so
+    blow = """
+[simulation]
+dimensions = 1
+method = "euler"
+dt = "1 s"
+max_steps = 1000
+
+[[particles]]
+name = "a"
+mass = "1 kg"
+position = [1.0]
+velocity = [0.0]
+
+[[forces]]
+kind = "spring"
+name = "spring"
+k = "1e6 N/m"
+particle = "a"
+anchor = [0.0]
+"""
+    status, reply = post(server, "/api/run", {"scenario": blow})
+    assert status == 200 and reply["summary"]["status"] == "failed"
+    assert "no longer finite" in reply["summary"]["message"]
+    status, _ = post(server, "/api/validate", {"scenario": PROJECTILE})
+    assert status == 200
+
+
+def test_sweep_gives_one_row_per_run(server):
+    body = {"scenario": LAUNCH, "parameters": {"particles.ball.angle": "20deg:70deg:6"}}
+    status, reply = post(server, "/api/sweep", body)
+    assert status == 200 and len(reply["rows"]) == 6
+    col = reply["columns"].index("range")
+    ranges = [row[col] for row in reply["rows"]]
+    want = sweep(Scenario.from_string(LAUNCH), body["parameters"], client="serial")
+    assert ranges == want["range"].tolist()
+    status, reply = post(server, "/api/sweep", {**body, "parameters": {"x": "0:1:100"}})
+    assert status == 413 and reply["error"]["field"] == "limits.runs"
+
+
+def test_pages_and_assets_are_served_from_the_package(server):
+    for path in ("/", "/projectile", "/launch", "/scenario"):
+        status, kind, body = call(server, path)
+        assert status == 200 and kind.startswith("text/html") and b"<html" in body
+    status, kind, body = call(server, "/static/explorer.js")
+    assert status == 200 and kind.startswith("text/javascript") and b"export" in body
+    assert call(server, "/static/../api.py")[0] == 404
+    assert call(server, "/static/missing.js")[0] == 404
+    # nothing on a page comes from the internet
+    for path in ("/", "/projectile", "/launch", "/scenario"):
+        assert b"http://" not in call(server, path)[2] and b"https://" not in call(server, path)[2]
+
+
+def test_a_port_in_use_is_a_clear_error():
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        s.listen()
+        port = s.getsockname()[1]
+        with pytest.raises(vm.ValidationError, match="cannot listen"):
+            bind("127.0.0.1", port)
+
+
+def test_serve_command_says_where_and_warns_off_loopback(monkeypatch, capsys):
+    from vecmech.cli import main
+    from vecmech.explorer import server as srv
+
+    ran = []
+    monkeypatch.setattr(srv, "_server", lambda sock, host, limits: _Fake(ran))
+    assert main(["serve", "--port", "0", "--no-browser"]) == 0
+    err = capsys.readouterr().err
+    assert "vecmech explorer at http://127.0.0.1:" in err and "warning" not in err
+    assert main(["serve", "--port", "0", "--no-browser", "--host", "0.0.0.0"]) == 0
+    assert "warning: listening on 0.0.0.0" in capsys.readouterr().err
+    assert len(ran) == 2
+
+
+class _Fake:
+    def __init__(self, ran):
+        self.ran = ran
+
+    def run(self, sockets):
+        self.ran.append(sockets[0].getsockname())

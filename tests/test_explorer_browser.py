@@ -1,0 +1,226 @@
+"""The explorer's pages in a real browser: Playwright driving the system Chromium.
+
+Chromium comes from the system (Debian's ``chromium``; ``.ci/run`` installs it),
+never from Playwright's own download. Without it these tests are skipped, unless
+``VECMECH_REQUIRE_BROWSER`` is set (as ``.ci/run`` sets it), when they fail.
+Screenshots of each page go to the test's directory, or to
+``VECMECH_SCREENSHOTS`` when that names a directory.
+"""
+
+from __future__ import annotations
+
+import os
+import shutil
+from pathlib import Path
+
+import pytest
+
+from vecmech.explorer.server import start
+from vecmech.scenario import Scenario
+
+CHROMIUM = shutil.which("chromium") or shutil.which("chromium-browser")
+if CHROMIUM is None and not os.environ.get("VECMECH_REQUIRE_BROWSER"):
+    pytest.skip("no system Chromium (apt-get install chromium)", allow_module_level=True)
+sync_api = pytest.importorskip("playwright.sync_api")
+
+FLAGS = [
+    "--no-sandbox",
+    "--disable-gpu",
+    "--disable-background-networking",
+    "--disable-component-update",
+    "--disable-sync",
+    "--no-first-run",
+]
+
+
+@pytest.fixture(scope="module")
+def server():
+    served = start()
+    yield served
+    served.stop()
+
+
+@pytest.fixture(scope="module")
+def browser():
+    assert CHROMIUM is not None, "VECMECH_REQUIRE_BROWSER is set, and there is no chromium"
+    with sync_api.sync_playwright() as p:
+        b = p.chromium.launch(executable_path=CHROMIUM, headless=True, args=FLAGS)
+        yield b
+        b.close()
+
+
+@pytest.fixture
+def page(browser, server):
+    pg = browser.new_page(viewport={"width": 1300, "height": 800})
+    problems: list[str] = []
+    pg.on("console", lambda m: problems.append(m.text) if m.type == "error" else None)
+    pg.on("pageerror", lambda e: problems.append(str(e)))
+    pg.problems = problems  # type: ignore[attr-defined]
+    pg.base = server.url.rstrip("/")  # type: ignore[attr-defined]
+    yield pg
+    pg.close()
+
+
+def shot(page, tmp_path, name):
+    where = Path(os.environ.get("VECMECH_SCREENSHOTS") or tmp_path)
+    where.mkdir(parents=True, exist_ok=True)
+    page.screenshot(path=str(where / f"{name}.png"))
+
+
+def landing(page, previous=""):
+    """The landing readout's full value, once it differs from ``previous``."""
+    page.wait_for_function(
+        "p => { const v = document.getElementById('landing-x').dataset.value;"
+        " return v !== undefined && v !== '' && v !== p; }",
+        arg=previous,
+    )
+    return page.eval_on_selector("#landing-x", "e => e.dataset.value")
+
+
+def simulated_landing(toml):
+    result = Scenario.from_string(toml).run()
+    return result.events[0].position[0]
+
+
+def warmed_variants(monkeypatch):
+    """The compiled kernels the server warms (without compiling them here)."""
+    from vecmech.engine import fan
+    from vecmech.explorer.server import warm_kernels
+
+    seen = []
+
+    def note(problem, parallel):
+        seen.append(fan._variant(problem))
+
+    monkeypatch.setattr(fan, "run_fan", note)
+    warm_kernels()
+    monkeypatch.undo()
+    return seen
+
+
+def set_control(page, selector, value):
+    page.eval_on_selector(
+        selector,
+        "(e, v) => { e.value = v; e.dispatchEvent(new Event('input', {bubbles: true})); }",
+        str(value),
+    )
+
+
+def test_every_page_loads_without_console_errors(page, tmp_path):
+    pages = (
+        ("/", "index"),
+        ("/projectile", "projectile"),
+        ("/launch", "launch"),
+        ("/bounce", "bounce"),
+    )
+    for path, name in (*pages, ("/scenario", "scenario")):
+        page.goto(page.base + path)
+        page.wait_for_load_state("networkidle")
+        shot(page, tmp_path, name)
+    assert page.problems == []
+
+
+def test_the_angle_control_gives_the_landing_that_simulate_gives(page):
+    page.goto(page.base + "/projectile")
+    first = landing(page)
+    toml = page.text_content("#toml")
+    assert float(first) == simulated_landing(toml)
+    set_control(page, "#angle", 30)
+    second = landing(page, first)
+    toml = page.text_content("#toml")
+    assert "velocity = [12.99038105676658, 7.499999999999999]" in toml
+    assert float(second) == simulated_landing(toml) and float(second) != float(first)
+    assert page.problems == []
+
+
+def test_quadratic_drag_shortens_the_range(page, monkeypatch):
+    from vecmech.engine import fan
+
+    warm = warmed_variants(monkeypatch)
+    page.goto(page.base + "/projectile")
+    without = landing(page)
+    tomls = [page.text_content("#toml")]
+    page.select_option("#drag", "quadratic")
+    with_drag = landing(page, without)
+    tomls.append(page.text_content("#toml"))
+    assert 'kind = "quadratic_drag"' in tomls[-1]
+    assert float(with_drag) < 0.95 * float(without)
+    assert float(with_drag) == simulated_landing(tomls[-1])
+    set_control(page, "#wind", 1.5)
+    page.select_option("#method", "chapter")
+    landing(page, with_drag)
+    tomls.append(page.text_content("#toml"))
+    # every kind of run the page makes is one the server warms the compiled kernel of
+    for toml in tomls:
+        problem = Scenario.from_string(toml).build().problem
+        assert fan.eligible(problem) and fan._variant(problem) in warm
+
+
+def test_a_typo_in_a_scenario_names_the_field(page):
+    page.goto(page.base + "/scenario")
+    page.wait_for_function("document.getElementById('status').textContent.startsWith('valid')")
+    text = page.input_value("#text").replace('mass = "1 kg"', 'mas = "1 kg"')
+    page.fill("#text", text)
+    page.wait_for_function("document.getElementById('status').textContent.includes('mas')")
+    status = page.text_content("#status")
+    assert status.startswith("particles[0]: unknown key 'mas'; did you mean 'mass'?")
+
+
+def test_show_as_scenario_opens_the_same_file_and_it_runs(page, tmp_path):
+    page.goto(page.base + "/projectile")
+    landing(page)
+    toml = page.text_content("#toml")
+    page.click("#as-scenario")
+    page.wait_for_url("**/scenario#*")
+    page.wait_for_function("document.getElementById('status').textContent.startsWith('valid')")
+    assert page.input_value("#text") == toml
+    page.click("#run")
+    page.wait_for_function(
+        "document.getElementById('message').textContent.startsWith('terminated')"
+    )
+    assert "terminal event 'ground'" in page.text_content("#message")
+    shot(page, tmp_path, "scenario-run")
+    assert page.problems == []
+
+
+def test_the_best_launch_angle_is_the_sweeps_optimum_and_45_degrees_without_drag(page):
+    from vecmech.sweep import sweep
+
+    page.goto(page.base + "/launch")
+    # (the first sweep in a fresh checkout compiles its kernel: up to a minute)
+    page.wait_for_function("document.getElementById('best-angle').dataset.value", timeout=300_000)
+    best = float(page.eval_on_selector("#best-angle", "e => e.dataset.value"))
+    toml = page.text_content("#toml")
+    df = sweep(
+        Scenario.from_string(toml),
+        {"particles.ball.angle": "1deg:89deg:45"},
+        client="serial",
+        maximize="range",
+    )
+    assert best == df.attrs["optimum"]["params"]["particles.ball.angle"]
+    assert abs(best - 45.0) < 1e-6  # Verlet is exact under gravity alone
+    assert page.text_content("#closed-angle") == "45"
+    # quadratic drag lowers the best angle below 45 degrees
+    page.select_option("#drag", "quadratic")
+    page.wait_for_function(
+        "p => document.getElementById('best-angle').dataset.value !== p",
+        arg=str(best),
+        timeout=300_000,
+    )
+    assert float(page.eval_on_selector("#best-angle", "e => e.dataset.value")) < 44.0
+    assert page.problems == []
+
+
+def test_the_bouncing_ball_beside_the_clamp_rule_and_as_a_scenario(page):
+    page.goto(page.base + "/bounce")
+    page.wait_for_function("document.getElementById('ledger').dataset.exactContacts")
+    contacts = int(page.eval_on_selector("#ledger", "e => e.dataset.exactContacts"))
+    residual = float(page.eval_on_selector("#ledger", "e => e.dataset.exactResidual"))
+    page.click("#as-scenario")
+    page.wait_for_url("**/scenario#*")
+    toml = page.input_value("#text")
+    assert 'resolve = "exact"' in toml and "restitution = 0.85" in toml
+    result = Scenario.from_string(toml).run()
+    assert contacts == len(result.contacts) > 10
+    assert residual == result.work_residual and abs(residual) < 1e-9  # Verlet: exact on gravity
+    assert page.problems == []
