@@ -12,7 +12,7 @@ import socket
 import threading
 from collections.abc import Callable
 from dataclasses import dataclass
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Literal
 
 from ..errors import ValidationError
 from .api import LIMITS, Limits
@@ -62,7 +62,7 @@ def warm_kernels() -> None:
 
     s = vm.System.from_arrays([[0.0, 0.0]], [[10.0, 10.0]], [1.0])
     drags: list[list[vm.Force]] = [[], [vm.LinearDrag(0.1)], [vm.QuadraticDrag(0.01)]]
-    runs = (
+    runs: tuple[tuple[str, Literal["exact", "step"], Literal["steps", "ends"]], ...] = (
         ("verlet", "exact", "steps"),
         ("euler-cromer", "step", "steps"),
         ("verlet", "exact", "ends"),
