@@ -150,7 +150,7 @@ def test_sweep_gives_one_row_per_run(server):
 
 
 def test_pages_and_assets_are_served_from_the_package(server):
-    for path in ("/", "/projectile", "/launch", "/scenario"):
+    for path in ("/", "/projectile", "/launch", "/bounce", "/orbits", "/scenario"):
         status, kind, body = call(server, path)
         assert status == 200 and kind.startswith("text/html") and b"<html" in body
     status, kind, body = call(server, "/static/explorer.js")
@@ -158,7 +158,7 @@ def test_pages_and_assets_are_served_from_the_package(server):
     assert call(server, "/static/../api.py")[0] == 404
     assert call(server, "/static/missing.js")[0] == 404
     # nothing on a page comes from the internet
-    for path in ("/", "/projectile", "/launch", "/scenario"):
+    for path in ("/", "/projectile", "/launch", "/bounce", "/orbits", "/scenario"):
         assert b"http://" not in call(server, path)[2] and b"https://" not in call(server, path)[2]
 
 

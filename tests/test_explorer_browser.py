@@ -112,6 +112,7 @@ def test_every_page_loads_without_console_errors(page, tmp_path):
         ("/projectile", "projectile"),
         ("/launch", "launch"),
         ("/bounce", "bounce"),
+        ("/orbits", "orbits"),
     )
     for path, name in (*pages, ("/scenario", "scenario")):
         page.goto(page.base + path)
@@ -204,7 +205,7 @@ def test_the_best_launch_angle_is_the_sweeps_optimum_and_45_degrees_without_drag
     page.select_option("#drag", "quadratic")
     page.wait_for_function(
         "p => document.getElementById('best-angle').dataset.value !== p",
-        arg=str(best),
+        arg=page.eval_on_selector("#best-angle", "e => e.dataset.value"),
         timeout=300_000,
     )
     assert float(page.eval_on_selector("#best-angle", "e => e.dataset.value")) < 44.0
@@ -223,4 +224,23 @@ def test_the_bouncing_ball_beside_the_clamp_rule_and_as_a_scenario(page):
     result = Scenario.from_string(toml).run()
     assert contacts == len(result.contacts) > 10
     assert residual == result.work_residual and abs(residual) < 1e-9  # Verlet: exact on gravity
+    assert page.problems == []
+
+
+def test_orbits_show_each_methods_energy_drift(page):
+    page.goto(page.base + "/orbits")
+    page.wait_for_function("document.getElementById('drift').dataset.value")
+    shown = page.eval_on_selector("#drift", "e => e.dataset.value")
+    verlet = float(shown)
+    page.click("#as-scenario")
+    page.wait_for_url("**/scenario#*")
+    result = Scenario.from_string(page.input_value("#text")).run()
+    energy = result.total_energy
+    assert verlet == (energy[-1] - energy[0]) / abs(energy[0])
+    page.go_back()
+    page.wait_for_function("document.getElementById('drift').dataset.value")
+    page.select_option("#method", "euler")
+    page.wait_for_function("p => document.getElementById('drift').dataset.value !== p", arg=shown)
+    euler = float(page.eval_on_selector("#drift", "e => e.dataset.value"))
+    assert abs(euler) > 100 * abs(verlet) and abs(verlet) < 1e-3
     assert page.problems == []

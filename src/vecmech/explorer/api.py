@@ -90,7 +90,8 @@ def _check_size(scenario: Scenario, limits: Limits, trajectory: bool = True) -> 
 
 def _trajectory(result: Result) -> dict[str, Any]:
     """The recorded trajectory as JSON: the particles' names, ``t (k,)``, ``x, v
-    (k, n, d)``, the energies ``(k,)``, each force's work ``(k,)`` and the walls'."""
+    (k, n, d)``, the energies ``(k,)``, each force's work ``(k,)`` and the walls',
+    the total momentum ``(k, d)``."""
     return {
         "names": list(result.names),
         "t": _json(result.t),
@@ -100,6 +101,7 @@ def _trajectory(result: Result) -> dict[str, Any]:
         "potential": _json(result.potential),
         "work": {k: _json(result.work_history[:, j]) for j, k in enumerate(result.work_names)},
         "boundary_work": _json(result.boundary_history),
+        "momentum": _json(result.momentum()),
     }
 
 

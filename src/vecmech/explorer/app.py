@@ -34,6 +34,7 @@ PAGES = {
     "/projectile": "projectile.html",
     "/launch": "launch.html",
     "/bounce": "bounce.html",
+    "/orbits": "orbits.html",
     "/scenario": "scenario.html",
 }
 _TYPES = {
