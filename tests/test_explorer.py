@@ -150,7 +150,7 @@ def test_sweep_gives_one_row_per_run(server):
 
 
 def test_pages_and_assets_are_served_from_the_package(server):
-    for path in ("/", "/projectile", "/launch", "/bounce", "/orbits", "/scenario"):
+    for path in ("/", "/projectile", "/launch", "/bounce", "/orbits", "/vectors", "/scenario"):
         status, kind, body = call(server, path)
         assert status == 200 and kind.startswith("text/html") and b"<html" in body
     status, kind, body = call(server, "/static/explorer.js")
@@ -158,7 +158,7 @@ def test_pages_and_assets_are_served_from_the_package(server):
     assert call(server, "/static/../api.py")[0] == 404
     assert call(server, "/static/missing.js")[0] == 404
     # nothing on a page comes from the internet
-    for path in ("/", "/projectile", "/launch", "/bounce", "/orbits", "/scenario"):
+    for path in ("/", "/projectile", "/launch", "/bounce", "/orbits", "/vectors", "/scenario"):
         assert b"http://" not in call(server, path)[2] and b"https://" not in call(server, path)[2]
 
 
@@ -191,3 +191,19 @@ class _Fake:
 
     def run(self, sockets):
         self.ran.append(sockets[0].getsockname())
+
+
+def test_vectors_are_the_libraries_operations(server):
+    body = {"forces": [[3.0, 0.0], [0.0, 4.0]], "displacement": [2.0, 0.0], "r": [0.0, 1.0]}
+    status, reply = post(server, "/api/vectors", body)
+    assert status == 200
+    assert reply["net"] == [3.0, 4.0] and reply["magnitude"] == 5.0
+    assert reply["work"] == [6.0, 0.0] and reply["net_work"] == 6.0
+    assert reply["projection"] == [3.0, 0.0] and reply["component"] == 3.0
+    assert reply["torque"] == [-3.0, 0.0] and reply["net_torque"] == -3.0  # r x F, z
+    still = {**body, "displacement": [0.0, 0.0]}
+    status, reply = post(server, "/api/vectors", still)
+    assert status == 200 and reply["projection"] is None and reply["net_work"] == 0.0
+    for bad, field in (({**body, "r": [1.0]}, "r"), ({**body, "forces": []}, "forces")):
+        status, reply = post(server, "/api/vectors", bad)
+        assert status == 422 and reply["error"]["field"] == field

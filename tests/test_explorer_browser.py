@@ -113,6 +113,7 @@ def test_every_page_loads_without_console_errors(page, tmp_path):
         ("/launch", "launch"),
         ("/bounce", "bounce"),
         ("/orbits", "orbits"),
+        ("/vectors", "vectors"),
     )
     for path, name in (*pages, ("/scenario", "scenario")):
         page.goto(page.base + path)
@@ -243,4 +244,41 @@ def test_orbits_show_each_methods_energy_drift(page):
     page.wait_for_function("p => document.getElementById('drift').dataset.value !== p", arg=shown)
     euler = float(page.eval_on_selector("#drift", "e => e.dataset.value"))
     assert abs(euler) > 100 * abs(verlet) and abs(verlet) < 1e-3
+    assert page.problems == []
+
+
+def test_dragging_a_force_updates_the_work_and_the_torque_as_vecmech_computes_them(page):
+    import json
+
+    import numpy as np
+
+    from vecmech import vectors
+
+    page.goto(page.base + "/vectors")
+    page.wait_for_function("document.getElementById('numbers').dataset.netWork")
+    before = page.eval_on_selector("#numbers", "e => e.dataset.netWork")
+    # F1's head is at r + F1 = (1, -1) m; the view maps [-6, 6] x [-4.5, 4.5] onto
+    # the 800 x 600 canvas with a 20-pixel margin
+    box = page.locator("#canvas").bounding_box()
+    s, k = min(760 / 12, 560 / 9), box["width"] / 800
+
+    def client(x, y):
+        return box["x"] + (20 + (x + 6) * s) * k, box["y"] + (580 - (y + 4.5) * s) * k
+
+    page.mouse.move(*client(1.0, -1.0))
+    page.mouse.down()
+    page.mouse.move(*client(3.0, 2.0), steps=5)
+    page.mouse.up()
+    page.wait_for_function(
+        "p => document.getElementById('numbers').dataset.netWork !== p", arg=before
+    )
+    page.wait_for_load_state("networkidle")
+    got = page.eval_on_selector(
+        "#numbers", "e => [e.dataset.vectors, e.dataset.netWork, e.dataset.netTorque]"
+    )
+    vecs = {name: np.array(xy) for name, xy in json.loads(got[0]).items()}
+    np.testing.assert_allclose(vecs["F1"], [5.0, 4.0], atol=0.2)  # dragged to (3, 2) from r
+    net = vectors.net_force([vecs["F1"], vecs["F2"]])
+    assert float(got[1]) == float(vectors.work(net, vecs["d"]))
+    assert float(got[2]) == float(vectors.torque(vecs["r"], net))
     assert page.problems == []

@@ -21,7 +21,7 @@ from ..result import Result
 from ..scenario import Scenario
 from ..summary import summarize
 
-__all__ = ["LIMITS", "Limits", "handle_run", "handle_sweep", "handle_validate"]
+__all__ = ["LIMITS", "Limits", "handle_run", "handle_sweep", "handle_validate", "handle_vectors"]
 
 Reply = tuple[int, dict[str, Any]]
 
@@ -192,6 +192,58 @@ def _plain(v: Any) -> Any:
     if isinstance(v, (list, tuple)):
         return [_plain(x) for x in v]
     return _cell(v)
+
+
+#: The most force vectors a vectors request may hold.
+MAX_VECTORS = 16
+
+
+def _plane_vectors(body: dict[str, Any], key: str, count: int | None = None) -> np.ndarray:
+    """``body[key]``: one 2-D vector (``count`` None) or a list of them, finite."""
+    a = np.asarray(body.get(key), dtype=float) if body.get(key) is not None else None
+    want = (2,) if count is None else (len(a) if a is not None and a.ndim == 2 else -1, 2)
+    if a is None or a.shape != want or not np.isfinite(a).all():
+        shape = "[x, y]" if count is None else "a list of [x, y]"
+        raise ValidationError(key, f"must be {shape} of finite numbers")
+    return a
+
+
+def handle_vectors(body: Any, limits: Limits = LIMITS) -> Reply:
+    """``POST /api/vectors``: the chapter's vector operations on plane vectors,
+    ``{"forces": [[Fx, Fy], ...], "displacement": [dx, dy], "r": [rx, ry]}``:
+    the net force (superposition), each force's and the net force's work along
+    the displacement, the net force's component and projection on it, and the
+    torque ``r × F`` of each force and of the net force about the origin, by
+    :mod:`vecmech.vectors`."""
+    from .. import vectors as vec
+
+    try:
+        if not isinstance(body, dict):
+            raise ValidationError("", "the body must be a JSON object")
+        try:
+            forces = _plane_vectors(body, "forces", count=1)
+            d = _plane_vectors(body, "displacement")
+            r = _plane_vectors(body, "r")
+        except (TypeError, ValueError) as exc:
+            if isinstance(exc, ValidationError):
+                raise
+            raise ValidationError("", "vectors must be lists of numbers") from None
+        if not 1 <= len(forces) <= MAX_VECTORS:
+            raise ValidationError("forces", f"must hold 1 to {MAX_VECTORS} vectors")
+        net = vec.net_force(forces)
+        moved = bool(np.any(d != 0))
+        return 200, {
+            "net": _json(net),
+            "magnitude": float(vec.magnitude(net)),
+            "work": _json(vec.work(forces, d)),
+            "net_work": float(vec.work(net, d)),
+            "component": float(vec.component(net, d)) if moved else None,
+            "projection": _json(vec.projection(net, d)) if moved else None,
+            "torque": _json(vec.torque(np.broadcast_to(r, forces.shape), forces)),
+            "net_torque": float(vec.torque(r, net)),
+        }
+    except ValidationError as exc:
+        return _error(422, exc.field, exc.reason)
 
 
 def _cell(v: Any) -> Any:

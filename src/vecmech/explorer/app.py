@@ -24,7 +24,15 @@ from starlette.responses import JSONResponse, Response
 from starlette.routing import Route
 from starlette.types import ASGIApp, Receive, Scope, Send
 
-from .api import LIMITS, Limits, handle_run, handle_sweep, handle_validate, limits_dict
+from .api import (
+    LIMITS,
+    Limits,
+    handle_run,
+    handle_sweep,
+    handle_validate,
+    handle_vectors,
+    limits_dict,
+)
 
 __all__ = ["PAGES", "create_app"]
 
@@ -35,6 +43,7 @@ PAGES = {
     "/launch": "launch.html",
     "/bounce": "bounce.html",
     "/orbits": "orbits.html",
+    "/vectors": "vectors.html",
     "/scenario": "scenario.html",
 }
 _TYPES = {
@@ -147,6 +156,7 @@ def create_app(limits: Limits = LIMITS, hosts: tuple[str, ...] = ()) -> Starlett
         Route("/api/validate", _endpoint(handle_validate, limits), methods=["POST"]),
         Route("/api/run", _endpoint(handle_run, limits), methods=["POST"]),
         Route("/api/sweep", _endpoint(handle_sweep, limits), methods=["POST"]),
+        Route("/api/vectors", _endpoint(handle_vectors, limits), methods=["POST"]),
     ]
     allowed = tuple(dict.fromkeys([*LOCAL_HOSTS, *hosts]))
     return Starlette(routes=routes, middleware=[Middleware(HostCheck, allowed=allowed)])
