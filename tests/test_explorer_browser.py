@@ -213,7 +213,10 @@ def test_the_best_launch_angle_is_the_sweeps_optimum_and_45_degrees_without_drag
     assert page.problems == []
 
 
-def test_the_bouncing_ball_beside_the_clamp_rule_and_as_a_scenario(page):
+def test_the_bouncing_ball_beside_the_clamp_rule_and_as_a_scenario(page, monkeypatch):
+    from vecmech.engine import fan
+
+    warm = warmed_variants(monkeypatch)
     page.goto(page.base + "/bounce")
     page.wait_for_function("document.getElementById('ledger').dataset.exactContacts")
     contacts = int(page.eval_on_selector("#ledger", "e => e.dataset.exactContacts"))
@@ -222,6 +225,8 @@ def test_the_bouncing_ball_beside_the_clamp_rule_and_as_a_scenario(page):
     page.wait_for_url("**/scenario#*")
     toml = page.input_value("#text")
     assert 'resolve = "exact"' in toml and "restitution = 0.85" in toml
+    problem = Scenario.from_string(toml).build().problem
+    assert fan.eligible(problem) and fan._variant(problem) in warm  # warmed by the server
     result = Scenario.from_string(toml).run()
     assert contacts == len(result.contacts) > 10
     assert residual == result.work_residual and abs(residual) < 1e-9  # Verlet: exact on gravity
@@ -269,10 +274,12 @@ def test_dragging_a_force_updates_the_work_and_the_torque_as_vecmech_computes_th
     page.mouse.down()
     page.mouse.move(*client(3.0, 2.0), steps=5)
     page.mouse.up()
+    # the numbers of the last position (earlier replies may come first)
     page.wait_for_function(
-        "p => document.getElementById('numbers').dataset.netWork !== p", arg=before
+        "() => { const f = JSON.parse(document.getElementById('numbers').dataset.vectors).F1;"
+        " return Math.abs(f[0] - 5) < 0.2 && Math.abs(f[1] - 4) < 0.2; }"
     )
-    page.wait_for_load_state("networkidle")
+    assert page.eval_on_selector("#numbers", "e => e.dataset.netWork") != before
     got = page.eval_on_selector(
         "#numbers", "e => [e.dataset.vectors, e.dataset.netWork, e.dataset.netTorque]"
     )

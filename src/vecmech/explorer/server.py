@@ -53,7 +53,8 @@ def warm_kernels() -> None:
     pages' runs: one particle under gravity, with or without a wind force and a
     drag, by Verlet with an exact landing or by Euler-Cromer with the chapter's
     stop rule, recorded every step (the projectile page) or at the ends (the
-    launch-angle page's sweeps). Once a kernel is loaded, ``engine="auto"`` runs
+    launch-angle page's sweeps); and a ball in a box with exact contacts, by each
+    of the bouncing-ball page's methods. Once a kernel is loaded, ``engine="auto"`` runs
     such a scenario on it (milliseconds instead of the numpy driver's tenths of
     a second); until then requests run on the numpy driver, with the same
     results."""
@@ -76,6 +77,11 @@ def warm_kernels() -> None:
                     s, forces, method=method, dt=0.01, max_steps=1000, events=ground, record=record
                 )
                 fan.run_fan(problem, parallel=False)
+    box = vm.Box([-5.0, 0.0], [5.0, 8.0], restitution=0.85)
+    for method in ("verlet", "euler-cromer", "rk4"):
+        gravity = [vm.UniformGravity([0.0, -9.81])]
+        problem = Problem.build(s, gravity, method=method, dt=0.03, t_end=1.0, boundary=box)
+        fan.run_fan(problem, parallel=False)
 
 
 def url_of(sock: socket.socket) -> str:

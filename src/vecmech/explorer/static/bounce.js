@@ -1,6 +1,6 @@
 // The bouncing-ball page: the same ball with contacts at their exact times and
 // with the chapter's clamp rule, side by side; the total energy against time.
-import { api, errorText, fmt, paths, polyline, scenarioLink, view } from "/static/explorer.js";
+import { animate, api, errorText, fmt, paths, polyline, scenarioLink, view } from "/static/explorer.js";
 
 const $ = (id) => document.getElementById(id);
 const ids = ["e", "width", "height", "vx", "vy", "dt", "t_end"];
@@ -71,12 +71,18 @@ async function update() {
 
 function draw(s, exact, clamp) {
   const canvas = $("canvas"), ctx = canvas.getContext("2d");
-  ctx.clearRect(0, 0, canvas.width, canvas.height);
   const v = view(canvas, -s.width / 2, s.width / 2, 0, s.height);
-  ctx.strokeStyle = "#222"; ctx.lineWidth = 2;
-  ctx.strokeRect(v.px(-s.width / 2), v.py(s.height), s.width * v.s, s.height * v.s);
-  polyline(ctx, v, paths(clamp.trajectory)[0], "rgba(50,100,200,0.7)", 1.2);
-  polyline(ctx, v, paths(exact.trajectory)[0], "#c33", 1.5);
+  const background = () => {
+    ctx.clearRect(0, 0, canvas.width, canvas.height);
+    ctx.strokeStyle = "#222"; ctx.lineWidth = 2;
+    ctx.strokeRect(v.px(-s.width / 2), v.py(s.height), s.width * v.s, s.height * v.s);
+    polyline(ctx, v, paths(clamp.trajectory)[0], "rgba(50,100,200,0.7)", 1.2);
+    polyline(ctx, v, paths(exact.trajectory)[0], "#c33", 1.5);
+  };
+  background();
+  // both balls bounce in real time (the exact run's recorded times)
+  const both = [paths(exact.trajectory)[0], paths(clamp.trajectory)[0]];
+  animate(canvas, v, exact.trajectory.t, both, background, ["#c33", "#36c"]);
   const e = $("energy"), ex = e.getContext("2d");
   ex.clearRect(0, 0, e.width, e.height);
   const total = (tr) => tr.t.map((t, k) => [t, tr.kinetic[k] + tr.potential[k]]);

@@ -77,3 +77,27 @@ export function download(name, text, type = "text/plain") {
 export function scenarioLink(toml) {
   return "/scenario#" + encodeURIComponent(toml);
 }
+
+// Animate markers along paths (world points, one list a body) in time with the
+// trajectory's times `t` (seconds, played at `speed` x real time), drawing
+// `background()` under them each frame; a new call replaces the last animation.
+let frame = null;
+export function animate(canvas, v, t, paths, background, colours = ["#000"], speed = 1) {
+  if (frame !== null) cancelAnimationFrame(frame);
+  const ctx = canvas.getContext("2d");
+  const end = t[t.length - 1] || 0;
+  const start = performance.now();
+  const step = (now) => {
+    const s = Math.min(((now - start) / 1000) * speed, end);
+    let k = 0;
+    while (k + 1 < t.length && t[k + 1] <= s) k++;
+    background();
+    paths.forEach((p, i) => {
+      const [x, y] = p[Math.min(k, p.length - 1)];
+      ctx.fillStyle = colours[i % colours.length];
+      ctx.beginPath(); ctx.arc(v.px(x), v.py(y), 6, 0, 2 * Math.PI); ctx.fill();
+    });
+    frame = s < end ? requestAnimationFrame(step) : null;
+  };
+  frame = requestAnimationFrame(step);
+}

@@ -1,6 +1,6 @@
 // The orbits page: two or three bodies under their mutual gravity; the energy
 // and momentum drift of the chosen method, drawn as they come from the server.
-import { api, bounds, errorText, fmt, paths, polyline, scenarioLink, view } from "/static/explorer.js";
+import { animate, api, bounds, errorText, fmt, paths, polyline, scenarioLink, view } from "/static/explorer.js";
 
 const $ = (id) => document.getElementById(id);
 const ids = ["m1", "m2", "m3", "f", "G", "dt", "steps"];
@@ -62,12 +62,17 @@ async function update() {
   d.dataset.value = String(drift[drift.length - 1]);
   $("dp").textContent = fmt(dp[dp.length - 1], 3);
   const canvas = $("canvas"), ctx = canvas.getContext("2d");
-  ctx.clearRect(0, 0, canvas.width, canvas.height);
   const ps = paths(tr);
   const [x0, x1, y0, y1] = bounds(ps, Infinity);
   const v = view(canvas, x0, x1, y0, y1);
-  ps.forEach((p, i) => polyline(ctx, v, p, colours[i % colours.length], 1.5));
+  const background = () => {
+    ctx.clearRect(0, 0, canvas.width, canvas.height);
+    ps.forEach((p, i) => polyline(ctx, v, p, colours[i % colours.length], 1.5));
+  };
+  background();
+  animate(canvas, v, tr.t, ps, background, colours, (tr.t[tr.t.length - 1] || 1) / 8);
   plot($("drift-plot"), tr.t, drift, "relative energy drift (E - E0) / |E0| against time");
+  plot($("momentum-plot"), tr.t, dp, "|P - P0|, the total momentum's change, against time");
 }
 
 function plot(canvas, t, y, title) {

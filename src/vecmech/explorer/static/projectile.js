@@ -1,6 +1,6 @@
 // The projectile page: the controls make a scenario, the server runs it, the
 // canvas draws it (the last ten paths kept for comparison).
-import { api, arrow, bounds, errorText, fmt, paths, polyline, scenarioLink, view } from "/static/explorer.js";
+import { animate, api, arrow, bounds, errorText, fmt, paths, polyline, scenarioLink, view } from "/static/explorer.js";
 
 const $ = (id) => document.getElementById(id);
 const ids = ["speed", "angle", "height", "mass", "wind", "coef", "g", "dt"];
@@ -92,6 +92,8 @@ async function update() {
   if (kept.length > 10) kept.shift();
   readouts();
   draw();
+  // the ball flies along its path in real time
+  animate($("canvas"), latest.view, latest.trajectory.t, [paths(latest.trajectory)[0]], () => draw(), ["#c33"]);
 }
 
 function readouts() {
@@ -139,10 +141,17 @@ function draw(probe = null) {
   arrow(ctx, v, x, y, vx, vy, "#c33", 4);
   const s = latest.settings;
   arrow(ctx, v, x, y, s.wind / s.mass, -s.g, "#36c", 4);
+  const xs = tr.x.map((row) => row[0]);
+  const apex = xs.reduce((a, p) => (p[1] > a[1] ? p : a), xs[0]);
+  ctx.fillStyle = "#36c";
+  ctx.beginPath(); ctx.arc(v.px(apex[0]), v.py(apex[1]), 5, 0, 2 * Math.PI); ctx.fill();
+  ctx.font = "12px sans-serif";
+  ctx.fillText(`apex ${fmt(apex[1], 4)} m`, v.px(apex[0]) + 8, v.py(apex[1]) - 8);
   const landing = latest.summary.events && latest.summary.events[0];
   if (landing) {
     ctx.fillStyle = "#070";
     ctx.beginPath(); ctx.arc(v.px(landing.position[0]), v.py(landing.position[1]), 5, 0, 2 * Math.PI); ctx.fill();
+    ctx.fillText(`landing ${fmt(landing.position[0], 5)} m`, v.px(landing.position[0]) - 40, v.py(landing.position[1]) - 10);
   }
   latest.view = v;
 }

@@ -1,6 +1,6 @@
 // The scenario page: any scenario file, validated as you type (the field-named
 // error of `vecmech run`), run, drawn and downloadable.
-import { api, bounds, download, errorText, paths, polyline, view } from "/static/explorer.js";
+import { animate, api, bounds, download, errorText, paths, polyline, view } from "/static/explorer.js";
 
 const $ = (id) => document.getElementById(id);
 const colours = ["#c33", "#36c", "#393", "#c90", "#939", "#099"];
@@ -69,11 +69,18 @@ async function run() {
   $("get-csv").disabled = false;
   $("get-summary").disabled = false;
   const canvas = $("canvas"), ctx = canvas.getContext("2d");
-  ctx.clearRect(0, 0, canvas.width, canvas.height);
   const ps = paths(data.trajectory);
   const [x0, x1, y0, y1] = bounds(ps, Infinity);
   const v = view(canvas, x0, x1, y0, y1);
-  ps.forEach((p, i) => polyline(ctx, v, p, colours[i % colours.length]));
+  const background = () => {
+    ctx.clearRect(0, 0, canvas.width, canvas.height);
+    ps.forEach((p, i) => polyline(ctx, v, p, colours[i % colours.length]));
+  };
+  background();
+  // the particles move along their paths, a run of any length in about five seconds
+  const tr = data.trajectory;
+  const span = tr.t[tr.t.length - 1] || 1;
+  animate(canvas, v, tr.t, ps.slice(0, 50), background, colours, span / 5);
 }
 
 $("text").addEventListener("input", () => { clearTimeout(timer); timer = setTimeout(validate, 150); });
