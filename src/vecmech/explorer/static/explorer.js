@@ -1,5 +1,21 @@
-// Shared by the explorer's pages: the JSON API, number formatting, and drawing
-// trajectories on a canvas in world coordinates (metres, y up).
+// Shared by the explorer's pages: the navigation bar, the JSON API, number
+// formatting, and drawing trajectories on a canvas in world coordinates (metres, y up).
+
+// The pages, in the bar's order (the server's routes: vecmech/explorer/app.py).
+const PAGES = [
+  ["/", "vecmech explorer"], ["/projectile", "Projectile"], ["/launch", "Launch angle"],
+  ["/bounce", "Bouncing ball"], ["/orbits", "Orbits"], ["/vectors", "Vectors"], ["/scenario", "Scenario"],
+];
+const bar = document.getElementById("nav");
+if (bar) {
+  for (const [path, label] of PAGES) {
+    const a = document.createElement("a");
+    a.href = path;
+    a.textContent = label;
+    if (path === window.location.pathname) a.className = "here";
+    bar.appendChild(a);
+  }
+}
 
 export async function api(path, body) {
   const response = await fetch(path, {

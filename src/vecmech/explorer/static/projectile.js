@@ -151,7 +151,7 @@ function draw(probe = null) {
   if (landing) {
     ctx.fillStyle = "#070";
     ctx.beginPath(); ctx.arc(v.px(landing.position[0]), v.py(landing.position[1]), 5, 0, 2 * Math.PI); ctx.fill();
-    ctx.fillText(`landing ${fmt(landing.position[0], 5)} m`, v.px(landing.position[0]) - 40, v.py(landing.position[1]) - 10);
+    ctx.fillText(`landing ${fmt(landing.position[0], 5)} m`, v.px(landing.position[0]) - 120, v.py(landing.position[1]) - 10);
   }
   latest.view = v;
 }
