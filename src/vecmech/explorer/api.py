@@ -16,6 +16,7 @@ from typing import Any
 
 import numpy as np
 
+from ..engine import Problem
 from ..errors import SimulationError, ValidationError
 from ..result import Result
 from ..scenario import Scenario
@@ -65,10 +66,9 @@ def _scenario(body: Any) -> Scenario:
     return Scenario.from_string(body["scenario"], "scenario")
 
 
-def _check_size(scenario: Scenario, limits: Limits, trajectory: bool = True) -> Reply | None:
+def _check_size(problem: Problem, limits: Limits, trajectory: bool = True) -> Reply | None:
     """A 413 naming the limit a scenario's run would pass (the recorded values
     only when its ``trajectory`` is sent back), or None."""
-    problem = scenario.build().problem
     n = problem.system.n
     if n > limits.particles:
         return _error(413, "limits.particles", f"{n} particles; at most {limits.particles}")
@@ -119,13 +119,13 @@ def handle_validate(body: Any, limits: Limits = LIMITS) -> Reply:
     """``POST /api/validate``: 200 ``{"ok": true, "particles": n, "dimensions": d}``,
     or 422 with the field-named error."""
     try:
-        scenario = _scenario(body)
-        refused = _check_size(scenario, limits)
+        problem = _scenario(body).build().problem
+        refused = _check_size(problem, limits)
     except ValidationError as exc:
         return _error(422, exc.field, exc.reason)
     if refused is not None:
         return refused
-    system = scenario.build().problem.system
+    system = problem.system
     return 200, {"ok": True, "particles": system.n, "dimensions": system.d}
 
 
@@ -135,12 +135,12 @@ def handle_run(body: Any, limits: Limits = LIMITS) -> Reply:
     that fails answers 200 with its summary (status ``failed``) and what was
     recorded before the failure."""
     try:
-        scenario = _scenario(body)
-        refused = _check_size(scenario, limits)
+        setup = _scenario(body).build()  # (built once: checked, then run)
+        refused = _check_size(setup.problem, limits)
         if refused is not None:
             return refused
         try:
-            result = scenario.run()
+            result = setup.run()
         except SimulationError as err:
             if not isinstance(err.result, Result):
                 raise
@@ -170,7 +170,8 @@ def handle_sweep(body: Any, limits: Limits = LIMITS) -> Reply:
             runs *= len(parse_spec(spec))
         if runs > limits.runs:
             return _error(413, "limits.runs", f"{runs} runs; at most {limits.runs}")
-        refused = _check_size(scenario, limits, trajectory=False)
+        # (the sweep builds its own runs; this build is the limits' check only)
+        refused = _check_size(scenario.build().problem, limits, trajectory=False)
         if refused is not None:
             return refused
         goal = {k: body[k] for k in ("maximize", "minimize") if body.get(k) is not None}

@@ -117,3 +117,20 @@ export function animate(canvas, v, t, paths, background, colours = ["#000"], spe
   };
   frame = requestAnimationFrame(step);
 }
+
+// The forces on a thrown ball as scenario tables: gravity `g` (m/s²), a
+// horizontal constant `wind` force (N) when not zero, and a `drag` ("none",
+// "linear", "quadratic") of coefficient `coef`; then the ground it lands on.
+export function flightForces(s) {
+  let t = `\n[[forces]]\nkind = "uniform_gravity"\nname = "gravity"\ng = [0.0, ${-s.g}]\n`;
+  if (s.wind !== 0) t += `\n[[forces]]\nkind = "constant"\nname = "wind"\nforce = [${s.wind}, 0.0]\n`;
+  if (s.drag !== "none") {
+    const linear = s.drag === "linear";
+    t += `\n[[forces]]\nkind = "${s.drag}_drag"\nname = "drag"\n${linear ? "b" : "c"} = "${s.coef} ${linear ? "kg/s" : "kg/m"}"\n`;
+  }
+  return t;
+}
+
+export function groundEvent(locate) {
+  return `\n[[events]]\nname = "ground"\naxis = "y"\nvalue = 0.0\ndirection = "down"\nterminal = true\nlocate = "${locate}"\n`;
+}

@@ -1,7 +1,7 @@
 // The launch-angle page: range against angle for the current settings (a sweep
 // run on the server), the best angle refined past the grid, and the closed form
 // of the drag-free range beside it.
-import { api, errorText, fmt, scenarioLink } from "/static/explorer.js";
+import { api, errorText, flightForces, fmt, groundEvent, scenarioLink } from "/static/explorer.js";
 
 const $ = (id) => document.getElementById(id);
 const ids = ["speed", "height", "wind", "coef", "g"];
@@ -15,7 +15,7 @@ function settings() {
 }
 
 export function scenarioText(s) {
-  let t = `# One launch from the explorer's launch-angle page; sweep particles.ball.angle.
+  const t = `# One launch from the explorer's launch-angle page; sweep particles.ball.angle.
 [simulation]
 dimensions = 2
 method = "verlet"
@@ -29,19 +29,8 @@ mass = "1 kg"
 position = [0.0, ${s.height}]
 speed = "${s.speed} m/s"
 angle = "45 deg"
-
-[[forces]]
-kind = "uniform_gravity"
-name = "gravity"
-g = [0.0, ${-s.g}]
 `;
-  if (s.wind !== 0) t += `\n[[forces]]\nkind = "constant"\nname = "wind"\nforce = [${s.wind}, 0.0]\n`;
-  if (s.drag !== "none") {
-    const linear = s.drag === "linear";
-    t += `\n[[forces]]\nkind = "${s.drag}_drag"\nname = "drag"\n${linear ? "b" : "c"} = "${s.coef} ${linear ? "kg/s" : "kg/m"}"\n`;
-  }
-  t += `\n[[events]]\nname = "ground"\naxis = "y"\nvalue = 0.0\ndirection = "down"\nterminal = true\n`;
-  return t;
+  return t + flightForces(s) + groundEvent("exact");
 }
 
 // The drag-free range from height h, R = v cos(a) (v sin(a) + sqrt(v² sin²(a) + 2 g h)) / g,

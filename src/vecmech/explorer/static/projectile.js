@@ -1,6 +1,8 @@
 // The projectile page: the controls make a scenario, the server runs it, the
 // canvas draws it (the last ten paths kept for comparison).
-import { animate, api, arrow, bounds, errorText, fmt, paths, polyline, scenarioLink, view } from "/static/explorer.js";
+import {
+  animate, api, arrow, bounds, errorText, flightForces, fmt, groundEvent, paths, polyline, scenarioLink, view,
+} from "/static/explorer.js";
 
 const $ = (id) => document.getElementById(id);
 const ids = ["speed", "angle", "height", "mass", "wind", "coef", "g", "dt"];
@@ -24,7 +26,7 @@ export function scenarioText(s) {
   const steps = Math.ceil(flight / s.dt) + 10;
   const every = Math.max(1, Math.ceil(steps / 1500));
   const exact = s.method === "exact";
-  let t = `# A projectile from the explorer's projectile page.
+  const t = `# A projectile from the explorer's projectile page.
 [simulation]
 dimensions = 2
 method = "${exact ? "verlet" : "euler-cromer"}"
@@ -37,38 +39,8 @@ name = "ball"
 mass = "${s.mass} kg"
 position = [0.0, ${s.height}]
 velocity = [${vx}, ${vy}]
-
-[[forces]]
-kind = "uniform_gravity"
-name = "gravity"
-g = [0.0, ${-s.g}]
 `;
-  if (s.wind !== 0) {
-    t += `
-[[forces]]
-kind = "constant"
-name = "wind"
-force = [${s.wind}, 0.0]
-`;
-  }
-  if (s.drag !== "none") {
-    t += `
-[[forces]]
-kind = "${s.drag}_drag"
-name = "drag"
-${s.drag === "linear" ? "b" : "c"} = "${s.coef} ${s.drag === "linear" ? "kg/s" : "kg/m"}"
-`;
-  }
-  t += `
-[[events]]
-name = "ground"
-axis = "y"
-value = 0.0
-direction = "down"
-terminal = true
-locate = "${exact ? "exact" : "step"}"
-`;
-  return t;
+  return t + flightForces(s) + groundEvent(exact ? "exact" : "step");
 }
 
 function showOutputs() {
