@@ -342,61 +342,22 @@ def run_fan(
     if layout is None or lits is None:
         raise ValueError("run_fan needs a run that fan.eligible accepts")
     grav, slots = layout
-    m = sysm.m
-    fc, by_mass, on, sp = _field_inputs(problem, grav, slots)
-    ev, ev_rows = _event_inputs(problem)
-    down, up = ev.wants if ev is not None else (False, False)
     rec_every = problem.record_every if problem.record == "steps" else 0
     max_steps = float(problem.max_steps)
-    t_end = float(problem.t_end)
-    est_work = n * (max_steps if math.isfinite(max_steps) else t_end / problem.dt)
+    est_work = n * (max_steps if math.isfinite(max_steps) else problem.t_end / problem.dt)
     if parallel is None:
         parallel = est_work >= PARALLEL_MIN_WORK and numba.get_num_threads() > 1
     nchunks = min(n, 8 * numba.get_num_threads()) if parallel else 1
-    if rec_every:
-        cap_steps = max_steps if math.isfinite(max_steps) else math.ceil(t_end / problem.dt)
-        need = int(cap_steps) // rec_every + 2
-        rows = min(need, max(RECORD_ROWS_MIN, RECORD_BYTES // (n * 16 * d)))
-    else:
-        need = rows = 1
-    walls = _walls(problem)
+    need, rows = _record_rows(problem, rec_every)
     log_rows = max(LOG_MIN, LOG_PER_PARTICLE * n) if problem.boundary is not None else nchunks
+    inputs = _kernel_inputs(problem, grav, slots, rec_every)
+    launch: Any = _launch
+    if stop_requested is not None and est_work >= WATCH_MIN_WORK:
+        launch = partial(_launch_watched, stop=stop_requested)
     while True:
         rec, ends, out, full = _buffers(n, d, rows, rec_every, len(slots), nchunks)
         log = _contact_log(log_rows, max(nchunks, 1))
-        stop = stop_requested
-        launch: Any = _launch
-        if stop is not None and est_work >= WATCH_MIN_WORK:
-            launch = partial(_launch_watched, stop=stop)
-        launch(
-            parallel,
-            lits,
-            nchunks,
-            (
-                np.ascontiguousarray(sysm.x),
-                np.ascontiguousarray(sysm.v),
-                m,
-                fc,
-                by_mass,
-                on,
-                sp,
-                float(problem.dt),
-                t_end,
-                max_steps,
-                ev.axis_index if ev else 0,
-                float(ev.value) if ev else 0.0,
-                _normal(ev),
-                down,
-                up,
-                ev_rows,
-                walls,
-                rec_every,
-                *rec,
-                *out,
-                *log,
-                full,
-            ),
-        )
+        launch(parallel, lits, nchunks, (*inputs, *rec, *out, *log, full))
         if full[0] == _STOP:
             return None
         if full[0] == _LOG_FULL:
@@ -408,6 +369,50 @@ def run_fan(
             break
     contacts = _contacts(problem, *log)
     return _assemble(problem, rec_every, slots, ends, contacts, *rec, *out)
+
+
+def _record_rows(problem: Problem, rec_every: int) -> tuple[int, int]:
+    """The record rows a run needs at most, and those of the first try (at most
+    :data:`RECORD_BYTES` of states, at least :data:`RECORD_ROWS_MIN` rows)."""
+    if not rec_every:
+        return 1, 1
+    n, d = problem.system.n, problem.system.d
+    max_steps = float(problem.max_steps)
+    cap = max_steps if math.isfinite(max_steps) else math.ceil(problem.t_end / problem.dt)
+    need = int(cap) // rec_every + 2
+    return need, min(need, max(RECORD_ROWS_MIN, RECORD_BYTES // (n * 16 * d)))
+
+
+def _kernel_inputs(
+    problem: Problem, grav: list[int], slots: list[int], rec_every: int
+) -> tuple[Any, ...]:
+    """The kernel's arguments before its output arrays, in its order (see
+    :func:`vecmech.kernels.lanes._chunk`): the state, the forces, the steps, the
+    event, the walls and the record interval."""
+    sysm = problem.system
+    fc, by_mass, on, sp = _field_inputs(problem, grav, slots)
+    ev, ev_rows = _event_inputs(problem)
+    down, up = ev.wants if ev is not None else (False, False)
+    return (
+        np.ascontiguousarray(sysm.x),
+        np.ascontiguousarray(sysm.v),
+        sysm.m,
+        fc,
+        by_mass,
+        on,
+        sp,
+        float(problem.dt),
+        float(problem.t_end),
+        float(problem.max_steps),
+        ev.axis_index if ev else 0,
+        float(ev.value) if ev else 0.0,
+        _normal(ev),
+        down,
+        up,
+        ev_rows,
+        _walls(problem),
+        rec_every,
+    )
 
 
 def _contacts(
