@@ -3,8 +3,9 @@
 Data flow: :meth:`Problem.build` validates and binds a run's inputs;
 :func:`choose_engine` picks the executor; :func:`execute` runs it there, either
 the numpy driver (:class:`Run`, :mod:`.driver`, with its :mod:`.ledger`,
-:mod:`.recorder`, :mod:`.walls` and :mod:`.locate`) or the compiled per-particle
-executor (:mod:`.fan`, over :mod:`vecmech.kernels`). :func:`simulate` is the
+:mod:`.recorder`, :mod:`.walls` and :mod:`.locate`), the compiled per-particle
+executor (:mod:`.fan`) or the compiled coupled-bodies executor (:mod:`.bodies`),
+both over :mod:`vecmech.kernels`. :func:`simulate` is the
 three in one call.
 """
 

@@ -1,10 +1,12 @@
 """Which executor runs a :class:`~.problem.Problem`, and running it there.
 
 The one rule (:func:`choose_engine`), used by :func:`vecmech.simulate`, the
-command line and sweeps: the compiled per-particle executor (:mod:`.fan`) takes
-what it can, with ``engine="auto"`` only batches large enough to pay for it,
-and never a run with an energy guard or a timeout (it has no steps to watch);
-the numpy driver (:mod:`.driver`) runs everything.
+command line and sweeps: a compiled executor takes what it can (the per-particle
+executor, :mod:`.fan`, independent particles; the coupled-bodies executor,
+:mod:`.bodies`, a few bodies under their mutual gravity), with ``engine="auto"``
+only runs large enough to pay for it, and never a run with an energy guard or a
+timeout (it has no steps to watch); the numpy driver (:mod:`.driver`) runs
+everything.
 """
 
 from __future__ import annotations
@@ -39,11 +41,18 @@ def choose_engine(problem: Problem, engine: Engine = "auto") -> str:
         raise ValidationError("engine", f"must be 'auto', 'numpy' or 'compiled', got {engine!r}")
     if engine == "numpy" or problem.max_energy_error is not None or problem.timeout is not None:
         return "numpy"
-    from . import fan
+    return "compiled" if _compiled_executor(problem, engine) is not None else "numpy"
+
+
+def _compiled_executor(problem: Problem, engine: Engine) -> str | None:
+    """``"fan"`` or ``"bodies"``: the compiled executor that takes ``problem``."""
+    from . import bodies, fan
 
     if fan.eligible(problem) and (engine == "compiled" or fan.worthwhile(problem)):
-        return "compiled"
-    return "numpy"
+        return "fan"
+    if bodies.eligible(problem) and (engine == "compiled" or bodies.worthwhile(problem)):
+        return "bodies"
+    return None
 
 
 def execute(
@@ -62,7 +71,7 @@ def execute(
     batches. A run stopped either way ends with status ``interrupted``.
     """
     if choose_engine(problem, engine) == "compiled":
-        res = _compiled(problem, stop_requested)
+        res = _compiled(problem, engine, progress, stop_requested)
         if isinstance(res, Result):
             if progress is not None:
                 progress(1.0)
@@ -73,12 +82,19 @@ def execute(
     return Run(problem, progress, step_hook).run()
 
 
-def _compiled(problem: Problem, stop_requested: Callable[[], bool] | None) -> Result | str:
-    """The compiled executor's result; ``"stopped"`` if asked to stop, ``"non-finite"``
-    if a state or an energy is not finite."""
-    from . import fan
+def _compiled(
+    problem: Problem,
+    engine: Engine,
+    progress: Callable[[float], None] | None,
+    stop_requested: Callable[[], bool] | None,
+) -> Result | str:
+    """The compiled executor's result; ``"stopped"`` if asked to stop before it kept
+    anything, ``"non-finite"`` if a state or an energy is not finite."""
+    from . import bodies, fan
 
     with np.errstate(over="ignore", invalid="ignore"):  # checked just below
+        if _compiled_executor(problem, engine) == "bodies":
+            return bodies.run_bodies(problem, progress, stop_requested)
         res = fan.run_fan(problem, stop_requested=stop_requested)
     if res is None:
         return "stopped"

@@ -53,13 +53,14 @@ def warm_kernels() -> None:
     pages' runs: one particle under gravity, with or without a wind force and a
     drag, by Verlet with an exact landing or by Euler-Cromer with the chapter's
     stop rule, recorded every step (the projectile page) or at the ends (the
-    launch-angle page's sweeps); and a ball in a box with exact contacts, by each
-    of the bouncing-ball page's methods. Once a kernel is loaded, ``engine="auto"`` runs
+    launch-angle page's sweeps); a ball in a box with exact contacts, by each
+    of the bouncing-ball page's methods; and the orbits page's bodies under their
+    mutual gravity (one kernel for every method). Once a kernel is loaded, ``engine="auto"`` runs
     such a scenario on it (milliseconds instead of the numpy driver's tenths of
     a second); until then requests run on the numpy driver, with the same
     results."""
     import vecmech as vm
-    from vecmech.engine import Problem, fan
+    from vecmech.engine import Problem, bodies, fan
 
     s = vm.System.from_arrays([[0.0, 0.0]], [[10.0, 10.0]], [1.0])
     drags: list[list[vm.Force]] = [[], [vm.LinearDrag(0.1)], [vm.QuadraticDrag(0.01)]]
@@ -82,6 +83,9 @@ def warm_kernels() -> None:
         gravity = [vm.UniformGravity([0.0, -9.81])]
         problem = Problem.build(s, gravity, method=method, dt=0.03, t_end=1.0, boundary=box)
         fan.run_fan(problem, parallel=False)
+    pair = vm.System.from_arrays([[0.0, 0.0], [1.0, 0.0]], [[0.0, 0.0], [0.0, 1.0]], [1.0, 0.1])
+    problem = Problem.build(pair, [vm.NewtonianGravity(G=1.0)], dt=0.01, max_steps=10)
+    bodies.run_bodies(problem)
 
 
 def url_of(sock: socket.socket) -> str:

@@ -4,6 +4,7 @@ code in compiled code), :mod:`.steppers` (each fixed-step method's scheme,
 interpreted in compiled code), :mod:`.roots` (the crossing search, compiled),
 :mod:`.walls` (one particle's step through its wall contacts),
 :mod:`.lanes` (independent particles, sixteen at a time in SIMD lanes),
+:mod:`.bodies` (a whole system stepped together under direct-sum gravity),
 :mod:`.cache` (the freshness of their disk cache).
 
 The lanes take their force laws from :mod:`vecmech.forces` through :mod:`.laws`,

@@ -1,0 +1,321 @@
+"""The compiled whole-system executor: a few bodies under their mutual gravity, or
+particles in a box by the chapter's clamp rule.
+
+Where the per-particle executor (:mod:`.fan`) needs particles that do not
+interact and contacts at their exact times, this one steps a whole system
+together: direct-sum gravity between the bodies (one or more
+:class:`~vecmech.forces.NewtonianGravity`) and uniform gravity, with any
+fixed-step method, and optionally a box whose walls follow the chapter's rule
+(``resolve = "clamp"``: after each step), in one compiled loop
+(:func:`vecmech.kernels.bodies.advance`). It is the numpy driver's arithmetic
+(the same gravity kernels, the methods' own coefficients, the same step times and
+records), so the two agree to the last bit in the states; the energies and the
+work ledger are computed from the recorded states afterwards, as the driver
+computes them at each record.
+
+With gravity between the bodies it takes up to :data:`MAX_BODIES` of them (from
+there the driver's gravity runs in parallel, and its per-step overhead no longer
+matters). No events, and no walls with exact contacts (those are the other
+executors').
+:func:`vecmech.engine.choose_engine` picks it when :func:`eligible` and, for
+``engine="auto"``, :func:`worthwhile` say so.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from ..boundaries import Box
+from ..forces import NewtonianGravity, UniformGravity
+from ..integrators import SplittingCoefficients, Tableau
+from ..kernels import stepper_runs
+from ..kernels.gravity import PARALLEL_MIN_BODIES
+from ..result import ContactTable, Result
+from ..system import Labels
+from .problem import Problem
+
+__all__ = ["MAX_BODIES", "eligible", "run_bodies", "worthwhile"]
+
+FloatArray = NDArray[np.float64]
+
+#: The most bodies this executor takes (the driver's gravity is parallel from there).
+MAX_BODIES = PARALLEL_MIN_BODIES - 1
+#: Below this many steps the numpy driver (about 0.15 ms a step for a few bodies)
+#: is done before the kernel has loaded from numba's disk cache in a fresh process
+#: (0.15 to 0.3 s more), unless it is loaded already.
+MIN_STEPS = 2000
+#: Pair interactions per call of the kernel: between calls progress is reported
+#: and a request to stop is honoured (a few tens of milliseconds a call).
+WORK_PER_CALL = 5_000_000
+#: The record buffers start with at most this many bytes and grow by four.
+RECORD_BYTES = 1 << 20
+
+_loaded = False
+
+
+def eligible(problem: Problem) -> bool:
+    """Whether a run fits: a fixed-step method the compiled stepper interprets, no
+    events, uniform gravity and gravity between all the bodies (at most
+    :data:`MAX_BODIES` of them), and at least one of these two: such gravity, or a
+    box by the clamp rule."""
+    forces = problem.forces.forces
+    box = problem.boundary
+    if problem.events or (box is not None and box.resolve != "clamp"):
+        return False
+    if problem.integrator.adaptive or not stepper_runs(problem.integrator.scheme):
+        return False
+    if not all(type(f) in (NewtonianGravity, UniformGravity) for f in forces):
+        return False
+    pair = [f for f in forces if type(f) is NewtonianGravity]
+    if any(f._idx is not None for f in pair) or (pair and problem.system.n > MAX_BODIES):
+        return False
+    return bool(pair) or box is not None
+
+
+def worthwhile(problem: Problem) -> bool:
+    """Whether a run is long enough to be worth loading the kernel."""
+    return _loaded or _steps(problem) >= MIN_STEPS
+
+
+def _steps(problem: Problem) -> float:
+    """The steps a run takes at most."""
+    return problem.max_steps if math.isfinite(problem.max_steps) else problem.t_end / problem.dt
+
+
+def _scheme(problem: Problem) -> tuple[Any, ...]:
+    """The method as the kernel reads it: kind, kicks, drifts, A, b, denominator."""
+    from ..kernels import bodies as k
+
+    sc = problem.integrator.scheme
+    none = np.zeros(1)
+    if isinstance(sc, SplittingCoefficients):
+        return k.SPLIT, np.array(sc.kicks), np.array(sc.drifts), np.zeros((1, 1)), none, 1.0
+    assert isinstance(sc, Tableau)
+    S = sc.stages
+    A = np.zeros((S, S))
+    for s, row in enumerate(sc.a):
+        A[s, : len(row)] = row
+    return k.RK, none, none, A, np.array(sc.b), float(sc.denominator)
+
+
+def _force_inputs(problem: Problem) -> tuple[Any, ...]:
+    """The forces as the kernel reads them: kinds, G, ε², and the constant forces
+    ``(k, n, d)`` (uniform gravity, as the force computes it)."""
+    from ..kernels import bodies as k
+
+    sysm = problem.system
+    forces = problem.forces.forces  # (none: one constant force of zero)
+    kinds = np.zeros(max(len(forces), 1), dtype=np.int64)
+    G, eps2 = np.zeros(kinds.shape[0]), np.zeros(kinds.shape[0])
+    const = np.zeros((kinds.shape[0], sysm.n, sysm.d))
+    for j, f in enumerate(forces):
+        if isinstance(f, NewtonianGravity):
+            kinds[j], G[j], eps2[j] = k.PAIR, f.G, f.softening**2
+        else:
+            const[j] = f.force(0.0, sysm.x, sysm.v, sysm.m)
+    return kinds, G, eps2, const
+
+
+def run_bodies(
+    problem: Problem,
+    progress: Callable[[float], None] | None = None,
+    stop_requested: Callable[[], bool] | None = None,
+) -> Result | str:
+    """Run an eligible problem to its end. Asked to stop (``stop_requested`` is
+    polled between the kernel's calls), it ends with status ``interrupted`` and what
+    it recorded so far, the state it stopped in last. Returns ``"non-finite"`` when
+    a state or an energy is not finite or two unsoftened bodies meet (the driver
+    then says where)."""
+    global _loaded
+    from ..kernels import bodies as k
+
+    sysm = problem.system
+    n, d = sysm.n, sysm.d
+    x, v = sysm.x.copy(), sysm.v.copy()
+    F = np.empty((max(len(problem.forces), 1), n, d))
+    every = problem.record_every if problem.record == "steps" else 0
+    buf = _Buffers(problem, every)
+    clock, counters = np.zeros(2), np.array([0, 1, 0, 0], dtype=np.int64)
+    fixed = (*_scheme(problem), *_force_inputs(problem), sysm.m, x, v, F)
+    ends = (float(problem.dt), float(problem.t_end), float(problem.max_steps), every)
+    evals = problem.integrator.evaluations(False)
+    limit = max(16, WORK_PER_CALL // (evals * n * n))
+    advance: Any = k.advance  # (a numba dispatcher: its call is untyped)
+    while True:
+        code = advance(*fixed, *ends, _box(problem), *buf.arrays(), clock, counters, limit)
+        _loaded = True
+        if code in (k.NONFINITE, k.MET):
+            return "non-finite"
+        if code == k.DONE:
+            break
+        buf.grow(n * d, counters)
+        if progress is not None:
+            progress(_fraction(problem, float(clock[0]), int(counters[0])))
+        if stop_requested is not None and stop_requested():
+            return _stopped(problem, buf, x, v, clock, counters)
+    return _assemble(problem, buf, counters)
+
+
+class _Buffers:
+    """The kernel's records, ``t (R,)``, ``x, v (R, n, d)`` and the walls' work
+    ``(R,)``, and its contact log, ``t, particle, wall (L,)``, velocities ``(L, 2,
+    d)``; each four times as long when the kernel finds it full."""
+
+    def __init__(self, problem: Problem, every: int) -> None:
+        sysm = problem.system
+        n, d = sysm.n, sysm.d
+        need = (math.ceil(_steps(problem)) // every if every else 0) + 2
+        rows = min(need, max(16, RECORD_BYTES // (16 * n * d)))
+        self.rec: list[NDArray[Any]] = [
+            np.empty(rows),
+            np.empty((rows, n, d)),
+            np.empty((rows, n, d)),
+            np.empty(rows),
+        ]
+        for a, first in zip(self.rec, (0.0, sysm.x, sysm.v, 0.0), strict=True):
+            a[0] = first
+        self.walls = problem.boundary is not None
+        log = 4 * n * d if self.walls else 1
+        self.log: list[NDArray[Any]] = [
+            np.empty(log),
+            np.empty(log, dtype=np.int64),
+            np.empty(log, dtype=np.int8),
+            np.empty((log, 2, d)),
+        ]
+
+    def arrays(self) -> list[NDArray[Any]]:
+        return [*self.rec, *self.log]
+
+    def grow(self, most: int, counters: NDArray[np.int64]) -> None:
+        """Make room for a record row, and for ``most`` contacts in the log."""
+        if counters[1] == self.rec[0].shape[0]:
+            self.rec = [_grown(a) for a in self.rec]
+        if self.walls and counters[3] + most > self.log[0].shape[0]:
+            self.log = [_grown(a) for a in self.log]
+
+
+def _grown(a: NDArray[Any]) -> NDArray[Any]:
+    """``a`` in a buffer four times as long (rows past its own not written)."""
+    out = np.empty((4 * a.shape[0], *a.shape[1:]), dtype=a.dtype)
+    out[: a.shape[0]] = a
+    return out
+
+
+def _box(problem: Problem) -> FloatArray:
+    """The box as the kernel reads it, shape (8,): the low and the high walls
+    (padded to three axes with open sides), the restitution, and 1 (the clamp
+    rule) or 0 (no box)."""
+    out = np.array([-np.inf] * 3 + [np.inf] * 3 + [1.0, 0.0])
+    box = problem.boundary
+    if box is not None:
+        d = problem.system.d
+        out[:d], out[3 : 3 + d] = box.lo, box.hi
+        out[6], out[7] = box.restitution, 1.0
+    return out
+
+
+def _stopped(
+    problem: Problem,
+    buf: _Buffers,
+    x: FloatArray,
+    v: FloatArray,
+    clock: FloatArray,
+    counters: NDArray[np.int64],
+) -> Result | str:
+    """The result of a run asked to stop: what it recorded, and the state it
+    stopped in (there is room for it: the buffers were just grown)."""
+    r = int(counters[1])
+    t = float(clock[0])
+    if buf.rec[0][r - 1] != t:
+        for a, now in zip(buf.rec, (t, x, v, clock[1]), strict=True):
+            a[r] = now
+        counters[1] += 1
+    res = _assemble(problem, buf, counters)
+    if isinstance(res, Result):
+        res.status = "interrupted"
+        res.message = f"interrupted at t = {t:.9g} s after {int(counters[0])} steps"
+    return res
+
+
+def _fraction(problem: Problem, t: float, steps: int) -> float:
+    a = t / problem.t_end if math.isfinite(problem.t_end) and problem.t_end > 0 else 0.0
+    b = steps / problem.max_steps if math.isfinite(problem.max_steps) else 0.0
+    return min(1.0, max(a, b))
+
+
+def _potentials(problem: Problem, X: FloatArray) -> FloatArray:
+    """Each force's potential at each recorded state ``X (R, n, d)``, shape ``(R, k)``,
+    as the forces compute it."""
+    from ..kernels import bodies as k
+
+    m = problem.system.m
+    forces = problem.forces.forces
+    U = np.zeros((X.shape[0], len(forces)))
+    for j, f in enumerate(forces):
+        if isinstance(f, NewtonianGravity):
+            rows = np.zeros((X.shape[0], X.shape[1]))
+            if X.shape[1] > 1:
+                k.potential_rows(X, m, f.softening**2, rows)
+            U[:, j] = -f.G * rows.sum(axis=1)
+        else:
+            assert isinstance(f, UniformGravity)
+            U[:, j] = f.potential_history(X, m, np.einsum("n,knd->kd", m, X))
+    return U
+
+
+def _assemble(problem: Problem, buf: _Buffers, counters: NDArray[np.int64]) -> Result | str:
+    """The recorded states as a Result with the driver's conventions."""
+    steps, rows, nfev, ncont = (int(c) for c in counters)
+    t, X, V, walls = (a[:rows] for a in buf.rec)
+    m = problem.system.m
+    ke = 0.5 * np.sum(m * np.sum(V * V, axis=2), axis=1)
+    U = _potentials(problem, X)
+    pe = U.sum(axis=1)
+    if not (np.isfinite(ke).all() and np.isfinite(pe).all()):
+        return "non-finite"
+    return Result(
+        t=t,
+        x=X,
+        v=V,
+        kinetic=ke,
+        potential=pe,
+        names=list(problem.system.names),
+        m=m.copy(),
+        method=problem.integrator.name,
+        status="completed",
+        message=_ending(problem, steps, float(t[-1])),
+        steps=steps,
+        nfev=nfev,
+        contacts=_contacts(problem, buf, ncont),
+        work_history=problem.potential0[None, :] - U,
+        work_names=list(problem.forces.names),
+        boundary_history=walls,
+        engine="compiled",
+    )
+
+
+def _contacts(problem: Problem, buf: _Buffers, count: int) -> ContactTable:
+    """The first ``count`` rows of the contact log, in the order they were made."""
+    t, particle, wall, velocities = (a[:count] for a in buf.log)
+    names = [Box.wall_name(k, side) for k in range(3) for side in (0, 1)]
+    return ContactTable(
+        t,
+        Labels(particle.astype(np.intp), problem.system.names),
+        Labels(wall.astype(np.intp), names),
+        velocities[:, 0],
+        velocities[:, 1],
+    )
+
+
+def _ending(problem: Problem, steps: int, t: float) -> str:
+    """The driver's message for a run that ended at ``steps`` steps and time ``t``."""
+    if steps == 0:
+        return "nothing to do: t_end or max_steps already reached"
+    if steps >= problem.max_steps:
+        return f"max_steps = {steps} reached at t = {t:.9g} s"
+    return f"t_end = {problem.t_end:.9g} s reached after {steps} steps"

@@ -1,0 +1,332 @@
+"""Coupled bodies, compiled: a whole system stepped together, its forces coupling them.
+
+:func:`advance` takes up to ``limit`` steps of a fixed-step method on the whole
+state ``x, v (n, d)`` under direct-sum gravity (:mod:`.gravity`'s kernels, the
+ones the numpy driver calls) and constant forces (uniform gravity), recording
+every ``every``-th step. The method is its scheme, read from arrays at run time:
+
+- a splitting (``kind`` :data:`SPLIT`): the kick coefficients ``kicks (K+1,)`` and
+  drift coefficients ``drifts (K,)`` of
+  :class:`~vecmech.integrators.SplittingCoefficients`;
+- a Runge-Kutta tableau (``kind`` :data:`RK`): ``A (S, S)`` (row ``s`` holds
+  ``a_s0 .. a_s,s-1``, zero past them), the weights ``b (S,)`` and their
+  ``denominator`` (:class:`~vecmech.integrators.Tableau`, not first-same-as-last).
+
+With a box whose contacts follow the chapter's rule (``resolve = "clamp"``), a
+particle past a wall after a step is put on it and its normal velocity reflected
+(:func:`vecmech.boundaries.reflected`), as the driver's clamp does, each contact
+logged and the kinetic energy it changed booked as the walls' work.
+
+The arithmetic is the numpy steppers' (:mod:`vecmech.integrators`) term for term:
+the same products, the sums in the same order, zero coefficients skipped, the
+forces summed in list order and multiplied by ``1 / m``; so a run here and on the
+numpy driver agree to the last bit (the tests compare them). The forces are all
+velocity-independent, so a step's end forces are those at its end position.
+
+``advance`` is resumable: the state, the forces at it and the counters live in
+the caller's arrays, so a long run is a loop of calls (between which the caller
+reports progress and may stop) and a full record buffer is replaced by a larger
+one. It returns :data:`DONE` (the run reached ``t_end`` or ``max_steps``),
+:data:`MORE` (``limit`` steps taken, or the record buffer full), or, leaving the
+state at the last good step, :data:`NONFINITE` (a state went NaN or infinite) or
+:data:`MET` (two bodies at zero distance under unsoftened gravity); the caller
+then runs the numpy driver, which says where.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numba import njit
+from numpy.typing import NDArray
+
+from ..boundaries import reflected
+from .gravity import ROWS_MIN_BODIES, _gravity_energy_serial, _gravity_pairs, _gravity_rows_serial
+from .walls import MAX_SEGMENTS  # noqa: F401  (importing it makes the contact rules compilable)
+
+__all__ = ["CONST", "DONE", "MET", "MORE", "NONFINITE", "PAIR", "RK", "SPLIT", "advance"]
+
+FloatArray = NDArray[np.float64]
+
+#: Scheme kinds.
+SPLIT, RK = 0, 1
+#: Force kinds: a constant force per particle, or pairwise gravity.
+CONST, PAIR = 0, 1
+#: What :func:`advance` returns.
+DONE, MORE, NONFINITE, MET = 0, 1, 2, 3
+
+
+@njit(cache=True, error_model="numpy")
+def _forces(kinds, G, eps2, const, x, m, xt, F):  # type: ignore[no-untyped-def]
+    """Each force's contribution at positions ``x (n, d)`` into ``F (k, n, d)``, as
+    :meth:`vecmech.forces.NewtonianGravity.force` computes it (the pair kernel below
+    :data:`ROWS_MIN_BODIES` bodies, the row kernel on ``xt (3, n)`` from there) or
+    the constant ``const[j]``; True when two bodies meet under unsoftened gravity."""
+    n = x.shape[0]
+    met = False
+    for j in range(kinds.shape[0]):
+        if kinds[j] == CONST:
+            F[j] = const[j]
+        elif n < 2:
+            F[j] = 0.0
+        elif n < ROWS_MIN_BODIES:
+            met |= _gravity_pairs(x, m, G[j], eps2[j], F[j]) > 0
+        else:
+            _pad(x, xt)
+            zeros = _gravity_rows_serial(xt, m, G[j], eps2[j], F[j])
+            met |= zeros > (n if eps2[j] == 0.0 else 0)
+    return met
+
+
+@njit(cache=True, error_model="numpy")
+def _pad(x, xt):  # type: ignore[no-untyped-def]
+    """``x (n, d)`` into the row kernels' ``xt (3, n)``, missing components zero."""
+    n, d = x.shape
+    for k in range(3):
+        for i in range(n):
+            xt[k, i] = x[i, k] if k < d else 0.0
+
+
+@njit(cache=True, error_model="numpy")
+def _accel(F, inv_m, acc):  # type: ignore[no-untyped-def]
+    """``acc = (F_0 + F_1 + ..) * (1 / m)``, the forces summed in list order."""
+    k, n, d = F.shape
+    for i in range(n):
+        for c in range(d):
+            s = F[0, i, c]
+            for j in range(1, k):
+                s = s + F[j, i, c]
+            acc[i, c] = s * inv_m[i]
+
+
+@njit(cache=True, error_model="numpy")
+def _axpy(y, a, x):  # type: ignore[no-untyped-def]
+    """``y = y + a x`` elementwise."""
+    n, d = y.shape
+    for i in range(n):
+        for c in range(d):
+            y[i, c] = y[i, c] + a * x[i, c]
+
+
+@njit(cache=True, error_model="numpy")
+def _split_step(kicks, drifts, forces, h, x, v, F, acc):  # type: ignore[no-untyped-def]
+    """One kick-drift step of size ``h`` in place (``F`` the forces at the start on
+    entry, at the end on return); returns (evaluations, met)."""
+    kinds, G, eps2, const, m, inv_m, xt = forces
+    evals, met = 0, False
+    _accel(F, inv_m, acc)
+    for i in range(drifts.shape[0]):
+        b = kicks[i]
+        if i > 0 and b != 0.0:  # the forces where this kick acts
+            met |= _forces(kinds, G, eps2, const, x, m, xt, F)
+            evals += 1
+            _accel(F, inv_m, acc)
+        if b != 0.0:
+            _axpy(v, b * h, acc)
+        _axpy(x, drifts[i] * h, v)
+    met |= _forces(kinds, G, eps2, const, x, m, xt, F)  # the end forces
+    evals += 1
+    b = kicks[kicks.shape[0] - 1]
+    if b != 0.0:
+        _accel(F, inv_m, acc)
+        _axpy(v, b * h, acc)
+    return evals, met
+
+
+@njit(cache=True, error_model="numpy")
+def _rk_step(A, b, denominator, forces, h, x, v, F, kx, kv, xs, vs):  # type: ignore[no-untyped-def]
+    """One Runge-Kutta step of size ``h`` in place, stages ``kx, kv (S, n, d)``;
+    ``F`` as in :func:`_split_step`. Returns (evaluations, met)."""
+    kinds, G, eps2, const, m, inv_m, xt = forces
+    S = b.shape[0]
+    n, d = x.shape
+    evals, met = 0, False
+    kx[0] = v
+    _accel(F, inv_m, kv[0])
+    for s in range(1, S):
+        for i in range(n):  # base + Σ (h a_sj) k_j over the non-zero a_sj, in order
+            for c in range(d):
+                px, pv = x[i, c], v[i, c]
+                for j in range(s):
+                    a = A[s, j]
+                    if a != 0.0:
+                        px = px + (h * a) * kx[j, i, c]
+                        pv = pv + (h * a) * kv[j, i, c]
+                xs[i, c], vs[i, c] = px, pv
+        met |= _forces(kinds, G, eps2, const, xs, m, xt, F)
+        evals += 1
+        kx[s] = vs
+        _accel(F, inv_m, kv[s])
+    scale = h / denominator
+    for i in range(n):  # y + scale Σ w_j k_j (a weight 1 multiplies nothing)
+        for c in range(d):
+            started = False
+            sx, sv = 0.0, 0.0
+            for j in range(S):
+                w = b[j]
+                if w == 0.0:
+                    continue
+                tx = kx[j, i, c] if w == 1.0 else w * kx[j, i, c]
+                tv = kv[j, i, c] if w == 1.0 else w * kv[j, i, c]
+                sx, sv = (tx, tv) if not started else (sx + tx, sv + tv)
+                started = True
+            x[i, c] = x[i, c] + scale * sx
+            v[i, c] = v[i, c] + scale * sv
+    met |= _forces(kinds, G, eps2, const, x, m, xt, F)  # the end forces
+    return evals + 1, met
+
+
+@njit(cache=True, error_model="numpy")
+def _finite(x, v):  # type: ignore[no-untyped-def]
+    n, d = x.shape
+    for i in range(n):
+        for c in range(d):
+            if not (np.isfinite(x[i, c]) and np.isfinite(v[i, c])):
+                return False
+    return True
+
+
+@njit(cache=True, error_model="numpy", nogil=True)
+def advance(  # type: ignore[no-untyped-def]
+    kind,
+    kicks,
+    drifts,
+    A,
+    b,
+    denominator,
+    kinds,
+    G,
+    eps2,
+    const,
+    m,
+    x,
+    v,
+    F,
+    dt,
+    t_end,
+    max_steps,
+    every,
+    box,
+    rec_t,
+    rec_x,
+    rec_v,
+    rec_b,
+    log_t,
+    log_i,
+    log_w,
+    log_v,
+    clock,
+    counters,
+    limit,
+):
+    """Take up to ``limit`` steps from the state ``x, v (n, d)`` at time ``clock[0]``
+    with the forces ``F (k, n, d)`` there (evaluated here when ``counters[2]``, the
+    evaluations so far, is 0), appending every ``every``-th state and the last to
+    ``rec_t (R,)``, ``rec_x, rec_v (R, n, d)`` and the walls' work so far
+    (``clock[1]``) to ``rec_b (R,)`` from row ``counters[1]``; ``counters[0]`` is
+    the steps taken. ``every`` 0 records the end only.
+
+    ``box (8,)``: the low and the high walls (open sides infinite), the
+    restitution, and 1 for the clamp rule (0: no walls). Its contacts go to the log
+    from row ``counters[3]``: time, particle, wall (``2 axis + side``), velocity
+    before and after ``log_v (L, 2, d)``. See the module's docstring for the return
+    codes."""
+    n, d = x.shape
+    inv_m = 1.0 / m
+    xt = np.zeros((3, n))
+    forces = (kinds, G, eps2, const, m, inv_m, xt)
+    S = b.shape[0]
+    acc = np.empty((n, d))
+    kx, kv = np.empty((S, n, d)), np.empty((S, n, d))
+    xs, vs = np.empty((n, d)), np.empty((n, d))
+    x0, v0, vb = np.empty((n, d)), np.empty((n, d)), np.empty((n, d))
+    steps, rows, nfev, ncont = counters[0], counters[1], counters[2], counters[3]
+    t, walls = clock[0], clock[1]
+    code = MORE
+    if nfev == 0:
+        if _forces(kinds, G, eps2, const, x, m, xt, F):
+            return MET
+        nfev = 1
+    for _ in range(limit):
+        if steps >= max_steps or t >= t_end:
+            code = DONE
+            break
+        if rows >= rec_t.shape[0] or (box[7] != 0.0 and ncont + n * d > log_t.shape[0]):
+            break
+        t1 = min((steps + 1) * dt, t_end)
+        h = t1 - t
+        x0[:], v0[:] = x, v
+        if kind == SPLIT:
+            evals, met = _split_step(kicks, drifts, forces, h, x, v, F, acc)
+        else:
+            evals, met = _rk_step(A, b, denominator, forces, h, x, v, F, kx, kv, xs, vs)
+        if met or not _finite(x, v):
+            x[:], v[:] = x0, v0  # the last good state (the caller runs the driver)
+            code = MET if met else NONFINITE
+            break
+        nfev += evals
+        steps += 1
+        t = t1
+        if box[7] != 0.0:
+            hits, work = _clamp(box, m, x, v, vb, t, ncont, log_t, log_i, log_w, log_v)
+            if hits:
+                ncont += hits
+                walls += work
+                _forces(kinds, G, eps2, const, x, m, xt, F)  # at the clamped state
+                nfev += 1
+        if steps >= max_steps or t >= t_end or (every > 0 and steps % every == 0):
+            rec_t[rows] = t
+            rec_x[rows] = x
+            rec_v[rows] = v
+            rec_b[rows] = walls
+            rows += 1
+    counters[0], counters[1], counters[2], counters[3] = steps, rows, nfev, ncont
+    clock[0], clock[1] = t, walls
+    return code
+
+
+@njit(cache=True, error_model="numpy")
+def _clamp(box, m, x, v, vb, t, ncont, log_t, log_i, log_w, log_v):  # type: ignore[no-untyped-def]
+    """The chapter's wall rule in place, as the driver's: axis by axis, the low wall
+    then the high, each particle past it put on it and its normal velocity
+    reflected, each contact logged from row ``ncont`` (``vb (n, d)``: room for the
+    velocities before). Returns the contacts and the kinetic energy they changed
+    (J), summed over the particles in order."""
+    n, d = x.shape
+    e = box[6]
+    vb[:] = v
+    hits = 0
+    for k in range(d):
+        for side in range(2):
+            wall = box[3 * side + k]
+            for i in range(n):
+                if (x[i, k] < wall) if side == 0 else (x[i, k] > wall):
+                    x[i, k] = wall
+                    v[i, k] = reflected(v[i, k], e, side)
+                    r = ncont + hits
+                    log_t[r], log_i[r], log_w[r] = t, i, 2 * k + side
+                    log_v[r, 0, :] = vb[i]
+                    log_v[r, 1, :] = v[i]
+                    hits += 1
+    work = 0.0
+    for i in range(n):
+        changed = False
+        ke, kb = 0.0, 0.0
+        for k in range(d):
+            changed |= v[i, k] != vb[i, k]
+            ke += v[i, k] * v[i, k]
+            kb += vb[i, k] * vb[i, k]
+        if changed:
+            work += m[i] * (ke - kb)
+    return hits, 0.5 * work
+
+
+@njit(cache=True, error_model="numpy")
+def potential_rows(X, m, eps2, out):  # type: ignore[no-untyped-def]
+    """The pair sums of :func:`.gravity.gravity_potential` at each recorded state
+    ``X (R, n, d)`` into ``out (R, n)`` (its ``rows``; the caller sums each row as
+    that function does)."""
+    R, n = X.shape[0], X.shape[1]
+    xt = np.zeros((3, n))
+    for r in range(R):
+        _pad(X[r], xt)
+        _gravity_energy_serial(xt, m, eps2, out[r])
