@@ -125,8 +125,12 @@ def test_damaged_checkpoint_is_detected_and_the_last_good_one_used(tmp_path, dam
     r = cli("resume", out, "--quiet")
     assert r.returncode == 0
     assert "ckpt-000000000400.npz is unusable" in r.stderr and "checksum" in r.stderr
-    for name in ("trajectory.csv", "summary.json"):
-        assert (out / name).read_bytes() == (ref / name).read_bytes(), name
+    assert (out / "trajectory.csv").read_bytes() == (ref / "trajectory.csv").read_bytes()
+    # (the reference may have run on a compiled executor, the resumed run is the driver's)
+    a, b = (json.loads((d / "summary.json").read_text()) for d in (out, ref))
+    for s in (a, b):
+        s.pop("engine")
+    assert a == b
 
 
 def test_no_checkpoint_is_a_clear_error(tmp_path):
