@@ -719,6 +719,85 @@ def bench_box(repeats: int) -> None:
     )
 
 
+def bench_bodies(repeats: int, quick: bool) -> None:
+    """A few bodies stepped together: the compiled whole-system executor against the
+    numpy driver and REBOUND's leapfrog on the same steps (three bodies, one force
+    evaluation a step each); a fresh ``vecmech run`` of a million steps; and one
+    ball in a box by the chapter's clamp rule."""
+    from vecmech.scenario import Scenario
+
+    path = SCENARIOS / "three-body-1m.toml"
+    problem = Scenario.from_file(path).build().problem
+    sysm, forces = problem.system, problem.forces.forces
+    steps = 5_000 if quick else 20_000
+    kw: dict[str, Any] = dict(method="verlet", dt=problem.dt, max_steps=steps, record_every=100)
+    res: list[Any] = []
+
+    def ours(engine: str) -> None:
+        res.append(vm.simulate(sysm, forces, engine=engine, **kw))
+
+    tc, tn = pair(lambda: ours("compiled"), lambda: ours("numpy"), repeats)
+    same = np.array_equal(res[-2].x, res[-1].x)
+    row(
+        f"10a. 3 bodies, {steps} verlet steps",
+        "compiled",
+        tc,
+        "numpy driver",
+        tn,
+        rate=(steps, "steps/s"),
+        note=f"states {'equal to the bit' if same else 'DIFFER'}",
+    )
+    try:
+        import rebound
+    except ImportError:
+        print("10a. REBOUND not installed (pip install '.[bench]'); its row skipped")
+    else:
+        base = rebound.Simulation()
+        base.G, base.integrator, base.gravity, base.dt = 1.0, "leapfrog", "basic", problem.dt
+        for i in range(sysm.n):
+            (x, y), (vx, vy) = sysm.x[i], sysm.v[i]
+            base.add(m=float(sysm.m[i]), x=x, y=y, vx=vx, vy=vy)
+        tc, tr = pair(lambda: ours("compiled"), lambda: base.copy().steps(steps), repeats)
+        row(
+            f"10b. 3 bodies, {steps} steps: vecmech vs REBOUND leapfrog",
+            "vecmech compiled",
+            tc,
+            "REBOUND",
+            tr,
+            rate=(steps, "steps/s"),
+            note="REBOUND records nothing; vecmech every 100th step",
+        )
+    peaks: list[float] = []
+    ft = fresh(["run", str(path), "--out", "{out}", "--quiet"], repeats, peaks)
+    row(
+        "10c. vecmech run three-body-1m.toml --out (fresh process)",
+        "1e6 steps",
+        ft,
+        rate=(1e6, "steps/s"),
+        note=f"process start to exit, tables written; peak memory "
+        f"{statistics.median(peaks):.0f} MiB",
+    )
+    ball = vm.System.from_arrays([[0.0, 4.0]], [[3.0, 5.0]], [1.0])
+    box = vm.Box([-5.0, 0.0], [5.0, 8.0], restitution=0.85, resolve="clamp")
+    gravity = [vm.UniformGravity([0.0, -9.81])]
+    cl: list[Any] = []
+
+    def clamp(engine: str) -> None:
+        cl.append(vm.simulate(ball, gravity, dt=0.01, t_end=10.0, boundary=box, engine=engine))
+
+    tc, tn = pair(lambda: clamp("compiled"), lambda: clamp("numpy"), repeats)
+    row(
+        "10d. a ball in a box by the clamp rule, 1000 steps",
+        "compiled",
+        tc,
+        "numpy driver",
+        tn,
+        note=f"{len(cl[-1].contacts)} contacts in both"
+        if len(cl[-1].contacts) == len(cl[-2].contacts)
+        else "contact counts DIFFER",
+    )
+
+
 def cpu_model() -> str:
     try:
         for line in Path("/proc/cpuinfo").read_text().splitlines():
@@ -734,7 +813,7 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--quick", action="store_true", help="smaller problems")
     p.add_argument("--repeats", type=int, default=3)
     p.add_argument("--json", metavar="FILE")
-    p.add_argument("--only", nargs="*", help="run only these comparisons (0 1 2 3 4 5 6 7 8 9)")
+    p.add_argument("--only", nargs="*", help="run only these comparisons (0 1 2 3 4 5 6 7 8 9 10)")
     p.add_argument("--out", metavar="DIR", help="where figures go (default benchmarks/out)")
     a = p.parse_args(argv)
     global OUT
@@ -761,7 +840,7 @@ def main(argv: list[str] | None = None) -> int:
     except ImportError:
         pass
     print("machine:", json.dumps(machine))
-    only = set(a.only or "0123456789")
+    only = set(a.only or [str(k) for k in range(11)])
     r = a.repeats
     if "0" in only:
         bench_latency(r)
@@ -787,6 +866,8 @@ def main(argv: list[str] | None = None) -> int:
         bench_busy(r, (250, 1000))
     if "9" in only:
         bench_box(r)
+    if "10" in only:
+        bench_bodies(r, a.quick)
     if a.json:
         Path(a.json).write_text(json.dumps({"machine": machine, "rows": ROWS}, indent=2))
     return 0

@@ -60,6 +60,26 @@ def test_run_answers_the_command_lines_summary_and_the_trajectory(server):
     assert tr["work"]["wind"] == result.work_history[:, 1].tolist()
 
 
+def test_run_sends_only_the_fields_asked_for(server):
+    status, reply = post(server, "/api/run", {"scenario": PROJECTILE, "fields": ["t", "kinetic"]})
+    assert status == 200
+    result = Scenario.from_string(PROJECTILE).run()
+    assert reply["trajectory"] == {
+        "names": ["ball"],
+        "t": result.t.tolist(),
+        "kinetic": result.kinetic.tolist(),
+    }
+    for bad in (["t", "speed"], "t", [1]):
+        status, reply = post(server, "/api/run", {"scenario": PROJECTILE, "fields": bad})
+        assert status == 422 and reply["error"]["field"] == "fields"
+    assert (
+        "'speed'"
+        in post(server, "/api/run", {"scenario": PROJECTILE, "fields": ["speed"]})[1]["error"][
+            "message"
+        ]
+    )
+
+
 def test_a_bad_scenario_is_a_422_naming_the_field_as_the_command_line_does(server):
     bad = PROJECTILE.replace("mass = ", "mas = ")
     with pytest.raises(vm.ValidationError) as cli:

@@ -134,6 +134,11 @@ def run_bodies(
     global _loaded
     from ..kernels import bodies as k
 
+    if not _loaded:  # the first run in this process: a cache built from other callees goes
+        from ..kernels.cache import drop_stale_cache
+
+        drop_stale_cache(k.advance, modules=k.COMPILED_FROM)
+
     sysm = problem.system
     n, d = sysm.n, sysm.d
     x, v = sysm.x.copy(), sysm.v.copy()

@@ -88,21 +88,51 @@ def _check_size(problem: Problem, limits: Limits, trajectory: bool = True) -> Re
     return None
 
 
-def _trajectory(result: Result) -> dict[str, Any]:
-    """The recorded trajectory as JSON: the particles' names, ``t (k,)``, ``x, v
-    (k, n, d)``, the energies ``(k,)``, each force's work ``(k,)`` and the walls',
-    the total momentum ``(k, d)``."""
-    return {
-        "names": list(result.names),
-        "t": _json(result.t),
-        "x": _json(result.x),
-        "v": _json(result.v),
-        "kinetic": _json(result.kinetic),
-        "potential": _json(result.potential),
-        "work": {k: _json(result.work_history[:, j]) for j, k in enumerate(result.work_names)},
-        "boundary_work": _json(result.boundary_history),
-        "momentum": _json(result.momentum()),
-    }
+#: The trajectory's arrays, each of which a run request may ask for alone.
+TRAJECTORY_FIELDS = (
+    "t",
+    "x",
+    "v",
+    "kinetic",
+    "potential",
+    "work",
+    "boundary_work",
+    "momentum",
+)
+
+
+def _fields(body: dict[str, Any]) -> tuple[str, ...]:
+    """The trajectory arrays a run request asks for (``"fields": [...]``; all of
+    them when it does not say)."""
+    asked = body.get("fields")
+    if asked is None:
+        return TRAJECTORY_FIELDS
+    if not isinstance(asked, list) or not all(isinstance(f, str) for f in asked):
+        raise ValidationError("fields", "must be a list of the trajectory's array names")
+    for f in asked:
+        if f not in TRAJECTORY_FIELDS:
+            raise ValidationError(
+                "fields", f"unknown trajectory field {f!r}; one of {', '.join(TRAJECTORY_FIELDS)}"
+            )
+    return tuple(asked)
+
+
+def _trajectory(result: Result, fields: tuple[str, ...] = TRAJECTORY_FIELDS) -> dict[str, Any]:
+    """The recorded trajectory as JSON: the particles' names and the ``fields`` of
+    ``t (k,)``, ``x, v (k, n, d)``, the energies ``(k,)``, each force's work
+    ``(k,)`` and the walls', the total momentum ``(k, d)``. (Writing floats as
+    JSON text costs about a microsecond each: a page asks for what it draws.)"""
+    attribute = {"boundary_work": "boundary_history"}
+    out: dict[str, Any] = {"names": list(result.names)}
+    for f in fields:
+        if f == "work":
+            work = result.work_history
+            out[f] = {k: _json(work[:, j]) for j, k in enumerate(result.work_names)}
+        elif f == "momentum":
+            out[f] = _json(result.momentum())
+        else:
+            out[f] = _json(getattr(result, attribute.get(f, f)))
+    return out
 
 
 def _json(a: Any) -> Any:
@@ -131,11 +161,14 @@ def handle_validate(body: Any, limits: Limits = LIMITS) -> Reply:
 
 def handle_run(body: Any, limits: Limits = LIMITS) -> Reply:
     """``POST /api/run``: 200 ``{"summary": {...}, "trajectory": {...}}`` (the
-    summary is ``vecmech run``'s ``summary.json``); 422 for a bad scenario; a run
+    summary is ``vecmech run``'s ``summary.json``; the trajectory holds the arrays
+    of :data:`TRAJECTORY_FIELDS` that ``"fields"`` names, all without it); 422 for a
+    bad scenario or an unknown field; a run
     that fails answers 200 with its summary (status ``failed``) and what was
     recorded before the failure."""
     try:
         setup = _scenario(body).build()  # (built once: checked, then run)
+        fields = _fields(body)
         refused = _check_size(setup.problem, limits)
         if refused is not None:
             return refused
@@ -147,7 +180,7 @@ def handle_run(body: Any, limits: Limits = LIMITS) -> Reply:
             result = err.result
     except ValidationError as exc:
         return _error(422, exc.field, exc.reason)
-    return 200, {"summary": summarize(result), "trajectory": _trajectory(result)}
+    return 200, {"summary": summarize(result), "trajectory": _trajectory(result, fields)}
 
 
 def handle_sweep(body: Any, limits: Limits = LIMITS) -> Reply:

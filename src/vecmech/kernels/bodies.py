@@ -43,10 +43,24 @@ from ..boundaries import reflected
 from .gravity import ROWS_MIN_BODIES, _gravity_energy_serial, _gravity_pairs, _gravity_rows_serial
 from .walls import MAX_SEGMENTS  # noqa: F401  (importing it makes the contact rules compilable)
 
-__all__ = ["CONST", "DONE", "MET", "MORE", "NONFINITE", "PAIR", "RK", "SPLIT", "advance"]
+__all__ = [
+    "COMPILED_FROM",
+    "CONST",
+    "DONE",
+    "MET",
+    "MORE",
+    "NONFINITE",
+    "PAIR",
+    "RK",
+    "SPLIT",
+    "advance",
+]
 
 FloatArray = NDArray[np.float64]
 
+#: The modules (beside this one) whose code is compiled into this one's kernels,
+#: for :func:`.cache.drop_stale_cache`: the gravity kernels and the contact rules.
+COMPILED_FROM = ("gravity.py", "../boundaries.py")
 #: Scheme kinds.
 SPLIT, RK = 0, 1
 #: Force kinds: a constant force per particle, or pairwise gravity.

@@ -1,10 +1,11 @@
 """The on-disk cache's freshness: a stamp of the definitions compiled into the kernels.
 
 numba checks a cached kernel against its own source file only, but the lanes
-inline definitions from elsewhere: the field laws (:mod:`vecmech.forces`, through
-:mod:`.laws`) and the methods' schemes (:mod:`vecmech.integrators`, through
-:mod:`.steppers`). :func:`drop_stale_cache` deletes a kernel's cache built from
-other definitions than today's, before it is loaded. (Imports no numba.)
+compile definitions from elsewhere: the field laws (:mod:`vecmech.forces`,
+through :mod:`.laws`) and the methods' schemes (:mod:`vecmech.integrators`,
+through :mod:`.steppers`); and the whole-system loop of :mod:`.bodies` calls the
+gravity kernels and a contact rule. :func:`drop_stale_cache` deletes a kernel's
+cache built from other definitions than today's, before it is loaded. (Imports no numba.)
 """
 
 from __future__ import annotations
@@ -24,28 +25,30 @@ __all__ = ["definitions_stamp", "drop_stale_cache"]
 _INLINED = ("laws.py", "steppers.py", "roots.py", "walls.py", "../roots.py", "../boundaries.py")
 
 
-def definitions_stamp() -> str:
+def definitions_stamp(modules: tuple[str, ...] = _INLINED) -> str:
     """A digest of every field law's code and source, of every method's name, code
-    and scheme, and of the kernel modules that compile them: what the compiled
-    kernels that dispatch on those codes were built from."""
+    and scheme, and of the kernel ``modules`` that compile them (paths from this
+    folder): what the compiled kernels that dispatch on those codes were built
+    from."""
     h = hashlib.sha256()
     for code, cls in sorted(FIELD_LAWS.items()):
         h.update(f"{code}:{cls.__qualname__}:{cls.reads_velocity}\n".encode())
         h.update(inspect.getsource(cls.law).encode())
     for code, name in enumerate(integrator_names()):
         h.update(f"{code}:{name}:{get_integrator(name).scheme!r}\n".encode())
-    for module in _INLINED:
+    for module in modules:
         h.update((Path(__file__).parent / module).read_bytes())
     return h.hexdigest()
 
 
-def drop_stale_cache(*dispatchers: Any) -> None:
+def drop_stale_cache(*dispatchers: Any, modules: tuple[str, ...] = _INLINED) -> None:
     """Delete the on-disk cache of the modules of ``dispatchers`` (numba
     ``@njit(cache=True)`` functions; every cached function of their module, whose
     callees are compiled into them) when it was built from other definitions than
-    today's (a stamp file beside the cache says which), so that an edited law or
-    method does not run in its old compiled form."""
-    stamp = definitions_stamp()
+    today's (a stamp file beside the cache says which: :func:`definitions_stamp`
+    of the ``modules`` compiled into them), so that an edited law, method or
+    callee does not run in its old compiled form."""
+    stamp = definitions_stamp(modules)
     for disp in dispatchers:
         cache = getattr(disp, "_cache", None)
         path = getattr(cache, "_cache_path", None)

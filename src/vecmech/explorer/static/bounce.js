@@ -42,12 +42,15 @@ resolve = "${resolve}"
 `;
 }
 
+// The trajectory arrays this page draws (the server sends only these).
+const drawn = ["t", "x", "kinetic", "potential"];
+
 async function update() {
   for (const k of ids) $(k).nextElementSibling.textContent = $(k).value;
   const s = settings();
   const mine = ++ticket;
   const [exact, clamp] = await Promise.all(
-    ["exact", "clamp"].map((r) => api("/api/run", { scenario: scenarioText(s, r) })),
+    ["exact", "clamp"].map((r) => api("/api/run", { scenario: scenarioText(s, r), fields: drawn })),
   );
   if (mine !== ticket) return;
   const bad = [exact, clamp].find((r) => r.status !== 200);

@@ -28,7 +28,7 @@ function bodies(s) {
 }
 
 export function scenarioText(s) {
-  const every = Math.max(1, Math.ceil(s.steps / 2000));
+  const every = Math.max(1, Math.ceil(s.steps / 1000));
   let t = `# ${s.bodies} bodies from the explorer's orbits page (G = ${s.G}).
 [simulation]
 dimensions = 2
@@ -44,11 +44,14 @@ record_every = ${every}
   return t;
 }
 
+// The trajectory arrays this page draws (the server sends only these).
+const drawn = ["t", "x", "kinetic", "potential", "momentum"];
+
 async function update() {
   for (const k of ids) $(k).nextElementSibling.textContent = $(k).value;
   const s = settings();
   const mine = ++ticket;
-  const { status, data } = await api("/api/run", { scenario: scenarioText(s) });
+  const { status, data } = await api("/api/run", { scenario: scenarioText(s), fields: drawn });
   if (mine !== ticket) return;
   if (status !== 200) { $("error").textContent = errorText(data.error); return; }
   $("error").textContent = data.summary.status === "failed" ? data.summary.message : "";
