@@ -134,6 +134,12 @@ def test_bodies_meeting_fail_as_on_the_driver():
     assert err.value.result.engine == "numpy"  # the driver found where
 
 
+def test_the_bodies_limit_is_where_the_drivers_gravity_turns_parallel():
+    from vecmech.kernels.gravity import PARALLEL_MIN_BODIES
+
+    assert bodies.MAX_BODIES == PARALLEL_MIN_BODIES - 1
+
+
 def test_engine_rule():
     grav = [vm.NewtonianGravity(G=1.0)]
 

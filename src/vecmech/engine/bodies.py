@@ -34,7 +34,6 @@ from ..boundaries import Box
 from ..forces import NewtonianGravity, UniformGravity
 from ..integrators import SplittingCoefficients, Tableau
 from ..kernels import stepper_runs
-from ..kernels.gravity import PARALLEL_MIN_BODIES
 from ..result import ContactTable, Result
 from ..system import Labels
 from .problem import Problem
@@ -43,8 +42,10 @@ __all__ = ["MAX_BODIES", "eligible", "run_bodies", "worthwhile"]
 
 FloatArray = NDArray[np.float64]
 
-#: The most bodies this executor takes (the driver's gravity is parallel from there).
-MAX_BODIES = PARALLEL_MIN_BODIES - 1
+#: The most bodies this executor takes: from ``kernels.gravity.PARALLEL_MIN_BODIES``
+#: the driver's gravity is parallel (written out here: importing the kernels
+#: imports numba, which choosing an engine must not wait for).
+MAX_BODIES = 127
 #: Below this many steps the numpy driver (about 0.15 ms a step for a few bodies)
 #: is done before the kernel has loaded from numba's disk cache in a fresh process
 #: (0.15 to 0.3 s more), unless it is loaded already.
