@@ -73,7 +73,9 @@ def eligible(problem: Problem) -> bool:
     if not all(type(f) in (NewtonianGravity, UniformGravity) for f in forces):
         return False
     pair = [f for f in forces if type(f) is NewtonianGravity]
-    if any(f._idx is not None for f in pair) or (pair and problem.system.n > MAX_BODIES):
+    if any(f._idx is not None or f.uses_tree(problem.system.n) for f in pair):
+        return False
+    if pair and problem.system.n > MAX_BODIES:
         return False
     return bool(pair) or box is not None
 

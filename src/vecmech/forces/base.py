@@ -42,8 +42,8 @@ class Key:
     ----------
     quantity : str
         The unit kind its values are converted with (a key of
-        :data:`vecmech.units.DIMENSIONS`), or ``"name"`` / ``"names"`` for particle
-        names.
+        :data:`vecmech.units.DIMENSIONS`), ``"name"`` / ``"names"`` for particle
+        names, or ``"choice"`` for a word (an option such as a method).
     vector : bool
         A list of components (one number otherwise).
     required : bool

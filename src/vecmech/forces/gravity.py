@@ -1,11 +1,11 @@
-"""Pairwise Newtonian gravity with Plummer softening: direct summation, by the
-compiled kernels of :mod:`vecmech.kernels.gravity` or a whole-array numpy
-reference."""
+"""Pairwise Newtonian gravity with Plummer softening: direct summation (the
+compiled kernels of :mod:`vecmech.kernels.gravity`, or a whole-array numpy
+reference), or a Barnes-Hut tree (:mod:`vecmech.kernels.tree`) for many bodies."""
 
 from __future__ import annotations
 
 from collections.abc import Sequence
-from typing import ClassVar, Literal
+from typing import ClassVar, Literal, cast
 
 import numpy as np
 
@@ -13,7 +13,13 @@ from ..errors import SimulationError, ValidationError
 from ..system import System, check_positive
 from .base import FloatArray, Force, Key, SpecReader
 
-__all__ = ["NewtonianGravity", "gravity_numpy"]
+__all__ = ["TREE_MIN_BODIES", "NewtonianGravity", "gravity_numpy"]
+
+#: From this many bodies ``method="auto"`` takes the tree: where a force evaluation
+#: by the tree (theta 0.5, quadrupoles) took as long as the direct sum on the 2-core
+#: machine of the benchmarks (Plummer spheres: 0.5x at 1,000 bodies, 1.0x at 4,000,
+#: 1.6x at 8,000, 2.7x at 16,000).
+TREE_MIN_BODIES = 4000
 
 
 class NewtonianGravity(Force):
@@ -30,7 +36,20 @@ class NewtonianGravity(Force):
     softening : float
         Plummer softening length ε (m), non-negative.
     backend : {"auto", "numba", "numpy"}
-        ``auto`` uses the compiled kernel.
+        ``auto`` uses the compiled kernel (for the direct sum).
+    method : {"direct", "tree", "auto"}
+        ``direct`` sums every pair (exact to rounding); ``tree`` walks a Barnes-Hut
+        octree (O(n log n), approximate: an RMS relative force error of about
+        2.4e-4 at ``theta`` 0.5 with quadrupoles and 9e-4 with monopoles alone, on
+        a Plummer sphere of 30,000 bodies); ``auto`` takes the tree from
+        :data:`TREE_MIN_BODIES` bodies (the measured crossover). The energy
+        diagnostics use the same approximation's potential. Momentum is conserved
+        exactly by the direct sum only.
+    theta : float
+        The tree's opening angle, in (0, 1]: a cell of side ``s`` is taken whole
+        from farther than ``s / theta`` (plus the offset of its centre of mass).
+    order : {0, 2}
+        The tree's multipoles: 0, monopoles; 2, with quadrupoles (the default).
     """
 
     kind = "newtonian_gravity"
@@ -38,13 +57,30 @@ class NewtonianGravity(Force):
     keys: ClassVar[dict[str, Key]] = {
         "G": Key("gravitational_constant", default=6.6743e-11),
         "softening": Key("length", default=0.0),
+        "method": Key("choice"),
+        "theta": Key("dimensionless", default=0.5),
+        "order": Key("dimensionless", default=2.0),
     }
 
     @classmethod
     def from_spec(
         cls, spec: SpecReader, name: str | None, particles: list[str] | None
     ) -> NewtonianGravity:
-        return cls(spec.number("G", zero_ok=False), spec.number("softening"), name, particles)
+        method = spec.get("method") or "direct"
+        if method not in ("direct", "tree", "auto"):
+            raise ValidationError(
+                f"{spec.field}.method", f"must be 'direct', 'tree' or 'auto', got {method!r}"
+            )
+        return cls(
+            spec.number("G", zero_ok=False),
+            spec.number("softening"),
+            name,
+            particles,
+            method=cast(Literal["direct", "tree", "auto"], method),
+            theta=spec.number("theta"),
+            order=spec.number("order"),
+            field=spec.field,
+        )
 
     def __init__(
         self,
@@ -53,13 +89,36 @@ class NewtonianGravity(Force):
         name: str | None = None,
         particles: Sequence[str] | None = None,
         backend: Literal["auto", "numba", "numpy"] = "auto",
+        method: Literal["direct", "tree", "auto"] = "direct",
+        theta: float = 0.5,
+        order: float = 2,
+        *,
+        field: str = "",
     ) -> None:
         super().__init__(name, particles)
+        at = f"{field}." if field else ""
         self.G = check_positive(G, "G")
         self.softening = check_positive(softening, "softening", allow_zero=True)
         if backend not in ("auto", "numba", "numpy"):
             raise ValidationError("backend", f"must be 'auto', 'numba' or 'numpy', got {backend!r}")
         self.backend = backend
+        if method not in ("direct", "tree", "auto"):
+            raise ValidationError(
+                f"{at}method", f"must be 'direct', 'tree' or 'auto', got {method!r}"
+            )
+        self.method = method
+        if not (isinstance(theta, (int, float)) and 0.0 < theta <= 1.0):
+            raise ValidationError(f"{at}theta", f"must be a number in (0, 1], got {theta!r}")
+        self.theta = float(theta)
+        if order not in (0, 2):
+            raise ValidationError(
+                f"{at}order", f"must be 0 (monopoles) or 2 (quadrupoles), got {order!r}"
+            )
+        self.order = int(order)
+
+    def uses_tree(self, n: int) -> bool:
+        """Whether ``n`` bodies are summed by the tree (else directly)."""
+        return self.method == "tree" or (self.method == "auto" and n >= TREE_MIN_BODIES)
 
     def _check(self, system: System, field: str) -> None:
         if self.softening > 0:
@@ -68,14 +127,10 @@ class NewtonianGravity(Force):
         names = system.names if self._idx is None else [system.names[i] for i in self._idx]
         if x.shape[0] < 2:
             return
-        # numba, imported when pairwise gravity is first used
-        from ..kernels import gravity as kernels
-
-        _, met = kernels.gravity_forces(x, np.ones(x.shape[0]), 1.0, 0.0)
-        if not met:
-            return
         order = np.lexsort(x.T[::-1])  # coincident rows end up next to each other
         same = np.all(x[order[1:]] == x[order[:-1]], axis=1)
+        if not same.any():
+            return
         k = int(np.argmax(same))
         i, j = sorted((int(order[k]), int(order[k + 1])))
         raise ValidationError(
@@ -87,7 +142,11 @@ class NewtonianGravity(Force):
 
     def _evaluate(self, t: float, x: FloatArray, v: FloatArray, m: FloatArray) -> FloatArray:
         x = np.ascontiguousarray(x)
-        if self.backend == "numpy":
+        if self.uses_tree(x.shape[0]):
+            from ..kernels import tree
+
+            out, met = tree.tree_forces(x, m, self.G, self.softening**2, self.theta, self.order)
+        elif self.backend == "numpy":
             out, met = gravity_numpy(x, m, self.G, self.softening**2)
         else:
             from ..kernels import gravity as kernels
@@ -102,6 +161,11 @@ class NewtonianGravity(Force):
         return out
 
     def _potential(self, x: FloatArray, m: FloatArray) -> float:
+        if self.uses_tree(x.shape[0]):
+            from ..kernels import tree
+
+            eps2 = self.softening**2
+            return tree.tree_potential(x, m, self.G, eps2, self.theta, self.order)
         if self.backend != "numpy":
             from ..kernels import gravity as kernels
 

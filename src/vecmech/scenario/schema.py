@@ -190,6 +190,8 @@ def _key_field(key: Key) -> tuple[Any, Any]:
         return str | None, None
     if key.quantity == "names":
         return list[str] | None, None
+    if key.quantity == "choice":
+        return str | None, None
     number = Annotated[float, BeforeValidator(_conv(key.quantity))]
     if key.vector:
         return list[number] | None, None
