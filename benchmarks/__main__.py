@@ -16,6 +16,7 @@ import statistics
 import sys
 import time
 from collections.abc import Callable
+from importlib.metadata import PackageNotFoundError, version
 from pathlib import Path
 from typing import Any
 
@@ -798,6 +799,77 @@ def bench_bodies(repeats: int, quick: bool) -> None:
     )
 
 
+def bench_tree(repeats: int, quick: bool) -> None:
+    """Tree gravity: one force evaluation of a Plummer sphere (the tree built and
+    walked) against pytreegrav's at the same opening angle, both on all cores,
+    with each one's RMS relative force error on 1,000 bodies against the direct
+    sum; and the crossover against our direct sum."""
+    from vecmech.clusters import plummer
+    from vecmech.kernels.gravity import gravity_forces
+    from vecmech.kernels.tree import tree_forces
+
+    try:
+        from pytreegrav import Accel
+    except ImportError:
+        print("11. tree gravity: pytreegrav not installed (pip install '.[bench]'); skipped")
+        Accel = None
+    for n in (100_000,) if quick else (100_000, 1_000_000):
+        s = plummer(n, seed=11)
+        x, m = np.ascontiguousarray(s.x), s.m
+        probe = np.random.default_rng(0).choice(n, 1000, replace=False)
+        ref = _direct_on(x, m, probe)
+        for order in (0, 2):
+            out: list[Any] = []
+
+            def ours() -> None:
+                out.append(tree_forces(x, m, 1.0, 0.0, 0.5, order)[0] / m[:, None])
+
+            if Accel is None:
+                ta = [timed(ours) for _ in range(repeats)]
+                row(f"11. tree N={n}, theta 0.5, order {order}", "vecmech", ta)
+                continue
+            quad = order == 2
+            eps = np.zeros(n)
+
+            def theirs() -> None:
+                out.append(Accel(x, m, softening=eps, theta=0.5, quadrupole=quad, parallel=True))
+
+            ta, tb = pair(ours, theirs, repeats)
+            e_ours, e_theirs = (_rms(a[probe], ref) for a in out[-2:])
+            row(
+                f"11. tree N={n:.0e}, theta 0.5, {'quadrupoles' if quad else 'monopoles'}",
+                "vecmech",
+                ta,
+                "pytreegrav",
+                tb,
+                note=f"RMS force error {e_ours:.2g} ours, {e_theirs:.2g} theirs",
+            )
+    for n in (1000, 4000, 16000):
+        s = plummer(n, seed=12)
+        x, m = np.ascontiguousarray(s.x), s.m
+        td, tt = pair(
+            lambda: gravity_forces(x, m, 1.0, 1e-4), lambda: tree_forces(x, m, 1.0, 1e-4, 0.5, 2),
+            repeats,
+        )  # fmt: skip
+        row(f"11c. N={n}: tree (theta 0.5, quadrupoles) vs direct", "direct", td, "tree", tt)
+
+
+def _direct_on(x: np.ndarray, m: np.ndarray, rows: np.ndarray) -> np.ndarray:
+    """The direct-sum accelerations (G = 1, no softening) of the bodies ``rows``."""
+    out = np.empty((rows.size, 3))
+    for k, i in enumerate(rows):
+        d = x - x[i]
+        r2 = np.einsum("nd,nd->n", d, d)
+        r2[i] = np.inf
+        out[k] = (m / (r2 * np.sqrt(r2))) @ d
+    return out
+
+
+def _rms(a: np.ndarray, ref: np.ndarray) -> float:
+    rel = np.linalg.norm(a - ref, axis=1) / np.linalg.norm(ref, axis=1)
+    return float(np.sqrt(np.mean(rel**2)))
+
+
 def cpu_model() -> str:
     try:
         for line in Path("/proc/cpuinfo").read_text().splitlines():
@@ -813,7 +885,9 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--quick", action="store_true", help="smaller problems")
     p.add_argument("--repeats", type=int, default=3)
     p.add_argument("--json", metavar="FILE")
-    p.add_argument("--only", nargs="*", help="run only these comparisons (0 1 2 3 4 5 6 7 8 9 10)")
+    p.add_argument(
+        "--only", nargs="*", help="run only these comparisons (0 1 2 3 4 5 6 7 8 9 10 11)"
+    )
     p.add_argument("--out", metavar="DIR", help="where figures go (default benchmarks/out)")
     a = p.parse_args(argv)
     global OUT
@@ -839,8 +913,12 @@ def main(argv: list[str] | None = None) -> int:
         machine["rebound"] = rebound.__version__
     except ImportError:
         pass
+    try:
+        machine["pytreegrav"] = version("pytreegrav")
+    except PackageNotFoundError:
+        pass
     print("machine:", json.dumps(machine))
-    only = set(a.only or [str(k) for k in range(11)])
+    only = set(a.only or [str(k) for k in range(12)])
     r = a.repeats
     if "0" in only:
         bench_latency(r)
@@ -868,6 +946,8 @@ def main(argv: list[str] | None = None) -> int:
         bench_box(r)
     if "10" in only:
         bench_bodies(r, a.quick)
+    if "11" in only:
+        bench_tree(r, a.quick)
     if a.json:
         Path(a.json).write_text(json.dumps({"machine": machine, "rows": ROWS}, indent=2))
     return 0
