@@ -660,6 +660,20 @@ def bench_sweeps(repeats: int, quick: bool) -> None:
     row(f"6b. launch sweep, {n} angles", "one compiled batch", ta, "one Dask task per run", tb)
 
 
+def fresh_row(label: str, path: Path, what: str, rate: tuple[float, str], repeats: int) -> None:
+    """The row of fresh ``vecmech run FILE --out`` processes on a scenario file."""
+    peaks: list[float] = []
+    ft = fresh(["run", str(path), "--out", "{out}", "--quiet"], repeats, peaks)
+    row(
+        f"{label}. vecmech run {path.name} --out (fresh process)",
+        what,
+        ft,
+        rate=rate,
+        note=f"process start to exit, tables written; peak memory "
+        f"{statistics.median(peaks):.0f} MiB",
+    )
+
+
 def bench_box(repeats: int) -> None:
     """Balls bouncing in a box (restitution 0.9, 10 s): the compiled executor takes
     each ball through its own contacts (O(1) a contact); the numpy driver re-steps
@@ -708,16 +722,7 @@ def bench_box(repeats: int) -> None:
         rate=(len(a.contacts), "contacts/s"),
         note=f"{len(a.contacts)} and {len(b.contacts)} contacts; final positions within {dx:.1g} m",
     )
-    peaks: list[float] = []
-    ft = fresh(["run", str(path), "--out", "{out}", "--quiet"], repeats, peaks)
-    row(
-        "9c. vecmech run box-10k.toml --out (fresh process)",
-        "10,000 balls",
-        ft,
-        rate=(contacts, "contacts/s"),
-        note=f"process start to exit, tables written; peak memory "
-        f"{statistics.median(peaks):.0f} MiB",
-    )
+    fresh_row("9c", path, "10,000 balls", (contacts, "contacts/s"), repeats)
 
 
 def bench_bodies(repeats: int, quick: bool) -> None:
@@ -768,16 +773,7 @@ def bench_bodies(repeats: int, quick: bool) -> None:
             rate=(steps, "steps/s"),
             note="REBOUND records nothing; vecmech every 100th step",
         )
-    peaks: list[float] = []
-    ft = fresh(["run", str(path), "--out", "{out}", "--quiet"], repeats, peaks)
-    row(
-        "10c. vecmech run three-body-1m.toml --out (fresh process)",
-        "1e6 steps",
-        ft,
-        rate=(1e6, "steps/s"),
-        note=f"process start to exit, tables written; peak memory "
-        f"{statistics.median(peaks):.0f} MiB",
-    )
+    fresh_row("10c", path, "1e6 steps", (1e6, "steps/s"), repeats)
     ball = vm.System.from_arrays([[0.0, 4.0]], [[3.0, 5.0]], [1.0])
     box = vm.Box([-5.0, 0.0], [5.0, 8.0], restitution=0.85, resolve="clamp")
     gravity = [vm.UniformGravity([0.0, -9.81])]
