@@ -208,6 +208,37 @@ def exercises(data: dict[str, Any], out: Path) -> list[Figure]:
     return [_save(fig, out, "08-medium-1.png", "Exercise medium 1", caption)]
 
 
+def clusters(data: dict[str, Any], out: Path) -> list[Figure]:
+    import matplotlib.pyplot as plt
+    import numpy as np
+
+    cold, eq, tff, tc = data["cold"], data["plummer"], data["tff"], data["tc"]
+    fig, axs = plt.subplots(1, 3, figsize=(17, 4.8), layout="constrained")
+    r = np.linalg.norm(cold.x - np.average(cold.x, axis=1, weights=cold.m)[:, None], axis=2)
+    for q in (0.1, 0.5, 0.9):
+        axs[0].plot(cold.t / tff, np.quantile(r, q, axis=1), label=f"{q:.0%} of the mass")
+    axs[0].axvline(1.0, color="k", ls="--", lw=1, label="free-fall time")
+    axs[0].set(xlabel="t / free-fall time", ylabel="radius", yscale="log")
+    axs[0].set_title("A cold uniform sphere collapses")
+    axs[0].legend()
+    k = int(np.argmin(cold.potential))
+    for row, label in ((0, "t = 0"), (k, f"t = {cold.t[k] / tff:.2f} free-fall times")):
+        axs[1].scatter(cold.x[row, :, 0], cold.x[row, :, 1], s=1, label=label)
+    axs[1].set(xlabel="x", ylabel="y", aspect="equal")
+    axs[1].set_title("The sphere at the start and at its collapse")
+    axs[1].legend(markerscale=8)
+    axs[2].plot(eq.t / tc, 2 * eq.kinetic / np.abs(eq.potential))
+    axs[2].axhline(1.0, color="k", ls="--", lw=1)
+    axs[2].set(xlabel="t / crossing time", ylabel="2K / |W|", ylim=(0.8, 1.2))
+    axs[2].set_title("A Plummer sphere stays in virial equilibrium")
+    caption = (
+        f"{cold.x.shape[1]} bodies under tree gravity (Barnes-Hut, theta 0.5 and 0.6, "
+        "quadrupoles): the collapse comes at the free-fall time "
+        "(pi/2) sqrt(R^3 / (2 G M)); a Plummer sphere keeps 2K/|W| near 1."
+    )
+    return [_save(fig, out, "09-many-bodies.png", "Many bodies: tree gravity", caption)]
+
+
 #: Each section's figures, by the section's key.
 FIGURES: dict[str, Callable[[dict[str, Any], Path], list[Figure]]] = {
     "superposition": superposition,
@@ -218,4 +249,5 @@ FIGURES: dict[str, Callable[[dict[str, Any], Path], list[Figure]]] = {
     "bounce": bounce,
     "integrators": integrators,
     "exercises": exercises,
+    "clusters": clusters,
 }

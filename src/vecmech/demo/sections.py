@@ -413,6 +413,48 @@ def exercises(done: dict[str, Section]) -> Section:
     return Section(summary, rows, {"medium_1": runs, "parabola": parabola})
 
 
+def clusters(done: dict[str, Section]) -> Section:
+    """Beyond the chapter, many bodies by tree gravity: a cold uniform sphere
+    collapsing at the free-fall time, and a Plummer sphere staying in virial
+    equilibrium."""
+    from ..clusters import cold_sphere, free_fall_time, plummer, plummer_crossing_time
+    from ..forces import NewtonianGravity
+
+    n = 3000
+    tff, tc = free_fall_time(), plummer_crossing_time()
+    tree = NewtonianGravity(G=1.0, softening=0.01, method="tree")
+    cold = simulate(cold_sphere(n, seed=5), [tree], dt=tff / 400, t_end=1.3 * tff, record_every=4)
+    t_collapse = float(cold.t[np.argmin(cold.potential)])
+    soft = NewtonianGravity(G=1.0, softening=0.05, method="tree", theta=0.6)
+    eq = simulate(plummer(n, seed=4), [soft], dt=tc / 25, t_end=10 * tc, record_every=5)
+    ratio = 2 * eq.kinetic / np.abs(eq.potential)
+    summary = {
+        "clusters": {
+            "bodies": n,
+            "free_fall_time": tff,
+            "collapse_time": t_collapse,
+            "crossing_time": tc,
+            "virial_ratio_min": float(ratio.min()),
+            "virial_ratio_max": float(ratio.max()),
+        }
+    }
+    rows: list[Row] = [
+        (
+            "cold sphere (4000 bodies): collapse / free-fall time",
+            "-",
+            f"{t_collapse / tff:.3f}",
+            "1",
+        ),
+        (
+            "Plummer sphere: 2K/|W| over 10 crossing times",
+            "-",
+            f"{ratio.min():.3f} to {ratio.max():.3f}",
+            "1",
+        ),
+    ]
+    return Section(summary, rows, {"cold": cold, "plummer": eq, "tff": tff, "tc": tc})
+
+
 #: The sections in the page's order: (key, progress label, function). A section
 #: reads the sections before it from ``done`` (the exercises' hard one is the
 #: two-body run).
@@ -425,4 +467,5 @@ SECTIONS = (
     ("bounce", "bouncing ball", bounce),
     ("integrators", "integrators", integrators),
     ("exercises", "exercises", exercises),
+    ("clusters", "many bodies", clusters),
 )
