@@ -2,8 +2,9 @@
 
 The one rule (:func:`choose_engine`), used by :func:`vecmech.simulate`, the
 command line and sweeps: a compiled executor takes what it can (the per-particle
-executor, :mod:`.fan`, independent particles; the coupled-bodies executor,
-:mod:`.bodies`, a few bodies under their mutual gravity), with ``engine="auto"``
+executor, :mod:`.fan`, independent particles; the whole-system executor,
+:mod:`.bodies`, a few bodies under their mutual gravity or a box by the clamp
+rule), with ``engine="auto"``
 only runs large enough to pay for it, and never a run with an energy guard or a
 timeout (it has no steps to watch); the numpy driver (:mod:`.driver`) runs
 everything.

@@ -15,10 +15,10 @@ from .base import FloatArray, Force, Key, SpecReader
 
 __all__ = ["TREE_MIN_BODIES", "NewtonianGravity", "gravity_numpy"]
 
-#: From this many bodies ``method="auto"`` takes the tree: where a force evaluation
-#: by the tree (theta 0.5, quadrupoles) took as long as the direct sum on the 2-core
-#: machine of the benchmarks (Plummer spheres: 0.5x at 1,000 bodies, 1.0x at 4,000,
-#: 1.6x at 8,000, 2.7x at 16,000).
+#: From this many bodies ``method="auto"`` takes the tree: about where a force
+#: evaluation by the tree (theta 0.5, quadrupoles) takes as long as the direct sum
+#: on the 2-core machine of the benchmarks (row 11c, Plummer spheres: the tree
+#: 0.4x the direct sum's speed at 1,000 bodies, 0.9-1.0x at 4,000, 2.3-2.7x at 16,000).
 TREE_MIN_BODIES = 4000
 
 
@@ -66,11 +66,7 @@ class NewtonianGravity(Force):
     def from_spec(
         cls, spec: SpecReader, name: str | None, particles: list[str] | None
     ) -> NewtonianGravity:
-        method = spec.get("method") or "direct"
-        if method not in ("direct", "tree", "auto"):
-            raise ValidationError(
-                f"{spec.field}.method", f"must be 'direct', 'tree' or 'auto', got {method!r}"
-            )
+        method = spec.get("method") or "direct"  # (checked by the constructor)
         return cls(
             spec.number("G", zero_ok=False),
             spec.number("softening"),
