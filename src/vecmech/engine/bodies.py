@@ -82,12 +82,7 @@ def eligible(problem: Problem) -> bool:
 
 def worthwhile(problem: Problem) -> bool:
     """Whether a run is long enough to be worth loading the kernel."""
-    return _loaded or _steps(problem) >= MIN_STEPS
-
-
-def _steps(problem: Problem) -> float:
-    """The steps a run takes at most."""
-    return problem.max_steps if math.isfinite(problem.max_steps) else problem.t_end / problem.dt
+    return _loaded or problem.step_bound >= MIN_STEPS
 
 
 def _scheme(problem: Problem) -> tuple[Any, ...]:
@@ -163,7 +158,7 @@ def run_bodies(
             break
         buf.grow(n * d, counters)
         if progress is not None:
-            progress(_fraction(problem, float(clock[0]), int(counters[0])))
+            progress(problem.fraction_done(float(clock[0]), int(counters[0])))
         if stop_requested is not None and stop_requested():
             return _stopped(problem, buf, x, v, clock, counters)
     return _assemble(problem, buf, counters)
@@ -177,7 +172,7 @@ class _Buffers:
     def __init__(self, problem: Problem, every: int) -> None:
         sysm = problem.system
         n, d = sysm.n, sysm.d
-        need = (math.ceil(_steps(problem)) // every if every else 0) + 2
+        need = (math.ceil(problem.step_bound) // every if every else 0) + 2
         rows = min(need, max(16, RECORD_BYTES // (16 * n * d)))
         self.rec: list[NDArray[Any]] = [
             np.empty(rows),
@@ -248,12 +243,6 @@ def _stopped(
         res.status = "interrupted"
         res.message = f"interrupted at t = {t:.9g} s after {int(counters[0])} steps"
     return res
-
-
-def _fraction(problem: Problem, t: float, steps: int) -> float:
-    a = t / problem.t_end if math.isfinite(problem.t_end) and problem.t_end > 0 else 0.0
-    b = steps / problem.max_steps if math.isfinite(problem.max_steps) else 0.0
-    return min(1.0, max(a, b))
 
 
 def _potentials(problem: Problem, X: FloatArray) -> FloatArray:

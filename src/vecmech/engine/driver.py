@@ -258,7 +258,7 @@ class Run:
             return self.result()
         while not self.step():
             if self.progress is not None and self.steps % 256 == 0:
-                self.progress(self._fraction())
+                self.progress(self.problem.fraction_done(self.t, self.steps))
             if self.step_hook is not None and self.step_hook(self):
                 self.status = "interrupted"
                 self.message = f"interrupted at t = {self.t:.9g} s after {self.steps} steps"
@@ -578,12 +578,6 @@ class Run:
         rec = self.records
         ke0 = float(rec.kinetic[0])
         return self.ledger.relative_error(ke, work, ke0, ke0 + float(rec.potential[0]))
-
-    def _fraction(self) -> float:
-        p = self.problem
-        a = self.t / p.t_end if math.isfinite(p.t_end) and p.t_end > 0 else 0.0
-        b = self.steps / p.max_steps if math.isfinite(p.max_steps) else 0.0
-        return min(1.0, max(a, b))
 
     # -- phase 6: the record -------------------------------------------------------------
     def _energies(self) -> tuple[float, FloatArray, FloatArray]:

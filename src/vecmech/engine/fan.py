@@ -86,7 +86,7 @@ METHODS = tuple(_METHOD)
 
 def worthwhile(problem: Problem) -> bool:
     """Whether a batch is large enough to be worth the compiled loop."""
-    steps = problem.max_steps if math.isfinite(problem.max_steps) else problem.t_end / problem.dt
+    steps = problem.step_bound
     n = problem.system.n
     return n >= MIN_PARTICLES or n * steps >= MIN_WORK or _loaded(problem)
 
@@ -343,8 +343,7 @@ def run_fan(
         raise ValueError("run_fan needs a run that fan.eligible accepts")
     grav, slots = layout
     rec_every = problem.record_every if problem.record == "steps" else 0
-    max_steps = float(problem.max_steps)
-    est_work = n * (max_steps if math.isfinite(max_steps) else problem.t_end / problem.dt)
+    est_work = n * problem.step_bound
     if parallel is None:
         parallel = est_work >= PARALLEL_MIN_WORK and numba.get_num_threads() > 1
     nchunks = min(n, 8 * numba.get_num_threads()) if parallel else 1
@@ -377,9 +376,7 @@ def _record_rows(problem: Problem, rec_every: int) -> tuple[int, int]:
     if not rec_every:
         return 1, 1
     n, d = problem.system.n, problem.system.d
-    max_steps = float(problem.max_steps)
-    cap = max_steps if math.isfinite(max_steps) else math.ceil(problem.t_end / problem.dt)
-    need = int(cap) // rec_every + 2
+    need = math.ceil(problem.step_bound) // rec_every + 2
     return need, min(need, max(RECORD_ROWS_MIN, RECORD_BYTES // (n * 16 * d)))
 
 

@@ -132,6 +132,19 @@ class Problem:
         )
 
     @property
+    def step_bound(self) -> float:
+        """The steps the run takes at most: ``max_steps``, or else ``t_end / dt``
+        (for an adaptive method, an estimate)."""
+        return self.max_steps if math.isfinite(self.max_steps) else self.t_end / self.dt
+
+    def fraction_done(self, t: float, steps: int) -> float:
+        """How far a run at time ``t`` after ``steps`` steps is (0 to 1), by whichever
+        of its ends it is nearer."""
+        a = t / self.t_end if math.isfinite(self.t_end) and self.t_end > 0 else 0.0
+        b = steps / self.max_steps if math.isfinite(self.max_steps) else 0.0
+        return min(1.0, max(a, b))
+
+    @property
     def quadrature(self) -> NDArray[np.bool_]:
         """Which forces' work is integrated step by step, shape ``(k,)``.
 
