@@ -199,28 +199,6 @@ def _finite(x, v):  # type: ignore[no-untyped-def]
     return True
 
 
-@njit(cache=True, error_model="numpy")
-def _method_step(kind, scheme, forces, scratch, h, x, v, F):  # type: ignore[no-untyped-def]
-    """One step of the method (``scheme``: kicks, drifts, A, b, denominator; the
-    splitting's when ``kind`` is :data:`SPLIT`, else the tableau's) in place, with
-    the room ``scratch`` (the acceleration ``(n, d)``, the stages ``(S, n, d)``
-    twice, a stage's state ``(n, d)`` twice). Returns (evaluations, met)."""
-    kicks, drifts, A, b, denominator = scheme
-    acc, kx, kv, xs, vs = scratch
-    if kind == SPLIT:
-        return _split_step(kicks, drifts, forces, h, x, v, F, acc)
-    return _rk_step(A, b, denominator, forces, h, x, v, F, kx, kv, xs, vs)
-
-
-@njit(cache=True, error_model="numpy")
-def _record(r, t, x, v, walls, rec_t, rec_x, rec_v, rec_b):  # type: ignore[no-untyped-def]
-    """Row ``r`` of the records: the time, the state and the walls' work so far."""
-    rec_t[r] = t
-    rec_x[r] = x
-    rec_v[r] = v
-    rec_b[r] = walls
-
-
 @njit(cache=True, error_model="numpy", nogil=True)
 def advance(  # type: ignore[no-untyped-def]
     kind,
@@ -267,12 +245,13 @@ def advance(  # type: ignore[no-untyped-def]
     before and after ``log_v (L, 2, d)``. See the module's docstring for the return
     codes."""
     n, d = x.shape
+    inv_m = 1.0 / m
     xt = np.zeros((3, n))
-    forces = (kinds, G, eps2, const, m, 1.0 / m, xt)
-    scheme = (kicks, drifts, A, b, denominator)
+    forces = (kinds, G, eps2, const, m, inv_m, xt)
     S = b.shape[0]
-    stages = (np.empty((S, n, d)), np.empty((S, n, d)), np.empty((n, d)), np.empty((n, d)))
-    scratch = (np.empty((n, d)), *stages)
+    acc = np.empty((n, d))
+    kx, kv = np.empty((S, n, d)), np.empty((S, n, d))
+    xs, vs = np.empty((n, d)), np.empty((n, d))
     x0, v0, vb = np.empty((n, d)), np.empty((n, d)), np.empty((n, d))
     steps, rows, nfev, ncont = counters[0], counters[1], counters[2], counters[3]
     t, walls = clock[0], clock[1]
@@ -290,7 +269,10 @@ def advance(  # type: ignore[no-untyped-def]
         t1 = min((steps + 1) * dt, t_end)
         h = t1 - t
         x0[:], v0[:] = x, v
-        evals, met = _method_step(kind, scheme, forces, scratch, h, x, v, F)
+        if kind == SPLIT:
+            evals, met = _split_step(kicks, drifts, forces, h, x, v, F, acc)
+        else:
+            evals, met = _rk_step(A, b, denominator, forces, h, x, v, F, kx, kv, xs, vs)
         if met or not _finite(x, v):
             x[:], v[:] = x0, v0  # the last good state (the caller runs the driver)
             code = MET if met else NONFINITE
@@ -306,7 +288,10 @@ def advance(  # type: ignore[no-untyped-def]
                 _forces(kinds, G, eps2, const, x, m, xt, F)  # at the clamped state
                 nfev += 1
         if steps >= max_steps or t >= t_end or (every > 0 and steps % every == 0):
-            _record(rows, t, x, v, walls, rec_t, rec_x, rec_v, rec_b)
+            rec_t[rows] = t
+            rec_x[rows] = x
+            rec_v[rows] = v
+            rec_b[rows] = walls
             rows += 1
     counters[0], counters[1], counters[2], counters[3] = steps, rows, nfev, ncont
     clock[0], clock[1] = t, walls
