@@ -34,7 +34,7 @@ if TYPE_CHECKING:
         spring,
         uniform_gravity,
     )
-    from .integrators import get_integrator, integrator_names
+    from .integrators import IAS15, get_integrator, integrator_names
     from .result import Contact, Event, Result
     from .system import ParticleView, System
     from .vectors import (
@@ -77,6 +77,7 @@ _LAZY = {
     "quadratic_drag": "forces",
     "spring": "forces",
     "uniform_gravity": "forces",
+    "IAS15": "integrators",
     "get_integrator": "integrators",
     "integrator_names": "integrators",
     "Contact": "result",
@@ -105,6 +106,7 @@ _LAZY = {
 __version__ = "0.1.0"
 
 __all__ = [
+    "IAS15",
     "Box",
     "Constant",
     "Contact",

@@ -30,6 +30,7 @@ _ARRAYS = (
     "x",
     "v",
     "F",
+    "carry",
     "frozen",
     "resting",
     "quad_work",
@@ -92,7 +93,7 @@ def _read(path: Path) -> tuple[dict[str, Any], dict[str, Any]]:
         raise ValueError("checksum mismatch (truncated or corrupted)")
     with np.load(io.BytesIO(data)) as z:
         record = json.loads(bytes(z["record"]).decode())
-        state = {k: z[k] for k in _ARRAYS}
+        state = {k: z[k] for k in _ARRAYS if k in z.files}  # (older ones: no carry)
     state.update(record["state"])
     return state, record["meta"]
 

@@ -7,11 +7,12 @@ together: direct-sum gravity between the bodies (one or more
 :class:`~vecmech.forces.NewtonianGravity`) and uniform gravity, with any
 fixed-step method, and optionally a box whose walls follow the chapter's rule
 (``resolve = "clamp"``: after each step), in one compiled loop
-(:func:`vecmech.kernels.bodies.advance`). It is the numpy driver's arithmetic
-(the same gravity kernels, the methods' own coefficients, the same step times and
-records), so the two agree to the last bit in the states; the energies and the
-work ledger are computed from the recorded states afterwards, as the driver
-computes them at each record.
+(:func:`vecmech.kernels.bodies.advance`); or, without a box, with IAS15
+(:func:`vecmech.kernels.radau.advance`: its adaptive steps and carried state).
+It is the numpy driver's arithmetic (the same gravity kernels, the methods' own
+coefficients, the same step times and records), so the two agree to the last
+bit in the states; the energies and the work ledger are computed from the
+recorded states afterwards, as the driver computes them at each record.
 
 With gravity between the bodies it takes up to :data:`MAX_BODIES` of them (from
 there the driver's gravity runs in parallel, and its per-step overhead no longer
@@ -32,7 +33,7 @@ from numpy.typing import NDArray
 
 from ..boundaries import Box
 from ..forces import NewtonianGravity, UniformGravity
-from ..integrators import SplittingCoefficients, Tableau
+from ..integrators import IAS15, SplittingCoefficients, Tableau
 from ..kernels import stepper_runs
 from ..result import ContactTable, Result
 from ..system import Labels
@@ -57,18 +58,22 @@ WORK_PER_CALL = 5_000_000
 RECORD_BYTES = 1 << 20
 
 _loaded = False
+_radau_loaded = False
 
 
 def eligible(problem: Problem) -> bool:
-    """Whether a run fits: a fixed-step method the compiled stepper interprets, no
-    events, uniform gravity and gravity between all the bodies (at most
+    """Whether a run fits: a fixed-step method the compiled stepper interprets (or
+    IAS15, without a box), no events, uniform gravity and gravity between all the bodies (at most
     :data:`MAX_BODIES` of them), and at least one of these two: such gravity, or a
     box by the clamp rule."""
     forces = problem.forces.forces
     box = problem.boundary
     if problem.events or (box is not None and box.resolve != "clamp"):
         return False
-    if problem.integrator.adaptive or not stepper_runs(problem.integrator.scheme):
+    radau = isinstance(problem.integrator, IAS15)
+    if radau and box is not None:
+        return False
+    if not radau and (problem.integrator.adaptive or not stepper_runs(problem.integrator.scheme)):
         return False
     if not all(type(f) in (NewtonianGravity, UniformGravity) for f in forces):
         return False
@@ -81,8 +86,9 @@ def eligible(problem: Problem) -> bool:
 
 
 def worthwhile(problem: Problem) -> bool:
-    """Whether a run is long enough to be worth loading the kernel."""
-    return _loaded or problem.step_bound >= MIN_STEPS
+    """Whether a run is long enough to be worth loading the kernel (IAS15 always
+    is: the numpy driver takes milliseconds for each of its steps)."""
+    return _loaded or problem.step_bound >= MIN_STEPS or isinstance(problem.integrator, IAS15)
 
 
 def _scheme(problem: Problem) -> tuple[Any, ...]:
@@ -132,6 +138,8 @@ def run_bodies(
     global _loaded
     from ..kernels import bodies as k
 
+    if isinstance(problem.integrator, IAS15):
+        return _run_radau(problem, progress, stop_requested)
     if not _loaded:  # the first run in this process: a cache built from other callees goes
         from ..kernels.cache import drop_stale_cache
 
@@ -164,21 +172,65 @@ def run_bodies(
     return _assemble(problem, buf, counters)
 
 
+def _run_radau(
+    problem: Problem,
+    progress: Callable[[float], None] | None,
+    stop_requested: Callable[[], bool] | None,
+) -> Result | str:
+    """:func:`run_bodies` for IAS15 (:func:`vecmech.kernels.radau.advance`)."""
+    global _radau_loaded
+    from ..kernels import radau as k
+
+    if not _radau_loaded:
+        from ..kernels.cache import drop_stale_cache
+
+        drop_stale_cache(k.advance, modules=k.COMPILED_FROM)
+    method = problem.integrator
+    assert isinstance(method, IAS15)
+    sysm = problem.system
+    n, d = sysm.n, sysm.d
+    x, v = sysm.x.copy(), sysm.v.copy()
+    F = np.empty((max(len(problem.forces), 1), n, d))
+    every = problem.record_every if problem.record == "steps" else 0
+    buf = _Buffers(problem, every, adaptive=True)
+    clock, counters = np.zeros(2), np.array([0, 1, 0, 0], dtype=np.int64)
+    c = method.control
+    carried = (np.zeros((n, d, 7)), np.zeros((4, n, d)), np.array([problem.dt, 0.0, 0.0]))
+    fixed = (np.array([c.epsilon, c.safety, c.max_growth]), *_force_inputs(problem), sysm.m)
+    ends = (float(problem.dt), float(problem.t_end), float(problem.max_steps), every)
+    limit = max(16, WORK_PER_CALL // (method.evaluations(False) * n * n))
+    advance: Any = k.advance  # (a numba dispatcher: its call is untyped)
+    while True:
+        code = advance(*fixed, x, v, F, *carried, *ends, *buf.rec[:3], clock, counters, limit)
+        _radau_loaded = True
+        if code in (k.NONFINITE, k.MET, k.FAILED):
+            return "non-finite"
+        if code == k.DONE:
+            break
+        buf.grow(0, counters)
+        if progress is not None:
+            progress(problem.fraction_done(float(clock[0]), int(counters[0])))
+        if stop_requested is not None and stop_requested():
+            return _stopped(problem, buf, x, v, clock, counters)
+    return _assemble(problem, buf, counters)
+
+
 class _Buffers:
     """The kernel's records, ``t (R,)``, ``x, v (R, n, d)`` and the walls' work
     ``(R,)``, and its contact log, ``t, particle, wall (L,)``, velocities ``(L, 2,
     d)``; each four times as long when the kernel finds it full."""
 
-    def __init__(self, problem: Problem, every: int) -> None:
+    def __init__(self, problem: Problem, every: int, adaptive: bool = False) -> None:
         sysm = problem.system
         n, d = sysm.n, sysm.d
-        need = (math.ceil(problem.step_bound) // every if every else 0) + 2
+        bound = 1000 if adaptive else math.ceil(problem.step_bound)  # (adaptive: unknown)
+        need = (bound // every if every else 0) + 2
         rows = min(need, max(16, RECORD_BYTES // (16 * n * d)))
         self.rec: list[NDArray[Any]] = [
             np.empty(rows),
             np.empty((rows, n, d)),
             np.empty((rows, n, d)),
-            np.empty(rows),
+            np.zeros(rows),  # (no walls: stays zero)
         ]
         for a, first in zip(self.rec, (0.0, sysm.x, sysm.v, 0.0), strict=True):
             a[0] = first
@@ -203,8 +255,8 @@ class _Buffers:
 
 
 def _grown(a: NDArray[Any]) -> NDArray[Any]:
-    """``a`` in a buffer four times as long (rows past its own not written)."""
-    out = np.empty((4 * a.shape[0], *a.shape[1:]), dtype=a.dtype)
+    """``a`` in a buffer four times as long (rows past its own zero)."""
+    out = np.zeros((4 * a.shape[0], *a.shape[1:]), dtype=a.dtype)
     out[: a.shape[0]] = a
     return out
 

@@ -24,14 +24,14 @@ from __future__ import annotations
 import math
 import time
 from collections.abc import Callable
-from typing import Any, cast
+from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
 
 from ..errors import SimulationError
 from ..events import Plane
-from ..integrators import RK45, Dynamics, StepResult
+from ..integrators import Dynamics, StepResult
 from ..result import Event, Result
 from .ledger import Ledger
 from .locate import Hit, event_hits, sort_hits, step_rule_crossings
@@ -91,6 +91,8 @@ class Run:
         self.x, self.v = p.system.x, p.system.v  # the caller's arrays until start()
         self.F = np.zeros((max(len(p.forces), 1), n, d))
         self.h = p.dt
+        #: what the method carried from the last step (IAS15's predictor), or None
+        self.carry: FloatArray | None = None
         self.frozen = np.zeros(n, dtype=bool)
         self.walls = Walls(p.boundary, n, d)
         self.ledger = Ledger(p)
@@ -221,6 +223,7 @@ class Run:
             "x": self.x,
             "v": self.v,
             "F": self.F,
+            "carry": np.zeros(0) if self.carry is None else self.carry,
             "frozen": self.frozen,
             **self.walls.state(),
             **self.ledger.state(),
@@ -236,6 +239,8 @@ class Run:
         self.t, self.steps, self.h = float(st["t"]), int(st["steps"]), float(st["h"])
         self._nfev0 = p.forces.nfev - int(st["nfev"])
         self.x, self.v, self.F = (np.array(st[k], dtype=float) for k in ("x", "v", "F"))
+        carry = np.array(st.get("carry", ()), dtype=float)  # (older checkpoints: none)
+        self.carry = carry if carry.size else None
         self.frozen = np.array(st["frozen"], dtype=bool)
         self.walls.restore(st)
         self.ledger.restore(st)
@@ -299,20 +304,20 @@ class Run:
         p = self.problem
         if not p.integrator.adaptive:
             h = min((self.steps + 1) * p.dt, p.t_end) - self.t
-            return h, self._trial(self.t, self.x, self.v, h, self.F)
-        rk = cast(RK45, p.integrator)
+            return h, self._trial(self.t, self.x, self.v, h, self.F, carry=self.carry)
+        method = p.integrator
         h = min(self.h, p.t_end - self.t)
         while True:
-            trial = self._trial(self.t, self.x, self.v, h, self.F)
+            trial = self._trial(self.t, self.x, self.v, h, self.F, carry=self.carry)
             err = trial.error
             if math.isfinite(err) and err <= 1.0:
-                self.h = rk.next_step(h, err)
+                self.h = method.next_step(h, err)
                 return h, trial
-            h = rk.next_step(h, err if math.isfinite(err) else 1e10)
+            h = method.next_step(h, err if math.isfinite(err) else 1e10)
             if h < 1e-14 * max(abs(self.t), p.dt):
                 raise self._fail(
                     f"adaptive step size fell below {h:.3g} s: the problem is too stiff "
-                    "or singular for rk45 at these tolerances"
+                    f"or singular for {method.name} at these tolerances"
                 )
 
     def _trial(
@@ -324,13 +329,17 @@ class Run:
         F: FloatArray,
         hold: bool = True,
         dyn: Dynamics | None = None,
+        carry: FloatArray | None = None,
     ) -> StepResult:
         try:
-            r = self.problem.integrator.step(self.dyn if dyn is None else dyn, t, x, v, h, F)
+            r = self.problem.integrator.step(
+                self.dyn if dyn is None else dyn, t, x, v, h, F, carry=carry
+            )
         except SimulationError as err:
             raise self._fail(str(err).split(" at t =")[0], err.particle) from err.__cause__
         if hold and self._constrain(r.x, r.v, x, v):
             r.F1 = None
+            r.carry = None  # (its compensated sums are of the state before the hold)
         return r
 
     def _constrain(self, x1: FloatArray, v1: FloatArray, x0: FloatArray, v0: FloatArray) -> bool:
@@ -373,6 +382,7 @@ class Run:
                 F1 = trial.F1 if trial.F1 is not None else self._eval(seg.t + seg.h, x1, v1)
                 self.ledger.add_step(seg.x, seg.F, x1, F1, seg_work, held)
                 self.x, self.v = x1, v1
+                self.carry = trial.carry if segment == 0 else None
                 return F1, False
             self._contact(seg, contact, held)
             if seg.h <= 1e-14 * h:
@@ -450,6 +460,7 @@ class Run:
             self.frozen[hit.row] = True
             trial.x[hit.row], trial.v[hit.row] = xe[j], ve[j]
             trial.F1 = None
+            trial.carry = None
             if seg_work is not None and re.work is not None:
                 seg_work[:, hit.row] = re.work[:, j]
         return None
@@ -529,6 +540,7 @@ class Run:
         # Only the reflection's kinetic-energy change is the walls' doing; the position
         # jump is the rule's own error and shows in the residual.
         changed = np.any(v != before, axis=1)
+        self.carry = None
         self.ledger.add_reflections(self.problem.system.m[changed], before[changed], v[changed])
         self.x, self.v = x, v
         return self._eval(self.t, x, v)

@@ -3,12 +3,16 @@ registry (name -> class).
 
 Each method is data interpreted by one stepper: Runge-Kutta tableaux
 (:mod:`.runge_kutta`: ``euler``, ``rk4``, ``rk45``) and kick-drift splittings
-(:mod:`.splitting`: ``euler-cromer``, ``verlet``, ``forest-ruth``); step-size
-control is :mod:`.control`. Names: ``euler`` (explicit), ``euler-cromer``
+(:mod:`.splitting`: ``euler-cromer``, ``verlet``, ``forest-ruth``) and the
+Gauss-Radau predictor-corrector (:mod:`.gauss_radau`: ``ias15``); step-size
+control is :mod:`.control` (IAS15's own rule is in its module). Names:
+``euler`` (explicit), ``euler-cromer``
 (semi-implicit Euler: new velocity first, then position with it; the chapter's
 update), ``verlet`` (velocity Verlet, kick-drift-kick), ``forest-ruth``
 (fourth-order symplectic), ``rk4`` (classical Runge-Kutta) and ``rk45``
-(Dormand-Prince 5(4), adaptive, error per step controlled by ``rtol``/``atol``).
+(Dormand-Prince 5(4), adaptive, error per step controlled by ``rtol``/``atol``)
+and ``ias15`` (15th order, adaptive, its error per step near machine precision:
+for long orbits and close encounters).
 """
 
 from __future__ import annotations
@@ -16,10 +20,12 @@ from __future__ import annotations
 from ..errors import ValidationError
 from .base import Dynamics, Integrator, StepResult
 from .control import ErrorController
+from .gauss_radau import IAS15, RadauControl, RadauScheme
 from .runge_kutta import RK4, RK45, Euler, RungeKutta, Tableau
 from .splitting import EulerCromer, ForestRuth, Splitting, SplittingCoefficients, VelocityVerlet
 
 __all__ = [
+    "IAS15",
     "RK4",
     "RK45",
     "Dynamics",
@@ -28,6 +34,8 @@ __all__ = [
     "EulerCromer",
     "ForestRuth",
     "Integrator",
+    "RadauControl",
+    "RadauScheme",
     "RungeKutta",
     "Splitting",
     "SplittingCoefficients",
@@ -39,7 +47,7 @@ __all__ = [
 ]
 
 _REGISTRY: dict[str, type[Integrator]] = {
-    cls.name: cls for cls in (Euler, EulerCromer, VelocityVerlet, ForestRuth, RK4, RK45)
+    cls.name: cls for cls in (Euler, EulerCromer, VelocityVerlet, ForestRuth, RK4, RK45, IAS15)
 }
 
 

@@ -86,6 +86,11 @@ class StepResult:
         itself (the power ``F · v`` carried as one more equation, with the method's
         own weights), so that the work ledger is as accurate as the step. ``None``
         lets the driver use the trapezoid ``Δx · (F0 + F1) / 2``.
+    carry : ndarray, or None
+        What a method that carries state between steps (IAS15's predictor and
+        compensated sums) hands to its next step; the driver passes it back with
+        the next step from this end state, and drops it when anything else changed
+        the state in between.
     """
 
     x: FloatArray
@@ -93,6 +98,7 @@ class StepResult:
     F1: FloatArray | None = None
     error: float = 0.0
     work: FloatArray | None = None
+    carry: FloatArray | None = None
 
 
 class Integrator:
@@ -104,9 +110,23 @@ class Integrator:
     adaptive = False
 
     def step(
-        self, dyn: Dynamics, t: float, x: FloatArray, v: FloatArray, h: float, F0: FloatArray
+        self,
+        dyn: Dynamics,
+        t: float,
+        x: FloatArray,
+        v: FloatArray,
+        h: float,
+        F0: FloatArray,
+        carry: FloatArray | None = None,
     ) -> StepResult:
-        """Advance ``(x, v)`` from ``t`` to ``t + h``; ``F0`` are the forces at the start."""
+        """Advance ``(x, v)`` from ``t`` to ``t + h``; ``F0`` are the forces at the
+        start, ``carry`` what the step before handed on (see :class:`StepResult`;
+        methods that carry nothing ignore it)."""
+        raise NotImplementedError
+
+    def next_step(self, h: float, error: float) -> float:
+        """An adaptive method's next step size after a step of size ``h`` with
+        scaled error ``error`` (accepted when at most 1)."""
         raise NotImplementedError
 
     @property

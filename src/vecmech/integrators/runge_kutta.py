@@ -98,7 +98,14 @@ class RungeKutta(Integrator):
     tableau: Tableau = EULER
 
     def step(
-        self, dyn: Dynamics, t: float, x: FloatArray, v: FloatArray, h: float, F0: FloatArray
+        self,
+        dyn: Dynamics,
+        t: float,
+        x: FloatArray,
+        v: FloatArray,
+        h: float,
+        F0: FloatArray,
+        carry: FloatArray | None = None,
     ) -> StepResult:
         tab = self.tableau
         kx: list[FloatArray] = [v]

@@ -82,7 +82,14 @@ class Splitting(Integrator):
         return n + (1 if velocity_dependent else 0)
 
     def step(
-        self, dyn: Dynamics, t: float, x: FloatArray, v: FloatArray, h: float, F0: FloatArray
+        self,
+        dyn: Dynamics,
+        t: float,
+        x: FloatArray,
+        v: FloatArray,
+        h: float,
+        F0: FloatArray,
+        carry: FloatArray | None = None,
     ) -> StepResult:
         co = self.coefficients
         veldep = dyn.velocity_dependent

@@ -16,7 +16,7 @@ from pathlib import Path
 from typing import Any
 
 from ..forces import FIELD_LAWS
-from ..integrators import get_integrator, integrator_names
+from ..integrators import SplittingCoefficients, Tableau, get_integrator, integrator_names
 
 __all__ = ["definitions_stamp", "drop_stale_cache"]
 
@@ -27,7 +27,8 @@ _INLINED = ("laws.py", "steppers.py", "roots.py", "walls.py", "../roots.py", "..
 
 def definitions_stamp(modules: tuple[str, ...] = _INLINED) -> str:
     """A digest of every field law's code and source, of every method's name, code
-    and scheme, and of the kernel ``modules`` that compile them (paths from this
+    and scheme (the methods given as a tableau or a splitting, which a stepper
+    compiles), and of the kernel ``modules`` that compile them (paths from this
     folder): what the compiled kernels that dispatch on those codes were built
     from."""
     h = hashlib.sha256()
@@ -35,7 +36,9 @@ def definitions_stamp(modules: tuple[str, ...] = _INLINED) -> str:
         h.update(f"{code}:{cls.__qualname__}:{cls.reads_velocity}\n".encode())
         h.update(inspect.getsource(cls.law).encode())
     for code, name in enumerate(integrator_names()):
-        h.update(f"{code}:{name}:{get_integrator(name).scheme!r}\n".encode())
+        scheme = get_integrator(name).scheme
+        if isinstance(scheme, (Tableau, SplittingCoefficients)):  # (what a stepper compiles)
+            h.update(f"{code}:{name}:{scheme!r}\n".encode())
     for module in modules:
         h.update((Path(__file__).parent / module).read_bytes())
     return h.hexdigest()

@@ -1,0 +1,358 @@
+"""IAS15: a 15th-order Gauss-Radau predictor-corrector with adaptive steps, as data
+and element-wise rules, and its numpy stepper.
+
+After Everhart (1985, "An efficient integrator that uses Gauss-Radau spacings",
+IAU Colloq. 83, 185) and Rein & Spiegel (2015, MNRAS 446, 1424), written from the
+papers. Over a step of size ``h`` from ``(x0, v0)`` the acceleration is the
+polynomial ``a(s) = a0 + b0 s + b1 s^2 + .. + b6 s^7`` of the fraction
+``s in [0, 1]``; integrated twice it gives the position and the velocity at any
+``s`` (the step's dense output). The coefficients ``b`` are found by iterating:
+predict the state at the seven Gauss-Radau nodes ``H[1..7]``, evaluate the
+forces there, update the Newton form ``g`` of the acceleration's interpolant by
+divided differences and ``b`` from it, until the change of ``b6`` is at the
+round-off level (``PC_TOLERANCE``). Velocities are predicted too, so
+velocity-dependent forces need nothing else.
+
+The step is then judged by ``b~6 = max|b6| / max|a|``: the next step is
+``h (epsilon / b~6)^(1/7)``, and a step whose next one would be smaller than a
+quarter of it is taken again with that size (Rein & Spiegel, section 3.5). The
+end state is added with compensated (Kahan) summation, and the next step starts
+from this step's ``b`` extrapolated to it (Everhart's predictor), so a converged
+step usually costs two iterations.
+
+Every rule on the state (the position and velocity at ``s``, a divided
+difference, the update of ``b``, the compensated sum, the predictor) is a plain
+function of one element's values: the numpy stepper calls them on whole arrays
+(``B`` of shape ``(7, n, d)``: ``B[k]`` is one coefficient of every component),
+and the compiled whole-system executor (:mod:`vecmech.kernels.radau`) calls the
+same functions on one component at a time (``B`` a ``(7,)`` view). The constants
+are arrays here, computed once from the nodes in plain floating point.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from ..errors import ValidationError
+from .base import Dynamics, FloatArray, Integrator, StepResult
+
+__all__ = ["IAS15", "RADAU_NODES", "RadauControl", "RadauScheme"]
+
+#: The Gauss-Radau nodes on [0, 1] with the start included: 0 and the roots of
+#: ``P_7 + P_8`` at ``2 s - 1`` over ``1 + (2 s - 1)`` (Everhart 1985, Table 1).
+RADAU_NODES = (
+    0.0,
+    0.0562625605369221464656521910318,
+    0.180240691736892364987579942780,
+    0.352624717113169637373907769648,
+    0.547153626330555383001448554766,
+    0.734210177215410531523210605558,
+    0.885320946839095768090359771030,
+    0.977520613561287501891174488626,
+)
+#: The change of ``b6`` (over ``max|a|``) at which the corrector stops.
+PC_TOLERANCE = 1e-16
+#: The most corrector iterations of one step.
+MAX_ITERATIONS = 12
+
+
+def _newton_to_power() -> list[list[float]]:
+    """``C[j][k]``: ``s (s - H1) .. (s - Hj) = Σ_k C[j][k] s^(k+1)``, j = 0 .. 6."""
+    rows: list[list[float]] = []
+    poly = [1.0]  # coefficients of s^1, s^2, ..
+    for j in range(7):
+        if j:
+            hj = RADAU_NODES[j]
+            poly = [
+                (poly[k - 1] if k else 0.0) - hj * (poly[k] if k < len(poly) else 0.0)
+                for k in range(len(poly) + 1)
+            ]
+        rows.append(poly + [0.0] * (7 - len(poly)))
+    return rows
+
+
+def _inverse_lower(c: list[list[float]]) -> list[list[float]]:
+    """``D`` with ``g_j = Σ_k D[k][j] b_k`` where ``b_k = Σ_j C[j][k] g_j``: the
+    inverse of the triangular ``C``, by substitution."""
+    # b = M g with M[k][j] = C[j][k] (upper triangular, unit diagonal); g = M^-1 b
+    M = [[c[j][k] for j in range(7)] for k in range(7)]
+    inv = [[0.0] * 7 for _ in range(7)]
+    for col in range(7):
+        for row in range(col, -1, -1):
+            acc = 1.0 if row == col else 0.0
+            for j in range(row + 1, col + 1):
+                acc -= M[row][j] * inv[j][col]
+            inv[row][col] = acc / M[row][row]
+    # g_j = Σ_k inv[j][k] b_k  ->  D[k][j] = inv[j][k]
+    return [[inv[j][k] for j in range(7)] for k in range(7)]
+
+
+def _radau_weights() -> list[float]:
+    """The quadrature weights of the eight nodes on [0, 1] (exact to degree 14)."""
+    n = 8
+
+    def legendre(m: int, x: float) -> float:
+        p0, p1 = 1.0, x
+        for k in range(1, m):
+            p0, p1 = p1, ((2 * k + 1) * x * p1 - k * p0) / (k + 1)
+        return p1 if m else p0
+
+    out = [1.0 / n**2]
+    for h in RADAU_NODES[1:]:
+        x = 2.0 * h - 1.0
+        out.append((1.0 - x) / (2.0 * n**2 * legendre(n - 1, x) ** 2))
+    return out
+
+
+_C = _newton_to_power()
+#: ``C[j, k]``: the Newton basis in powers of ``s`` (a change of ``g_j`` changes
+#: ``b_k`` by ``C[j, k]`` times it).
+C = np.array(_C)
+#: ``D[k, j]``: ``g_j = Σ_k D[k, j] b_k``.
+D = np.array(_inverse_lower(_C))
+#: ``R[n, j] = 1 / (H[n] - H[j])`` for ``j < n``: the divided differences' factors.
+R = np.array(
+    [
+        [1.0 / (hn - hj) if j < n else 0.0 for j, hj in enumerate(RADAU_NODES)]
+        for n, hn in enumerate(RADAU_NODES)
+    ]
+)
+#: The position's weights of ``b_k``: ``1 / ((k + 2)(k + 3))``; the velocity's: ``1 / (k + 2)``.
+X_WEIGHTS = np.array([1.0 / ((k + 2) * (k + 3)) for k in range(7)])
+V_WEIGHTS = np.array([1.0 / (k + 2) for k in range(7)])
+#: ``BINOMIAL[m, j] = m choose j``, for the predictor.
+BINOMIAL = np.array([[float(math.comb(m, j)) for j in range(8)] for m in range(8)])
+#: The nodes as an array, and their quadrature weights (for the work of each force).
+H = np.array(RADAU_NODES)
+QUADRATURE = np.array(_radau_weights())
+
+
+# -- the element-wise rules (numpy arrays or one component's floats) ----------------------
+def displacement(v0: Any, a0: Any, B: Any, h: float, s: float) -> Any:
+    """``x(s) - x0`` over a step of size ``h``: ``h s v0 + (h s)^2 (a0 / 2 + Σ_k
+    b_k s^(k+1) / ((k+2)(k+3)))``, by Horner's rule from ``b6``."""
+    acc = B[6] * X_WEIGHTS[6]
+    for k in range(5, -1, -1):
+        acc = B[k] * X_WEIGHTS[k] + s * acc
+    hs = h * s
+    return hs * (v0 + hs * (a0 * 0.5 + s * acc))
+
+
+def velocity_change(a0: Any, B: Any, h: float, s: float) -> Any:
+    """``v(s) - v0``: ``h s (a0 + Σ_k b_k s^(k+1) / (k+2))``."""
+    acc = B[6] * V_WEIGHTS[6]
+    for k in range(5, -1, -1):
+        acc = B[k] * V_WEIGHTS[k] + s * acc
+    return (h * s) * (a0 + s * acc)
+
+
+def newton_coefficient(node: int, a: Any, a0: Any, G: Any) -> Any:
+    """The divided difference ``g_(node-1)`` of the accelerations at nodes 0 .. node,
+    from ``a`` at ``node``, ``a0`` at the start and ``G[0 .. node-2]``."""
+    g = (a - a0) * R[node, 0]
+    for j in range(1, node):
+        g = (g - G[j - 1]) * R[node, j]
+    return g
+
+
+def update_b(node: int, dg: Any, B: Any) -> None:
+    """``b_k += C[node-1, k] dg`` for ``k < node``: ``g_(node-1)`` changed by ``dg``."""
+    for k in range(node):
+        B[k] = B[k] + C[node - 1, k] * dg
+
+
+def newton_from_b(B: Any, G: Any) -> None:
+    """``G`` from ``B``: ``g_j = Σ_k D[k, j] b_k`` (summed from ``b6`` down)."""
+    for j in range(7):
+        acc = D[6, j] * B[6]
+        for k in range(5, j - 1, -1):
+            acc = acc + D[k, j] * B[k]
+        G[j] = acc
+
+
+def predict(B: Any, q: float, out: Any) -> None:
+    """The next step's ``b`` from this step's (Everhart's predictor): the polynomial
+    continued past ``s = 1`` and rescaled to a step ``q`` times as long,
+    ``b'_j = q^(j+1) Σ_(k>=j) C(k+1, j+1) b_k``."""
+    qp = q
+    for j in range(7):
+        acc = BINOMIAL[7, j + 1] * B[6]
+        for k in range(5, j - 1, -1):
+            acc = acc + BINOMIAL[k + 1, j + 1] * B[k]
+        out[j] = qp * acc
+        qp = qp * q
+
+
+def corrector_done(change: float, previous: float) -> bool:
+    """Whether the corrector stops after an iteration that changed ``b6`` by
+    ``change`` (over ``max|a|``; ``previous`` the iteration before's): at the
+    round-off level, or no longer shrinking (round-off noise)."""
+    return change < PC_TOLERANCE or change >= previous
+
+
+def compensated_sum(x: Any, cs: Any, dx: Any) -> Any:
+    """``x + dx`` for a value ``x`` whose compensation is ``cs`` (its lost low part
+    is ``-cs``), without a new compensation: the state at a node."""
+    return x + (dx - cs)
+
+
+def compensated_add(x: Any, cs: Any, dx: Any) -> tuple[Any, Any]:
+    """``x + dx`` with Kahan's compensation ``cs`` (the rounding error carried from
+    the sums before); returns the sum and the new compensation."""
+    y = dx - cs
+    t = x + y
+    return t, (t - x) - y
+
+
+def scaled_error(b6: float, accel: float, epsilon: float, safety: float) -> float:
+    """A step's scaled error from ``max|b6|`` and ``max|a|``: ``(b~6 / epsilon)
+    safety^7``, at most 1 when the next step would be at least ``safety`` times
+    this one."""
+    if accel == 0.0 or b6 == 0.0:
+        return 0.0
+    return (b6 / accel) / epsilon * safety**7
+
+
+def next_step(h: float, error: float, safety: float, max_growth: float) -> float:
+    """The step to try after a step of size ``h`` with scaled error ``error``:
+    ``h (epsilon / b~6)^(1/7)``, at most ``max_growth h``."""
+    if error == 0.0:
+        return h * max_growth
+    return float(h * min(max_growth, safety * error ** (-1.0 / 7.0)))
+
+
+@dataclass(frozen=True)
+class RadauControl:
+    """IAS15's step-size rule (:func:`scaled_error`, :func:`next_step`):
+    ``h_new = h (epsilon / b~6)^(1/7)``, at most ``max_growth`` times ``h``; a step
+    whose ``h_new`` is below ``safety h`` is rejected."""
+
+    epsilon: float = 1e-9
+    safety: float = 0.25
+    max_growth: float = 4.0
+
+    def error(self, b6: float, accel: float) -> float:
+        """The scaled error from ``max|b6|`` and ``max|a|`` (accepted when at most 1)."""
+        return scaled_error(b6, accel, self.epsilon, self.safety)
+
+    def next_step(self, h: float, error: float) -> float:
+        """The step to try after a step of size ``h`` with scaled error ``error``."""
+        return next_step(h, error, self.safety, self.max_growth)
+
+
+@dataclass(frozen=True)
+class RadauScheme:
+    """The method's data: the nodes, its control and the corrector's bounds."""
+
+    nodes: tuple[float, ...]
+    control: RadauControl
+    pc_tolerance: float = PC_TOLERANCE
+    max_iterations: int = MAX_ITERATIONS
+
+
+def _amax(a: FloatArray) -> float:
+    return float(np.max(np.abs(a))) if a.size else 0.0
+
+
+class IAS15(Integrator):
+    """IAS15 (Rein & Spiegel 2015): 15th order, adaptive, the error per step kept
+    near machine precision by ``epsilon``; see the module's docstring.
+
+    The method carries state between steps (``StepResult.carry``, a flat array: the
+    last step's size, its ``b (7, n, d)`` and the compensations of ``x`` and
+    ``v``),
+    which the driver hands back to the next step, keeps in checkpoints and drops
+    when a contact, an event or a held particle changes the state between steps.
+
+    Parameters
+    ----------
+    epsilon : float
+        The step-size parameter (dimensionless, positive); 1e-9 by default.
+    """
+
+    name = "ias15"
+    order = 15
+    adaptive = True
+
+    def __init__(self, epsilon: float = 1e-9) -> None:
+        if not (np.isfinite(epsilon) and epsilon > 0):
+            raise ValidationError("epsilon", f"must be a positive finite number, got {epsilon}")
+        self.control = RadauControl(epsilon=float(epsilon))
+
+    @property
+    def scheme(self) -> RadauScheme:
+        return RadauScheme(RADAU_NODES, self.control)
+
+    def evaluations(self, velocity_dependent: bool) -> int:
+        # seven a corrector iteration, usually two iterations, and the end state's
+        return 15
+
+    def next_step(self, h: float, error: float) -> float:
+        """The step size to try after a step of size ``h`` with scaled error ``error``."""
+        return self.control.next_step(h, error)
+
+    def step(
+        self,
+        dyn: Dynamics,
+        t: float,
+        x: FloatArray,
+        v: FloatArray,
+        h: float,
+        F0: FloatArray,
+        carry: FloatArray | None = None,
+    ) -> StepResult:
+        n, d = x.shape
+        a0 = dyn.accel(F0)
+        B = np.zeros((7, n, d))
+        csx, csv = np.zeros((n, d)), np.zeros((n, d))
+        if carry is not None and carry.size == 1 + 9 * n * d:
+            h_prev, B_prev, csx, csv = _unpack(carry, n, d)
+            predict(B_prev, h / h_prev, B)
+        G = np.empty((7, n, d))
+        newton_from_b(B, G)
+        forces: list[FloatArray] = [F0] * 8
+        velocities: list[FloatArray] = [v] * 8
+        previous, a = math.inf, a0
+        for _ in range(MAX_ITERATIONS):
+            dg = a0
+            for node in range(1, 8):
+                s = RADAU_NODES[node]
+                xs = compensated_sum(x, csx, displacement(v, a0, B, h, s))
+                vs = compensated_sum(v, csv, velocity_change(a0, B, h, s))
+                F = dyn.per_force(t + s * h, xs, vs)
+                forces[node], velocities[node] = F, vs
+                a = dyn.accel(F)
+                g = newton_coefficient(node, a, a0, G)
+                dg = g - G[node - 1]
+                G[node - 1] = g
+                update_b(node, dg, B)
+            change = _amax(dg) / max(_amax(a), 1e-300)
+            if corrector_done(change, previous):
+                break
+            previous = change
+        error = self.control.error(_amax(B[6]), _amax(a))
+        x1, csx = compensated_add(x, csx, displacement(v, a0, B, h, 1.0))
+        v1, csv = compensated_add(v, csv, velocity_change(a0, B, h, 1.0))
+        work = h * sum(
+            (w * dyn.power(F, vn) for w, F, vn in zip(QUADRATURE, forces, velocities, strict=True)),
+            start=np.zeros((F0.shape[0], n)),
+        )
+        carry_out = np.concatenate(([h], B.ravel(), csx.ravel(), csv.ravel()))
+        return StepResult(x1, v1, error=error, work=work, carry=carry_out)
+
+    def __repr__(self) -> str:
+        return f"IAS15(epsilon={self.control.epsilon:g})"
+
+
+def _unpack(carry: FloatArray, n: int, d: int) -> tuple[float, FloatArray, FloatArray, FloatArray]:
+    """The carry's parts: the last step's size, its ``b (7, n, d)``, and the
+    compensations of ``x`` and ``v`` ``(n, d)``."""
+    m = n * d
+    B = carry[1 : 1 + 7 * m].reshape(7, n, d)
+    csx = carry[1 + 7 * m : 1 + 8 * m].reshape(n, d).copy()
+    csv = carry[1 + 8 * m :].reshape(n, d).copy()
+    return float(carry[0]), B, csx, csv
