@@ -557,10 +557,13 @@ def bench_scaling(
 
         go()
         fan.append((n, statistics.median([timed(go) for _ in range(repeats)]) / 100))
+    tree = _tree_times(repeats, quick)
     fig, axs = plt.subplots(1, 3 if builds else 2, figsize=(16 if builds else 11, 4.2),
                             layout="constrained")  # fmt: skip
     _loglog(axs[0], grav, 2, "vecmech direct sum", "bodies N", "time per step (s)",
-            "Direct-sum gravity")  # fmt: skip
+            "Direct-sum and tree gravity")  # fmt: skip
+    _loglog(axs[0], tree, 3, "vecmech tree (theta 0.5, quadrupoles)", "bodies N",
+            "time per step (s)", "Direct-sum and tree gravity")  # fmt: skip
     _loglog(axs[1], fan, 1, "vecmech fan", "particles n", "time per step (s)",
             "Independent particles (euler-cromer, exact landing)")  # fmt: skip
     if builds:
@@ -569,7 +572,22 @@ def bench_scaling(
     OUT.mkdir(parents=True, exist_ok=True)
     fig.savefig(OUT / "scaling.png", dpi=100)
     plt.close(fig)
-    print(f"5. scaling: fan {fan}, direct sum {grav} -> {OUT / 'scaling.png'}")
+    print(f"5. scaling: fan {fan}, direct sum {grav}, tree {tree} -> {OUT / 'scaling.png'}")
+
+
+def _tree_times(repeats: int, quick: bool) -> list[tuple[int, float]]:
+    """The median time of one tree force evaluation of a Plummer sphere of N bodies."""
+    from vecmech.clusters import plummer
+    from vecmech.kernels.tree import tree_forces
+
+    out = []
+    for n in (4000, 16000, 64000) if quick else (4000, 16000, 64000, 256000, 1_000_000):
+        s = plummer(n, seed=5)
+        x, m = np.ascontiguousarray(s.x), s.m
+        tree_forces(x, m, 1.0, 1e-4, 0.5, 2)
+        out.append((n, statistics.median([timed(lambda: tree_forces(x, m, 1.0, 1e-4, 0.5, 2))
+                                          for _ in range(repeats)])))  # fmt: skip
+    return out
 
 
 def _loglog(
@@ -581,11 +599,15 @@ def _loglog(
     ylabel: str,
     title: str,
 ) -> None:
-    """Measured ``(size, time)`` points on log axes beside the line ``∝ size**power``."""
+    """Measured ``(size, time)`` points on log axes beside the line ``∝ size**power``
+    (``power`` 3: ``∝ N log N``)."""
     if points:
         n, t = (np.asarray(c, dtype=float) for c in zip(*points, strict=True))
         ax.loglog(n, t, "o-", label=label)
-        ax.loglog(n, t[0] * (n / n[0]) ** power, "k:", label="∝ N²" if power == 2 else "∝ n")
+        if power == 3:
+            ax.loglog(n, t[0] * (n * np.log(n)) / (n[0] * np.log(n[0])), "k--", label="∝ N log N")
+        else:
+            ax.loglog(n, t[0] * (n / n[0]) ** power, "k:", label="∝ N²" if power == 2 else "∝ n")
     ax.set_xlabel(xlabel)
     ax.set_ylabel(ylabel)
     ax.set_title(title)
@@ -850,6 +872,66 @@ def bench_tree(repeats: int, quick: bool) -> None:
         row(f"11c. N={n}: tree (theta 0.5, quadrupoles) vs direct", "direct", td, "tree", tt)
 
 
+def _rebound_ias15(system: vm.System) -> Any:
+    """A REBOUND simulation of ``system`` (G = 1) by its IAS15, 2-D systems in the plane."""
+    import rebound
+
+    sim = rebound.Simulation()
+    sim.G, sim.integrator, sim.dt = 1.0, "ias15", 1e-3
+    for i in range(system.n):
+        (x, y), (vx, vy) = system.x[i], system.v[i]
+        sim.add(m=float(system.m[i]), x=x, y=y, vx=vx, vy=vy)
+    return sim
+
+
+def bench_ias15(repeats: int, quick: bool) -> None:
+    """IAS15 against REBOUND's IAS15 on a Kepler orbit of eccentricity 0.9 and on
+    the Pythagorean three-body problem: time, steps and the relative energy error
+    at the end, each; and a fresh ``vecmech run`` of the Pythagorean problem."""
+    from vecmech.scenario import Scenario
+
+    e, orbits = 0.9, 100 if quick else 1000
+    kepler = vm.System(dimensions=2)
+    kepler.add_particle("sun", mass=1.0, position=[0, 0], velocity=[0, 0])
+    kepler.add_particle("planet", mass=1e-12, position=[1 - e, 0],
+                        velocity=[0, math.sqrt((1 + e) / (1 - e))])  # fmt: skip
+    path = SCENARIOS / "pythagorean.toml"
+    pyth = Scenario.from_file(path).build().problem.system
+    try:
+        import rebound
+    except ImportError:
+        rebound = None
+        print("12. REBOUND not installed (pip install '.[bench]'); its rows skipped")
+    for label, system, t_end in (
+        (f"12a. Kepler e = 0.9, {orbits} orbits", kepler, orbits * 2 * math.pi),
+        ("12b. Pythagorean problem to t = 70", pyth, 70.0),
+    ):
+        ours: list[Any] = []
+        theirs: list[Any] = []
+
+        def run_ours(system: vm.System = system, t_end: float = t_end) -> None:
+            gravity = [vm.NewtonianGravity(G=1.0)]
+            ours.append(vm.simulate(system, gravity, method="ias15", dt=1e-3, t_end=t_end,
+                                    record="ends", engine="compiled"))  # fmt: skip
+
+        def run_theirs(system: vm.System = system, t_end: float = t_end) -> None:
+            sim = _rebound_ias15(system)
+            e0 = sim.energy()
+            sim.integrate(t_end, exact_finish_time=1)
+            theirs.append((sim.steps_done, abs((sim.energy() - e0) / e0)))
+
+        if rebound is None:
+            row(label, "vecmech", [timed(run_ours) for _ in range(repeats)])
+            continue
+        ta, tb = pair(run_ours, run_theirs, repeats)
+        r = ours[-1]
+        E = r.kinetic + r.potential
+        row(label, "vecmech ias15", ta, "REBOUND ias15", tb,
+            note=f"steps {r.steps} vs {theirs[-1][0]}; |dE/E| at the end "
+                 f"{abs((E[-1] - E[0]) / E[0]):.2g} vs {theirs[-1][1]:.2g}")  # fmt: skip
+    fresh_row("12c", path, "to t = 70", (1.0, "runs/s"), repeats)
+
+
 def _direct_on(x: np.ndarray, m: np.ndarray, rows: np.ndarray) -> np.ndarray:
     """The direct-sum accelerations (G = 1, no softening) of the bodies ``rows``."""
     out = np.empty((rows.size, 3))
@@ -882,7 +964,7 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--repeats", type=int, default=3)
     p.add_argument("--json", metavar="FILE")
     p.add_argument(
-        "--only", nargs="*", help="run only these comparisons (0 1 2 3 4 5 6 7 8 9 10 11)"
+        "--only", nargs="*", help="run only these comparisons (0 1 2 3 4 5 6 7 8 9 10 11 12)"
     )
     p.add_argument("--out", metavar="DIR", help="where figures go (default benchmarks/out)")
     a = p.parse_args(argv)
@@ -914,7 +996,7 @@ def main(argv: list[str] | None = None) -> int:
     except PackageNotFoundError:
         pass
     print("machine:", json.dumps(machine))
-    only = set(a.only or [str(k) for k in range(12)])
+    only = set(a.only or [str(k) for k in range(13)])
     r = a.repeats
     if "0" in only:
         bench_latency(r)
@@ -944,6 +1026,8 @@ def main(argv: list[str] | None = None) -> int:
         bench_bodies(r, a.quick)
     if "11" in only:
         bench_tree(r, a.quick)
+    if "12" in only:
+        bench_ias15(r, a.quick)
     if a.json:
         Path(a.json).write_text(json.dumps({"machine": machine, "rows": ROWS}, indent=2))
     return 0

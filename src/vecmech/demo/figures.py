@@ -177,7 +177,8 @@ def integrators(data: dict[str, Any], out: Path) -> list[Figure]:
     axs[1].set_title("Error at t = 2 s against step size, with fitted orders")
     caption = (
         "Energy error over 20 periods (Euler grows, the symplectic methods stay "
-        "bounded, rk4 drifts slowly) and the measured order of each method."
+        "bounded, rk4 drifts slowly, rk45 at rtol 1e-8 drifts, ias15 stays at "
+        "round-off) and the measured order of each fixed-step method and rk45."
     )
     return [_save(fig, out, "07-integrators.png", "Integrators compared", caption)]
 

@@ -305,10 +305,13 @@ def _oscillator_error(t_end: float) -> Any:
 
 def integrators(done: dict[str, Section]) -> Section:
     """The methods on a harmonic oscillator: energy error over 20 periods and the
-    measured order of each, beside its declared order."""
-    declared = {m: get_integrator(m).order for m in [*METHODS, "rk45"]}
+    measured order of each, beside its declared order (IAS15's energy error
+    beside them; its order is past what a step-size sweep can resolve above
+    round-off)."""
+    declared = {m: get_integrator(m).order for m in [*METHODS, "rk45", "ias15"]}
     long = {m: problems.oscillator(m, 0.05, 20 * 2 * math.pi) for m in METHODS}
     long["rk45"] = problems.oscillator("rk45", 0.05, 20 * 2 * math.pi, rtol=1e-8, atol=1e-11)
+    long["ias15"] = problems.oscillator("ias15", 0.05, 20 * 2 * math.pi)
     dts = np.array([0.04, 0.02, 0.01, 0.005])
     t_end = 2.0
     err = _oscillator_error(t_end)
@@ -333,6 +336,14 @@ def integrators(done: dict[str, Section]) -> Section:
     rows: list[Row] = [
         (f"order of {m}", "-", f"{orders[m]:.2f}", str(declared[m])) for m in [*METHODS, "rk45"]
     ]
+    rows.append(
+        (
+            "ias15: max energy error, 20 periods",
+            "-",
+            f"{long['ias15'].max_relative_energy_error:.1e}",
+            "0",
+        )
+    )
     data = {
         "long": long,
         "dts": dts,
