@@ -256,6 +256,34 @@ def test_an_exact_event_is_located_on_the_step():
     assert r.x[-1, 0, 0] == pytest.approx(8.0 * 2 * 12.0 / 9.81, rel=1e-14)
 
 
+def test_events_are_located_on_the_steps_own_dense_output():
+    """A circular orbit crosses y = 0 upwards after exactly one period. IAS15's
+    steps here are a sixth of a radian long; on their cubic Hermite interpolant
+    the crossing would be 5e-8 s off, on the method's own polynomial it is found
+    to rounding."""
+    s = vm.System(dimensions=2)
+    s.add_particle("sun", mass=1.0, position=[0.0, 0.0], velocity=[0.0, 0.0])
+    s.add_particle("planet", mass=1e-15, position=[1.0, 0.0], velocity=[0.0, 1.0])
+    ev = vm.Plane("around", axis="y", value=0.0, direction="up", terminal=True)
+    r = vm.simulate(s, [vm.NewtonianGravity(G=1.0)], method="ias15", dt=0.01, t_end=10.0,
+                    events=[ev])  # fmt: skip
+    assert r.status == "terminated" and r.events[0].particle == "planet"
+    assert abs(r.events[0].t - 2 * math.pi) < 1e-13
+    assert r.steps < 60  # (long steps: the cubic would not do)
+
+
+def test_wall_contacts_are_located_on_the_dense_output():
+    """A bob on a spring, x = cos t, reaches a wall at x = -0.5 at t = 2 pi / 3."""
+    s = vm.System(dimensions=1)
+    s.add_particle("bob", mass=1.0, position=[1.0], velocity=[0.0])
+    box = vm.Box([-0.5], [2.0], restitution=1.0)
+    spring = [vm.Spring(k=1.0, particle="bob", anchor=[0.0])]
+    r = vm.simulate(s, spring, method="ias15", dt=0.5, t_end=3.0, boundary=box)
+    assert r.contacts[0].wall == "x-min"
+    assert abs(r.contacts[0].t - 2 * math.pi / 3) < 1e-14
+    assert r.contacts[0].velocity_after[0] == -r.contacts[0].velocity_before[0] > 0
+
+
 def test_ias15_runs_from_a_scenario_file():
     from vecmech.scenario import Scenario
 

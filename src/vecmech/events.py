@@ -10,11 +10,14 @@ motion exactly. Crossings are found on each monotone piece of that cubic
 and located to the last bit, or to a point where the cubic evaluates to exactly
 zero (see :mod:`vecmech.roots`). Zero counts as the lower side: a
 crossing ``down`` goes from ``g > 0`` to ``g <= 0``, ``up`` the other way.
+
+A method with a dense output of its own (IAS15's polynomial) is located on that
+instead (:func:`dense_transitions`): its long steps are not cubics.
 """
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from typing import Literal
 
@@ -25,7 +28,7 @@ from .errors import ValidationError
 from .roots import first_crossing, hermite
 from .system import System, as_floats, check_finite
 
-__all__ = ["Plane", "hermite_coefficients", "hermite_state", "transitions"]
+__all__ = ["Plane", "dense_transitions", "hermite_coefficients", "hermite_state", "transitions"]
 
 FloatArray = NDArray[np.float64]
 Direction = Literal["down", "up", "both"]
@@ -273,3 +276,73 @@ class Plane:
     def wants(self) -> tuple[bool, bool]:
         """(down, up) directions reported."""
         return self.direction in ("down", "both"), self.direction in ("up", "both")
+
+
+#: The pieces a step is cut into to look for side changes on a dense output.
+DENSE_SAMPLES = 16
+
+
+def dense_transitions(
+    level: Callable[[float], FloatArray],
+    g0: FloatArray,
+    g1: FloatArray,
+    *,
+    zero_above: bool,
+    want_down: bool,
+    want_up: bool,
+) -> list[tuple[int, float, int]]:
+    """The side changes of ``m`` levels along a method's own dense output, as
+    :func:`transitions` gives them for cubics.
+
+    The step is cut into :data:`DENSE_SAMPLES` equal pieces; a piece whose ends
+    lie on different sides holds a crossing, which bisection narrows to adjacent
+    floating-point fractions (the first one past the crossing is reported). Two
+    crossings inside one piece cancel and are not seen.
+
+    Parameters
+    ----------
+    level : callable
+        ``level(s)``: the levels of the rows at fraction ``s``, shape ``(m,)``.
+    g0, g1 : ndarray, shape (m,)
+        Exact end values.
+    zero_above, want_down, want_up : bool
+        As for :func:`transitions`.
+
+    Returns
+    -------
+    list of (row, s, direction)
+        Sorted by row then ``s``.
+    """
+    fractions = np.linspace(0.0, 1.0, DENSE_SAMPLES + 1)
+    levels = [g0, *(level(float(f)) for f in fractions[1:-1]), g1]
+    above = [(g >= 0) if zero_above else (g > 0) for g in levels]
+    out: list[tuple[int, float, int]] = []
+    for k in range(DENSE_SAMPLES):
+        for r in np.nonzero(above[k] != above[k + 1])[0]:
+            down = bool(above[k][r])
+            if (down and want_down) or (not down and want_up):
+                s = _bisect(level, int(r), fractions[k], fractions[k + 1], down, zero_above)
+                out.append((int(r), s, -1 if down else 1))
+    return sorted(out)
+
+
+def _bisect(
+    level: Callable[[float], FloatArray],
+    r: int,
+    lo: float,
+    hi: float,
+    was_above: bool,
+    zero_above: bool,
+) -> float:
+    """The first fraction past row ``r``'s crossing in ``[lo, hi]`` (``lo`` on the
+    old side, ``hi`` on the new), to adjacent floating-point numbers."""
+    for _ in range(64):
+        mid = 0.5 * (lo + hi)
+        if mid <= lo or mid >= hi:
+            break
+        g = float(level(mid)[r])
+        if ((g >= 0) if zero_above else (g > 0)) == was_above:
+            lo = mid
+        else:
+            hi = mid
+    return float(hi)

@@ -340,6 +340,7 @@ class Run:
         if hold and self._constrain(r.x, r.v, x, v):
             r.F1 = None
             r.carry = None  # (its compensated sums are of the state before the hold)
+            r.dense = None  # (nor is the path of a held particle that)
         return r
 
     def _constrain(self, x1: FloatArray, v1: FloatArray, x0: FloatArray, v0: FloatArray) -> bool:
@@ -391,10 +392,13 @@ class Run:
             trial = self._trial(seg.t, seg.x, seg.v, seg.h, seg.F)
         raise self._fail(f"more than {_MAX_SEGMENTS} contacts inside one step")
 
-    def _hits(self, seg: _Segment, x1: FloatArray, v1: FloatArray) -> list[Hit]:
+    def _hits(self, seg: _Segment, trial: StepResult) -> list[Hit]:
         live = ~self.frozen
-        hits = self.walls.hits(seg.x, seg.v, x1, v1, seg.h, live) if self.walls.exact else []
-        hits += event_hits(self.problem.events, seg.x, seg.v, x1, v1, seg.h, live, seg.first)
+        x1, v1, dense = trial.x, trial.v, trial.dense
+        walls = self.walls
+        hits = walls.hits(seg.x, seg.v, x1, v1, seg.h, live, dense) if walls.exact else []
+        events = self.problem.events
+        hits += event_hits(events, seg.x, seg.v, x1, v1, seg.h, live, seg.first, dense)
         return sort_hits(hits)
 
     def _events_before_contact(
@@ -408,7 +412,7 @@ class Run:
         first contact's hits (all at its instant) and, if a terminal event ended the
         run, the per-force array at its state."""
         contact: list[Hit] = []
-        for hit in self._hits(seg, trial.x, trial.v):
+        for hit in self._hits(seg, trial):
             if self.frozen[hit.row]:
                 continue
             if contact:

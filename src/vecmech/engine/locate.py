@@ -15,7 +15,8 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
-from ..events import Plane, hermite_coefficients, transitions
+from ..events import Plane, dense_transitions, hermite_coefficients, transitions
+from ..integrators import DenseOutput
 
 __all__ = ["Hit", "event_hits", "sort_hits", "step_rule_crossings"]
 
@@ -49,9 +50,11 @@ def event_hits(
     h: float,
     live: NDArray[np.bool_],
     first: bool,
+    dense: DenseOutput | None = None,
 ) -> list[Hit]:
     """Exact events' crossings by ``live (n,)`` particles on the step from ``x0, v0``
-    to ``x1, v1 (n, d)`` of length ``h``; ``first``: the run's first step."""
+    to ``x1, v1 (n, d)`` of length ``h``; ``first``: the run's first step. With the
+    step's ``dense`` output they are found on it, otherwise on the cubic."""
     hits: list[Hit] = []
     for j, ev in enumerate(events):
         if ev.locate != "exact":
@@ -60,13 +63,39 @@ def event_hits(
         if rows.size == 0:
             continue
         g0, g1 = ev.level(x0[rows]), ev.level(x1[rows])
-        c = hermite_coefficients(g0, ev.rate(v0[rows]), g1, ev.rate(v1[rows]), h)
-        if first:
-            g0 = _start_side(g0, c)
         down, up = ev.wants
-        for r, s, dirn in transitions(c, g0, g1, zero_above=False, want_down=down, want_up=up):
+        if dense is not None:
+            crossings = _dense_crossings(ev, rows, dense, g0, g1, first, down, up)
+        else:
+            c = hermite_coefficients(g0, ev.rate(v0[rows]), g1, ev.rate(v1[rows]), h)
+            if first:
+                g0 = _start_side(g0, c)
+            crossings = transitions(c, g0, g1, zero_above=False, want_down=down, want_up=up)
+        for r, s, dirn in crossings:
             hits.append(Hit(s, 1, int(rows[r]), ev.axis_index, event=j, direction=dirn))
     return hits
+
+
+def _dense_crossings(
+    ev: Plane,
+    rows: NDArray[np.intp],
+    dense: DenseOutput,
+    g0: FloatArray,
+    g1: FloatArray,
+    first: bool,
+    down: bool,
+    up: bool,
+) -> list[tuple[int, float, int]]:
+    """An event's crossings on the step's dense output (a particle starting on the
+    plane counts as on the side it moves into, as on the cubic)."""
+
+    def level(s: float) -> FloatArray:
+        return np.asarray(ev.level(dense.position(s)[rows]))
+
+    if first and np.any(g0 == 0.0):
+        ahead = level(2.0**-20)
+        g0 = np.where(g0 == 0.0, np.sign(ahead) * np.finfo(float).tiny, g0)
+    return dense_transitions(level, g0, g1, zero_above=False, want_down=down, want_up=up)
 
 
 def step_rule_crossings(

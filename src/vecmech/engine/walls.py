@@ -18,7 +18,8 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ..boundaries import Box, pulls_off, reflected, settles
-from ..events import hermite_coefficients, transitions
+from ..events import dense_transitions, hermite_coefficients, transitions
+from ..integrators import DenseOutput
 from ..result import Contact
 from ..roots import reach
 from .locate import Hit
@@ -79,13 +80,17 @@ class Walls:
         v1: FloatArray,
         h: float,
         live: NDArray[np.bool_],
+        dense: DenseOutput | None = None,
     ) -> list[Hit]:
         """Contacts of ``live`` particles on the step from ``x0, v0`` to ``x1, v1
-        (n, d)`` of length ``h``, each at its fraction of the step."""
+        (n, d)`` of length ``h``, each at its fraction of the step (on the step's
+        ``dense`` output where it has one, otherwise on the cubic)."""
         out: list[Hit] = []
         box = self.box
         if box is None:
             return out
+        if dense is not None:
+            return self._dense_hits(box, x0, x1, live, dense)
         near = _near_walls(box, x0, v0, x1, v1, h) & live[:, None, None]
         if not near.any():
             return out
@@ -103,6 +108,36 @@ class Walls:
                     x0[rows, k] - wall, v0[rows, k], x1[rows, k] - wall, v1[rows, k], h
                 )
                 crossings = transitions(c, g0, g1, zero_above=True, want_down=True, want_up=False)
+                out += [Hit(s, 0, int(rows[r]), k, side) for r, s, _ in crossings]
+        return out
+
+    def _dense_hits(
+        self,
+        box: Box,
+        x0: FloatArray,
+        x1: FloatArray,
+        live: NDArray[np.bool_],
+        dense: DenseOutput,
+    ) -> list[Hit]:
+        """:meth:`hits` on a dense output: every live particle not resting on the wall."""
+        out: list[Hit] = []
+        for k in range(x0.shape[1]):
+            for side, wall in ((0, box.lo[k]), (1, box.hi[k])):
+                if not math.isfinite(wall):
+                    continue
+                rows = np.nonzero(live & (self.resting[:, k] != side))[0]
+                if rows.size == 0:
+                    continue
+                sign = 1.0 if side == 0 else -1.0  # g >= 0 inside
+
+                def level(s: float, rows: NDArray[np.intp] = rows, k: int = k,
+                          sign: float = sign, wall: float = wall) -> FloatArray:  # fmt: skip
+                    return np.asarray(sign * (dense.position(s)[rows, k] - wall))
+
+                g0, g1 = sign * (x0[rows, k] - wall), sign * (x1[rows, k] - wall)
+                crossings = dense_transitions(
+                    level, g0, g1, zero_above=True, want_down=True, want_up=False
+                )
                 out += [Hit(s, 0, int(rows[r]), k, side) for r, s, _ in crossings]
         return out
 

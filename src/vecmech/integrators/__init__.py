@@ -18,7 +18,7 @@ for long orbits and close encounters).
 from __future__ import annotations
 
 from ..errors import ValidationError
-from .base import Dynamics, Integrator, StepResult
+from .base import DenseOutput, Dynamics, Integrator, StepResult
 from .control import ErrorController
 from .gauss_radau import IAS15, RadauControl, RadauScheme
 from .runge_kutta import RK4, RK45, Euler, RungeKutta, Tableau
@@ -28,6 +28,7 @@ __all__ = [
     "IAS15",
     "RK4",
     "RK45",
+    "DenseOutput",
     "Dynamics",
     "ErrorController",
     "Euler",

@@ -15,13 +15,14 @@ step need not evaluate them again.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Protocol
 
 import numpy as np
 from numpy.typing import NDArray
 
 from ..forces import ForceSet
 
-__all__ = ["Dynamics", "Integrator", "StepResult"]
+__all__ = ["DenseOutput", "Dynamics", "Integrator", "StepResult"]
 
 FloatArray = NDArray[np.float64]
 
@@ -69,6 +70,14 @@ class Dynamics:
         return np.asarray(np.einsum("knd,nd->kn", F, v))
 
 
+class DenseOutput(Protocol):
+    """A step's own continuous path, where a method has one (IAS15's polynomial)."""
+
+    def position(self, s: float) -> FloatArray:
+        """Every particle's position at fraction ``s`` of the step, shape ``(n, d)``."""
+        ...
+
+
 @dataclass
 class StepResult:
     """One trial step.
@@ -91,6 +100,9 @@ class StepResult:
         compensated sums) hands to its next step; the driver passes it back with
         the next step from this end state, and drops it when anything else changed
         the state in between.
+    dense : DenseOutput, or None
+        The step's own path, on which events and contacts are then located
+        instead of the cubic Hermite interpolant of its ends.
     """
 
     x: FloatArray
@@ -99,6 +111,7 @@ class StepResult:
     error: float = 0.0
     work: FloatArray | None = None
     carry: FloatArray | None = None
+    dense: DenseOutput | None = None
 
 
 class Integrator:

@@ -40,7 +40,7 @@ import numpy as np
 from ..errors import ValidationError
 from .base import Dynamics, FloatArray, Integrator, StepResult
 
-__all__ = ["IAS15", "RADAU_NODES", "RadauControl", "RadauScheme"]
+__all__ = ["IAS15", "RADAU_NODES", "RadauControl", "RadauDense", "RadauScheme"]
 
 #: The Gauss-Radau nodes on [0, 1] with the start included: 0 and the roots of
 #: ``P_7 + P_8`` at ``2 s - 1`` over ``1 + (2 s - 1)`` (Everhart 1985, Table 1).
@@ -254,6 +254,26 @@ class RadauScheme:
     max_iterations: int = MAX_ITERATIONS
 
 
+@dataclass(frozen=True)
+class RadauDense:
+    """A step's dense output: the position at any fraction ``s`` from the start
+    state ``x, v (n, d)`` (``x``'s compensation ``cs``), ``a0`` and the step's
+    converged ``B (7, n, d)``."""
+
+    x: FloatArray
+    cs: FloatArray
+    v: FloatArray
+    a0: FloatArray
+    B: FloatArray
+    h: float
+
+    def position(self, s: float) -> FloatArray:
+        out: FloatArray = compensated_sum(
+            self.x, self.cs, displacement(self.v, self.a0, self.B, self.h, s)
+        )
+        return out
+
+
 def _amax(a: FloatArray) -> float:
     return float(np.max(np.abs(a))) if a.size else 0.0
 
@@ -335,6 +355,7 @@ class IAS15(Integrator):
                 break
             previous = change
         error = self.control.error(_amax(B[6]), _amax(a))
+        dense = RadauDense(x, csx, v, a0, B, h)
         x1, csx = compensated_add(x, csx, displacement(v, a0, B, h, 1.0))
         v1, csv = compensated_add(v, csv, velocity_change(a0, B, h, 1.0))
         work = h * sum(
@@ -342,7 +363,7 @@ class IAS15(Integrator):
             start=np.zeros((F0.shape[0], n)),
         )
         carry_out = np.concatenate(([h], B.ravel(), csx.ravel(), csv.ravel()))
-        return StepResult(x1, v1, error=error, work=work, carry=carry_out)
+        return StepResult(x1, v1, error=error, work=work, carry=carry_out, dense=dense)
 
     def __repr__(self) -> str:
         return f"IAS15(epsilon={self.control.epsilon:g})"
