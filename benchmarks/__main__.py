@@ -872,12 +872,15 @@ def bench_tree(repeats: int, quick: bool) -> None:
         row(f"11c. N={n}: tree (theta 0.5, quadrupoles) vs direct", "direct", td, "tree", tt)
 
 
-def _rebound_ias15(system: vm.System) -> Any:
-    """A REBOUND simulation of ``system`` (G = 1) by its IAS15, 2-D systems in the plane."""
+def _rebound_ias15(system: vm.System, mode: str) -> Any:
+    """A REBOUND simulation of ``system`` (G = 1) by its IAS15 with the step-size
+    rule ``mode`` (``"global"``: Rein & Spiegel 2015, ours; ``"prs23"``: its
+    default since 2024), 2-D systems in the plane."""
     import rebound
 
     sim = rebound.Simulation()
     sim.G, sim.integrator, sim.dt = 1.0, "ias15", 1e-3
+    sim.integrator.adaptive_mode = mode
     for i in range(system.n):
         (x, y), (vx, vy) = system.x[i], system.v[i]
         sim.add(m=float(system.m[i]), x=x, y=y, vx=vx, vy=vy)
@@ -914,8 +917,8 @@ def bench_ias15(repeats: int, quick: bool) -> None:
             ours.append(vm.simulate(system, gravity, method="ias15", dt=1e-3, t_end=t_end,
                                     record="ends", engine="compiled"))  # fmt: skip
 
-        def run_theirs(system: vm.System = system, t_end: float = t_end) -> None:
-            sim = _rebound_ias15(system)
+        def run_theirs(mode: str, system: vm.System = system, t_end: float = t_end) -> None:
+            sim = _rebound_ias15(system, mode)
             e0 = sim.energy()
             sim.integrate(t_end, exact_finish_time=1)
             theirs.append((sim.steps_done, abs((sim.energy() - e0) / e0)))
@@ -923,12 +926,13 @@ def bench_ias15(repeats: int, quick: bool) -> None:
         if rebound is None:
             row(label, "vecmech", [timed(run_ours) for _ in range(repeats)])
             continue
-        ta, tb = pair(run_ours, run_theirs, repeats)
-        r = ours[-1]
-        E = r.kinetic + r.potential
-        row(label, "vecmech ias15", ta, "REBOUND ias15", tb,
-            note=f"steps {r.steps} vs {theirs[-1][0]}; |dE/E| at the end "
-                 f"{abs((E[-1] - E[0]) / E[0]):.2g} vs {theirs[-1][1]:.2g}")  # fmt: skip
+        for mode, rule in (("global", "the same step rule"), ("prs23", "its newer rule")):
+            ta, tb = pair(run_ours, lambda mode=mode: run_theirs(mode), repeats)
+            r = ours[-1]
+            E = r.kinetic + r.potential
+            row(f"{label}, REBOUND by {rule}", "vecmech ias15", ta, f"REBOUND {mode}", tb,
+                note=f"steps {r.steps} vs {theirs[-1][0]}; |dE/E| at the end "
+                     f"{abs((E[-1] - E[0]) / E[0]):.2g} vs {theirs[-1][1]:.2g}")  # fmt: skip
     fresh_row("12c", path, "to t = 70", (1.0, "runs/s"), repeats)
 
 

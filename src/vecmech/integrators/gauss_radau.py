@@ -282,11 +282,11 @@ class IAS15(Integrator):
     """IAS15 (Rein & Spiegel 2015): 15th order, adaptive, the error per step kept
     near machine precision by ``epsilon``; see the module's docstring.
 
-    The method carries state between steps (``StepResult.carry``, a flat array: the
-    last step's size, its ``b (7, n, d)`` and the compensations of ``x`` and
-    ``v``),
-    which the driver hands back to the next step, keeps in checkpoints and drops
-    when a contact, an event or a held particle changes the state between steps.
+    The method carries state between steps (``StepResult.carry``, a flat array:
+    the last step's size, its ``b (7, n, d)`` and the compensations of ``x`` and
+    ``v``), which the driver hands back to the next step, keeps in checkpoints
+    and drops when a contact, an event or a held particle changes the state
+    between steps. Its steps have a dense output (``StepResult.dense``).
 
     Parameters
     ----------
@@ -308,8 +308,8 @@ class IAS15(Integrator):
         return RadauScheme(RADAU_NODES, self.control)
 
     def evaluations(self, velocity_dependent: bool) -> int:
-        # seven a corrector iteration, usually two iterations, and the end state's
-        return 15
+        # seven a corrector sweep, about three sweeps a step (measured), and the end's
+        return 22
 
     def next_step(self, h: float, error: float) -> float:
         """The step size to try after a step of size ``h`` with scaled error ``error``."""
@@ -332,28 +332,9 @@ class IAS15(Integrator):
         if carry is not None and carry.size == 1 + 9 * n * d:
             h_prev, B_prev, csx, csv = _unpack(carry, n, d)
             predict(B_prev, h / h_prev, B)
-        G = np.empty((7, n, d))
-        newton_from_b(B, G)
         forces: list[FloatArray] = [F0] * 8
         velocities: list[FloatArray] = [v] * 8
-        previous, a = math.inf, a0
-        for _ in range(MAX_ITERATIONS):
-            dg = a0
-            for node in range(1, 8):
-                s = RADAU_NODES[node]
-                xs = compensated_sum(x, csx, displacement(v, a0, B, h, s))
-                vs = compensated_sum(v, csv, velocity_change(a0, B, h, s))
-                F = dyn.per_force(t + s * h, xs, vs)
-                forces[node], velocities[node] = F, vs
-                a = dyn.accel(F)
-                g = newton_coefficient(node, a, a0, G)
-                dg = g - G[node - 1]
-                G[node - 1] = g
-                update_b(node, dg, B)
-            change = _amax(dg) / max(_amax(a), 1e-300)
-            if corrector_done(change, previous):
-                break
-            previous = change
+        a = _correct(dyn, t, h, (x, csx, v, csv, a0), B, forces, velocities)
         error = self.control.error(_amax(B[6]), _amax(a))
         dense = RadauDense(x, csx, v, a0, B, h)
         x1, csx = compensated_add(x, csx, displacement(v, a0, B, h, 1.0))
@@ -367,6 +348,44 @@ class IAS15(Integrator):
 
     def __repr__(self) -> str:
         return f"IAS15(epsilon={self.control.epsilon:g})"
+
+
+def _correct(
+    dyn: Dynamics,
+    t: float,
+    h: float,
+    start: tuple[FloatArray, ...],
+    B: FloatArray,
+    forces: list[FloatArray],
+    velocities: list[FloatArray],
+) -> FloatArray:
+    """The corrector: sweeps over the nodes, each predicting the state there,
+    evaluating the forces and updating ``B (7, n, d)`` in place, until
+    :func:`corrector_done`. ``start``: ``x, cs_x, v, cs_v, a0``; the last sweep's
+    forces and velocities at the nodes go to ``forces`` and ``velocities`` (index
+    1 to 7). Returns the acceleration at the last node."""
+    x, csx, v, csv, a0 = start
+    G = np.empty_like(B)
+    newton_from_b(B, G)
+    previous, a = math.inf, a0
+    for _ in range(MAX_ITERATIONS):
+        dg = a0
+        for node in range(1, 8):
+            s = RADAU_NODES[node]
+            xs = compensated_sum(x, csx, displacement(v, a0, B, h, s))
+            vs = compensated_sum(v, csv, velocity_change(a0, B, h, s))
+            F = dyn.per_force(t + s * h, xs, vs)
+            forces[node], velocities[node] = F, vs
+            a = dyn.accel(F)
+            g = newton_coefficient(node, a, a0, G)
+            dg = g - G[node - 1]
+            G[node - 1] = g
+            update_b(node, dg, B)
+        change = _amax(dg) / max(_amax(a), 1e-300)
+        if corrector_done(change, previous):
+            break
+        previous = change
+    return a
 
 
 def _unpack(carry: FloatArray, n: int, d: int) -> tuple[float, FloatArray, FloatArray, FloatArray]:
