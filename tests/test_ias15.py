@@ -12,6 +12,7 @@ import pytest
 from numpy.polynomial import legendre
 
 import vecmech as vm
+from texts import LONG
 from vecmech.engine import Problem, Run, choose_engine
 from vecmech.integrators import gauss_radau as gr
 
@@ -287,28 +288,6 @@ def test_wall_contacts_are_located_on_the_dense_output():
 def test_ias15_runs_from_a_scenario_file():
     from vecmech.scenario import Scenario
 
-    text = """
-[simulation]
-dimensions = 2
-method = "ias15"
-dt = 0.01
-t_end = 6.283185307179586
-
-[[particles]]
-name = "sun"
-mass = 1.0
-position = [0.0, 0.0]
-
-[[particles]]
-name = "planet"
-mass = 1e-15
-position = [1.0, 0.0]
-velocity = [0.0, 1.0]
-
-[[forces]]
-kind = "newtonian_gravity"
-G = 1.0
-"""
-    r = Scenario.from_string(text).run()
-    assert r.method == "ias15"
-    np.testing.assert_allclose(r.x[-1, 1] - r.x[-1, 0], [1.0, 0.0], atol=1e-12)
+    r = Scenario.from_string(LONG.format(method="ias15", t_end=20.0)).run()
+    assert (r.method, r.engine, r.status) == ("ias15", "compiled", "completed")
+    assert relative_energy_error(r).max() < 1e-13
