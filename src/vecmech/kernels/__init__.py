@@ -5,7 +5,9 @@ interpreted in compiled code), :mod:`.roots` (the crossing search, compiled),
 :mod:`.walls` (one particle's step through its wall contacts),
 :mod:`.lanes` (independent particles, sixteen at a time in SIMD lanes),
 :mod:`.bodies` (a whole system stepped together under direct-sum gravity),
-:mod:`.cache` (the freshness of their disk cache).
+:mod:`.radau` (the same with IAS15, the rules of
+:mod:`vecmech.integrators.gauss_radau` compiled), :mod:`.tree` (Barnes-Hut
+gravity), :mod:`.cache` (the freshness of their disk cache).
 
 The lanes take their force laws from :mod:`vecmech.forces` through :mod:`.laws`,
 their methods from :mod:`vecmech.integrators` through :mod:`.steppers`, their
