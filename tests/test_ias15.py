@@ -291,3 +291,18 @@ def test_ias15_runs_from_a_scenario_file():
     r = Scenario.from_string(LONG.format(method="ias15", t_end=20.0)).run()
     assert (r.method, r.engine, r.status) == ("ias15", "compiled", "completed")
     assert relative_energy_error(r).max() < 1e-13
+
+
+def test_epsilon_is_a_scenario_key_and_steers_the_steps():
+    from vecmech.scenario import Scenario
+
+    loose = LONG.format(method="ias15", t_end=20.0).replace("rtol", "epsilon = 1e-6\nrtol")
+    default = Scenario.from_string(LONG.format(method="ias15", t_end=20.0)).run()
+    coarse = Scenario.from_string(loose).run()
+    assert coarse.steps < default.steps
+    bad = LONG.format(method="ias15", t_end=20.0).replace("rtol", "epsilon = -1\nrtol")
+    with pytest.raises(vm.ValidationError, match="epsilon"):
+        Scenario.from_string(bad)
+    r = vm.simulate(kepler(0.5), [vm.NewtonianGravity(G=1.0)], method="ias15", dt=0.01,
+                    t_end=2 * math.pi, epsilon=1e-6)  # fmt: skip
+    assert r.steps < default.steps

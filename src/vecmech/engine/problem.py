@@ -90,6 +90,7 @@ class Problem:
         record_every: int = 1,
         rtol: float = 1e-6,
         atol: float = 1e-9,
+        epsilon: float = 1e-9,
         record: Literal["steps", "ends"] = "steps",
         max_energy_error: float | None = None,
         timeout: float | None = None,
@@ -109,7 +110,7 @@ class Problem:
         if record not in ("steps", "ends"):
             raise ValidationError("record", f"must be 'steps' or 'ends', got {record!r}")
         dt = check_positive(dt, "dt")
-        integrator = get_integrator(method, rtol=rtol, atol=atol)
+        integrator = get_integrator(method, rtol=rtol, atol=atol, epsilon=epsilon)
         t_stop, steps = _ends(t_end, max_steps, dt, integrator)
         every = check_count(record_every, "record_every", 1)
         # the caller's arrays until an executor starts (the numpy driver takes copies)

@@ -30,6 +30,7 @@ def simulate(
     record_every: int = 1,
     rtol: float = 1e-6,
     atol: float = 1e-9,
+    epsilon: float = 1e-9,
     progress: Callable[[float], None] | None = None,
     record: Literal["steps", "ends"] = "steps",
     engine: Engine = "auto",
@@ -46,9 +47,10 @@ def simulate(
     forces : sequence of Force
         Superposed forces.
     method : str or Integrator
-        ``euler``, ``euler-cromer``, ``verlet``, ``rk4`` or ``rk45``.
+        ``euler``, ``euler-cromer``, ``verlet``, ``forest-ruth``, ``rk4``, ``rk45``
+        or ``ias15``.
     dt : float
-        Step (s); for ``rk45`` the first trial step.
+        Step (s); for ``rk45`` and ``ias15`` the first trial step.
     t_end : float, optional
         End time (s). At least one of ``t_end`` and ``max_steps`` is required;
         the run completes at whichever comes first.
@@ -59,6 +61,8 @@ def simulate(
         Record every n-th step; the initial and final states are always recorded.
     rtol, atol : float
         Tolerances of ``rk45``.
+    epsilon : float
+        The step-size parameter of ``ias15`` (see :class:`vecmech.IAS15`).
     progress : callable, optional
         Called now and then with the fraction of the run done (0 to 1), for a
         progress bar; it must not raise.
@@ -108,6 +112,7 @@ def simulate(
         record_every=record_every,
         rtol=rtol,
         atol=atol,
+        epsilon=epsilon,
         record=record,
         max_energy_error=max_energy_error,
         timeout=timeout,

@@ -58,9 +58,10 @@ def integrator_names() -> list[str]:
 
 
 def get_integrator(
-    method: str | Integrator, *, rtol: float = 1e-6, atol: float = 1e-9
+    method: str | Integrator, *, rtol: float = 1e-6, atol: float = 1e-9, epsilon: float = 1e-9
 ) -> Integrator:
-    """Look an integrator up by name (``rtol``/``atol`` apply to ``rk45``)."""
+    """Look an integrator up by name (``rtol``/``atol`` apply to ``rk45``,
+    ``epsilon`` to ``ias15``)."""
     if isinstance(method, Integrator):
         return method
     cls = _REGISTRY.get(str(method))
@@ -74,4 +75,6 @@ def get_integrator(
         )
     if cls is RK45:
         return RK45(rtol=rtol, atol=atol)
+    if cls is IAS15:
+        return IAS15(epsilon=epsilon)
     return cls()

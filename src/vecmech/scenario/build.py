@@ -208,6 +208,7 @@ class Scenario:
             "timeout": sim.timeout,
             "rtol": sim.rtol,
             "atol": sim.atol,
+            "epsilon": sim.epsilon,
         }
         # Bind everything now so that every error surfaces before a run.
         problem = Problem.build(system, forces, events=events, boundary=box, **options)

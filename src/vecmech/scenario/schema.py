@@ -91,6 +91,7 @@ class SimulationSpec(_Strict):
     max_steps: int | None = Field(default=None, ge=0)
     rtol: Number = 1e-6
     atol: Number = 1e-9
+    epsilon: Number = 1e-9
     record_every: int = Field(default=1, ge=1)
     record: Literal["steps", "ends"] = "steps"
     max_energy_error: Number | None = None
@@ -117,7 +118,7 @@ class SimulationSpec(_Strict):
                 "max_energy_error: give max_energy_error or its older name max_energy_drift, "
                 "not both"
             )
-        for name in ("rtol", "atol", "max_energy_error", "max_energy_drift", "timeout"):
+        for name in ("rtol", "atol", "epsilon", "max_energy_error", "max_energy_drift", "timeout"):
             val = getattr(self, name)
             if val is not None and not (math.isfinite(val) and val > 0):
                 raise ValueError(f"{name}: must be a positive finite number, got {val}")
