@@ -29,7 +29,11 @@ from .commands import (
 from .files import release
 from .printing import fail
 
-__all__ = ["main"]
+__all__ = ["entry", "main"]
+
+#: Whether :func:`main` caught a Ctrl-C that came as a KeyboardInterrupt (before a
+#: run had its own handlers: while loading, or while the demo draws).
+_interrupted = False
 
 
 class _Parser(argparse.ArgumentParser):
@@ -162,6 +166,8 @@ def main(argv: Sequence[str] | None = None) -> int:
         os.dup2(devnull, sys.stdout.fileno())
         return 0
     except KeyboardInterrupt:  # before a run started, or while the demo draws
+        global _interrupted
+        _interrupted = True
         sys.stderr.write("vecmech: interrupted\n")
         return 130
     except ValidationError as exc:
@@ -175,5 +181,23 @@ def main(argv: Sequence[str] | None = None) -> int:
         release()
 
 
+def entry() -> NoReturn:
+    """The process's entry (the ``vecmech`` command and ``python -m vecmech``):
+    :func:`main`'s exit status as the process's.
+
+    When a KeyboardInterrupt that :func:`main` caught had passed through code
+    that CPython ran on behalf of a C caller (an import, say), CPython still
+    counts it unhandled and ends the process by SIGINT at exit; so after such a
+    Ctrl-C the streams are flushed and the process exits with the status itself
+    (nothing else is open then: no run had started).
+    """
+    status = main()
+    if _interrupted:
+        sys.stdout.flush()
+        sys.stderr.flush()
+        os._exit(status)
+    raise SystemExit(status)
+
+
 if __name__ == "__main__":  # pragma: no cover
-    raise SystemExit(main())
+    entry()
