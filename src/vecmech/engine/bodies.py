@@ -26,7 +26,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable
-from typing import Any
+from typing import Any, cast
 
 import numpy as np
 from numpy.typing import NDArray
@@ -144,32 +144,25 @@ def run_bodies(
         from ..kernels.cache import drop_stale_cache
 
         drop_stale_cache(k.advance, modules=k.COMPILED_FROM)
-
-    sysm = problem.system
-    n, d = sysm.n, sysm.d
-    x, v = sysm.x.copy(), sysm.v.copy()
-    F = np.empty((max(len(problem.forces), 1), n, d))
-    every = problem.record_every if problem.record == "steps" else 0
+    x, v, F, every = _start(problem)
     buf = _Buffers(problem, every)
     clock, counters = np.zeros(2), np.array([0, 1, 0, 0], dtype=np.int64)
-    fixed = (*_scheme(problem), *_force_inputs(problem), sysm.m, x, v, F)
-    ends = (float(problem.dt), float(problem.t_end), float(problem.max_steps), every)
-    evals = problem.integrator.evaluations(False)
-    limit = max(16, WORK_PER_CALL // (evals * n * n))
+    fixed = (*_scheme(problem), *_force_inputs(problem), problem.system.m, x, v, F)
+    ends = _ends(problem, every)
+    limit = _limit(problem)
+    box = _box(problem)
     advance: Any = k.advance  # (a numba dispatcher: its call is untyped)
-    while True:
-        code = advance(*fixed, *ends, _box(problem), *buf.arrays(), clock, counters, limit)
+
+    def call() -> int:
+        global _loaded
+        code = int(advance(*fixed, *ends, box, *buf.arrays(), clock, counters, limit))
         _loaded = True
-        if code in (k.NONFINITE, k.MET):
-            return "non-finite"
-        if code == k.DONE:
-            break
-        buf.grow(n * d, counters)
-        if progress is not None:
-            progress(problem.fraction_done(float(clock[0]), int(counters[0])))
-        if stop_requested is not None and stop_requested():
-            return _stopped(problem, buf, x, v, clock, counters)
-    return _assemble(problem, buf, counters)
+        return code
+
+    failed = (k.NONFINITE, k.MET)
+    n, d = x.shape
+    return _calls(problem, call, failed, k.DONE, buf, n * d, (x, v, clock, counters),
+                  progress, stop_requested)  # fmt: skip
 
 
 def _run_radau(
@@ -185,34 +178,74 @@ def _run_radau(
         from ..kernels.cache import drop_stale_cache
 
         drop_stale_cache(k.advance, modules=k.COMPILED_FROM)
-    method = problem.integrator
-    assert isinstance(method, IAS15)
-    sysm = problem.system
-    n, d = sysm.n, sysm.d
-    x, v = sysm.x.copy(), sysm.v.copy()
-    F = np.empty((max(len(problem.forces), 1), n, d))
-    every = problem.record_every if problem.record == "steps" else 0
+    control = cast(IAS15, problem.integrator).control
+    x, v, F, every = _start(problem)
+    n, d = x.shape
     buf = _Buffers(problem, every, adaptive=True)
     clock, counters = np.zeros(2), np.array([0, 1, 0, 0], dtype=np.int64)
-    c = method.control
     carried = (np.zeros((n, d, 7)), np.zeros((4, n, d)), np.array([problem.dt, 0.0, 0.0]))
-    fixed = (np.array([c.epsilon, c.safety, c.max_growth]), *_force_inputs(problem), sysm.m)
-    ends = (float(problem.dt), float(problem.t_end), float(problem.max_steps), every)
-    limit = max(16, WORK_PER_CALL // (method.evaluations(False) * n * n))
+    rule = np.array([control.epsilon, control.safety, control.max_growth])
+    fixed = (rule, *_force_inputs(problem), problem.system.m, x, v, F, *carried)
+    ends = _ends(problem, every)
+    limit = _limit(problem)
     advance: Any = k.advance  # (a numba dispatcher: its call is untyped)
-    while True:
-        code = advance(*fixed, x, v, F, *carried, *ends, *buf.rec[:3], clock, counters, limit)
+
+    def call() -> int:
+        global _radau_loaded
+        code = int(advance(*fixed, *ends, *buf.rec[:3], clock, counters, limit))
         _radau_loaded = True
-        if code in (k.NONFINITE, k.MET, k.FAILED):
+        return code
+
+    failed = (k.NONFINITE, k.MET, k.FAILED)
+    return _calls(problem, call, failed, k.DONE, buf, 0, (x, v, clock, counters),
+                  progress, stop_requested)  # fmt: skip
+
+
+def _start(problem: Problem) -> tuple[FloatArray, FloatArray, FloatArray, int]:
+    """The kernels' state arrays: copies of ``x, v (n, d)``, room for the forces
+    ``(k, n, d)``, and the record cadence (0: the ends only)."""
+    sysm = problem.system
+    F = np.empty((max(len(problem.forces), 1), sysm.n, sysm.d))
+    every = problem.record_every if problem.record == "steps" else 0
+    return sysm.x.copy(), sysm.v.copy(), F, every
+
+
+def _ends(problem: Problem, every: int) -> tuple[float, float, float, int]:
+    """``dt``, ``t_end``, ``max_steps`` and the record cadence, as the kernels read them."""
+    return float(problem.dt), float(problem.t_end), float(problem.max_steps), every
+
+
+def _limit(problem: Problem) -> int:
+    """Steps per kernel call: about :data:`WORK_PER_CALL` pair interactions."""
+    n = problem.system.n
+    return max(16, WORK_PER_CALL // (problem.integrator.evaluations(False) * n * n))
+
+
+def _calls(
+    problem: Problem,
+    call: Callable[[], int],
+    failed: tuple[int, ...],
+    done: int,
+    buf: _Buffers,
+    contacts: int,
+    state: tuple[FloatArray, FloatArray, FloatArray, NDArray[np.int64]],
+    progress: Callable[[float], None] | None,
+    stop_requested: Callable[[], bool] | None,
+) -> Result | str:
+    """The loop of kernel calls: between them the buffers grow (room for a record
+    row and ``contacts`` more contacts), progress is reported and a stop honoured."""
+    x, v, clock, counters = state
+    while True:
+        code = call()
+        if code in failed:
             return "non-finite"
-        if code == k.DONE:
-            break
-        buf.grow(0, counters)
+        if code == done:
+            return _assemble(problem, buf, counters)
+        buf.grow(contacts, counters)
         if progress is not None:
             progress(problem.fraction_done(float(clock[0]), int(counters[0])))
         if stop_requested is not None and stop_requested():
             return _stopped(problem, buf, x, v, clock, counters)
-    return _assemble(problem, buf, counters)
 
 
 class _Buffers:
