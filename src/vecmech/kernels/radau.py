@@ -120,6 +120,33 @@ def _step(forces, control, x, v, F, a0, h, Bp, q, B, G, xs, vs, a, dg, x1, v1, c
     return error, evals, met
 
 
+@njit(cache=True, error_model="numpy")
+def _accepted(forces, control, x, v, F, a0, t, t_end, dt, Bp, cs, hs, scratch):  # type: ignore[no-untyped-def]
+    """Trial steps from time ``t`` until one is accepted, each smaller by the
+    step-size rule, as the driver's adaptive loop takes them: returns the step's
+    size, :data:`MORE` (accepted: the end state in ``scratch``'s ``x1, v1``, the
+    next step to try in ``hs[0]``) or :data:`MET` or :data:`FAILED`, and the
+    evaluations made."""
+    B, Gn, xs, vs, a, dg, x1, v1 = scratch
+    safety, growth = control[1], control[2]
+    h = min(hs[0], t_end - t)
+    nfev = 0
+    while True:
+        q = h / hs[1] if hs[2] != 0.0 else 0.0
+        error, evals, met = _step(
+            forces, control, x, v, F, a0, h, Bp, q, B, Gn, xs, vs, a, dg, x1, v1, cs
+        )
+        nfev += evals
+        if met:
+            return h, MET, nfev
+        if math.isfinite(error) and error <= 1.0:
+            hs[0] = gr.next_step(h, error, safety, growth)
+            return h, MORE, nfev
+        h = gr.next_step(h, error if math.isfinite(error) else 1e10, safety, growth)
+        if h < 1e-14 * max(abs(t), dt):  # (the driver's floor)
+            return h, FAILED, nfev
+
+
 @njit(cache=True, error_model="numpy", nogil=True)
 def advance(  # type: ignore[no-untyped-def]
     control,
@@ -157,10 +184,10 @@ def advance(  # type: ignore[no-untyped-def]
     inv_m = 1.0 / m
     xt = np.zeros((3, n))
     forces = (kinds, G, eps2, const, m, inv_m, xt)
-    safety, growth = control[1], control[2]
     B, Gn = np.empty((n, d, 7)), np.empty((n, d, 7))
     a0, a, dg = np.empty((n, d)), np.empty((n, d)), np.empty((n, d))
     xs, vs, x1, v1 = np.empty((n, d)), np.empty((n, d)), np.empty((n, d)), np.empty((n, d))
+    scratch = (B, Gn, xs, vs, a, dg, x1, v1)
     steps, rows, nfev = counters[0], counters[1], counters[2]
     t = clock[0]
     code = MORE
@@ -175,23 +202,8 @@ def advance(  # type: ignore[no-untyped-def]
         if rows >= rec_t.shape[0]:
             break
         _accel(F, inv_m, a0)
-        h = min(hs[0], t_end - t)
-        while True:
-            q = h / hs[1] if hs[2] != 0.0 else 0.0
-            error, evals, met = _step(
-                forces, control, x, v, F, a0, h, Bp, q, B, Gn, xs, vs, a, dg, x1, v1, cs
-            )
-            nfev += evals
-            if met:
-                code = MET
-                break
-            if math.isfinite(error) and error <= 1.0:
-                hs[0] = gr.next_step(h, error, safety, growth)
-                break
-            h = gr.next_step(h, error if math.isfinite(error) else 1e10, safety, growth)
-            if h < 1e-14 * max(abs(t), dt):  # (the driver's floor)
-                code = FAILED
-                break
+        h, code, evals = _accepted(forces, control, x, v, F, a0, t, t_end, dt, Bp, cs, hs, scratch)
+        nfev += evals
         if code != MORE:
             break
         if not _finite(x1, v1):
