@@ -8,7 +8,7 @@ from scipy import stats
 
 import vecmech as vm
 from vecmech import spheres
-from vecmech.pair_roots import NO_TOUCH, first_touch
+from vecmech.pair_roots import NO_TOUCH, first_touch, scratch
 from vecmech.roots import hermite
 
 
@@ -356,10 +356,10 @@ def test_first_touch_finds_a_graze_and_misses_a_near_miss() -> None:
         x0, v = np.array([2.0, y]), np.array([-4.0, 0.0])
         return np.stack(hermite(x0, v, x0 + v, v, 1.0), axis=-1)
 
-    s = first_touch(line(0.2 - 1e-7), 0.04)
+    s = first_touch(line(0.2 - 1e-7), 0.04, scratch())
     assert s < NO_TOUCH
     assert abs(s - (2.0 - np.sqrt(0.04 - (0.2 - 1e-7) ** 2)) / 4.0) <= 1e-12
-    assert first_touch(line(0.2 + 1e-7), 0.04) == NO_TOUCH
+    assert first_touch(line(0.2 + 1e-7), 0.04, scratch()) == NO_TOUCH
 
 
 def test_scenario_file_with_radius_and_collisions(tmp_path: object) -> None:

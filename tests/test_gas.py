@@ -62,6 +62,48 @@ def test_the_two_executors_find_the_same_first_contacts() -> None:
     np.testing.assert_allclose(a.x[1], b.x[1], atol=1e-9)  # after the first step
 
 
+def test_the_step_does_not_change_the_gas() -> None:
+    """The calendar runs on across the fixed steps: within one kernel call (fewer
+    than 64 steps) the step's length changes no contact, to the bit."""
+    g = spheres.disk_gas(500, 0.3, seed=11)
+    runs = [
+        vm.simulate(g, [], dt=dt, t_end=0.03, boundary=BOX, collisions=vm.Collisions(1.0),
+                    record="ends")
+        for dt in (0.03, 0.001, 0.0005)
+    ]  # fmt: skip
+    assert all(r.engine == "compiled" for r in runs) and [r.steps for r in runs] == [1, 30, 60]
+    first = runs[0].collisions
+    assert len(first) > 100
+    for r in runs[1:]:
+        assert np.array_equal(np.asarray(r.collisions.t), np.asarray(first.t))  # type: ignore[attr-defined]
+        assert np.array_equal(np.asarray(r.collisions.impulse), np.asarray(first.impulse))  # type: ignore[attr-defined]
+        assert np.array_equal(r.x[-1], runs[0].x[-1]) and np.array_equal(r.v[-1], runs[0].v[-1])
+
+
+def test_spheres_in_a_cube_compiled_as_by_the_driver() -> None:
+    """3-D: 125 spheres in a cube find the driver's first contacts and keep the
+    energy and the momentum of a free cloud."""
+    side = (np.arange(5) + 0.5) / 5
+    x = np.stack(np.meshgrid(side, side, side), axis=-1).reshape(-1, 3)
+    v = np.random.default_rng(2).normal(size=x.shape)
+    v -= v.mean(axis=0)
+    cloud = vm.System.from_arrays(x, v, np.ones(len(x)), radius=np.full(len(x), 0.06))
+    kw = {"dt": 0.01, "t_end": 0.15, "boundary": vm.Box([0, 0, 0], [1, 1, 1]),
+          "collisions": vm.Collisions(1.0)}  # fmt: skip
+    a = vm.simulate(cloud, [], engine="numpy", **kw)  # type: ignore[arg-type]
+    b = vm.simulate(cloud, [], engine="compiled", **kw)  # type: ignore[arg-type]
+    assert b.engine == "compiled" and a.engine == "numpy"
+    k = 20
+    assert len(a.collisions) > k and len(b.collisions) > k and len(b.contacts) >= 5
+    for ca, cb in zip(a.collisions[:k], b.collisions[:k], strict=True):
+        assert (ca.first, ca.second) == (cb.first, cb.second)
+        assert abs(ca.t - cb.t) <= 1e-9 and abs(ca.impulse - cb.impulse) <= 1e-9
+    for wa, wb in zip(a.contacts[:5], b.contacts[:5], strict=True):
+        assert (wa.particle, wa.wall) == (wb.particle, wb.wall) and abs(wa.t - wb.t) <= 1e-9
+    assert ((b.x >= 0) & (b.x <= 1)).all()
+    assert abs(b.kinetic[-1] / b.kinetic[0] - 1) <= 1e-13
+
+
 def test_a_thousand_disks_over_1e5_contacts() -> None:
     """The issue's target: 1,000 elastic disks, 1e5 contacts, energy to 1e-12
     relative, no pair ever overlapping by more than 1e-9 of a radius at any

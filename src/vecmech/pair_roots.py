@@ -39,7 +39,7 @@ __all__ = [
     "TOUCH",
     "first_touch",
     "gap",
-    "gap_polynomial",
+    "scratch",
     "touch",
 ]
 
@@ -55,6 +55,8 @@ CLOSING = 1e-12
 #: Intervals narrower than this are not halved again (about 2**-50 of a step).
 _NARROWEST = 2.0**-50
 _DEPTH = 64  # the search's stack: two intervals per level of halving at most
+#: The rows of :func:`scratch`.
+_POWER, _SHIFTED, _BERN, _LOS, _HIS = 0, 1, 2, 3, 4
 
 #: ``BERNSTEIN[i, k] = C(i, k) / C(6, k)``: power to Bernstein coefficients of degree 6.
 BERNSTEIN = np.array(
@@ -71,47 +73,67 @@ def gap(c: Any, reach2: float, s: float) -> float:
     return total - reach2
 
 
-def gap_polynomial(c: Any, reach2: float) -> Any:
-    """The power coefficients of ``g``, shape ``(7,)``, lowest first."""
-    a = np.zeros(7)
+def scratch() -> Any:
+    """The search's working memory, shape ``(5, 64)``: rows :data:`_POWER`
+    (``g``'s power coefficients), :data:`_SHIFTED` (them shifted to an interval),
+    :data:`_BERN` (the Bernstein coefficients there), :data:`_LOS` and :data:`_HIS`
+    (the stack of intervals still to look at). A caller that searches many pairs
+    makes one and passes it to every :func:`touch`, so that compiled code that
+    may not allocate (:mod:`vecmech.kernels.gas`) can search too."""
+    return np.empty((5, _DEPTH))
+
+
+def _gap_polynomial_into(c: Any, reach2: float, work: Any) -> None:
+    """``g``'s power coefficients into row :data:`_POWER` of ``work``."""
+    for i in range(7):
+        work[_POWER, i] = 0.0
     for k in range(c.shape[0]):
         for i in range(4):
             for j in range(4):
-                a[i + j] += c[k, i] * c[k, j]
-    a[0] -= reach2
-    return a
+                work[_POWER, i + j] += c[k, i] * c[k, j]
+    work[_POWER, 0] -= reach2
 
 
-def _bernstein_on(a: Any, lo: float, hi: float, out: Any) -> None:
-    """The Bernstein coefficients of ``a`` (power form on [0, 1]) restricted to
-    ``[lo, hi]``, into ``out (7,)``: a Taylor shift to ``lo``, a scale by the width,
-    then the change of basis."""
-    q = a.copy()
+def _bernstein_on(work: Any, lo: float, hi: float) -> None:
+    """The Bernstein coefficients of ``g`` (row :data:`_POWER` of ``work``, power
+    form on [0, 1]) restricted to ``[lo, hi]``, into row :data:`_BERN`: a Taylor
+    shift to ``lo``, a scale by the width, then the change of basis."""
+    for i in range(7):
+        work[_SHIFTED, i] = work[_POWER, i]
     for i in range(6):  # q(s) <- q(s + lo), by repeated synthetic division
         for j in range(5, i - 1, -1):
-            q[j] += lo * q[j + 1]
+            work[_SHIFTED, j] += lo * work[_SHIFTED, j + 1]
     w = hi - lo
     scale = 1.0
     for k in range(7):
-        q[k] *= scale
+        work[_SHIFTED, k] *= scale
         scale *= w
     for i in range(7):
         total = 0.0
         for k in range(i + 1):
-            total += BERNSTEIN[i, k] * q[k]
-        out[i] = total
+            total += BERNSTEIN[i, k] * work[_SHIFTED, k]
+        work[_BERN, i] = total
 
 
-def _sign_changes(b: Any) -> int:
-    """Sign changes along ``b`` (zeros count as the lower side, as touching does)."""
+def _sign_changes(work: Any) -> int:
+    """Sign changes along the Bernstein coefficients (row :data:`_BERN` of
+    ``work``; zeros count as the lower side, as touching does)."""
     changes = 0
-    above = b[0] > 0.0
-    for i in range(1, b.shape[0]):
-        now = b[i] > 0.0
+    above = work[_BERN, 0] > 0.0
+    for i in range(1, 7):
+        now = work[_BERN, i] > 0.0
         if now != above:
             changes += 1
             above = now
     return changes
+
+
+def _all_positive(work: Any) -> bool:
+    """Whether every Bernstein coefficient (row :data:`_BERN`) is positive."""
+    for i in range(7):
+        if not work[_BERN, i] > 0.0:
+            return False
+    return True
 
 
 def _bisect(c: Any, reach2: float, lo: float, hi: float) -> float:
@@ -165,7 +187,7 @@ def _line_touch(c: Any, reach2: float) -> float:
     return -1.0
 
 
-def first_touch(c: Any, reach2: float) -> float:
+def first_touch(c: Any, reach2: float, work: Any) -> float:
     """The first fraction of the step at which the pair touches, or :data:`NO_TOUCH`.
 
     Parameters
@@ -174,6 +196,8 @@ def first_touch(c: Any, reach2: float) -> float:
         Cubic coefficients of the separation ``x_j - x_i`` in each coordinate.
     reach2 : float
         ``(r_i + r_j)²``.
+    work : ndarray, shape (5, 64)
+        The search's memory (:func:`scratch`).
 
     The caller gives only pairs apart at the start (``g(0) > 0``). The result
     ``s`` has ``g(s) <= 0`` as evaluated from the cubics. Straight lines (free
@@ -183,33 +207,30 @@ def first_touch(c: Any, reach2: float) -> float:
         s = _line_touch(c, reach2)
         if s >= 0.0:
             return s
-    a = gap_polynomial(c, reach2)
-    b = np.empty(7)
-    los = np.empty(_DEPTH)
-    his = np.empty(_DEPTH)
-    los[0], his[0] = 0.0, 1.0
+    _gap_polynomial_into(c, reach2, work)
+    work[_LOS, 0], work[_HIS, 0] = 0.0, 1.0
     top = 1
     while top > 0:
         top -= 1
-        lo, hi = float(los[top]), float(his[top])
-        _bernstein_on(a, lo, hi, b)
-        if b.min() > 0.0:
+        lo, hi = float(work[_LOS, top]), float(work[_HIS, top])
+        _bernstein_on(work, lo, hi)
+        if _all_positive(work):
             continue  # g > 0 on the whole interval
         if gap(c, reach2, lo) <= 0.0:
             return lo  # (only past an interval found positive: a rounding-level touch)
         narrow = not (hi - lo > _NARROWEST)
-        if (narrow or _sign_changes(b) == 1) and gap(c, reach2, hi) <= 0.0:
+        if (narrow or _sign_changes(work) == 1) and gap(c, reach2, hi) <= 0.0:
             return _bisect(c, reach2, lo, hi)
         if narrow or top + 2 > _DEPTH:
             continue  # a graze that does not reach R within rounding
         mid = 0.5 * (lo + hi)
-        los[top], his[top] = mid, hi  # the right half waits under the left
-        los[top + 1], his[top + 1] = lo, mid
+        work[_LOS, top], work[_HIS, top] = mid, hi  # the right half waits under the left
+        work[_LOS, top + 1], work[_HIS, top + 1] = lo, mid
         top += 2
     return NO_TOUCH
 
 
-def touch(c: Any, reach: float) -> float:
+def touch(c: Any, reach: float, work: Any) -> float:
     """When a pair touches on the step, from any start: :func:`first_touch` for a
     pair apart at the start; a pair already touching (``g(0) <= 0``) touches at 0
     if it approaches (faster than :data:`CLOSING` of its rounding: an impulse
@@ -218,10 +239,11 @@ def touch(c: Any, reach: float) -> float:
     :data:`TOUCH` of its reach into each other within the step (a resting
     contact, which needs a contact force), else :data:`NO_TOUCH`.
 
-    ``c (d, 4)``: the separation's cubics; ``reach``: ``r_i + r_j``."""
+    ``c (d, 4)``: the separation's cubics; ``reach``: ``r_i + r_j``; ``work``:
+    the search's memory (:func:`scratch`)."""
     reach2 = reach * reach
     if gap(c, reach2, 0.0) > 0.0:
-        return first_touch(c, reach2)
+        return first_touch(c, reach2, work)
     closing = 0.0
     scale = 0.0
     for k in range(c.shape[0]):
@@ -230,4 +252,4 @@ def touch(c: Any, reach: float) -> float:
     if closing < -CLOSING * scale:
         return 0.0
     deep = (reach * (1.0 - TOUCH)) ** 2
-    return SINKS if first_touch(c, deep) < NO_TOUCH else NO_TOUCH
+    return SINKS if first_touch(c, deep, work) < NO_TOUCH else NO_TOUCH

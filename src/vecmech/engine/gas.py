@@ -78,6 +78,8 @@ def run_gas(
         if code == k.DONE:
             return _assemble(problem, buf, counters, "completed")
         buf.grow(counters, code == k.FULL)
+        if code == k.FULL:
+            continue  # (the run stopped inside a step, at a contact its logs had no room for)
         if progress is not None:
             progress(problem.fraction_done(float(clock[0]), int(counters[0])))
         if stop_requested is not None and stop_requested():

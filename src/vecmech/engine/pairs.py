@@ -27,7 +27,7 @@ from ..collisions import (
     speed_changes,
 )
 from ..events import hermite_coefficients
-from ..pair_roots import NO_TOUCH, SINKS, touch
+from ..pair_roots import NO_TOUCH, SINKS, scratch, touch
 from ..result import Collision
 from ..roots import reach
 from ..system import System
@@ -298,7 +298,8 @@ def _touches(
 
         return np.asarray(touches(i, j, reach, x0, v0, x1, v1, h))
     c = hermite_coefficients(x0[j] - x0[i], v0[j] - v0[i], x1[j] - x1[i], v1[j] - v1[i], h)
-    return np.array([touch(c[p], float(reach[p])) for p in range(i.size)])
+    work = scratch()
+    return np.array([touch(c[p], float(reach[p]), work) for p in range(i.size)])
 
 
 def _normal(x: FloatArray, p: int, q: int) -> FloatArray:

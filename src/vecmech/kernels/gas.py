@@ -4,12 +4,16 @@ With no force the path of every particle over a step is its straight line (the
 step's cubic interpolant is that line, and every method steps it exactly), so
 the numpy driver's step with exact contacts reduces to event-driven molecular
 dynamics (Alder & Wainwright 1959; the cell scheme as in Rapaport, *The Art of
-Molecular Dynamics Simulation*, 2004): each particle's next event (a contact
+Molecular Dynamics Simulation*, 2004). Each particle's next event (a contact
 with a sphere in its own or an adjacent cell, a wall, the crossing into another
-cell) is kept in a binary heap, the earliest one is resolved, and only the
-particles it changed predict again. Between events particles are advanced
-lazily (each keeps the time its position is at). At the end of the step every
-particle is advanced to it, and the state is recorded as the driver records it.
+cell) is kept in a binary heap that holds every particle once (its place is
+updated when its event changes, so no stale entries pile up); the earliest is
+resolved and only the particles it changed predict again. A particle's pair
+search reaches only to its own next wall contact or cell crossing, where it
+predicts again. Between events particles are advanced lazily (each keeps the
+time its position is at). The calendar runs on across the fixed steps; at a
+step's end the state is recorded (each particle where its line has it) as the
+driver records it, and a kernel call ends with every particle moved to its clock.
 
 The definitions are the driver's: the pair's first touch
 (:func:`vecmech.pair_roots.touch`, on the line's coefficients), the impulse
@@ -17,7 +21,8 @@ The definitions are the driver's: the pair's first touch
 (:func:`vecmech.boundaries.reflected`). A wall contact puts the particle on
 the wall (``(wall - x) / v`` is the line's crossing, as the cubic's is). Cells
 are at least the largest diameter wide, so a pair in contact is always in
-adjacent cells. Contacts at one instant are taken one at a time in (time,
+adjacent cells; a layer of empty cells around the box spares the search its
+edge tests. Contacts at one instant are taken one at a time in (time,
 particle) order; the driver sweeps them in pair order, so the two agree where
 the order cannot matter (a head-on, a cradle), not to the bit in a rack. On
 import, the disk cache of this module is dropped if it was built from other
@@ -27,6 +32,7 @@ definitions than today's (:data:`COMPILED_FROM`, see :mod:`.cache`).
 from __future__ import annotations
 
 import math
+from typing import Any
 
 import numpy as np
 from numba import njit
@@ -34,7 +40,7 @@ from numba.extending import register_jitable
 
 from ..boundaries import reflected
 from ..collisions import speed_changes
-from ..pair_roots import NO_TOUCH
+from ..pair_roots import NO_TOUCH, scratch
 from .cache import drop_stale_cache
 from .pairs import _touch
 from .walls import MAX_SEGMENTS  # noqa: F401  (importing it makes the contact rules compilable)
@@ -47,54 +53,69 @@ COMPILED_FROM = ("pairs.py", "../pair_roots.py", "../collisions.py", "../boundar
 register_jitable(error_model="numpy")(speed_changes)
 
 #: :func:`advance`'s outcomes: the run ended; call again; a log is full (grow it
-#: and call again: the step is taken again from its start).
+#: and call again: the run goes on from the instant it stopped at).
 DONE, MORE, FULL = 0, 1, 2
 _NONE, _PAIR, _WALL, _CELL = 0, 1, 2, 3
+#: The components the kernel's state has (see :func:`_padded`).
+_D = 3
 
 
-@njit(cache=True)
-def _push(ht, hp, hid, size, t, i, ident):  # type: ignore[no-untyped-def]
-    """Push ``(t, i, ident)`` on the heap (``size[0]`` entries, min at the root)."""
-    k = size[0]
-    size[0] += 1
-    while k > 0:
-        parent = (k - 1) // 2
-        if ht[parent] < t or (ht[parent] == t and hp[parent] <= i):
+#: The event loop's functions allocate nothing, so they are compiled without
+#: numba's reference counting (``_nrt=False``): its atomic counts on every array
+#: passed or unpacked took most of a call before.
+_BARE: dict[str, Any] = {"cache": True, "error_model": "numpy", "_nrt": False}
+#: The event heap's branching: four children a node (half the depth of a binary heap).
+_ARITY = 4
+
+
+@njit(inline="always", **_BARE)
+def _before(t, i, u, j):  # type: ignore[no-untyped-def]
+    """Whether an event at ``t`` of particle ``i`` comes before one at ``u`` of ``j``
+    (ties: the lower index)."""
+    return t < u or (t == u and i < j)
+
+
+@njit(**_BARE)
+def _update(i, t, heap):  # type: ignore[no-untyped-def]
+    """Give particle ``i`` the event time ``t`` and move it where that puts it.
+
+    The heap ``(times (n,), particles (n,), each particle's place (n,))`` holds
+    every particle once (``inf``: no event), the earliest event at the root."""
+    ht, hq, hpos = heap
+    n = ht.shape[0]
+    k = hpos[i]
+    while k > 0:  # up, past every later parent
+        p = (k - 1) // _ARITY
+        if _before(ht[p], hq[p], t, i):
             break
-        ht[k], hp[k], hid[k] = ht[parent], hp[parent], hid[parent]
-        k = parent
-    ht[k], hp[k], hid[k] = t, i, ident
-
-
-@njit(cache=True)
-def _pop(ht, hp, hid, size):  # type: ignore[no-untyped-def]
-    """Remove the root; returns it as ``(t, i, ident)``."""
-    t, i, ident = ht[0], hp[0], hid[0]
-    size[0] -= 1
-    n = size[0]
-    lt, lp, lid = ht[n], hp[n], hid[n]
-    k = 0
-    while True:
-        child = 2 * k + 1
-        if child >= n:
+        ht[k], hq[k] = ht[p], hq[p]
+        hpos[hq[k]] = k
+        k = p
+    while True:  # down, past every earlier child
+        first = _ARITY * k + 1
+        if first >= n:
             break
-        if child + 1 < n and (
-            ht[child + 1] < ht[child] or (ht[child + 1] == ht[child] and hp[child + 1] < hp[child])
-        ):
-            child += 1
-        if lt < ht[child] or (lt == ht[child] and lp <= hp[child]):
+        child = first
+        for q in range(first + 1, min(first + _ARITY, n)):
+            if _before(ht[q], hq[q], ht[child], hq[child]):
+                child = q
+        if _before(t, i, ht[child], hq[child]):
             break
-        ht[k], hp[k], hid[k] = ht[child], hp[child], hid[child]
+        ht[k], hq[k] = ht[child], hq[child]
+        hpos[hq[k]] = k
         k = child
-    ht[k], hp[k], hid[k] = lt, lp, lid
-    return t, i, ident
+    ht[k], hq[k] = t, i
+    hpos[i] = k
 
 
 @njit(cache=True)
-def _grid(x, r, coll, lo, hi, nc, size, stride):  # type: ignore[no-untyped-def]
-    """Cells at least the largest diameter wide (at most about four per sphere):
-    fills ``nc``, ``size``, ``stride`` (d,) and returns the number of cells."""
-    d = x.shape[1]
+def _grid(x, r, coll, lo, hi, d, g):  # type: ignore[no-untyped-def]
+    """Cells at least the largest diameter wide (at most about four per sphere)
+    along the ``d`` axes in use (one cell along the others), with a layer of empty
+    cells around them along those axes: fills ``nc``, ``size``, ``stride`` (3,)
+    and the flat offsets of a cell's ``3**d`` neighbours (itself included) in
+    ``g``; returns the number of cells, the empty layer included."""
+    nc, size, stride, offsets = g
     rmax = 0.0
     count = 0
     for i in range(x.shape[0]):
@@ -102,6 +123,7 @@ def _grid(x, r, coll, lo, hi, nc, size, stride):  # type: ignore[no-untyped-def]
             rmax = max(rmax, r[i])
             count += 1
     cap = max(64, 4 * count)
+    nc[:] = 1
     total = 1
     for k in range(d):
         nc[k] = max(1, math.floor((hi[k] - lo[k]) / (2.0 * rmax * (1.0 + 1e-9))))
@@ -112,27 +134,34 @@ def _grid(x, r, coll, lo, hi, nc, size, stride):  # type: ignore[no-untyped-def]
             nc[k] = max(1, nc[k] // 2)
             total *= nc[k]
     s = 1
-    for k in range(d):
+    for k in range(_D):
         size[k] = (hi[k] - lo[k]) / nc[k]
-        stride[k] = s
-        s *= nc[k]
-    return total
+        stride[k] = s if k < d else 0  # (an axis not in use adds nothing to the index)
+        if k < d:
+            s *= nc[k] + 2
+    for o in range(3**d):
+        q = o
+        offsets[o] = 0
+        for k in range(d):
+            offsets[o] += (q % 3 - 1) * stride[k]
+            q //= 3
+    return s
 
 
-@njit(cache=True)
-def _cell(xi, lo, nc, size, stride, ck):  # type: ignore[no-untyped-def]
-    """The cell of position ``xi (d,)``: its indices into ``ck (d,)``, and its flat index."""
+@njit(**_BARE)
+def _flat(i, ck, stride):  # type: ignore[no-untyped-def]
+    """The flat index of particle ``i``'s cell (its indices ``ck[i] (3,)``, counted
+    inside the empty layer)."""
     flat = 0
-    for k in range(xi.shape[0]):
-        c = math.floor((xi[k] - lo[k]) / size[k])
-        c = min(max(c, 0), nc[k] - 1)
-        ck[k] = c
-        flat += c * stride[k]
+    for k in range(_D):
+        flat += (ck[i, k] + 1) * stride[k]
     return flat
 
 
-@njit(cache=True)
-def _link(i, c, head, nxt, prv, cell):  # type: ignore[no-untyped-def]
+@njit(**_BARE)
+def _link(i, c, cells):  # type: ignore[no-untyped-def]
+    """Put particle ``i`` first in cell ``c``'s list."""
+    head, nxt, prv, cell, _ = cells
     cell[i] = c
     prv[i] = -1
     nxt[i] = head[c]
@@ -141,96 +170,48 @@ def _link(i, c, head, nxt, prv, cell):  # type: ignore[no-untyped-def]
     head[c] = i
 
 
-@njit(cache=True)
-def _unlink(i, head, nxt, prv, cell):  # type: ignore[no-untyped-def]
-    c = cell[i]
+@njit(**_BARE)
+def _unlink(i, cells):  # type: ignore[no-untyped-def]
+    """Take particle ``i`` out of its cell's list."""
+    head, nxt, prv, cell, _ = cells
     if prv[i] >= 0:
         nxt[prv[i]] = nxt[i]
     else:
-        head[c] = nxt[i]
+        head[cell[i]] = nxt[i]
     if nxt[i] >= 0:
         prv[nxt[i]] = prv[i]
 
 
-@njit(cache=True, error_model="numpy")
-def _predict(i, now, H, x, v, r, coll, tl, lo, hi, g, ev, heap):  # type: ignore[no-untyped-def]
-    """Particle ``i``'s next event in ``[now, H]`` (it is at ``now``), pushed on the
-    heap. ``g``: the grid (nc, size, stride, cells, offsets, head, nxt, cellk,
-    and a scratch ``(d, 4)``);
-    ``ev``: (time, kind, code, partner count, ident, collisions count)."""
-    nc, size, stride, _, offsets, head, nxt, cellk, _ = g
-    ev_t, ev_kind, ev_code, ev_ver, ev_id, ncoll = ev
-    ht, hp, hid, hsize = heap
-    d = x.shape[1]
-    best, kind, code, ver = math.inf, _NONE, 0, 0
-    for k in range(d):  # the walls: the line's crossing
-        u = v[i, k]
-        if u < 0.0:
-            tw = now + (lo[k] - x[i, k]) / u
-            if tw < best:
-                best, kind, code = tw, _WALL, 2 * k
-        elif u > 0.0:
-            tw = now + (hi[k] - x[i, k]) / u
-            if tw < best:
-                best, kind, code = tw, _WALL, 2 * k + 1
-    if coll[i]:
-        horizon = H - now
-        c = g[8]  # (scratch: the pair's line; its cubic terms stay zero)
-        for o in range(offsets.shape[0]):  # the spheres in this and the adjacent cells
-            flat = 0
-            inside = True
-            for k in range(d):
-                ck = cellk[i, k] + offsets[o, k]
-                if ck < 0 or ck >= nc[k]:
-                    inside = False
-                    break
-                flat += ck * stride[k]
-            if not inside:
-                continue
-            j = head[flat]
-            while j >= 0:
-                if j != i and _may_touch(i, j, now, horizon, x, v, r, tl, c):
-                    s = _touch(c, r[i] + r[j])
-                    if s >= 0.0 and s < NO_TOUCH:
-                        tp = now + s * horizon
-                        if tp < best:
-                            best, kind, code, ver = tp, _PAIR, j, ncoll[j]
-                j = nxt[j]
-        for k in range(d):  # the cell's faces (the outermost cells reach the walls)
-            u = v[i, k]
-            if u > 0.0 and cellk[i, k] < nc[k] - 1:
-                tc = now + (lo[k] + (cellk[i, k] + 1) * size[k] - x[i, k]) / u
-                if tc < best:
-                    best, kind, code = max(tc, now), _CELL, 2 * k + 1
-            elif u < 0.0 and cellk[i, k] > 0:
-                tc = now + (lo[k] + cellk[i, k] * size[k] - x[i, k]) / u
-                if tc < best:
-                    best, kind, code = max(tc, now), _CELL, 2 * k
-    ev_id[i] += 1
-    ev_kind[i] = _NONE
-    if best <= H:
-        ev_t[i], ev_kind[i], ev_code[i], ev_ver[i] = max(best, now), kind, code, ver
-        if hsize[0] == ht.shape[0]:
-            _compact(ev_t, ev_kind, ev_id, heap)  # (which pushes this event too)
-        else:
-            _push(ht, hp, hid, hsize, ev_t[i], i, ev_id[i])
+@njit(**_BARE)
+def _fill(x, coll, lo, g, cells):  # type: ignore[no-untyped-def]
+    """Every colliding particle into the cell its position is in."""
+    nc, size, stride, _ = g
+    head, _, _, _, cellk = cells
+    for c in range(head.shape[0]):
+        head[c] = -1
+    for i in range(x.shape[0]):
+        if coll[i]:
+            for k in range(_D):
+                c = math.floor((x[i, k] - lo[k]) / size[k])
+                cellk[i, k] = min(max(c, 0), nc[k] - 1)
+            _link(i, _flat(i, cellk, stride), cells)
 
 
-@njit(cache=True, error_model="numpy", inline="always")
-def _may_touch(i, j, now, horizon, x, v, r, tl, c):  # type: ignore[no-untyped-def]
-    """Fill ``c (d, 4)`` with the pair's line from ``now`` over ``horizon`` and say
-    whether it may touch there: a pair apart that separates, passes wider than
-    its reach, or cannot close the gap within the horizon does not (necessary
-    conditions on straight lines, with margins; the search decides the rest)."""
+@njit(inline="always", **_BARE)
+def _may_touch(i, j, now, horizon, x, v, r, tl):  # type: ignore[no-untyped-def]
+    """Whether the pair may touch within ``horizon`` of ``now``: a pair apart that
+    separates, passes wider than its reach, or cannot close the gap within the
+    horizon does not (necessary conditions on straight lines, with margins; the
+    search decides the rest). Particle ``i`` is at ``now``, ``j`` at ``tl[j]``."""
     dd = 0.0
     dv = 0.0
     vv = 0.0
-    for k in range(x.shape[1]):
-        c[k, 0] = x[j, k] + v[j, k] * (now - tl[j]) - x[i, k]
-        c[k, 1] = horizon * (v[j, k] - v[i, k])
-        dd += c[k, 0] * c[k, 0]
-        dv += c[k, 0] * c[k, 1]
-        vv += c[k, 1] * c[k, 1]
+    for k in range(_D):
+        a = x[j, k] + v[j, k] * (now - tl[j]) - x[i, k]
+        u = horizon * (v[j, k] - v[i, k])
+        dd += a * a
+        dv += a * u
+        vv += u * u
     reach = (r[i] + r[j]) * (1.0 + 1e-6)
     if dd <= reach * reach:
         return True  # touching already: the search decides
@@ -242,143 +223,256 @@ def _may_touch(i, j, now, horizon, x, v, r, tl, c):  # type: ignore[no-untyped-d
     return vv >= gap * gap  # it can close the gap within the horizon
 
 
-@njit(cache=True)
-def _compact(ev_t, ev_kind, ev_id, heap):  # type: ignore[no-untyped-def]
-    """Rebuild a full heap from the particles' current events alone."""
-    ht, hp, hid, hsize = heap
-    hsize[0] = 0
-    for i in range(ev_t.shape[0]):
-        if ev_kind[i] != _NONE:
-            _push(ht, hp, hid, hsize, ev_t[i], i, ev_id[i])
+@njit(**_BARE)
+def _near(i, now, horizon, x, v, r, tl, cells, offsets, near):  # type: ignore[no-untyped-def]
+    """The spheres in ``i``'s own and the adjacent cells that may touch it within
+    the horizon (:func:`_may_touch`), into ``near``; returns how many."""
+    head, nxt, _, cell, _ = cells
+    base = cell[i]
+    count = 0
+    for o in range(offsets.shape[0]):
+        j = head[base + offsets[o]]
+        while j >= 0:
+            if j != i and _may_touch(i, j, now, horizon, x, v, r, tl):
+                near[count] = j
+                count += 1
+            j = nxt[j]
+    return count
 
 
-@njit(cache=True)
+@njit(**_BARE)
+def _line(i, j, now, horizon, x, v, tl, c):  # type: ignore[no-untyped-def]
+    """The pair's separation from ``now`` over ``horizon`` as the step's
+    coefficients ``c (3, 4)`` (a line: the quadratic and cubic terms are zero)."""
+    for k in range(_D):
+        c[k, 0] = x[j, k] + v[j, k] * (now - tl[j]) - x[i, k]
+        c[k, 1] = horizon * (v[j, k] - v[i, k])
+
+
+@njit(**_BARE)
+def _own_event(i, now, x, v, coll, lo, hi, g, cellk):  # type: ignore[no-untyped-def]
+    """Particle ``i``'s next wall contact or (if it collides) cell crossing, from
+    its line (it is at ``now``): ``(time, kind, code)``, code 2 axis + side (a
+    wall) or 2 axis + 1 up, 0 down (a crossing); the outermost cells reach the walls."""
+    nc, size, _, _ = g
+    best, kind, code = math.inf, _NONE, 0
+    for k in range(_D):
+        u = v[i, k]
+        if u < 0.0:
+            tw = now + (lo[k] - x[i, k]) / u
+            if tw < best:
+                best, kind, code = tw, _WALL, 2 * k
+            if coll[i] and cellk[i, k] > 0:
+                tc = now + (lo[k] + cellk[i, k] * size[k] - x[i, k]) / u
+                if tc < best:
+                    best, kind, code = max(tc, now), _CELL, 2 * k
+        elif u > 0.0:
+            tw = now + (hi[k] - x[i, k]) / u
+            if tw < best:
+                best, kind, code = tw, _WALL, 2 * k + 1
+            if coll[i] and cellk[i, k] < nc[k] - 1:
+                tc = now + (lo[k] + (cellk[i, k] + 1) * size[k] - x[i, k]) / u
+                if tc < best:
+                    best, kind, code = max(tc, now), _CELL, 2 * k + 1
+    return best, kind, code
+
+
+@njit(**_BARE)
+def _predict(i, now, last, state, g, cells, ev, heap):  # type: ignore[no-untyped-def]
+    """Particle ``i``'s next event up to ``last`` (it is at ``now``), put in the heap.
+
+    Its pair contacts are searched only up to its own next wall contact or cell
+    crossing (after which it predicts again), among the spheres in its own and
+    the adjacent cells. ``ev``: (time, kind, code, partner's count, the
+    particles' counts of impulses, scratch ``(3, 4)`` and ``(n,)``, the
+    search's memory (:func:`vecmech.pair_roots.scratch`))."""
+    x, v, r, coll, tl, lo, hi = state
+    ev_t, ev_kind, ev_code, ev_ver, ncoll, c, near, work = ev
+    best, kind, code = _own_event(i, now, x, v, coll, lo, hi, g, cells[4])
+    ver = 0
+    horizon = min(best, last) - now
+    if coll[i] and horizon > 0.0:
+        for q in range(_near(i, now, horizon, x, v, r, tl, cells, g[3], near)):
+            j = near[q]
+            _line(i, j, now, horizon, x, v, tl, c)
+            s = _touch(c, r[i] + r[j], work)
+            if s >= 0.0 and s < NO_TOUCH:
+                tp = now + s * horizon
+                if tp < best:
+                    best, kind, code, ver = max(tp, now), _PAIR, j, ncoll[j]
+    if best > last:
+        best, kind = math.inf, _NONE
+    ev_t[i], ev_kind[i], ev_code[i], ev_ver[i] = best, kind, code, ver
+    _update(i, best, heap)
+
+
+@njit(**_BARE)
 def _move(i, t, x, v, tl):  # type: ignore[no-untyped-def]
-    """Advance particle ``i`` along its line to time ``t`` (in the step)."""
-    for k in range(x.shape[1]):
+    """Advance particle ``i`` along its line to time ``t``."""
+    for k in range(_D):
         x[i, k] += v[i, k] * (t - tl[i])
     tl[i] = t
 
 
-@njit(cache=True, error_model="numpy")
-def _collide(i, j, t, t0, x, v, m, e, logs, counters, energy, ncoll):  # type: ignore[no-untyped-def]
+@njit(**_BARE)
+def _move_all(t, x, v, tl):  # type: ignore[no-untyped-def]
+    """Advance every particle along its line to time ``t``."""
+    for i in range(x.shape[0]):
+        _move(i, t, x, v, tl)
+
+
+@njit(**_BARE)
+def _collide(i, j, t, x, v, m, e, logs, counters, energy, ncoll):  # type: ignore[no-untyped-def]
     """The impulse between ``i`` and ``j`` (both at ``t``) if they approach, logged
-    and booked; False if the collision log is full."""
+    and booked (the caller made room in the log)."""
     _, _, _, _, ct, ci, cj, cJ, cn = logs
-    d = x.shape[1]
     sep = 0.0
-    for k in range(d):
+    for k in range(_D):
         sep += (x[j, k] - x[i, k]) ** 2
     sep = math.sqrt(sep)
     u = 0.0
-    for k in range(d):
+    for k in range(_D):
         u += (v[j, k] - v[i, k]) * ((x[j, k] - x[i, k]) / sep)
     if not u < 0.0:
-        return True
+        return
     q = counters[3]
-    if q == ct.shape[0]:
-        return False
     before = 0.0
     after = 0.0
-    for k in range(d):
+    for k in range(_D):
         before += m[i] * v[i, k] ** 2 + m[j] * v[j, k] ** 2
     dvi, dvj = speed_changes(u, e, 1.0 / m[i], 1.0 / m[j])
-    for k in range(d):
+    sign = 1.0 if i < j else -1.0  # (the log's normal runs from the first to the second)
+    for k in range(_D):
         nk = (x[j, k] - x[i, k]) / sep
         v[i, k] -= dvi * nk
         v[j, k] += dvj * nk
-        cn[q, k] = nk
+        if k < cn.shape[1]:
+            cn[q, k] = sign * nk
         after += m[i] * v[i, k] ** 2 + m[j] * v[j, k] ** 2
-    ct[q], ci[q], cj[q] = t0 + t, min(i, j), max(i, j)
+    ct[q], ci[q], cj[q] = t, min(i, j), max(i, j)
     cJ[q] = dvj * m[j]
-    if i > j:  # the normal of the log runs from the first to the second
-        for k in range(d):
-            cn[q, k] = -cn[q, k]
     counters[3] += 1
     energy[1] += 0.5 * (after - before)
     ncoll[i] += 1
     ncoll[j] += 1
-    return True
 
 
-@njit(cache=True, error_model="numpy")
-def _bounce(i, code, t, t0, x, v, m, lo, hi, ew, logs, counters, energy, ncoll):  # type: ignore[no-untyped-def]
+@njit(**_BARE)
+def _bounce(i, code, t, x, v, m, lo, hi, ew, logs, counters, energy, ncoll):  # type: ignore[no-untyped-def]
     """Particle ``i`` (at ``t``) on the wall ``code`` (2 axis + side): put on it,
-    reflected, logged and booked; False if the wall log is full."""
+    reflected, logged and booked (the caller made room in the log)."""
     wt, wp, ww, wv, _, _, _, _, _ = logs
     k, side = code // 2, code % 2
     q = counters[2]
-    if q == wt.shape[0]:
-        return False
-    wv[q, 0, :] = v[i, :]
+    d = wv.shape[2]
+    for a in range(d):
+        wv[q, 0, a] = v[i, a]
     x[i, k] = lo[k] if side == 0 else hi[k]
     u = v[i, k]
     v[i, k] = reflected(u, ew, side)
-    wv[q, 1, :] = v[i, :]
-    wt[q], wp[q], ww[q] = t0 + t, i, code
+    for a in range(d):
+        wv[q, 1, a] = v[i, a]
+    wt[q], wp[q], ww[q] = t, i, code
     counters[2] += 1
     energy[0] += 0.5 * m[i] * (v[i, k] ** 2 - u * u)
     ncoll[i] += 1
-    return True
+
+
+@njit(**_BARE)
+def _cross(i, code, stride, cells):  # type: ignore[no-untyped-def]
+    """Move particle ``i`` into the adjacent cell through face ``code`` (2 axis +
+    1 upward, 0 downward)."""
+    cellk = cells[4]
+    k, up = code // 2, code % 2
+    _unlink(i, cells)
+    cellk[i, k] += 1 if up == 1 else -1
+    _link(i, _flat(i, cellk, stride), cells)
+
+
+@njit(**_BARE)
+def _events_until(t1, last, state, m, ew, e, g, cells, ev, heap, logs, counters, energy):  # type: ignore[no-untyped-def]
+    """Resolve every event up to ``t1``, earliest first. Returns -1.0, or the time
+    of the contact a full log has no room for (nothing at it is done yet)."""
+    x, v, _, _, tl, lo, hi = state
+    ev_t, ev_kind, ev_code, ev_ver, ncoll, _, _, _ = ev
+    hq = heap[1]
+    while True:
+        i = hq[0]
+        t = ev_t[i]
+        if not t <= t1:
+            return -1.0
+        kind, code = ev_kind[i], ev_code[i]
+        if kind == _PAIR and ncoll[code] != ev_ver[i]:  # the partner turned since
+            _move(i, t, x, v, tl)
+            _predict(i, t, last, state, g, cells, ev, heap)
+            continue
+        if (kind == _PAIR and counters[3] == logs[4].shape[0]) or (
+            kind == _WALL and counters[2] == logs[0].shape[0]
+        ):
+            return t
+        _move(i, t, x, v, tl)
+        if kind == _PAIR:
+            j = code
+            _move(j, t, x, v, tl)
+            _collide(i, j, t, x, v, m, e, logs, counters, energy, ncoll)
+            _predict(j, t, last, state, g, cells, ev, heap)
+        elif kind == _WALL:
+            _bounce(i, code, t, x, v, m, lo, hi, ew, logs, counters, energy, ncoll)
+        else:
+            _cross(i, code, g[2], cells)
+        _predict(i, t, last, state, g, cells, ev, heap)
+
+
+@njit(**_BARE)
+def _calendar(now, last, state, g, cells, ev, heap):  # type: ignore[no-untyped-def]
+    """Every particle (all at ``now``) into its cell, its next event predicted, the heap built."""
+    x, _, _, coll, tl, lo, _ = state
+    ht, hq, hpos = heap
+    for i in range(tl.shape[0]):
+        tl[i] = now
+    _fill(x, coll, lo, g, cells)
+    n = x.shape[0]
+    for i in range(tl.shape[0]):
+        ev[0][i] = math.inf
+    for i in range(n):
+        ht[i] = math.inf
+        hq[i] = i
+        hpos[i] = i
+    for i in range(n):
+        _predict(i, now, last, state, g, cells, ev, heap)
+
+
+@njit(**_BARE)
+def _record(t, x, v, tl, energy, records, counters):  # type: ignore[no-untyped-def]
+    """A row of the records: every particle where its line has it at ``t``."""
+    rec_t, rec_x, rec_v, rec_w, rec_c = records
+    row = counters[1]
+    rec_t[row] = t
+    for i in range(x.shape[0]):
+        for k in range(rec_x.shape[2]):
+            rec_x[row, i, k] = x[i, k] + v[i, k] * (t - tl[i])
+            rec_v[row, i, k] = v[i, k]
+    rec_w[row] = energy[0]
+    rec_c[row] = energy[1]
+    counters[1] += 1
 
 
 @njit(cache=True)
-def _cross(i, code, stride, head, nxt, prv, cell, cellk):  # type: ignore[no-untyped-def]
-    """Move particle ``i`` into the adjacent cell through face ``code`` (2 axis +
-    1 upward, 0 downward)."""
-    k, up = code // 2, code % 2
-    _unlink(i, head, nxt, prv, cell)
-    cellk[i, k] += 1 if up == 1 else -1
-    flat = 0
-    for a in range(cellk.shape[1]):
-        flat += cellk[i, a] * stride[a]
-    _link(i, flat, head, nxt, prv, cell)
-
-
-@njit(cache=True, error_model="numpy")
-def _step(H, t0, x, v, m, r, coll, lo, hi, ew, e, g, ev, heap, tl, logs, counters, energy):  # type: ignore[no-untyped-def]
-    """One step of length ``H`` from time ``t0``: every contact in it at its time,
-    in time order; then every particle to its end. False if a log filled up (the
-    state is then partly stepped: the caller restores it)."""
-    nc, size, stride, _, _, head, nxt, cellk, _ = g
-    _, ev_kind, ev_code, ev_ver, ev_id, ncoll = ev
-    ht, hp, hid, hsize = heap
+def _padded(x, v, r, coll, lo, hi):  # type: ignore[no-untyped-def]
+    """The kernel's state with three components whatever the dimension (zero
+    position and speed along the axes not in use, a unit interval there), so
+    that its loops run over a fixed count: ``(x, v (n, 3), r, coll, the times
+    the positions are at (n,), lo, hi (3,))``."""
     n, d = x.shape
-    prv = np.empty(n, np.int64)
-    cell = np.empty(n, np.int64)
-    head[:] = -1
-    ck = np.empty(d, np.int64)
-    for i in range(n):
-        tl[i] = 0.0
-        if coll[i]:
-            _link(i, _cell(x[i], lo, nc, size, stride, ck), head, nxt, prv, cell)
-            cellk[i, :] = ck
-    hsize[0] = 0
-    for i in range(n):
-        _predict(i, 0.0, H, x, v, r, coll, tl, lo, hi, g, ev, heap)
-    while hsize[0] > 0:
-        t, i, ident = _pop(ht, hp, hid, hsize)
-        if ident != ev_id[i]:
-            continue  # superseded
-        kind, code = ev_kind[i], ev_code[i]
-        _move(i, t, x, v, tl)
-        if kind == _PAIR and ncoll[code] == ev_ver[i]:  # (else the partner turned since)
-            j = code
-            _move(j, t, x, v, tl)
-            if not _collide(i, j, t, t0, x, v, m, e, logs, counters, energy, ncoll):
-                return False
-            _predict(i, t, H, x, v, r, coll, tl, lo, hi, g, ev, heap)
-            _predict(j, t, H, x, v, r, coll, tl, lo, hi, g, ev, heap)
-            continue
-        if kind == _WALL:
-            if not _bounce(i, code, t, t0, x, v, m, lo, hi, ew, logs, counters, energy, ncoll):
-                return False
-        elif kind == _CELL:
-            _cross(i, code, stride, head, nxt, prv, cell, cellk)
-        _predict(i, t, H, x, v, r, coll, tl, lo, hi, g, ev, heap)
-    for i in range(n):
-        _move(i, H, x, v, tl)
-    return True
+    xp = np.zeros((n, _D))
+    vp = np.zeros((n, _D))
+    xp[:, :d] = x
+    vp[:, :d] = v
+    lop = np.zeros(_D)
+    hip = np.ones(_D)
+    lop[:d] = lo
+    hip[:d] = hi
+    return (xp, vp, r, coll, np.empty(n), lop, hip)
 
 
 @njit(cache=True, error_model="numpy")
@@ -388,7 +482,7 @@ def advance(x, v, m, r, coll, lo, hi, ew, e, ends, records, logs, clock, counter
     Parameters
     ----------
     x, v : ndarray, shape (n, d)
-        The state at the current step's start (in place).
+        The state at ``clock[0]`` (in place).
     m, r : ndarray, shape (n,)
     coll : ndarray of bool, shape (n,)
         Which particles collide.
@@ -405,7 +499,7 @@ def advance(x, v, m, r, coll, lo, hi, ew, e, ends, records, logs, clock, counter
         before and after (L, 2, d)``; collisions ``t, first, second, impulse
         (C,)`` and ``normal (C, d)``.
     clock : ndarray, shape (1,)
-        The time now.
+        The time now (inside a step after a full log).
     counters : ndarray of int, shape (4,)
         Steps, recorded rows, wall contacts and collisions so far.
     energy : ndarray, shape (2,)
@@ -415,58 +509,45 @@ def advance(x, v, m, r, coll, lo, hi, ew, e, ends, records, logs, clock, counter
     -------
     int
         :data:`DONE`, :data:`MORE` (``limit`` steps taken, or the record buffer is
-        full) or :data:`FULL` (a log is: the step is not taken).
+        full) or :data:`FULL` (a log is: the run stopped at the contact it has no
+        room for, at ``clock[0]``).
     """
     dt, t_end, max_steps, every = ends
-    rec_t, rec_x, rec_v, rec_w, rec_c = records
     n, d = x.shape
-    nc = np.empty(d, np.int64)
-    size = np.empty(d)
-    stride = np.empty(d, np.int64)
-    cells = _grid(x, r, coll, lo, hi, nc, size, stride)
-    offsets = np.empty((3**d, d), np.int64)
-    for o in range(3**d):
-        q = o
-        for k in range(d):
-            offsets[o, k] = q % 3 - 1
-            q //= 3
-    g = (nc, size, stride, cells, offsets, np.empty(cells, np.int64), np.empty(n, np.int64),
-         np.empty((n, d), np.int64), np.zeros((d, 4)))  # fmt: skip
+    last = min(t_end, max_steps * dt)
+    state = _padded(x, v, r, coll, lo, hi)
+    g = (np.empty(_D, np.int64), np.empty(_D), np.empty(_D, np.int64), np.empty(3**d, np.int64))
+    ncells = _grid(state[0], r, coll, state[5], state[6], d, g)
+    cells = (np.empty(ncells, np.int64), np.empty(n, np.int64), np.empty(n, np.int64),
+             np.empty(n, np.int64), np.empty((n, _D), np.int64))  # fmt: skip
     ev = (np.empty(n), np.zeros(n, np.int64), np.zeros(n, np.int64), np.zeros(n, np.int64),
-          np.zeros(n, np.int64), np.zeros(n, np.int64))  # fmt: skip
-    cap = 8 * n + 64
-    heap = (np.empty(cap), np.empty(cap, np.int64), np.empty(cap, np.int64), np.zeros(1, np.int64))
-    tl = np.empty(n)
-    x0, v0 = x.copy(), v.copy()
+          np.zeros(n, np.int64), np.zeros((_D, 4)), np.empty(n, np.int64), scratch())  # fmt: skip
+    heap = (np.empty(n), np.empty(n, np.int64), np.empty(n, np.int64))
+    _calendar(clock[0], last, state, g, cells, ev, heap)
+    code = MORE
     for _ in range(limit):
         steps = counters[0]
         if steps >= max_steps or clock[0] >= t_end:
-            return DONE
-        if counters[1] + 1 > rec_t.shape[0]:
-            return MORE
+            code = DONE
+            break
+        if counters[1] + 1 > records[0].shape[0]:
+            break
         t1 = min((steps + 1) * dt, t_end)
-        H = t1 - clock[0]
-        x0[:, :] = x
-        v0[:, :] = v
-        saved = (counters[2], counters[3], energy[0], energy[1])
-        if not _step(H, clock[0], x, v, m, r, coll, lo, hi, ew, e, g, ev, heap, tl, logs,
-                     counters, energy):  # fmt: skip
-            x[:, :] = x0
-            v[:, :] = v0
-            counters[2], counters[3], energy[0], energy[1] = saved
-            return FULL
+        stopped = _events_until(t1, last, state, m, ew, e, g, cells, ev, heap, logs, counters,
+                                energy)  # fmt: skip
+        if stopped >= 0.0:
+            clock[0] = stopped
+            code = FULL
+            break
         counters[0] += 1
         clock[0] = t1
-        last = counters[0] >= max_steps or t1 >= t_end
-        if last or (every > 0 and counters[0] % every == 0):
-            row = counters[1]
-            rec_t[row] = t1
-            rec_x[row] = x
-            rec_v[row] = v
-            rec_w[row] = energy[0]
-            rec_c[row] = energy[1]
-            counters[1] += 1
-    return MORE
+        final = counters[0] >= max_steps or t1 >= t_end
+        if final or (every > 0 and counters[0] % every == 0):
+            _record(t1, state[0], state[1], state[4], energy, records, counters)
+    _move_all(clock[0], state[0], state[1], state[4])
+    x[:, :] = state[0][:, :d]
+    v[:, :] = state[1][:, :d]
+    return code
 
 
 drop_stale_cache(advance, modules=COMPILED_FROM)

@@ -26,9 +26,11 @@ COMPILED_FROM = ("../pair_roots.py", "../roots.py")
 
 for _f in (
     pair_roots.gap,
-    pair_roots.gap_polynomial,
+    pair_roots.scratch,
+    pair_roots._gap_polynomial_into,
     pair_roots._bernstein_on,
     pair_roots._sign_changes,
+    pair_roots._all_positive,
     pair_roots._bisect,
     pair_roots._is_line,
     pair_roots._line_touch,
@@ -62,6 +64,7 @@ def touches(first, second, reach, x0, v0, x1, v1, h):  # type: ignore[no-untyped
     d = x0.shape[1]
     out = np.empty(m)
     c = np.empty((d, 4))
+    work = pair_roots.scratch()
     for p in range(m):
         i, j = first[p], second[p]
         for k in range(d):
@@ -70,7 +73,7 @@ def touches(first, second, reach, x0, v0, x1, v1, h):  # type: ignore[no-untyped
                 v1[j, k] - v1[i, k], h,
             )  # fmt: skip
             c[k, 0], c[k, 1], c[k, 2], c[k, 3] = c0, c1, c2, c3
-        out[p] = _touch(c, reach[p])
+        out[p] = _touch(c, reach[p], work)
     return out
 
 
