@@ -13,6 +13,7 @@ import math
 import os
 import platform
 import statistics
+import subprocess
 import sys
 import time
 from collections.abc import Callable
@@ -994,6 +995,37 @@ def bench_gas(repeats: int, quick: bool) -> None:
     if not quick:
         fresh_row("13b", SCENARIOS / "gas-10k.toml", "10,000 disks, 0.5 s",
                   (float(_gas_contacts()), "contacts/s"), repeats)  # fmt: skip
+    bench_pair_search(repeats)
+
+
+def bench_pair_search(repeats: int) -> None:
+    """Where the numpy driver's pair search (``collisions.overlapping_boxes``)
+    should change from numpy over all pairs to the compiled sweep and prune: a
+    call of each on ``m`` boxes of a gas at packing 0.3 (warm, the median of
+    100 calls), and what loading the sweep costs a fresh process."""
+    from vecmech import spheres
+    from vecmech.collisions import SMALL
+    from vecmech.kernels.pairs import overlapping_boxes as sweep
+
+    def all_pairs(lo: np.ndarray, hi: np.ndarray) -> None:
+        a, b = np.triu_indices(lo.shape[0], 1)
+        np.any((lo[b] > hi[a]) | (lo[a] > hi[b]), axis=1)
+
+    for m in (32, 64, 128, 256, 512):
+        g = spheres.disk_gas(m, 0.3, seed=1)
+        lo, hi = g.x - g.r[:, None], g.x + g.r[:, None]
+        sweep(lo, hi)
+        ta, tb = pair(lambda lo=lo, hi=hi: [all_pairs(lo, hi) for _ in range(100)],
+                      lambda lo=lo, hi=hi: [sweep(lo, hi) for _ in range(100)],
+                      repeats)  # fmt: skip
+        row(f"13c. pair search, {m} spheres, 100 calls", "numpy all pairs", ta,
+            "compiled sweep", tb, note=f"numpy below {SMALL + 1} spheres today")  # fmt: skip
+    code = ("import numpy as np, time; t = time.perf_counter(); "
+            "from vecmech.kernels.pairs import overlapping_boxes as s; "
+            "s(np.zeros((200, 2)), np.ones((200, 2))); print(time.perf_counter() - t)")  # fmt: skip
+    loads = [float(subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                                  check=True).stdout) for _ in range(repeats)]  # fmt: skip
+    row("13c. loading the compiled sweep in a fresh process (import and first call)", "load", loads)
 
 
 def _gas_contacts() -> int:

@@ -119,8 +119,12 @@ class Collisions:
 
 
 #: Up to this many spheres, pairs are found by numpy over all pairs (no compiled
-#: kernel to load: a small run starts in a fraction of a second).
-SMALL = 128
+#: kernel to load: a small run starts in a fraction of a second). Measured
+#: (benchmark row 13c, two runs): at 64 spheres numpy's all pairs take 0.6-0.7
+#: ms a call and the compiled sweep 15-16 µs, and loading the sweep costs a
+#: fresh process 1.6 s, so numpy is the quicker for runs of up to 2,000-2,800
+#: steps; at 128 spheres (1.5-2.2 ms a call) only up to 700-1,100.
+SMALL = 64
 
 
 def close_pairs(
