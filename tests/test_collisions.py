@@ -396,3 +396,20 @@ restitution = 0.5
     with pytest.raises(vm.ValidationError, match=r"particles\[0\]\.radius"):
         Scenario.from_string(bad).run()
     assert isinstance(tmp_path, Path)
+
+
+def test_the_break_shot_example_is_the_demos_break_shot() -> None:
+    """``vecmech run break-shot`` is ``spheres.break_shot()`` on the demo's table:
+    the same contacts and the same end, and the rack's energy only goes down."""
+    from vecmech.examples import example_path
+    from vecmech.scenario import Scenario
+
+    r = Scenario.from_file(example_path("break-shot")).run()
+    table = vm.Box([0, 0], list(spheres.TABLE), restitution=0.9)
+    want = vm.simulate(spheres.break_shot(), [], dt=0.01, t_end=3.0, boundary=table,
+                       collisions=vm.Collisions(0.95))  # fmt: skip
+    assert len(r.collisions) == len(want.collisions) > 15
+    assert len(r.contacts) == len(want.contacts) > 0
+    np.testing.assert_allclose(r.x[-1], want.x[-1], rtol=0, atol=1e-12)
+    assert r.collision_work < 0 and r.boundary_work < 0
+    assert abs(r.work_residual) <= 1e-12 * r.kinetic[0]

@@ -171,5 +171,8 @@ def test_at_least_the_promised_examples_exist():
         "damped-spring",
         "spring-pendulum",
         "pythagorean",
+        "newtons-cradle",
+        "break-shot",
+        "hard-disk-gas",
     }
     assert want <= set(example_names())
