@@ -627,10 +627,14 @@ class Run:
     def _release(self, F: FloatArray) -> None:
         """Let go of resting particles whose net force pulls them off the wall, and
         of resting pairs that the forces and their sliding pull apart."""
-        if self.walls.box is not None and np.any(self.walls.resting >= 0):
-            self.walls.release(self.dyn.accel(F))
+        on_walls = self.walls.box is not None and np.any(self.walls.resting >= 0)
+        if not (on_walls or self.pairs.resting):
+            return
+        a = self.dyn.accel(F)
+        if on_walls:
+            self.walls.release(a)
         if self.pairs.resting:
-            self.pairs.release(self.x, self.v, self._inverse_masses(), self.dyn.accel(F))
+            self.pairs.release(self.x, self.v, self._inverse_masses(), a)
 
     # -- phase 5: the guards -----------------------------------------------------------
     def _guards(self) -> None:

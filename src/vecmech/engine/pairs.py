@@ -131,8 +131,7 @@ class Pairs:
         ``w (n, d)``: inverse masses, zero along the axes a particle may not move
         (frozen, or resting on a wall). Returns the kinetic energy they changed (J)."""
         col = self._collisions()
-        rows = col.rows[np.any(w[col.rows] > 0, axis=1)]
-        i, j, _ = close_pairs(x, self.r, rows, TOUCH)
+        i, j, _ = close_pairs(x, self.r, _movable(col.rows, w), TOUCH)
         touching = set(zip(i.tolist(), j.tolist(), strict=True))
         pairs = sorted(touching | {(h.row, h.other) for h in contact})
         e = col.restitution
@@ -219,9 +218,7 @@ class Pairs:
         together rest in contact; returns the kinetic energy that took (J)."""
         if self.collisions is None:
             return 0.0
-        col = self.collisions
-        rows = col.rows[np.any(w[col.rows] > 0, axis=1)]
-        i, j, _ = close_pairs(x, self.r, rows, TOUCH)
+        i, j, _ = close_pairs(x, self.r, _movable(self.collisions.rows, w), TOUCH)
         return self._settle(list(zip(i.tolist(), j.tolist(), strict=True)), x, v, w, a, dt)
 
     def hold(self, x: FloatArray, v: FloatArray, w: FloatArray, force: FloatArray) -> float:
@@ -300,6 +297,11 @@ def _touches(
     c = hermite_coefficients(x0[j] - x0[i], v0[j] - v0[i], x1[j] - x1[i], v1[j] - v1[i], h)
     work = scratch()
     return np.array([touch(c[p], float(reach[p]), work) for p in range(i.size)])
+
+
+def _movable(rows: NDArray[np.intp], w: FloatArray) -> NDArray[np.intp]:
+    """The ``rows`` that may move along some axis (inverse masses ``w (n, d)``)."""
+    return rows[np.any(w[rows] > 0, axis=1)]
 
 
 def _normal(x: FloatArray, p: int, q: int) -> FloatArray:

@@ -283,11 +283,11 @@ def _predict(i, now, last, state, g, cells, ev, heap):  # type: ignore[no-untype
 
     Its pair contacts are searched only up to its own next wall contact or cell
     crossing (after which it predicts again), among the spheres in its own and
-    the adjacent cells. ``ev``: (time, kind, code, partner's count, the
-    particles' counts of impulses, scratch ``(3, 4)`` and ``(n,)``, the
-    search's memory (:func:`vecmech.pair_roots.scratch`))."""
+    the adjacent cells. ``ev``: (kind, code, partner's count, the particles'
+    counts of impulses, scratch ``(3, 4)`` and ``(n,)``, the search's memory
+    (:func:`vecmech.pair_roots.scratch`)); the event's time is the heap's."""
     x, v, r, coll, tl, lo, hi = state
-    ev_t, ev_kind, ev_code, ev_ver, ncoll, c, near, work = ev
+    ev_kind, ev_code, ev_ver, ncoll, c, near, work = ev
     best, kind, code = _own_event(i, now, x, v, coll, lo, hi, g, cells[4])
     ver = 0
     horizon = min(best, last) - now
@@ -302,7 +302,7 @@ def _predict(i, now, last, state, g, cells, ev, heap):  # type: ignore[no-untype
                     best, kind, code, ver = max(tp, now), _PAIR, j, ncoll[j]
     if best > last:
         best, kind = math.inf, _NONE
-    ev_t[i], ev_kind[i], ev_code[i], ev_ver[i] = best, kind, code, ver
+    ev_kind[i], ev_code[i], ev_ver[i] = kind, code, ver
     _update(i, best, heap)
 
 
@@ -394,11 +394,10 @@ def _events_until(t1, last, state, m, ew, e, g, cells, ev, heap, logs, counters,
     """Resolve every event up to ``t1``, earliest first. Returns -1.0, or the time
     of the contact a full log has no room for (nothing at it is done yet)."""
     x, v, _, _, tl, lo, hi = state
-    ev_t, ev_kind, ev_code, ev_ver, ncoll, _, _, _ = ev
-    hq = heap[1]
+    ev_kind, ev_code, ev_ver, ncoll, _, _, _ = ev
+    ht, hq, _ = heap
     while True:
-        i = hq[0]
-        t = ev_t[i]
+        i, t = hq[0], ht[0]
         if not t <= t1:
             return -1.0
         kind, code = ev_kind[i], ev_code[i]
@@ -428,16 +427,13 @@ def _calendar(now, last, state, g, cells, ev, heap):  # type: ignore[no-untyped-
     """Every particle (all at ``now``) into its cell, its next event predicted, the heap built."""
     x, _, _, coll, tl, lo, _ = state
     ht, hq, hpos = heap
-    for i in range(tl.shape[0]):
-        tl[i] = now
-    _fill(x, coll, lo, g, cells)
     n = x.shape[0]
-    for i in range(tl.shape[0]):
-        ev[0][i] = math.inf
     for i in range(n):
+        tl[i] = now
         ht[i] = math.inf
         hq[i] = i
         hpos[i] = i
+    _fill(x, coll, lo, g, cells)
     for i in range(n):
         _predict(i, now, last, state, g, cells, ev, heap)
 
@@ -520,7 +516,7 @@ def advance(x, v, m, r, coll, lo, hi, ew, e, ends, records, logs, clock, counter
     ncells = _grid(state[0], r, coll, state[5], state[6], d, g)
     cells = (np.empty(ncells, np.int64), np.empty(n, np.int64), np.empty(n, np.int64),
              np.empty(n, np.int64), np.empty((n, _D), np.int64))  # fmt: skip
-    ev = (np.empty(n), np.zeros(n, np.int64), np.zeros(n, np.int64), np.zeros(n, np.int64),
+    ev = (np.zeros(n, np.int64), np.zeros(n, np.int64), np.zeros(n, np.int64),
           np.zeros(n, np.int64), np.zeros((_D, 4)), np.empty(n, np.int64), scratch())  # fmt: skip
     heap = (np.empty(n), np.empty(n, np.int64), np.empty(n, np.int64))
     _calendar(clock[0], last, state, g, cells, ev, heap)
