@@ -211,6 +211,74 @@ def test_a_stopped_gas_keeps_what_it_did() -> None:
     assert abs(r.kinetic[-1] - r.kinetic[0]) <= 1e-12 * r.kinetic[0]
 
 
+def _tournament(n: int) -> tuple[np.ndarray, np.ndarray]:
+    """A tournament tree over ``n`` particles, every event at ``inf``."""
+    leaves = 1 << max(1, (n - 1).bit_length())
+    win = np.empty(2 * leaves, np.int64)
+    win[leaves:] = np.minimum(np.arange(leaves), n)
+    for k in range(leaves - 1, 0, -1):
+        win[k] = min(win[2 * k], win[2 * k + 1])
+    return np.full(n + 1, np.inf), win
+
+
+@pytest.mark.parametrize("n", [2, 7, 64, 1000])
+def test_the_event_tree_gives_the_earliest_event_lowest_index_first(n: int) -> None:
+    from vecmech.kernels.gas import _update
+
+    times, win = _tournament(n)
+    rng = np.random.default_rng(n)
+    for _ in range(20 * n):  # (coarse times: many ties, which go to the lower index)
+        i = int(rng.integers(n))
+        t = float(rng.integers(8)) if rng.random() < 0.9 else np.inf
+        _update(i, t, (times, win))
+        first = int(np.lexsort((np.arange(n), times[:n]))[0])
+        assert win[1] == first and times[win[1]] == times[:n].min()
+
+
+def test_the_candidate_filter_never_drops_a_touch() -> None:
+    from vecmech.kernels.gas import _may_touch
+    from vecmech.pair_roots import NO_TOUCH, scratch, touch
+
+    rng = np.random.default_rng(3)
+    work = scratch()
+    kept = passed = 0
+    for _ in range(20_000):
+        x = np.zeros((2, 3))
+        v = np.zeros((2, 3))
+        x[1, :2] = rng.normal(0.0, 0.3, 2)
+        v[:, :2] = rng.normal(0.0, 1.0, (2, 2))
+        r = rng.uniform(0.05, 0.15, 2)
+        if np.linalg.norm(x[1] - x[0]) <= r.sum():
+            continue
+        horizon, within = rng.uniform(0.01, 1.0), rng.uniform(0.0, 1.0)
+        c = np.zeros((3, 4))
+        c[:, 0], c[:, 1] = x[1] - x[0], horizon * (v[1] - v[0])
+        s = touch(c, r.sum(), work)
+        touches = 0.0 <= s <= within and s < NO_TOUCH
+        tl = np.zeros(2)
+        may = _may_touch(0, 1, 0.0, horizon, within, x, v, r, tl)
+        assert may or not touches
+        kept += touches
+        passed += may
+    assert kept > 500 and passed < 0.5 * 20_000  # (it also drops most pairs)
+
+
+def test_a_full_log_grows_to_the_rate_so_far() -> None:
+    from vecmech.engine.gas import _Buffers
+
+    g = spheres.disk_gas(200, 0.2, seed=1)
+    p = Problem.build(g, [], dt=0.01, t_end=1.0, boundary=BOX, collisions=vm.Collisions(1.0))
+    buf = _Buffers(p, 0)
+    size = buf.logs[4].shape[0]
+    counters = np.array([0, 1, 0, size], np.int64)
+    buf.grow(counters, 0.1)  # (filled a tenth of the way: the run needs ten logs, 12.5 with room)
+    assert buf.logs[4].shape[0] == 13 * size and buf.logs[0].shape[0] == 13 * size
+    buf.grow(counters, 0.9)
+    assert buf.logs[4].shape[0] == 4 * 13 * size  # (at least four times)
+    buf.grow(counters, 1e-6)
+    assert buf.logs[4].shape[0] == 16 * 4 * 13 * size  # (at most sixteen)
+
+
 GAS_FILE = """
 [simulation]
 dimensions = 2

@@ -207,6 +207,11 @@ def first_touch(c: Any, reach2: float, work: Any) -> float:
         s = _line_touch(c, reach2)
         if s >= 0.0:
             return s
+    return _subdivided_touch(c, reach2, work)
+
+
+def _subdivided_touch(c: Any, reach2: float, work: Any) -> float:
+    """:func:`first_touch` by halving ``[0, 1]`` on ``g``'s Bernstein coefficients."""
     _gap_polynomial_into(c, reach2, work)
     work[_LOS, 0], work[_HIS, 0] = 0.0, 1.0
     top = 1

@@ -77,11 +77,12 @@ def run_gas(
         code = int(advance(*fixed, buf.rec, buf.logs, clock, counters, energy, STEPS_PER_CALL))
         if code == k.DONE:
             return _assemble(problem, buf, counters, "completed")
-        buf.grow(counters, code == k.FULL)
+        done = problem.fraction_done(float(clock[0]), int(counters[0]))
+        buf.grow(counters, done if code == k.FULL else None)
         if code == k.FULL:
             continue  # (the run stopped inside a step, at a contact its logs had no room for)
         if progress is not None:
-            progress(problem.fraction_done(float(clock[0]), int(counters[0])))
+            progress(done)
         if stop_requested is not None and stop_requested():
             buf.last(clock, x, v, energy, counters)
             return _assemble(problem, buf, counters, "interrupted")
@@ -107,12 +108,15 @@ class _Buffers:
             np.empty(size), np.empty((size, d)),
         )  # fmt: skip
 
-    def grow(self, counters: NDArray[np.int64], full: bool) -> None:
-        """Make room for a record row and, after a full log, four times the logs."""
+    def grow(self, counters: NDArray[np.int64], full: float | None) -> None:
+        """Make room for a record row and, after a log filled with the fraction
+        ``full`` of the run done, room for the whole run at the rate so far
+        (with a quarter to spare; four to sixteen times the logs)."""
         if counters[1] + 1 >= self.rec[0].shape[0]:
             self.rec = tuple(grown(a) for a in self.rec)  # type: ignore[assignment]
-        if full:
-            self.logs = tuple(grown(a) for a in self.logs)  # type: ignore[assignment]
+        if full is not None:
+            factor = min(16, max(4, math.ceil(1.25 / max(full, 1e-9))))
+            self.logs = tuple(grown(a, factor) for a in self.logs)  # type: ignore[assignment]
 
     def last(
         self,

@@ -110,9 +110,9 @@ class Recorder:
         return rec
 
 
-def grown(a: NDArray[Any]) -> NDArray[Any]:
-    """``a`` in a buffer four times as long (the rows past its own are zero): how
-    the compiled executors' records and logs grow between their kernel calls."""
-    out = np.zeros((4 * a.shape[0], *a.shape[1:]), dtype=a.dtype)
+def grown(a: NDArray[Any], factor: int = 4) -> NDArray[Any]:
+    """``a`` in a buffer ``factor`` times as long (the rows past its own are zero):
+    how the compiled executors' records and logs grow between their kernel calls."""
+    out = np.zeros((factor * a.shape[0], *a.shape[1:]), dtype=a.dtype)
     out[: a.shape[0]] = a
     return out

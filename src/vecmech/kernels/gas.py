@@ -6,14 +6,20 @@ the numpy driver's step with exact contacts reduces to event-driven molecular
 dynamics (Alder & Wainwright 1959; the cell scheme as in Rapaport, *The Art of
 Molecular Dynamics Simulation*, 2004). Each particle's next event (a contact
 with a sphere in its own or an adjacent cell, a wall, the crossing into another
-cell) is kept in a binary heap that holds every particle once (its place is
-updated when its event changes, so no stale entries pile up); the earliest is
-resolved and only the particles it changed predict again. A particle's pair
+cell) is a leaf of a tournament tree (a complete binary tree whose inner nodes
+hold the earlier of their two children's events: Knuth, *The Art of Computer
+Programming* 3, section 5.4.1), so a changed event replays one path of fixed
+length to the root without a branch and no stale entries pile up; the earliest
+is resolved and only the particles it changed predict again. A particle's pair
 search reaches only to its own next wall contact or cell crossing, where it
-predicts again. Between events particles are advanced lazily (each keeps the
+predicts again, and a candidate is searched only if it may touch before the
+earliest event found so far. Between events particles are advanced lazily (each keeps the
 time its position is at). The calendar runs on across the fixed steps; at a
 step's end the state is recorded (each particle where its line has it) as the
 driver records it, and a kernel call ends with every particle moved to its clock.
+The inner functions are compiled into the event loop (``forceinline``), and the
+choices in the hottest ones are made without branches, which the processor
+cannot predict for a gas.
 
 The definitions are the driver's: the pair's first touch
 (:func:`vecmech.pair_roots.touch`, on the line's coefficients), the impulse
@@ -59,48 +65,33 @@ _NONE, _PAIR, _WALL, _CELL = 0, 1, 2, 3
 _D = 3
 
 
-#: The event heap's branching: four children a node (half the depth of a binary heap).
-_ARITY = 4
-
-
-@njit(inline="always", **BARE)
+@njit(forceinline=True, **BARE)
 def _before(t, i, u, j):  # type: ignore[no-untyped-def]
     """Whether an event at ``t`` of particle ``i`` comes before one at ``u`` of ``j``
-    (ties: the lower index)."""
-    return t < u or (t == u and i < j)
+    (ties: the lower index), without a branch."""
+    return (t < u) | ((t == u) & (i < j))
 
 
-@njit(**BARE)
-def _update(i, t, heap):  # type: ignore[no-untyped-def]
-    """Give particle ``i`` the event time ``t`` and move it where that puts it.
+@njit(forceinline=True, **BARE)
+def _update(i, t, tree):  # type: ignore[no-untyped-def]
+    """Give particle ``i`` the event time ``t`` and replay its path to the root.
 
-    The heap ``(times (n,), particles (n,), each particle's place (n,))`` holds
-    every particle once (``inf``: no event), the earliest event at the root."""
-    ht, hq, hpos = heap
-    n = ht.shape[0]
-    k = hpos[i]
-    while k > 0:  # up, past every later parent
-        p = (k - 1) // _ARITY
-        if _before(ht[p], hq[p], t, i):
-            break
-        ht[k], hq[k] = ht[p], hq[p]
-        hpos[hq[k]] = k
-        k = p
-    while True:  # down, past every earlier child
-        first = _ARITY * k + 1
-        if first >= n:
-            break
-        child = first
-        for q in range(first + 1, min(first + _ARITY, n)):
-            if _before(ht[q], hq[q], ht[child], hq[child]):
-                child = q
-        if _before(t, i, ht[child], hq[child]):
-            break
-        ht[k], hq[k] = ht[child], hq[child]
-        hpos[hq[k]] = k
-        k = child
-    ht[k], hq[k] = t, i
-    hpos[i] = k
+    The tree ``(times (n + 1,), winners (2 P,))`` is a tournament over ``P``
+    leaves (a power of two, at least ``n``): leaf ``P + i`` is particle ``i``,
+    each inner node ``k`` holds the earlier of its children's winners and node
+    1 the earliest event; ``times[n] = inf`` is the padding leaves' particle."""
+    times, win = tree
+    times[i] = t
+    k = win.shape[0] // 2 + i
+    w, tw = i, t
+    while k > 1:
+        s = win[k ^ 1]
+        ts = times[s]
+        earlier = _before(ts, s, tw, w)
+        w = s if earlier else w
+        tw = ts if earlier else tw
+        k >>= 1
+        win[k] = w
 
 
 @njit(cache=True)
@@ -143,7 +134,7 @@ def _grid(x, r, coll, lo, hi, d, g):  # type: ignore[no-untyped-def]
     return s
 
 
-@njit(**BARE)
+@njit(forceinline=True, **BARE)
 def _flat(i, ck, stride):  # type: ignore[no-untyped-def]
     """The flat index of particle ``i``'s cell (its indices ``ck[i] (3,)``, counted
     inside the empty layer)."""
@@ -153,7 +144,7 @@ def _flat(i, ck, stride):  # type: ignore[no-untyped-def]
     return flat
 
 
-@njit(**BARE)
+@njit(forceinline=True, **BARE)
 def _link(i, c, cells):  # type: ignore[no-untyped-def]
     """Put particle ``i`` first in cell ``c``'s list."""
     head, nxt, prv, cell, _ = cells
@@ -165,7 +156,7 @@ def _link(i, c, cells):  # type: ignore[no-untyped-def]
     head[c] = i
 
 
-@njit(**BARE)
+@njit(forceinline=True, **BARE)
 def _unlink(i, cells):  # type: ignore[no-untyped-def]
     """Take particle ``i`` out of its cell's list."""
     head, nxt, prv, cell, _ = cells
@@ -192,12 +183,13 @@ def _fill(x, coll, lo, g, cells):  # type: ignore[no-untyped-def]
             _link(i, _flat(i, cellk, stride), cells)
 
 
-@njit(inline="always", **BARE)
-def _may_touch(i, j, now, horizon, x, v, r, tl):  # type: ignore[no-untyped-def]
-    """Whether the pair may touch within ``horizon`` of ``now``: a pair apart that
-    separates, passes wider than its reach, or cannot close the gap within the
-    horizon does not (necessary conditions on straight lines, with margins; the
-    search decides the rest). Particle ``i`` is at ``now``, ``j`` at ``tl[j]``."""
+@njit(forceinline=True, **BARE)
+def _may_touch(i, j, now, horizon, within, x, v, r, tl):  # type: ignore[no-untyped-def]
+    """Whether the pair may touch within ``within`` (a fraction) of ``horizon``
+    from ``now``: a pair apart that separates, passes wider than its reach, or
+    cannot close the gap in that time does not (necessary conditions on straight
+    lines, with margins; the search decides the rest). Particle ``i`` is at
+    ``now``, ``j`` at ``tl[j]``. Decided without branches."""
     dd = 0.0
     dv = 0.0
     vv = 0.0
@@ -208,34 +200,16 @@ def _may_touch(i, j, now, horizon, x, v, r, tl):  # type: ignore[no-untyped-def]
         dv += a * u
         vv += u * u
     reach = (r[i] + r[j]) * (1.0 + 1e-6)
-    if dd <= reach * reach:
-        return True  # touching already: the search decides
-    if dv >= 0.0:
-        return False  # apart, and separating
-    if dd - dv * dv / vv > reach * reach:
-        return False  # passes wider than the reach
+    reach2 = reach * reach
+    touching = dd <= reach2  # (the search decides)
+    closing = dv < 0.0
+    narrow = dd * vv - dv * dv <= reach2 * vv  # its line passes within the reach
     gap = math.sqrt(dd) - reach
-    return vv >= gap * gap  # it can close the gap within the horizon
+    reachable = vv * (within * within) >= gap * gap
+    return touching | (closing & narrow & reachable)
 
 
-@njit(**BARE)
-def _near(i, now, horizon, x, v, r, tl, cells, offsets, near):  # type: ignore[no-untyped-def]
-    """The spheres in ``i``'s own and the adjacent cells that may touch it within
-    the horizon (:func:`_may_touch`), into ``near``; returns how many."""
-    head, nxt, _, cell, _ = cells
-    base = cell[i]
-    count = 0
-    for o in range(offsets.shape[0]):
-        j = head[base + offsets[o]]
-        while j >= 0:
-            if j != i and _may_touch(i, j, now, horizon, x, v, r, tl):
-                near[count] = j
-                count += 1
-            j = nxt[j]
-    return count
-
-
-@njit(**BARE)
+@njit(forceinline=True, **BARE)
 def _line(i, j, now, horizon, x, v, tl, c):  # type: ignore[no-untyped-def]
     """The pair's separation from ``now`` over ``horizon`` as the step's
     coefficients ``c (3, 4)`` (a line: the quadratic and cubic terms are zero)."""
@@ -244,64 +218,74 @@ def _line(i, j, now, horizon, x, v, tl, c):  # type: ignore[no-untyped-def]
         c[k, 1] = horizon * (v[j, k] - v[i, k])
 
 
-@njit(**BARE)
+@njit(forceinline=True, **BARE)
 def _own_event(i, now, x, v, coll, lo, hi, g, cellk):  # type: ignore[no-untyped-def]
     """Particle ``i``'s next wall contact or (if it collides) cell crossing, from
     its line (it is at ``now``): ``(time, kind, code)``, code 2 axis + side (a
-    wall) or 2 axis + 1 up, 0 down (a crossing); the outermost cells reach the walls."""
+    wall) or 2 axis + 1 up, 0 down (a crossing); the outermost cells reach the
+    walls. Along each axis the wall, then the crossing; the earliest wins, the
+    first found on a tie (chosen without branches)."""
     nc, size, _, _ = g
     best, kind, code = math.inf, _NONE, 0
     for k in range(_D):
         u = v[i, k]
-        if u < 0.0:
-            tw = now + (lo[k] - x[i, k]) / u
-            if tw < best:
-                best, kind, code = tw, _WALL, 2 * k
-            if coll[i] and cellk[i, k] > 0:
-                tc = now + (lo[k] + cellk[i, k] * size[k] - x[i, k]) / u
-                if tc < best:
-                    best, kind, code = max(tc, now), _CELL, 2 * k
-        elif u > 0.0:
-            tw = now + (hi[k] - x[i, k]) / u
-            if tw < best:
-                best, kind, code = tw, _WALL, 2 * k + 1
-            if coll[i] and cellk[i, k] < nc[k] - 1:
-                tc = now + (lo[k] + (cellk[i, k] + 1) * size[k] - x[i, k]) / u
-                if tc < best:
-                    best, kind, code = max(tc, now), _CELL, 2 * k + 1
+        up, down = u > 0.0, u < 0.0
+        moving = up | down
+        tw = now + ((hi[k] if up else lo[k]) - x[i, k]) / u
+        face = 2 * k + int(up)
+        edge = lo[k] + (cellk[i, k] + int(up)) * size[k]
+        tc = now + (edge - x[i, k]) / u
+        inner = coll[i] & ((up & (cellk[i, k] < nc[k] - 1)) | (down & (cellk[i, k] > 0)))
+        wall = moving & (tw < best)
+        best = tw if wall else best
+        kind = _WALL if wall else kind
+        code = face if wall else code
+        cross = moving & inner & (tc < best)
+        best = max(tc, now) if cross else best
+        kind = _CELL if cross else kind
+        code = face if cross else code
     return best, kind, code
 
 
-@njit(**BARE)
+@njit(forceinline=True, **BARE)
 def _predict(i, now, last, state, g, cells, ev, heap):  # type: ignore[no-untyped-def]
     """Particle ``i``'s next event up to ``last`` (it is at ``now``), put in the heap.
 
     Its pair contacts are searched only up to its own next wall contact or cell
     crossing (after which it predicts again), among the spheres in its own and
-    the adjacent cells. ``ev``: (kind, code, partner's count, the particles'
-    counts of impulses, scratch ``(3, 4)`` and ``(n,)``, the search's memory
+    the adjacent cells that may touch it before the earliest event found so far
+    (:func:`_may_touch`). ``ev``: (kind, code, partner's count, the particles'
+    counts of impulses, scratch ``(3, 4)``, the search's memory
     (:func:`vecmech.pair_roots.scratch`)); the event's time is the heap's."""
     x, v, r, coll, tl, lo, hi = state
-    ev_kind, ev_code, ev_ver, ncoll, c, near, work = ev
+    ev_kind, ev_code, ev_ver, ncoll, c, work = ev
+    head, nxt, _, cell, _ = cells
+    offsets = g[3]
     best, kind, code = _own_event(i, now, x, v, coll, lo, hi, g, cells[4])
     ver = 0
     horizon = min(best, last) - now
     if coll[i] and horizon > 0.0:
-        for q in range(_near(i, now, horizon, x, v, r, tl, cells, g[3], near)):
-            j = near[q]
-            _line(i, j, now, horizon, x, v, tl, c)
-            s = _touch(c, r[i] + r[j], work)
-            if s >= 0.0 and s < NO_TOUCH:
-                tp = now + s * horizon
-                if tp < best:
-                    best, kind, code, ver = max(tp, now), _PAIR, j, ncoll[j]
+        within = 1.0
+        base = cell[i]
+        for o in range(offsets.shape[0]):
+            j = head[base + offsets[o]]
+            while j >= 0:
+                if j != i and _may_touch(i, j, now, horizon, within, x, v, r, tl):
+                    _line(i, j, now, horizon, x, v, tl, c)
+                    s = _touch(c, r[i] + r[j], work)
+                    if s >= 0.0 and s < NO_TOUCH:
+                        tp = now + s * horizon
+                        if tp < best:
+                            best, kind, code, ver = max(tp, now), _PAIR, j, ncoll[j]
+                            within = min(within, s)
+                j = nxt[j]
     if best > last:
         best, kind = math.inf, _NONE
     ev_kind[i], ev_code[i], ev_ver[i] = kind, code, ver
     _update(i, best, heap)
 
 
-@njit(**BARE)
+@njit(forceinline=True, **BARE)
 def _move(i, t, x, v, tl):  # type: ignore[no-untyped-def]
     """Advance particle ``i`` along its line to time ``t``."""
     for k in range(_D):
@@ -373,7 +357,7 @@ def _bounce(i, code, t, x, v, m, lo, hi, ew, logs, counters, energy, ncoll):  # 
     ncoll[i] += 1
 
 
-@njit(**BARE)
+@njit(forceinline=True, **BARE)
 def _cross(i, code, stride, cells):  # type: ignore[no-untyped-def]
     """Move particle ``i`` into the adjacent cell through face ``code`` (2 axis +
     1 upward, 0 downward)."""
@@ -389,45 +373,50 @@ def _events_until(t1, last, state, m, ew, e, g, cells, ev, heap, logs, counters,
     """Resolve every event up to ``t1``, earliest first. Returns -1.0, or the time
     of the contact a full log has no room for (nothing at it is done yet)."""
     x, v, _, _, tl, lo, hi = state
-    ev_kind, ev_code, ev_ver, ncoll, _, _, _ = ev
-    ht, hq, _ = heap
+    ev_kind, ev_code, ev_ver, ncoll, _, _ = ev
+    times, win = heap
     while True:
-        i, t = hq[0], ht[0]
+        i = win[1]
+        t = times[i]
         if not t <= t1:
             return -1.0
         kind, code = ev_kind[i], ev_code[i]
-        if kind == _PAIR and ncoll[code] != ev_ver[i]:  # the partner turned since
-            _move(i, t, x, v, tl)
-            _predict(i, t, last, state, g, cells, ev, heap)
-            continue
-        if (kind == _PAIR and counters[3] == logs[4].shape[0]) or (
-            kind == _WALL and counters[2] == logs[0].shape[0]
+        stale = kind == _PAIR and ncoll[code] != ev_ver[i]  # the partner turned since
+        if not stale and (
+            (kind == _PAIR and counters[3] == logs[4].shape[0])
+            or (kind == _WALL and counters[2] == logs[0].shape[0])
         ):
             return t
         _move(i, t, x, v, tl)
-        if kind == _PAIR:
+        j = -1
+        if stale:
+            pass  # (only predicted again)
+        elif kind == _PAIR:
             j = code
             _move(j, t, x, v, tl)
             _collide(i, j, t, x, v, m, e, logs, counters, energy, ncoll)
-            _predict(j, t, last, state, g, cells, ev, heap)
         elif kind == _WALL:
             _bounce(i, code, t, x, v, m, lo, hi, ew, logs, counters, energy, ncoll)
         else:
             _cross(i, code, g[2], cells)
-        _predict(i, t, last, state, g, cells, ev, heap)
+        for q in range(1 if j < 0 else 2):  # (one call site: the search is compiled inline)
+            _predict(j if q == 1 else i, t, last, state, g, cells, ev, heap)
 
 
 @njit(**BARE)
 def _calendar(now, last, state, g, cells, ev, heap):  # type: ignore[no-untyped-def]
     """Every particle (all at ``now``) into its cell, its next event predicted, the heap built."""
     x, _, _, coll, tl, lo, _ = state
-    ht, hq, hpos = heap
+    times, win = heap
     n = x.shape[0]
     for i in range(n):
         tl[i] = now
-        ht[i] = math.inf
-        hq[i] = i
-        hpos[i] = i
+    times[:] = math.inf
+    half = win.shape[0] // 2
+    for k in range(half):
+        win[half + k] = min(k, n)
+    for k in range(half - 1, 0, -1):
+        win[k] = min(win[2 * k], win[2 * k + 1])
     _fill(x, coll, lo, g, cells)
     for i in range(n):
         _predict(i, now, last, state, g, cells, ev, heap)
@@ -512,8 +501,11 @@ def advance(x, v, m, r, coll, lo, hi, ew, e, ends, records, logs, clock, counter
     cells = (np.empty(ncells, np.int64), np.empty(n, np.int64), np.empty(n, np.int64),
              np.empty(n, np.int64), np.empty((n, _D), np.int64))  # fmt: skip
     ev = (np.zeros(n, np.int64), np.zeros(n, np.int64), np.zeros(n, np.int64),
-          np.zeros(n, np.int64), np.zeros((_D, 4)), np.empty(n, np.int64), scratch())  # fmt: skip
-    heap = (np.empty(n), np.empty(n, np.int64), np.empty(n, np.int64))
+          np.zeros(n, np.int64), np.zeros((_D, 4)), scratch())  # fmt: skip
+    leaves = 1
+    while leaves < max(n, 2):
+        leaves *= 2
+    heap = (np.full(n + 1, math.inf), np.empty(2 * leaves, np.int64))
     _calendar(clock[0], last, state, g, cells, ev, heap)
     code = MORE
     for _ in range(limit):

@@ -24,20 +24,22 @@ __all__ = ["COMPILED_FROM", "SINKS", "overlapping_boxes", "touches"]
 COMPILED_FROM = ("../pair_roots.py", "../roots.py")
 
 
+# The straight-line path of the search is compiled into its callers (the gas
+# predicts contacts in its innermost loop); the general search stays a call.
+_LINE_PATH = (pair_roots.gap, pair_roots._is_line, pair_roots._line_touch, pair_roots.first_touch)
+for _inlined in _LINE_PATH:
+    register_jitable(error_model="numpy", forceinline=True)(_inlined)
 for _f in (
-    pair_roots.gap,
     pair_roots.scratch,
     pair_roots._gap_polynomial_into,
     pair_roots._bernstein_on,
     pair_roots._sign_changes,
     pair_roots._all_positive,
     pair_roots._bisect,
-    pair_roots._is_line,
-    pair_roots._line_touch,
-    pair_roots.first_touch,
+    pair_roots._subdivided_touch,
 ):
-    register_jitable(error_model="numpy")(_f)
-_touch = register_jitable(error_model="numpy")(pair_roots.touch)
+    register_jitable(error_model="numpy", forceinline=False)(_f)
+_touch = register_jitable(error_model="numpy", forceinline=True)(pair_roots.touch)
 
 
 @njit(cache=True, error_model="numpy")
