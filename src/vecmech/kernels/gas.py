@@ -300,7 +300,7 @@ def _move_all(t, x, v, tl):  # type: ignore[no-untyped-def]
         _move(i, t, x, v, tl)
 
 
-@njit(**BARE)
+@njit(forceinline=True, **BARE)
 def _collide(i, j, t, x, v, m, e, logs, counters, energy, ncoll):  # type: ignore[no-untyped-def]
     """The impulse between ``i`` and ``j`` (both at ``t``) if they approach, logged
     and booked (the caller made room in the log)."""
@@ -336,7 +336,7 @@ def _collide(i, j, t, x, v, m, e, logs, counters, energy, ncoll):  # type: ignor
     ncoll[j] += 1
 
 
-@njit(**BARE)
+@njit(forceinline=True, **BARE)
 def _bounce(i, code, t, x, v, m, lo, hi, ew, logs, counters, energy, ncoll):  # type: ignore[no-untyped-def]
     """Particle ``i`` (at ``t``) on the wall ``code`` (2 axis + side): put on it,
     reflected, logged and booked (the caller made room in the log)."""
