@@ -212,27 +212,30 @@ def test_a_stopped_gas_keeps_what_it_did() -> None:
 
 
 def _tournament(n: int) -> tuple[np.ndarray, np.ndarray]:
-    """A tournament tree over ``n`` particles, every event at ``inf``."""
+    """A tournament tree over ``n`` particles (winners, their times), every event at ``inf``."""
     leaves = 1 << max(1, (n - 1).bit_length())
     win = np.empty(2 * leaves, np.int64)
     win[leaves:] = np.minimum(np.arange(leaves), n)
     for k in range(leaves - 1, 0, -1):
         win[k] = min(win[2 * k], win[2 * k + 1])
-    return np.full(n + 1, np.inf), win
+    return win, np.full(2 * leaves, np.inf)
 
 
 @pytest.mark.parametrize("n", [2, 7, 64, 1000])
 def test_the_event_tree_gives_the_earliest_event_lowest_index_first(n: int) -> None:
     from vecmech.kernels.gas import _update
 
-    times, win = _tournament(n)
+    win, wtime = _tournament(n)
+    leaves = win.shape[0] // 2
+    times = np.full(n, np.inf)
     rng = np.random.default_rng(n)
     for _ in range(20 * n):  # (coarse times: many ties, which go to the lower index)
         i = int(rng.integers(n))
-        t = float(rng.integers(8)) if rng.random() < 0.9 else np.inf
-        _update(i, t, (times, win))
-        first = int(np.lexsort((np.arange(n), times[:n]))[0])
-        assert win[1] == first and times[win[1]] == times[:n].min()
+        times[i] = float(rng.integers(8)) if rng.random() < 0.9 else np.inf
+        _update(i, times[i], (win, wtime))
+        first = int(np.lexsort((np.arange(n), times))[0])
+        assert win[1] == first and wtime[1] == times.min()
+        assert wtime[leaves + i] == times[i]
 
 
 def test_the_candidate_filter_never_drops_a_touch() -> None:

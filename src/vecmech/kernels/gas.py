@@ -76,22 +76,25 @@ def _before(t, i, u, j):  # type: ignore[no-untyped-def]
 def _update(i, t, tree):  # type: ignore[no-untyped-def]
     """Give particle ``i`` the event time ``t`` and replay its path to the root.
 
-    The tree ``(times (n + 1,), winners (2 P,))`` is a tournament over ``P``
-    leaves (a power of two, at least ``n``): leaf ``P + i`` is particle ``i``,
-    each inner node ``k`` holds the earlier of its children's winners and node
-    1 the earliest event; ``times[n] = inf`` is the padding leaves' particle."""
-    times, win = tree
-    times[i] = t
+    The tree ``(winners, their times (2 P,))`` is a tournament over ``P`` leaves
+    (a power of two, at least ``n``): leaf ``P + i`` is particle ``i``, each
+    inner node ``k`` holds the earlier of its two children's events and node 1
+    the earliest; the padding leaves hold particle ``n`` at ``inf``. A node
+    keeps its winner's time beside it, so that the loads of a replay do not wait
+    on each other."""
+    win, wtime = tree
     k = win.shape[0] // 2 + i
+    wtime[k] = t
     w, tw = i, t
     while k > 1:
         s = win[k ^ 1]
-        ts = times[s]
+        ts = wtime[k ^ 1]
         earlier = _before(ts, s, tw, w)
         w = s if earlier else w
         tw = ts if earlier else tw
         k >>= 1
         win[k] = w
+        wtime[k] = tw
 
 
 @njit(cache=True)
@@ -374,10 +377,10 @@ def _events_until(t1, last, state, m, ew, e, g, cells, ev, heap, logs, counters,
     of the contact a full log has no room for (nothing at it is done yet)."""
     x, v, _, _, tl, lo, hi = state
     ev_kind, ev_code, ev_ver, ncoll, _, _ = ev
-    times, win = heap
+    win, wtime = heap
     while True:
         i = win[1]
-        t = times[i]
+        t = wtime[1]
         if not t <= t1:
             return -1.0
         kind, code = ev_kind[i], ev_code[i]
@@ -407,16 +410,17 @@ def _events_until(t1, last, state, m, ew, e, g, cells, ev, heap, logs, counters,
 def _calendar(now, last, state, g, cells, ev, heap):  # type: ignore[no-untyped-def]
     """Every particle (all at ``now``) into its cell, its next event predicted, the heap built."""
     x, _, _, coll, tl, lo, _ = state
-    times, win = heap
+    win, wtime = heap
     n = x.shape[0]
     for i in range(n):
         tl[i] = now
-    times[:] = math.inf
     half = win.shape[0] // 2
     for k in range(half):
         win[half + k] = min(k, n)
+        wtime[half + k] = math.inf
     for k in range(half - 1, 0, -1):
         win[k] = min(win[2 * k], win[2 * k + 1])
+        wtime[k] = math.inf
     _fill(x, coll, lo, g, cells)
     for i in range(n):
         _predict(i, now, last, state, g, cells, ev, heap)
@@ -505,7 +509,7 @@ def advance(x, v, m, r, coll, lo, hi, ew, e, ends, records, logs, clock, counter
     leaves = 1
     while leaves < max(n, 2):
         leaves *= 2
-    heap = (np.full(n + 1, math.inf), np.empty(2 * leaves, np.int64))
+    heap = (np.empty(2 * leaves, np.int64), np.empty(2 * leaves))
     _calendar(clock[0], last, state, g, cells, ev, heap)
     code = MORE
     for _ in range(limit):
