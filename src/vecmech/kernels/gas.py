@@ -251,15 +251,15 @@ def _own_event(i, now, x, v, coll, lo, hi, g, cellk):  # type: ignore[no-untyped
 
 
 @njit(forceinline=True, **BARE)
-def _predict(i, now, last, state, g, cells, ev, heap):  # type: ignore[no-untyped-def]
-    """Particle ``i``'s next event up to ``last`` (it is at ``now``), put in the heap.
+def _predict(i, now, last, state, g, cells, ev, tree):  # type: ignore[no-untyped-def]
+    """Particle ``i``'s next event up to ``last`` (it is at ``now``), put in the tree.
 
     Its pair contacts are searched only up to its own next wall contact or cell
     crossing (after which it predicts again), among the spheres in its own and
     the adjacent cells that may touch it before the earliest event found so far
     (:func:`_may_touch`). ``ev``: (kind, code, partner's count, the particles'
     counts of impulses, scratch ``(3, 4)``, the search's memory
-    (:func:`vecmech.pair_roots.scratch`)); the event's time is the heap's."""
+    (:func:`vecmech.pair_roots.scratch`)); the event's time is the tree's."""
     x, v, r, coll, tl, lo, hi = state
     ev_kind, ev_code, ev_ver, ncoll, c, work = ev
     head, nxt, _, cell, _ = cells
@@ -285,7 +285,7 @@ def _predict(i, now, last, state, g, cells, ev, heap):  # type: ignore[no-untype
     if best > last:
         best, kind = math.inf, _NONE
     ev_kind[i], ev_code[i], ev_ver[i] = kind, code, ver
-    _update(i, best, heap)
+    _update(i, best, tree)
 
 
 @njit(forceinline=True, **BARE)
@@ -372,12 +372,12 @@ def _cross(i, code, stride, cells):  # type: ignore[no-untyped-def]
 
 
 @njit(**BARE)
-def _events_until(t1, last, state, m, ew, e, g, cells, ev, heap, logs, counters, energy):  # type: ignore[no-untyped-def]
+def _events_until(t1, last, state, m, ew, e, g, cells, ev, tree, logs, counters, energy):  # type: ignore[no-untyped-def]
     """Resolve every event up to ``t1``, earliest first. Returns -1.0, or the time
     of the contact a full log has no room for (nothing at it is done yet)."""
     x, v, _, _, tl, lo, hi = state
     ev_kind, ev_code, ev_ver, ncoll, _, _ = ev
-    win, wtime = heap
+    win, wtime = tree
     while True:
         i = win[1]
         t = wtime[1]
@@ -403,14 +403,14 @@ def _events_until(t1, last, state, m, ew, e, g, cells, ev, heap, logs, counters,
         else:
             _cross(i, code, g[2], cells)
         for q in range(1 if j < 0 else 2):  # (one call site: the search is compiled inline)
-            _predict(j if q == 1 else i, t, last, state, g, cells, ev, heap)
+            _predict(j if q == 1 else i, t, last, state, g, cells, ev, tree)
 
 
 @njit(**BARE)
-def _calendar(now, last, state, g, cells, ev, heap):  # type: ignore[no-untyped-def]
-    """Every particle (all at ``now``) into its cell, its next event predicted, the heap built."""
+def _calendar(now, last, state, g, cells, ev, tree):  # type: ignore[no-untyped-def]
+    """Every particle (all at ``now``) into its cell, its next event predicted, the tree built."""
     x, _, _, coll, tl, lo, _ = state
-    win, wtime = heap
+    win, wtime = tree
     n = x.shape[0]
     for i in range(n):
         tl[i] = now
@@ -423,7 +423,7 @@ def _calendar(now, last, state, g, cells, ev, heap):  # type: ignore[no-untyped-
         wtime[k] = math.inf
     _fill(x, coll, lo, g, cells)
     for i in range(n):
-        _predict(i, now, last, state, g, cells, ev, heap)
+        _predict(i, now, last, state, g, cells, ev, tree)
 
 
 @njit(**BARE)
@@ -509,8 +509,8 @@ def advance(x, v, m, r, coll, lo, hi, ew, e, ends, records, logs, clock, counter
     leaves = 1
     while leaves < max(n, 2):
         leaves *= 2
-    heap = (np.empty(2 * leaves, np.int64), np.empty(2 * leaves))
-    _calendar(clock[0], last, state, g, cells, ev, heap)
+    tree = (np.empty(2 * leaves, np.int64), np.empty(2 * leaves))
+    _calendar(clock[0], last, state, g, cells, ev, tree)
     code = MORE
     for _ in range(limit):
         steps = counters[0]
@@ -520,7 +520,7 @@ def advance(x, v, m, r, coll, lo, hi, ew, e, ends, records, logs, clock, counter
         if counters[1] + 1 > records[0].shape[0]:
             break
         t1 = min((steps + 1) * dt, t_end)
-        stopped = _events_until(t1, last, state, m, ew, e, g, cells, ev, heap, logs, counters,
+        stopped = _events_until(t1, last, state, m, ew, e, g, cells, ev, tree, logs, counters,
                                 energy)  # fmt: skip
         if stopped >= 0.0:
             clock[0] = stopped
