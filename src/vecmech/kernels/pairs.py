@@ -25,7 +25,8 @@ COMPILED_FROM = ("../pair_roots.py", "../roots.py")
 
 
 # The straight-line path of the search is compiled into its callers (the gas
-# predicts contacts in its innermost loop); the general search stays a call.
+# predicts contacts in its innermost loop); the general search stays a call
+# (``forceinline=False`` said, since a callee otherwise takes its caller's).
 _LINE_PATH = (pair_roots.gap, pair_roots._is_line, pair_roots._line_touch, pair_roots.first_touch)
 for _inlined in _LINE_PATH:
     register_jitable(error_model="numpy", forceinline=True)(_inlined)
