@@ -211,21 +211,12 @@ def test_a_stopped_gas_keeps_what_it_did() -> None:
     assert abs(r.kinetic[-1] - r.kinetic[0]) <= 1e-12 * r.kinetic[0]
 
 
-def _tournament(n: int) -> tuple[np.ndarray, np.ndarray]:
-    """A tournament tree over ``n`` particles (winners, their times), every event at ``inf``."""
-    leaves = 1 << max(1, (n - 1).bit_length())
-    win = np.empty(2 * leaves, np.int64)
-    win[leaves:] = np.minimum(np.arange(leaves), n)
-    for k in range(leaves - 1, 0, -1):
-        win[k] = min(win[2 * k], win[2 * k + 1])
-    return win, np.full(2 * leaves, np.inf)
-
-
 @pytest.mark.parametrize("n", [2, 7, 64, 1000])
 def test_the_event_tree_gives_the_earliest_event_lowest_index_first(n: int) -> None:
-    from vecmech.kernels.gas import _update
+    from vecmech.kernels.gas import _new_tree, _reset, _update
 
-    win, wtime = _tournament(n)
+    win, wtime = _new_tree(n)
+    _reset((win, wtime), n)
     leaves = win.shape[0] // 2
     times = np.full(n, np.inf)
     rng = np.random.default_rng(n)

@@ -13,10 +13,11 @@ length to the root without a branch and no stale entries pile up; the earliest
 is resolved and only the particles it changed predict again. A particle's pair
 search reaches only to its own next wall contact or cell crossing, where it
 predicts again, and a candidate is searched only if it may touch before the
-earliest event found so far. Between events particles are advanced lazily (each keeps the
-time its position is at). The calendar runs on across the fixed steps; at a
-step's end the state is recorded (each particle where its line has it) as the
-driver records it, and a kernel call ends with every particle moved to its clock.
+earliest event found so far. Between events particles are advanced lazily
+(each keeps the time its position is at). The calendar runs on across the
+fixed steps; at a step's end the state is recorded (each particle where its
+line has it) as the driver records it, and a kernel call ends with every
+particle moved to its clock.
 The inner functions are compiled into the event loop (``forceinline``), and the
 choices in the hottest ones are made without branches, which the processor
 cannot predict for a gas.
@@ -95,6 +96,30 @@ def _update(i, t, tree):  # type: ignore[no-untyped-def]
         k >>= 1
         win[k] = w
         wtime[k] = tw
+
+
+@njit(cache=True)
+def _new_tree(n):  # type: ignore[no-untyped-def]
+    """An (unfilled) tree for ``n`` particles: winners and their times, ``(2 P,)``
+    for the least power of two ``P`` of at least ``max(n, 2)`` leaves."""
+    leaves = 1
+    while leaves < max(n, 2):
+        leaves *= 2
+    return np.empty(2 * leaves, np.int64), np.empty(2 * leaves)
+
+
+@njit(**BARE)
+def _reset(tree, n):  # type: ignore[no-untyped-def]
+    """Every one of the ``n`` particles' events at ``inf`` (ties: the lower index
+    wins), the padding leaves' particle ``n``."""
+    win, wtime = tree
+    half = win.shape[0] // 2
+    for k in range(half):
+        win[half + k] = min(k, n)
+        wtime[half + k] = math.inf
+    for k in range(half - 1, 0, -1):
+        win[k] = min(win[2 * k], win[2 * k + 1])
+        wtime[k] = math.inf
 
 
 @njit(cache=True)
@@ -243,7 +268,7 @@ def _own_event(i, now, x, v, coll, lo, hi, g, cellk):  # type: ignore[no-untyped
         best = tw if wall else best
         kind = _WALL if wall else kind
         code = face if wall else code
-        cross = moving & inner & (tc < best)
+        cross = inner & (tc < best)  # (inner: moving along the axis)
         best = max(tc, now) if cross else best
         kind = _CELL if cross else kind
         code = face if cross else code
@@ -280,7 +305,7 @@ def _predict(i, now, last, state, g, cells, ev, tree):  # type: ignore[no-untype
                         tp = now + s * horizon
                         if tp < best:
                             best, kind, code, ver = max(tp, now), _PAIR, j, ncoll[j]
-                            within = min(within, s)
+                            within = s  # (a later candidate must touch sooner)
                 j = nxt[j]
     if best > last:
         best, kind = math.inf, _NONE
@@ -391,16 +416,14 @@ def _events_until(t1, last, state, m, ew, e, g, cells, ev, tree, logs, counters,
         ):
             return t
         _move(i, t, x, v, tl)
-        j = -1
-        if stale:
-            pass  # (only predicted again)
-        elif kind == _PAIR:
+        j = -1  # (a stale pair event is only predicted again)
+        if kind == _PAIR and not stale:
             j = code
             _move(j, t, x, v, tl)
             _collide(i, j, t, x, v, m, e, logs, counters, energy, ncoll)
         elif kind == _WALL:
             _bounce(i, code, t, x, v, m, lo, hi, ew, logs, counters, energy, ncoll)
-        else:
+        elif kind == _CELL:
             _cross(i, code, g[2], cells)
         for q in range(1 if j < 0 else 2):  # (one call site: the search is compiled inline)
             _predict(j if q == 1 else i, t, last, state, g, cells, ev, tree)
@@ -410,17 +433,10 @@ def _events_until(t1, last, state, m, ew, e, g, cells, ev, tree, logs, counters,
 def _calendar(now, last, state, g, cells, ev, tree):  # type: ignore[no-untyped-def]
     """Every particle (all at ``now``) into its cell, its next event predicted, the tree built."""
     x, _, _, coll, tl, lo, _ = state
-    win, wtime = tree
     n = x.shape[0]
     for i in range(n):
         tl[i] = now
-    half = win.shape[0] // 2
-    for k in range(half):
-        win[half + k] = min(k, n)
-        wtime[half + k] = math.inf
-    for k in range(half - 1, 0, -1):
-        win[k] = min(win[2 * k], win[2 * k + 1])
-        wtime[k] = math.inf
+    _reset(tree, n)
     _fill(x, coll, lo, g, cells)
     for i in range(n):
         _predict(i, now, last, state, g, cells, ev, tree)
@@ -506,10 +522,7 @@ def advance(x, v, m, r, coll, lo, hi, ew, e, ends, records, logs, clock, counter
              np.empty(n, np.int64), np.empty((n, _D), np.int64))  # fmt: skip
     ev = (np.zeros(n, np.int64), np.zeros(n, np.int64), np.zeros(n, np.int64),
           np.zeros(n, np.int64), np.zeros((_D, 4)), scratch())  # fmt: skip
-    leaves = 1
-    while leaves < max(n, 2):
-        leaves *= 2
-    tree = (np.empty(2 * leaves, np.int64), np.empty(2 * leaves))
+    tree = _new_tree(n)
     _calendar(clock[0], last, state, g, cells, ev, tree)
     code = MORE
     for _ in range(limit):
