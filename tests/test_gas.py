@@ -230,27 +230,28 @@ def test_the_event_tree_gives_the_earliest_event_lowest_index_first(n: int) -> N
 
 
 def test_the_candidate_filter_never_drops_a_touch() -> None:
-    from vecmech.kernels.gas import _may_touch
+    from vecmech.kernels.gas import _may_touch, axes
     from vecmech.pair_roots import NO_TOUCH, scratch, touch
 
     rng = np.random.default_rng(3)
     work = scratch()
     kept = passed = 0
+    ax = axes(2)
     for _ in range(20_000):
-        x = np.zeros((2, 3))
-        v = np.zeros((2, 3))
-        x[1, :2] = rng.normal(0.0, 0.3, 2)
-        v[:, :2] = rng.normal(0.0, 1.0, (2, 2))
+        x = np.zeros((2, 2))
+        v = np.zeros((2, 2))
+        x[1] = rng.normal(0.0, 0.3, 2)
+        v[:] = rng.normal(0.0, 1.0, (2, 2))
         r = rng.uniform(0.05, 0.15, 2)
         if np.linalg.norm(x[1] - x[0]) <= r.sum():
             continue
         horizon, within = rng.uniform(0.01, 1.0), rng.uniform(0.0, 1.0)
-        c = np.zeros((3, 4))
+        c = np.zeros((2, 4))
         c[:, 0], c[:, 1] = x[1] - x[0], horizon * (v[1] - v[0])
         s = touch(c, r.sum(), work)
         touches = 0.0 <= s <= within and s < NO_TOUCH
         tl = np.zeros(2)
-        may = _may_touch(0, 1, 0.0, horizon, within, x, v, r, tl)
+        may = _may_touch(ax, 0, 1, 0.0, horizon, within, x, v, r, tl)
         assert may or not touches
         kept += touches
         passed += may

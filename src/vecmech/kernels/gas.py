@@ -18,9 +18,10 @@ earliest event found so far. Between events particles are advanced lazily
 fixed steps; at a step's end the state is recorded (each particle where its
 line has it) as the driver records it, and a kernel call ends with every
 particle moved to its clock.
-The inner functions are compiled into the event loop (``forceinline``), and the
-choices in the hottest ones are made without branches, which the processor
-cannot predict for a gas.
+The inner functions are compiled into the event loop (``forceinline``), once
+for each dimension of space (:func:`axes`: their loops over the axes are of a
+known count and the state carries no padding), and the choices in the hottest
+ones are made without branches, which the processor cannot predict for a gas.
 
 The definitions are the driver's: the pair's first touch
 (:func:`vecmech.pair_roots.touch`, on the line's coefficients), the impulse
@@ -51,7 +52,7 @@ from .cache import BARE, drop_stale_cache
 from .pairs import _touch
 from .walls import MAX_SEGMENTS  # noqa: F401  (importing it makes the contact rules compilable)
 
-__all__ = ["COMPILED_FROM", "DONE", "FULL", "MORE", "advance"]
+__all__ = ["COMPILED_FROM", "DONE", "FULL", "MORE", "advance", "axes"]
 
 #: The sources compiled into these kernels besides this file.
 COMPILED_FROM = ("pairs.py", "../pair_roots.py", "../collisions.py", "../boundaries.py")
@@ -62,8 +63,14 @@ register_jitable(error_model="numpy")(speed_changes)
 #: and call again: the run goes on from the instant it stopped at).
 DONE, MORE, FULL = 0, 1, 2
 _NONE, _PAIR, _WALL, _CELL = 0, 1, 2, 3
-#: The components the kernel's state has (see :func:`_padded`).
-_D = 3
+
+
+def axes(d: int) -> np.ndarray:
+    """The token of a ``d``-dimensional space that :func:`advance` takes: an array
+    of ``d`` dimensions (its one value unused), so that the kernel is compiled
+    once for each dimension and its loops over the axes (``ax.ndim``) have a
+    count known when it is compiled."""
+    return np.zeros((1,) * d)
 
 
 @njit(forceinline=True, **BARE)
@@ -123,12 +130,12 @@ def _reset(tree, n):  # type: ignore[no-untyped-def]
 
 
 @njit(cache=True)
-def _grid(x, r, coll, lo, hi, d, g):  # type: ignore[no-untyped-def]
+def _grid(x, r, coll, lo, hi, g):  # type: ignore[no-untyped-def]
     """Cells at least the largest diameter wide (at most about four per sphere)
-    along the ``d`` axes in use (one cell along the others), with a layer of empty
-    cells around them along those axes: fills ``nc``, ``size``, ``stride`` (3,)
-    and the flat offsets of a cell's ``3**d`` neighbours (itself included) in
-    ``g``; returns the number of cells, the empty layer included."""
+    along the ``d`` axes, with a layer of empty cells around them: fills ``nc``,
+    ``size``, ``stride`` (d,) and the flat offsets of a cell's ``3**d``
+    neighbours (itself included) in ``g``; returns the number of cells, the
+    empty layer included."""
     nc, size, stride, offsets = g
     rmax = 0.0
     count = 0
@@ -137,7 +144,7 @@ def _grid(x, r, coll, lo, hi, d, g):  # type: ignore[no-untyped-def]
             rmax = max(rmax, r[i])
             count += 1
     cap = max(64, 4 * count)
-    nc[:] = 1
+    d = lo.shape[0]
     total = 1
     for k in range(d):
         nc[k] = max(1, math.floor((hi[k] - lo[k]) / (2.0 * rmax * (1.0 + 1e-9))))
@@ -148,11 +155,10 @@ def _grid(x, r, coll, lo, hi, d, g):  # type: ignore[no-untyped-def]
             nc[k] = max(1, nc[k] // 2)
             total *= nc[k]
     s = 1
-    for k in range(_D):
+    for k in range(d):
         size[k] = (hi[k] - lo[k]) / nc[k]
-        stride[k] = s if k < d else 0  # (an axis not in use adds nothing to the index)
-        if k < d:
-            s *= nc[k] + 2
+        stride[k] = s
+        s *= nc[k] + 2
     for o in range(3**d):
         q = o
         offsets[o] = 0
@@ -163,11 +169,11 @@ def _grid(x, r, coll, lo, hi, d, g):  # type: ignore[no-untyped-def]
 
 
 @njit(forceinline=True, **BARE)
-def _flat(i, ck, stride):  # type: ignore[no-untyped-def]
-    """The flat index of particle ``i``'s cell (its indices ``ck[i] (3,)``, counted
+def _flat(ax, i, ck, stride):  # type: ignore[no-untyped-def]
+    """The flat index of particle ``i``'s cell (its indices ``ck[i] (d,)``, counted
     inside the empty layer)."""
     flat = 0
-    for k in range(_D):
+    for k in range(ax.ndim):
         flat += (ck[i, k] + 1) * stride[k]
     return flat
 
@@ -197,7 +203,7 @@ def _unlink(i, cells):  # type: ignore[no-untyped-def]
 
 
 @njit(**BARE)
-def _fill(x, coll, lo, g, cells):  # type: ignore[no-untyped-def]
+def _fill(ax, x, coll, lo, g, cells):  # type: ignore[no-untyped-def]
     """Every colliding particle into the cell its position is in."""
     nc, size, stride, _ = g
     head, _, _, _, cellk = cells
@@ -205,14 +211,14 @@ def _fill(x, coll, lo, g, cells):  # type: ignore[no-untyped-def]
         head[c] = -1
     for i in range(x.shape[0]):
         if coll[i]:
-            for k in range(_D):
+            for k in range(ax.ndim):
                 c = math.floor((x[i, k] - lo[k]) / size[k])
                 cellk[i, k] = min(max(c, 0), nc[k] - 1)
-            _link(i, _flat(i, cellk, stride), cells)
+            _link(i, _flat(ax, i, cellk, stride), cells)
 
 
 @njit(forceinline=True, **BARE)
-def _may_touch(i, j, now, horizon, within, x, v, r, tl):  # type: ignore[no-untyped-def]
+def _may_touch(ax, i, j, now, horizon, within, x, v, r, tl):  # type: ignore[no-untyped-def]
     """Whether the pair may touch within ``within`` (a fraction) of ``horizon``
     from ``now``: a pair apart that separates, passes wider than its reach, or
     cannot close the gap in that time does not (necessary conditions on straight
@@ -221,7 +227,7 @@ def _may_touch(i, j, now, horizon, within, x, v, r, tl):  # type: ignore[no-unty
     dd = 0.0
     dv = 0.0
     vv = 0.0
-    for k in range(_D):
+    for k in range(ax.ndim):
         a = x[j, k] + v[j, k] * (now - tl[j]) - x[i, k]
         u = horizon * (v[j, k] - v[i, k])
         dd += a * a
@@ -238,16 +244,16 @@ def _may_touch(i, j, now, horizon, within, x, v, r, tl):  # type: ignore[no-unty
 
 
 @njit(forceinline=True, **BARE)
-def _line(i, j, now, horizon, x, v, tl, c):  # type: ignore[no-untyped-def]
+def _line(ax, i, j, now, horizon, x, v, tl, c):  # type: ignore[no-untyped-def]
     """The pair's separation from ``now`` over ``horizon`` as the step's
-    coefficients ``c (3, 4)`` (a line: the quadratic and cubic terms are zero)."""
-    for k in range(_D):
+    coefficients ``c (d, 4)`` (a line: the quadratic and cubic terms are zero)."""
+    for k in range(ax.ndim):
         c[k, 0] = x[j, k] + v[j, k] * (now - tl[j]) - x[i, k]
         c[k, 1] = horizon * (v[j, k] - v[i, k])
 
 
 @njit(forceinline=True, **BARE)
-def _own_event(i, now, x, v, coll, lo, hi, g, cellk):  # type: ignore[no-untyped-def]
+def _own_event(ax, i, now, x, v, coll, lo, hi, g, cellk):  # type: ignore[no-untyped-def]
     """Particle ``i``'s next wall contact or (if it collides) cell crossing, from
     its line (it is at ``now``): ``(time, kind, code)``, code 2 axis + side (a
     wall) or 2 axis + 1 up, 0 down (a crossing); the outermost cells reach the
@@ -255,7 +261,7 @@ def _own_event(i, now, x, v, coll, lo, hi, g, cellk):  # type: ignore[no-untyped
     first found on a tie (chosen without branches)."""
     nc, size, _, _ = g
     best, kind, code = math.inf, _NONE, 0
-    for k in range(_D):
+    for k in range(ax.ndim):
         u = v[i, k]
         up, down = u > 0.0, u < 0.0
         moving = up | down
@@ -285,11 +291,11 @@ def _predict(i, now, last, state, g, cells, ev, tree):  # type: ignore[no-untype
     (:func:`_may_touch`). ``ev``: (kind, code, partner's count, the particles'
     counts of impulses, scratch ``(3, 4)``, the search's memory
     (:func:`vecmech.pair_roots.scratch`)); the event's time is the tree's."""
-    x, v, r, coll, tl, lo, hi = state
+    ax, x, v, r, coll, tl, lo, hi = state
     ev_kind, ev_code, ev_ver, ncoll, c, work = ev
     head, nxt, _, cell, _ = cells
     offsets = g[3]
-    best, kind, code = _own_event(i, now, x, v, coll, lo, hi, g, cells[4])
+    best, kind, code = _own_event(ax, i, now, x, v, coll, lo, hi, g, cells[4])
     ver = 0
     horizon = min(best, last) - now
     if coll[i] and horizon > 0.0:
@@ -298,8 +304,8 @@ def _predict(i, now, last, state, g, cells, ev, tree):  # type: ignore[no-untype
         for o in range(offsets.shape[0]):
             j = head[base + offsets[o]]
             while j >= 0:
-                if j != i and _may_touch(i, j, now, horizon, within, x, v, r, tl):
-                    _line(i, j, now, horizon, x, v, tl, c)
+                if j != i and _may_touch(ax, i, j, now, horizon, within, x, v, r, tl):
+                    _line(ax, i, j, now, horizon, x, v, tl, c)
                     s = _touch(c, r[i] + r[j], work)
                     if s >= 0.0 and s < NO_TOUCH:
                         tp = now + s * horizon
@@ -314,47 +320,46 @@ def _predict(i, now, last, state, g, cells, ev, tree):  # type: ignore[no-untype
 
 
 @njit(forceinline=True, **BARE)
-def _move(i, t, x, v, tl):  # type: ignore[no-untyped-def]
+def _move(ax, i, t, x, v, tl):  # type: ignore[no-untyped-def]
     """Advance particle ``i`` along its line to time ``t``."""
-    for k in range(_D):
+    for k in range(ax.ndim):
         x[i, k] += v[i, k] * (t - tl[i])
     tl[i] = t
 
 
 @njit(**BARE)
-def _move_all(t, x, v, tl):  # type: ignore[no-untyped-def]
+def _move_all(ax, t, x, v, tl):  # type: ignore[no-untyped-def]
     """Advance every particle along its line to time ``t``."""
     for i in range(x.shape[0]):
-        _move(i, t, x, v, tl)
+        _move(ax, i, t, x, v, tl)
 
 
 @njit(forceinline=True, **BARE)
-def _collide(i, j, t, x, v, m, e, logs, counters, energy, ncoll):  # type: ignore[no-untyped-def]
+def _collide(ax, i, j, t, x, v, m, e, logs, counters, energy, ncoll):  # type: ignore[no-untyped-def]
     """The impulse between ``i`` and ``j`` (both at ``t``) if they approach, logged
     and booked (the caller made room in the log)."""
     _, _, _, _, ct, ci, cj, cJ, cn = logs
     sep = 0.0
-    for k in range(_D):
+    for k in range(ax.ndim):
         sep += (x[j, k] - x[i, k]) ** 2
     sep = math.sqrt(sep)
     u = 0.0
-    for k in range(_D):
+    for k in range(ax.ndim):
         u += (v[j, k] - v[i, k]) * ((x[j, k] - x[i, k]) / sep)
     if not u < 0.0:
         return
     q = counters[3]
     before = 0.0
     after = 0.0
-    for k in range(_D):
+    for k in range(ax.ndim):
         before += m[i] * v[i, k] ** 2 + m[j] * v[j, k] ** 2
     dvi, dvj = speed_changes(u, e, 1.0 / m[i], 1.0 / m[j])
     sign = 1.0 if i < j else -1.0  # (the log's normal runs from the first to the second)
-    for k in range(_D):
+    for k in range(ax.ndim):
         nk = (x[j, k] - x[i, k]) / sep
         v[i, k] -= dvi * nk
         v[j, k] += dvj * nk
-        if k < cn.shape[1]:
-            cn[q, k] = sign * nk
+        cn[q, k] = sign * nk
         after += m[i] * v[i, k] ** 2 + m[j] * v[j, k] ** 2
     ct[q], ci[q], cj[q] = t, min(i, j), max(i, j)
     cJ[q] = dvj * m[j]
@@ -386,21 +391,21 @@ def _bounce(i, code, t, x, v, m, lo, hi, ew, logs, counters, energy, ncoll):  # 
 
 
 @njit(forceinline=True, **BARE)
-def _cross(i, code, stride, cells):  # type: ignore[no-untyped-def]
+def _cross(ax, i, code, stride, cells):  # type: ignore[no-untyped-def]
     """Move particle ``i`` into the adjacent cell through face ``code`` (2 axis +
     1 upward, 0 downward)."""
     cellk = cells[4]
     k, up = code // 2, code % 2
     _unlink(i, cells)
     cellk[i, k] += 1 if up == 1 else -1
-    _link(i, _flat(i, cellk, stride), cells)
+    _link(i, _flat(ax, i, cellk, stride), cells)
 
 
 @njit(**BARE)
 def _events_until(t1, last, state, m, ew, e, g, cells, ev, tree, logs, counters, energy):  # type: ignore[no-untyped-def]
     """Resolve every event up to ``t1``, earliest first. Returns -1.0, or the time
     of the contact a full log has no room for (nothing at it is done yet)."""
-    x, v, _, _, tl, lo, hi = state
+    ax, x, v, _, _, tl, lo, hi = state
     ev_kind, ev_code, ev_ver, ncoll, _, _ = ev
     win, wtime = tree
     while True:
@@ -415,16 +420,16 @@ def _events_until(t1, last, state, m, ew, e, g, cells, ev, tree, logs, counters,
             or (kind == _WALL and counters[2] == logs[0].shape[0])
         ):
             return t
-        _move(i, t, x, v, tl)
+        _move(ax, i, t, x, v, tl)
         j = -1  # (a stale pair event is only predicted again)
         if kind == _PAIR and not stale:
             j = code
-            _move(j, t, x, v, tl)
-            _collide(i, j, t, x, v, m, e, logs, counters, energy, ncoll)
+            _move(ax, j, t, x, v, tl)
+            _collide(ax, i, j, t, x, v, m, e, logs, counters, energy, ncoll)
         elif kind == _WALL:
             _bounce(i, code, t, x, v, m, lo, hi, ew, logs, counters, energy, ncoll)
         elif kind == _CELL:
-            _cross(i, code, g[2], cells)
+            _cross(ax, i, code, g[2], cells)
         for q in range(1 if j < 0 else 2):  # (one call site: the search is compiled inline)
             _predict(j if q == 1 else i, t, last, state, g, cells, ev, tree)
 
@@ -432,12 +437,12 @@ def _events_until(t1, last, state, m, ew, e, g, cells, ev, tree, logs, counters,
 @njit(**BARE)
 def _calendar(now, last, state, g, cells, ev, tree):  # type: ignore[no-untyped-def]
     """Every particle (all at ``now``) into its cell, its next event predicted, the tree built."""
-    x, _, _, coll, tl, lo, _ = state
+    ax, x, _, _, coll, tl, lo, _ = state
     n = x.shape[0]
     for i in range(n):
         tl[i] = now
     _reset(tree, n)
-    _fill(x, coll, lo, g, cells)
+    _fill(ax, x, coll, lo, g, cells)
     for i in range(n):
         _predict(i, now, last, state, g, cells, ev, tree)
 
@@ -457,30 +462,16 @@ def _record(t, x, v, tl, energy, records, counters):  # type: ignore[no-untyped-
     counters[1] += 1
 
 
-@njit(cache=True)
-def _padded(x, v, r, coll, lo, hi):  # type: ignore[no-untyped-def]
-    """The kernel's state with three components whatever the dimension (zero
-    position and speed along the axes not in use, a unit interval there), so
-    that its loops run over a fixed count: ``(x, v (n, 3), r, coll, the times
-    the positions are at (n,), lo, hi (3,))``."""
-    n, d = x.shape
-    xp = np.zeros((n, _D))
-    vp = np.zeros((n, _D))
-    xp[:, :d] = x
-    vp[:, :d] = v
-    lop = np.zeros(_D)
-    hip = np.ones(_D)
-    lop[:d] = lo
-    hip[:d] = hi
-    return (xp, vp, r, coll, np.empty(n), lop, hip)
-
-
 @njit(cache=True, error_model="numpy")
-def advance(x, v, m, r, coll, lo, hi, ew, e, ends, records, logs, clock, counters, energy, limit):  # type: ignore[no-untyped-def]
+def advance(  # type: ignore[no-untyped-def]
+    ax, x, v, m, r, coll, lo, hi, ew, e, ends, records, logs, clock, counters, energy, limit
+):
     """Step the gas from ``clock[0]`` for at most ``limit`` steps.
 
     Parameters
     ----------
+    ax : ndarray
+        The space's token, :func:`axes` of ``d``.
     x, v : ndarray, shape (n, d)
         The state at ``clock[0]`` (in place).
     m, r : ndarray, shape (n,)
@@ -515,13 +506,13 @@ def advance(x, v, m, r, coll, lo, hi, ew, e, ends, records, logs, clock, counter
     dt, t_end, max_steps, every = ends
     n, d = x.shape
     last = min(t_end, max_steps * dt)
-    state = _padded(x, v, r, coll, lo, hi)
-    g = (np.empty(_D, np.int64), np.empty(_D), np.empty(_D, np.int64), np.empty(3**d, np.int64))
-    ncells = _grid(state[0], r, coll, state[5], state[6], d, g)
+    state = (ax, x, v, r, coll, np.empty(n), lo, hi)
+    g = (np.empty(d, np.int64), np.empty(d), np.empty(d, np.int64), np.empty(3**d, np.int64))
+    ncells = _grid(x, r, coll, lo, hi, g)
     cells = (np.empty(ncells, np.int64), np.empty(n, np.int64), np.empty(n, np.int64),
-             np.empty(n, np.int64), np.empty((n, _D), np.int64))  # fmt: skip
+             np.empty(n, np.int64), np.empty((n, d), np.int64))  # fmt: skip
     ev = (np.zeros(n, np.int64), np.zeros(n, np.int64), np.zeros(n, np.int64),
-          np.zeros(n, np.int64), np.zeros((_D, 4)), scratch())  # fmt: skip
+          np.zeros(n, np.int64), np.zeros((d, 4)), scratch())  # fmt: skip
     tree = _new_tree(n)
     _calendar(clock[0], last, state, g, cells, ev, tree)
     code = MORE
@@ -543,10 +534,8 @@ def advance(x, v, m, r, coll, lo, hi, ew, e, ends, records, logs, clock, counter
         clock[0] = t1
         final = counters[0] >= max_steps or t1 >= t_end
         if final or (every > 0 and counters[0] % every == 0):
-            _record(t1, state[0], state[1], state[4], energy, records, counters)
-    _move_all(clock[0], state[0], state[1], state[4])
-    x[:, :] = state[0][:, :d]
-    v[:, :] = state[1][:, :d]
+            _record(t1, x, v, state[5], energy, records, counters)
+    _move_all(ax, clock[0], x, v, state[5])
     return code
 
 
