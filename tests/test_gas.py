@@ -338,3 +338,20 @@ def test_bad_gas_tables_are_refused(edit: tuple[str, str], match: str) -> None:
         text = text.split("[nothing]")[0] + "[collisions]\nrestitution = 1.0\n"
     with pytest.raises(vm.ValidationError, match=match):
         Scenario.from_string(text).build()
+
+
+def test_the_kernel_refuses_a_token_of_another_dimension() -> None:
+    from vecmech.engine.gas import _Buffers
+    from vecmech.kernels import gas as k
+
+    g = spheres.disk_gas(100, 0.2, seed=1)
+    p = Problem.build(g, [], dt=0.01, t_end=0.05, boundary=BOX, collisions=vm.Collisions(1.0))
+    buf = _Buffers(p, 0)
+    coll = np.ones(g.n, np.bool_)
+    ends = (0.01, 0.05, 5.0, 0)
+    fixed = (g.x.copy(), g.v.copy(), g.m, g.r, coll, BOX.lo, BOX.hi, 1.0, 1.0, ends)
+    clock, counters, energy = np.zeros(1), np.array([0, 1, 0, 0], np.int64), np.zeros(2)
+    with pytest.raises(ValueError, match="another dimension"):
+        k.advance(k.axes(3), *fixed, buf.rec, buf.logs, clock, counters, energy, 64)
+    assert k.advance(k.axes(2), *fixed, buf.rec, buf.logs, clock, counters, energy, 64) == k.DONE
+    assert counters[0] == 5 and abs(clock[0] - 0.05) <= 1e-15

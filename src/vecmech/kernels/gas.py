@@ -289,7 +289,7 @@ def _predict(i, now, last, state, g, cells, ev, tree):  # type: ignore[no-untype
     crossing (after which it predicts again), among the spheres in its own and
     the adjacent cells that may touch it before the earliest event found so far
     (:func:`_may_touch`). ``ev``: (kind, code, partner's count, the particles'
-    counts of impulses, scratch ``(3, 4)``, the search's memory
+    counts of impulses, scratch ``(d, 4)``, the search's memory
     (:func:`vecmech.pair_roots.scratch`)); the event's time is the tree's."""
     ax, x, v, r, coll, tl, lo, hi = state
     ev_kind, ev_code, ev_ver, ncoll, c, work = ev
@@ -505,8 +505,11 @@ def advance(  # type: ignore[no-untyped-def]
     """
     dt, t_end, max_steps, every = ends
     n, d = x.shape
+    if ax.ndim != d:
+        raise ValueError("advance: the token of space has another dimension than the state")
     last = min(t_end, max_steps * dt)
-    state = (ax, x, v, r, coll, np.empty(n), lo, hi)
+    clocks = np.empty(n)  # (the time each particle's position is at)
+    state = (ax, x, v, r, coll, clocks, lo, hi)
     g = (np.empty(d, np.int64), np.empty(d), np.empty(d, np.int64), np.empty(3**d, np.int64))
     ncells = _grid(x, r, coll, lo, hi, g)
     cells = (np.empty(ncells, np.int64), np.empty(n, np.int64), np.empty(n, np.int64),
@@ -534,8 +537,8 @@ def advance(  # type: ignore[no-untyped-def]
         clock[0] = t1
         final = counters[0] >= max_steps or t1 >= t_end
         if final or (every > 0 and counters[0] % every == 0):
-            _record(t1, x, v, state[5], energy, records, counters)
-    _move_all(ax, clock[0], x, v, state[5])
+            _record(t1, x, v, clocks, energy, records, counters)
+    _move_all(ax, clock[0], x, v, clocks)
     return code
 
 
