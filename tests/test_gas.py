@@ -251,8 +251,10 @@ def test_the_candidate_filter_never_drops_a_touch() -> None:
         s = touch(c, r.sum(), work)
         touches = 0.0 <= s <= within and s < NO_TOUCH
         tl = np.zeros(2)
-        may = _may_touch(ax, 0, 1, 0.0, horizon, within, x, v, r, tl)
+        line = np.zeros((2, 4))
+        may = _may_touch(ax, 0, 1, 0.0, horizon, within, x, v, r, tl, line)
         assert may or not touches
+        assert np.array_equal(line, c)  # (it leaves the search the pair's line)
         kept += touches
         passed += may
     assert kept > 500 and passed < 0.5 * 20_000  # (it also drops most pairs)

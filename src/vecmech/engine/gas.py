@@ -91,7 +91,8 @@ def run_gas(
 
 class _Buffers:
     """The kernel's records (``t (R,)``, ``x, v (R, n, d)``, the walls' and the
-    collisions' work ``(R,)``) and its two logs; each four times as long when full."""
+    collisions' work ``(R,)``) and its two logs; the records four times as long
+    when full, the logs as long as the run needs at the rate so far (:meth:`grow`)."""
 
     def __init__(self, problem: Problem, every: int) -> None:
         sysm = problem.system

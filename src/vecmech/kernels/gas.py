@@ -218,18 +218,21 @@ def _fill(ax, x, coll, lo, g, cells):  # type: ignore[no-untyped-def]
 
 
 @njit(forceinline=True, **BARE)
-def _may_touch(ax, i, j, now, horizon, within, x, v, r, tl):  # type: ignore[no-untyped-def]
+def _may_touch(ax, i, j, now, horizon, within, x, v, r, tl, c):  # type: ignore[no-untyped-def]
     """Whether the pair may touch within ``within`` (a fraction) of ``horizon``
     from ``now``: a pair apart that separates, passes wider than its reach, or
     cannot close the gap in that time does not (necessary conditions on straight
     lines, with margins; the search decides the rest). Particle ``i`` is at
-    ``now``, ``j`` at ``tl[j]``. Decided without branches."""
+    ``now``, ``j`` at ``tl[j]``. Decided without branches. Leaves the pair's
+    separation from ``now`` over ``horizon`` in ``c (d, 4)`` as the step's
+    coefficients for the search (a line: its quadratic and cubic terms stay zero)."""
     dd = 0.0
     dv = 0.0
     vv = 0.0
     for k in range(ax.ndim):
         a = x[j, k] + v[j, k] * (now - tl[j]) - x[i, k]
         u = horizon * (v[j, k] - v[i, k])
+        c[k, 0], c[k, 1] = a, u
         dd += a * a
         dv += a * u
         vv += u * u
@@ -241,15 +244,6 @@ def _may_touch(ax, i, j, now, horizon, within, x, v, r, tl):  # type: ignore[no-
     gap = math.sqrt(dd) - reach
     reachable = vv * (within * within) >= gap * gap
     return touching | (closing & narrow & reachable)
-
-
-@njit(forceinline=True, **BARE)
-def _line(ax, i, j, now, horizon, x, v, tl, c):  # type: ignore[no-untyped-def]
-    """The pair's separation from ``now`` over ``horizon`` as the step's
-    coefficients ``c (d, 4)`` (a line: the quadratic and cubic terms are zero)."""
-    for k in range(ax.ndim):
-        c[k, 0] = x[j, k] + v[j, k] * (now - tl[j]) - x[i, k]
-        c[k, 1] = horizon * (v[j, k] - v[i, k])
 
 
 @njit(forceinline=True, **BARE)
@@ -304,8 +298,7 @@ def _predict(i, now, last, state, g, cells, ev, tree):  # type: ignore[no-untype
         for o in range(offsets.shape[0]):
             j = head[base + offsets[o]]
             while j >= 0:
-                if j != i and _may_touch(ax, i, j, now, horizon, within, x, v, r, tl):
-                    _line(ax, i, j, now, horizon, x, v, tl, c)
+                if j != i and _may_touch(ax, i, j, now, horizon, within, x, v, r, tl, c):
                     s = _touch(c, r[i] + r[j], work)
                     if s >= 0.0 and s < NO_TOUCH:
                         tp = now + s * horizon
