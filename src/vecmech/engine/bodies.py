@@ -102,7 +102,8 @@ def _scheme(problem: Problem) -> tuple[Any, ...]:
     none = np.zeros(1)
     if isinstance(sc, SplittingCoefficients):
         return k.SPLIT, np.array(sc.kicks), np.array(sc.drifts), np.zeros((1, 1)), none, 1.0
-    assert isinstance(sc, Tableau)
+    if not isinstance(sc, Tableau):  # (eligible() admits splittings and tableaus only)
+        raise TypeError(f"the whole-system executor cannot step {type(sc).__name__}")
     S = sc.stages
     A = np.zeros((S, S))
     for s, row in enumerate(sc.a):
@@ -340,7 +341,8 @@ def _potentials(problem: Problem, X: FloatArray) -> FloatArray:
                 k.potential_rows(X, m, f.softening**2, rows)
             U[:, j] = -f.G * rows.sum(axis=1)
         else:
-            assert isinstance(f, UniformGravity)
+            if not isinstance(f, UniformGravity):  # (eligible() admits these two forces only)
+                raise TypeError(f"the whole-system executor has no potential for {f.name!r}")
             U[:, j] = f.potential_history(X, m, np.einsum("n,knd->kd", m, X))
     return U
 
