@@ -351,7 +351,8 @@ def test_the_kernel_refuses_a_token_of_another_dimension() -> None:
     buf = _Buffers(p, 0)
     coll = np.ones(g.n, np.bool_)
     ends = (0.01, 0.05, 5.0, 0)
-    fixed = (g.x.copy(), g.v.copy(), g.m, g.r, coll, BOX.lo, BOX.hi, 1.0, 1.0, ends)
+    e = (np.zeros(g.n, np.int64), np.ones((1, 1)))  # (no groups: restitution 1)
+    fixed = (g.x.copy(), g.v.copy(), g.m, g.r, coll, BOX.lo, BOX.hi, 1.0, e, ends)
     clock, counters, energy = np.zeros(1), np.array([0, 1, 0, 0], np.int64), np.zeros(2)
     with pytest.raises(ValueError, match="another dimension"):
         k.advance(k.axes(3), *fixed, buf.rec, buf.logs, clock, counters, energy, 64)

@@ -1,6 +1,7 @@
 """Contacts between particles: hard spheres (disks in 2-D, rods in 1-D).
 
-:class:`Collisions` turns them on with a normal restitution ``e`` in [0, 1]. A
+:class:`Collisions` turns them on with a normal restitution ``e`` in [0, 1]
+(one for all pairs, or one per pair of named groups). A
 particle with a radius (``System.r``) is a sphere; a particle of radius zero is
 a point and collides with nothing. The numpy driver finds each contact at its
 exact time inside the step (the first touch of the pair's cubics,
@@ -33,7 +34,7 @@ particles at rest stay at rest.
 from __future__ import annotations
 
 import math
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -88,16 +89,38 @@ class Collisions:
     rest_fraction : float
         A bounce between two spheres whose flight time would be below this
         fraction of ``dt`` ends in rest in contact (as on walls).
+    groups : mapping of str to sequence of str, optional
+        Named groups of colliding particles (a particle in one group at most),
+        for ``pairs``.
+    pairs : mapping of (str, str) to float, optional
+        The restitution between two groups (the order of the two names does not
+        matter; a group may be named twice, for its contacts among its own).
+        Every other pair has ``restitution``.
+
+    Examples
+    --------
+    Rubber balls that bounce less off each other than off steel ones::
+
+        Collisions(0.9, groups={"steel": ["a", "b"], "rubber": ["c", "d"]},
+                   pairs={("rubber", "rubber"): 0.5})
     """
 
     restitution: float = 1.0
     particles: Sequence[str] | None = None
     rest_fraction: float = 1e-6
+    groups: Mapping[str, Sequence[str]] | None = None
+    pairs: Mapping[tuple[str, str], float] | None = None
     #: Indices of the particles that collide, shape (c,) (set by :meth:`bind`).
     rows: NDArray[np.intp] = field(init=False, default_factory=lambda: np.zeros(0, np.intp))
+    #: Each particle's group, shape (n,): 0 for none, ``k`` for the ``k``-th of
+    #: ``groups`` (set by :meth:`bind`).
+    group: NDArray[np.int64] = field(init=False, default_factory=lambda: np.zeros(0, np.int64))
+    #: The restitution between groups, shape (g + 1, g + 1), symmetric; row and
+    #: column 0 are the particles in no group (set by :meth:`bind`).
+    table: FloatArray = field(init=False, default_factory=lambda: np.ones((1, 1)))
 
     def bind(self, system: System, label: str = "collisions") -> None:
-        """Check the collisions against ``system``: restitution, names, overlaps."""
+        """Check the collisions against ``system``: restitution, names, groups, overlaps."""
         self.restitution = check_restitution(self.restitution, f"{label}.restitution")
         rest = self.rest_fraction
         if not (isinstance(rest, (int, float)) and math.isfinite(rest) and rest >= 0):
@@ -115,7 +138,58 @@ class Collisions:
                 f"{label}",
                 "no particle has a radius: give the particles that collide a radius > 0",
             )
+        self.group, self.table = _group_table(self, system, label)
         _refuse_overlaps(system, self.rows, label)
+
+    def between(self, i: int, j: int) -> float:
+        """The restitution between particles ``i`` and ``j`` (after :meth:`bind`)."""
+        return float(self.table[self.group[i], self.group[j]])
+
+
+def _group_table(
+    col: Collisions, system: System, label: str
+) -> tuple[NDArray[np.int64], FloatArray]:
+    """Each particle's group ``(n,)`` and the restitution between groups ``(g + 1,
+    g + 1)`` from ``col.groups`` and ``col.pairs``: every group's members collide
+    and are in no other group, every pair names two groups and is given once."""
+    groups = dict(col.groups or {})
+    pairs = dict(col.pairs or {})
+    group = np.zeros(system.n, np.int64)
+    colliding = np.zeros(system.n, bool)
+    colliding[col.rows] = True
+    for k, (name, members) in enumerate(groups.items(), start=1):
+        f = f"{label}.groups.{name}"
+        if isinstance(members, str) or not isinstance(members, Sequence):
+            raise ValidationError(f, f"must be a list of particle names, got {members!r}")
+        rows = system.indices(list(members), f)
+        for m, row in enumerate(rows.tolist()):
+            if not colliding[row]:
+                raise ValidationError(
+                    f"{f}[{m}]", f"{system.names[row]!r} does not collide (it has no radius, "
+                    f"or {label}.particles leaves it out)"
+                )  # fmt: skip
+            if group[row] not in (0, k):
+                other = list(groups)[group[row] - 1]
+                raise ValidationError(
+                    f"{f}[{m}]", f"{system.names[row]!r} is in group {other!r} already"
+                )
+            group[row] = k
+    table = np.full((len(groups) + 1, len(groups) + 1), col.restitution)
+    index = {name: k for k, name in enumerate(groups, start=1)}
+    seen: set[frozenset[str]] = set()
+    for key, e in pairs.items():
+        f = f"{label}.pairs[{key!r}]"
+        if not (isinstance(key, tuple) and len(key) == 2):
+            raise ValidationError(f, "a pair is two group names")
+        for name in key:
+            if name not in index:
+                raise ValidationError(f, f"unknown group {name!r}: name one of {list(index)}")
+        if frozenset(key) in seen:
+            raise ValidationError(f, "this pair of groups is given twice")
+        seen.add(frozenset(key))
+        a, b = index[key[0]], index[key[1]]
+        table[a, b] = table[b, a] = check_restitution(e, f)
+    return group, table
 
 
 #: Up to this many spheres, pairs are found by numpy over all pairs (no compiled

@@ -412,11 +412,12 @@ class System:
 
     def indices(self, names: Sequence[str], field: str) -> NDArray[np.intp]:
         """Indices of several particles; an unknown name raises naming ``field``."""
+        index = {nm: i for i, nm in reversed(list(enumerate(self.names)))}  # (the first of a name)
         out = []
         for j, nm in enumerate(names):
-            if nm not in self.names:
+            if nm not in index:
                 raise ValidationError(f"{field}[{j}]", unknown_name(nm, self.names))
-            out.append(self.names.index(nm))
+            out.append(index[nm])
         return np.asarray(out, dtype=np.intp)
 
     def copy(self) -> System:

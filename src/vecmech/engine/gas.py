@@ -72,7 +72,7 @@ def run_gas(
     buf = _Buffers(problem, every)
     clock, counters, energy = np.zeros(1), np.array([0, 1, 0, 0], np.int64), np.zeros(2)
     fixed = (k.axes(sysm.d), x, v, sysm.m, sysm.r, coll, box.lo, box.hi, box.restitution,
-             col.restitution, ends)  # fmt: skip
+             (col.group, col.table), ends)  # fmt: skip
     advance: Any = k.advance  # (a numba dispatcher: its call is untyped)
     while True:
         code = int(advance(*fixed, buf.rec, buf.logs, clock, counters, energy, STEPS_PER_CALL))

@@ -134,11 +134,10 @@ class Pairs:
         i, j, _ = close_pairs(x, self.r, _movable(col.rows, w), TOUCH)
         touching = set(zip(i.tolist(), j.tolist(), strict=True))
         pairs = sorted(touching | {(h.row, h.other) for h in contact})
-        e = col.restitution
         change = 0.0
         logged: dict[tuple[int, int], int] = {}
         for _ in range(MAX_SWEEPS):
-            sweep = [self._impulse(p, q, x, v, w, e, t, logged) for p, q in pairs]
+            sweep = [self._impulse(p, q, x, v, w, col.between(p, q), t, logged) for p, q in pairs]
             applied = [c for c in sweep if c is not None]
             if not applied:
                 return change + self._settle(sorted(logged), x, v, w, a, dt)

@@ -330,7 +330,8 @@ def _move_all(ax, t, x, v, tl):  # type: ignore[no-untyped-def]
 @njit(forceinline=True, **BARE)
 def _collide(ax, i, j, t, x, v, m, e, logs, counters, energy, ncoll):  # type: ignore[no-untyped-def]
     """The impulse between ``i`` and ``j`` (both at ``t``) if they approach, logged
-    and booked (the caller made room in the log)."""
+    and booked (the caller made room in the log). ``e``: each particle's group
+    ``(n,)`` and the restitution between groups ``(g + 1, g + 1)``."""
     _, _, _, _, ct, ci, cj, cJ, cn = logs
     sep = 0.0
     for k in range(ax.ndim):
@@ -346,7 +347,10 @@ def _collide(ax, i, j, t, x, v, m, e, logs, counters, energy, ncoll):  # type: i
     after = 0.0
     for k in range(ax.ndim):
         before += m[i] * v[i, k] ** 2 + m[j] * v[j, k] ** 2
-    dvi, dvj = speed_changes(u, e, 1.0 / m[i], 1.0 / m[j])
+    group, table = e
+    # (one restitution for all: no loads of the two groups, which may miss the cache)
+    ee = table[0, 0] if table.shape[0] == 1 else table[group[i], group[j]]
+    dvi, dvj = speed_changes(u, ee, 1.0 / m[i], 1.0 / m[j])
     sign = 1.0 if i < j else -1.0  # (the log's normal runs from the first to the second)
     for k in range(ax.ndim):
         nk = (x[j, k] - x[i, k]) / sep
@@ -472,8 +476,11 @@ def advance(  # type: ignore[no-untyped-def]
         Which particles collide.
     lo, hi : ndarray, shape (d,)
         The box (finite).
-    ew, e : float
-        The walls' and the pairs' restitution.
+    ew : float
+        The walls' restitution.
+    e : tuple
+        The pairs' restitution: each particle's group ``(n,)`` (0: none) and the
+        restitution between groups ``(g + 1, g + 1)`` (symmetric).
     ends : tuple
         ``(dt, t_end, max_steps, every)``: ``every`` 0 records the ends only.
     records : tuple

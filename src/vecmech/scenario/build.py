@@ -29,6 +29,7 @@ from ..result import Result
 from ..system import System, components, first_repeat
 from ..units import show, to_si
 from .schema import (
+    CollisionsSpec,
     GasSpec,
     LaunchSpec,
     ParticleSpec,
@@ -210,7 +211,7 @@ class Scenario:
         collisions = None
         if spec.collisions is not None:
             c = spec.collisions
-            collisions = Collisions(c.restitution, c.particles, c.rest_fraction)
+            collisions = _collisions(c, spec, system)
         options: dict[str, Any] = {
             "method": sim.method,
             "dt": sim.dt,
@@ -342,6 +343,28 @@ def _gas(gs: GasSpec, spec: ScenarioSpec, d: int, f: str) -> System:
         raise ValidationError(f"{f}.packing", str(err)) from None
     gas.names = [f"{gs.name}[{k}]" for k in range(gas.n)]
     return gas
+
+
+def _collisions(c: CollisionsSpec, spec: ScenarioSpec, system: System) -> Collisions:
+    """The ``[collisions]`` table: its groups' members are particle names or the
+    name of a ``[[gas]]`` table (all its disks)."""
+    tables = {t.name for t in spec.gas}
+    generated: dict[str, list[str]] = {name: [] for name in tables}
+    for nm in system.names:
+        base = nm.split("[", 1)[0]
+        if base in generated and nm.endswith("]"):
+            generated[base].append(nm)
+    groups = {
+        name: [p for m in members for p in (generated[m] if m in tables else [m])]
+        for name, members in (c.groups or {}).items()
+    }
+    pairs: dict[tuple[str, str], float] = {}
+    for k, ps in enumerate(c.pairs):
+        key = (ps.groups[0], ps.groups[1])
+        if key in pairs or key[::-1] in pairs:
+            raise ValidationError(f"collisions.pairs[{k}].groups", "this pair is given twice")
+        pairs[key] = ps.restitution
+    return Collisions(c.restitution, c.particles, c.rest_fraction, groups, pairs)
 
 
 def _radius(value: float, f: str) -> float:

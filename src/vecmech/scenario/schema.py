@@ -256,10 +256,17 @@ class BoundarySpec(_Strict):
     resolve: Literal["exact", "clamp"] = "exact"
 
 
+class PairSpec(_Strict):
+    groups: list[str] = Field(min_length=2, max_length=2)
+    restitution: Number
+
+
 class CollisionsSpec(_Strict):
     restitution: Number = 1.0
     particles: list[str] | None = None
     rest_fraction: Number = 1e-6
+    groups: dict[str, list[str]] | None = None
+    pairs: list[PairSpec] = []
 
 
 class ScenarioSpec(_Strict):
