@@ -149,7 +149,7 @@ GAS = """
 [simulation]
 dimensions = 2
 dt = "0.01 s"
-t_end = "0.3 s"
+t_end = "0.5 s"
 record = "ends"
 
 [boundary]
@@ -159,7 +159,7 @@ max = ["1 m", "1 m"]
 [[particles]]
 name = "ball"
 mass = "1 kg"
-radius = "1 cm"
+radius = "3 cm"
 position = ["0.5 m", "0.5 m"]
 
 [[gas]]
@@ -196,6 +196,16 @@ def test_a_gas_tables_name_is_a_group_of_all_its_disks() -> None:
         lost += (1 - e) * c.impulse**2 / (2 * 0.5 * (1 + e))
     assert len(r.collisions) > 100
     assert abs(-r.collision_work - lost) <= 1e-9 * lost
+
+
+def test_collisions_particles_may_name_a_gas_table() -> None:
+    text = GAS.replace('[collisions.groups]\ndisks = ["disk"]\n', 'particles = ["disk"]\n')
+    setup = Scenario.from_string(text).build()
+    assert setup.collisions is not None and setup.collisions.rows.tolist() == list(range(1, 100))
+    r = setup.run()
+    assert len(r.collisions) > 100 and all("ball" not in (c.first, c.second) for c in r.collisions)
+    hit = Scenario.from_string(GAS).run().collisions  # (with the ball: it is hit)
+    assert any("ball" in (c.first, c.second) for c in hit)
 
 
 TWICE = 'restitution = 0.5\n[[collisions.pairs]]\ngroups = ["left", "right"]\nrestitution = 0.2\n'

@@ -346,25 +346,26 @@ def _gas(gs: GasSpec, spec: ScenarioSpec, d: int, f: str) -> System:
 
 
 def _collisions(c: CollisionsSpec, spec: ScenarioSpec, system: System) -> Collisions:
-    """The ``[collisions]`` table: its groups' members are particle names or the
-    name of a ``[[gas]]`` table (all its disks)."""
-    tables = {t.name for t in spec.gas}
-    generated: dict[str, list[str]] = {name: [] for name in tables}
+    """The ``[collisions]`` table: in ``particles`` and the groups, a name is a
+    particle's or a ``[[gas]]`` table's (all its disks)."""
+    disks: dict[str, list[str]] = {t.name: [] for t in spec.gas}
     for nm in system.names:
         base = nm.split("[", 1)[0]
-        if base in generated and nm.endswith("]"):
-            generated[base].append(nm)
-    groups = {
-        name: [p for m in members for p in (generated[m] if m in tables else [m])]
-        for name, members in (c.groups or {}).items()
-    }
+        if base in disks and nm.endswith("]"):
+            disks[base].append(nm)
+
+    def expanded(names: list[str]) -> list[str]:
+        return [p for nm in names for p in disks.get(nm, [nm])]
+
+    groups = {name: expanded(members) for name, members in (c.groups or {}).items()}
     pairs: dict[tuple[str, str], float] = {}
     for k, ps in enumerate(c.pairs):
         key = (ps.groups[0], ps.groups[1])
         if key in pairs or key[::-1] in pairs:
             raise ValidationError(f"collisions.pairs[{k}].groups", "this pair is given twice")
         pairs[key] = ps.restitution
-    return Collisions(c.restitution, c.particles, c.rest_fraction, groups, pairs)
+    particles = None if c.particles is None else expanded(c.particles)
+    return Collisions(c.restitution, particles, c.rest_fraction, groups, pairs)
 
 
 def _radius(value: float, f: str) -> float:
