@@ -944,16 +944,18 @@ def bench_ias15(repeats: int, quick: bool) -> None:
     fresh_row("12c", path, "to t = 70", (1.0, "runs/s"), repeats)
 
 
-def _rebound_gas(system: vm.System, dt: float) -> Any:
+def _rebound_gas(system: vm.System, dt: float, search: str = "tree") -> Any:
     """A REBOUND simulation of a 2-D disk gas in the unit square: no gravity, a
-    periodic box (REBOUND has no hard walls), its tree collision search and
-    hard-sphere resolution, leapfrog at ``dt``, the disks in the plane z = 0."""
+    periodic box (REBOUND has no hard walls), its collision ``search`` (``tree``:
+    overlaps at the end of a drift; ``linetree``: the straight paths over the
+    step) and hard-sphere resolution, leapfrog at ``dt``, the disks in the plane
+    z = 0."""
     import rebound
 
     sim = rebound.Simulation()
     sim.G, sim.gravity = 0.0, "none"
     sim.root_size, sim.N_root_x, sim.N_root_y, sim.N_root_z = 1.0, 1, 1, 1
-    sim.boundary, sim.collision, sim.collision_resolve = "periodic", "tree", "hardsphere"
+    sim.boundary, sim.collision, sim.collision_resolve = "periodic", search, "hardsphere"
     sim.integrator, sim.dt = "leapfrog", dt
     for i in range(system.n):
         (x, y), (vx, vy) = system.x[i], system.v[i]
@@ -987,17 +989,19 @@ def bench_gas(repeats: int, quick: bool) -> None:
             rate=(len(ours[-1].collisions), "contacts/s"))  # fmt: skip
         print("13. REBOUND not installed (pip install '.[bench]'); its rows skipped")
     else:
-        for dt in (0.01, 0.001, 0.0003):
+        runs = [("tree", 0.01), ("tree", 0.001), ("tree", 0.0003), ("linetree", 0.01),
+                ("linetree", 0.001)]  # fmt: skip
+        for search, dt in runs:
             found: list[int] = []
             ta, tb = [timed(run_ours)], []
             for _ in range(repeats):  # (REBOUND's setup, adding the disks, is not timed)
-                sim = _rebound_gas(gas, dt)
+                sim = _rebound_gas(gas, dt, search)
                 tb.append(timed(lambda sim=sim: sim.integrate(t_end)))
                 found.append(int(sim.collisions_log_n))
                 ta.append(timed(run_ours))
             ta = ta[1:]
             row(f"13a. {n} disks, packing 0.3, 0.2 s, REBOUND dt {dt:g}", "vecmech gas", ta,
-                "REBOUND tree", tb, rate=(len(ours[-1].collisions), "contacts/s"),
+                f"REBOUND {search}", tb, rate=(len(ours[-1].collisions), "contacts/s"),
                 note=f"contacts found {len(ours[-1].collisions)} vs {found[-1]}")  # fmt: skip
     if not quick:
         fresh_row("13b", SCENARIOS / "gas-10k.toml", "10,000 disks, 0.5 s",
