@@ -224,3 +224,11 @@ TWICE = 'restitution = 0.5\n[[collisions.pairs]]\ngroups = ["left", "right"]\nre
 def test_a_scenario_with_bad_groups_is_refused(edit: tuple[str, str], match: str) -> None:
     with pytest.raises(vm.ValidationError, match=match):
         Scenario.from_string(SCENARIO.replace(*edit)).build()
+
+
+def test_a_long_group_with_an_unknown_name_is_refused_at_its_place() -> None:
+    g, groups = mixed_gas()
+    groups["A"] = [*groups["A"][:50], "nobody", *groups["A"][50:]]
+    with pytest.raises(vm.ValidationError, match=r"collisions\.groups\.A\[50\].*nobody"):
+        vm.Collisions(groups=groups).bind(g)
+    assert g.indices(groups["B"], "B").tolist() == list(range(1, 400, 2))

@@ -150,34 +150,13 @@ def _group_table(
     col: Collisions, system: System, label: str
 ) -> tuple[NDArray[np.int64], FloatArray]:
     """Each particle's group ``(n,)`` and the restitution between groups ``(g + 1,
-    g + 1)`` from ``col.groups`` and ``col.pairs``: every group's members collide
-    and are in no other group, every pair names two groups and is given once."""
+    g + 1)`` from ``col.groups`` and ``col.pairs``."""
     groups = dict(col.groups or {})
-    pairs = dict(col.pairs or {})
-    group = np.zeros(system.n, np.int64)
-    colliding = np.zeros(system.n, bool)
-    colliding[col.rows] = True
-    for k, (name, members) in enumerate(groups.items(), start=1):
-        f = f"{label}.groups.{name}"
-        if isinstance(members, str) or not isinstance(members, Sequence):
-            raise ValidationError(f, f"must be a list of particle names, got {members!r}")
-        rows = system.indices(list(members), f)
-        for m, row in enumerate(rows.tolist()):
-            if not colliding[row]:
-                raise ValidationError(
-                    f"{f}[{m}]", f"{system.names[row]!r} does not collide (it has no radius, "
-                    f"or {label}.particles leaves it out)"
-                )  # fmt: skip
-            if group[row] not in (0, k):
-                other = list(groups)[group[row] - 1]
-                raise ValidationError(
-                    f"{f}[{m}]", f"{system.names[row]!r} is in group {other!r} already"
-                )
-            group[row] = k
+    group = _group_of(groups, system, col.rows, label)
     table = np.full((len(groups) + 1, len(groups) + 1), col.restitution)
     index = {name: k for k, name in enumerate(groups, start=1)}
     seen: set[frozenset[str]] = set()
-    for key, e in pairs.items():
+    for key, e in dict(col.pairs or {}).items():
         f = f"{label}.pairs[{key!r}]"
         if not (isinstance(key, tuple) and len(key) == 2):
             raise ValidationError(f, "a pair is two group names")
@@ -190,6 +169,31 @@ def _group_table(
         a, b = index[key[0]], index[key[1]]
         table[a, b] = table[b, a] = check_restitution(e, f)
     return group, table
+
+
+def _group_of(
+    groups: dict[str, Sequence[str]], system: System, rows: NDArray[np.intp], label: str
+) -> NDArray[np.int64]:
+    """Each particle's group ``(n,)``, 0 for none, ``k`` for the ``k``-th of
+    ``groups``: every member one of the colliding ``rows``, in one group only."""
+    group = np.zeros(system.n, np.int64)
+    colliding = np.zeros(system.n, bool)
+    colliding[rows] = True
+    names = list(groups)
+    for k, (name, members) in enumerate(groups.items(), start=1):
+        f = f"{label}.groups.{name}"
+        if isinstance(members, str) or not isinstance(members, Sequence):
+            raise ValidationError(f, f"must be a list of particle names, got {members!r}")
+        for m, row in enumerate(system.indices(list(members), f).tolist()):
+            who = system.names[row]
+            if not colliding[row]:
+                why = f"it has no radius, or {label}.particles leaves it out"
+                raise ValidationError(f"{f}[{m}]", f"{who!r} does not collide ({why})")
+            if group[row] not in (0, k):
+                other = names[group[row] - 1]
+                raise ValidationError(f"{f}[{m}]", f"{who!r} is in group {other!r} already")
+            group[row] = k
+    return group
 
 
 #: Up to this many spheres, pairs are found by numpy over all pairs (no compiled

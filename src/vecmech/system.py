@@ -411,13 +411,16 @@ class System:
             raise ValidationError("particles", unknown_name(name, self.names)) from None
 
     def indices(self, names: Sequence[str], field: str) -> NDArray[np.intp]:
-        """Indices of several particles; an unknown name raises naming ``field``."""
-        index = {nm: i for i, nm in reversed(list(enumerate(self.names)))}  # (the first of a name)
+        """Indices of several particles; an unknown name raises naming ``field``.
+        A long list is looked up in a dictionary of the names (a short one in the
+        list itself, which costs less than building it for a million particles)."""
+        find: Callable[[str], int | None] = _finder(self.names, len(names) > 32)
         out = []
         for j, nm in enumerate(names):
-            if nm not in index:
+            i = find(nm)
+            if i is None:
                 raise ValidationError(f"{field}[{j}]", unknown_name(nm, self.names))
-            out.append(index[nm])
+            out.append(i)
         return np.asarray(out, dtype=np.intp)
 
     def copy(self) -> System:
@@ -434,6 +437,16 @@ class System:
         s.x, s.v, s.m, s.names = self.x, self.v, self.m.copy(), list(self.names)
         s.q, s.r = self.q.copy(), self.r.copy()
         return s
+
+
+def _finder(names: list[str], by_dict: bool) -> Callable[[str], int | None]:
+    """A lookup of a name's (first) index in ``names``, None if absent."""
+    if by_dict:
+        index: dict[str, int] = {}
+        for i, nm in enumerate(names):
+            index.setdefault(nm, i)
+        return index.get
+    return lambda nm: names.index(nm) if nm in names else None
 
 
 def _charges(q: ArrayLike, k: int) -> FloatArray:
