@@ -7,6 +7,7 @@ import pytest
 from scipy import stats
 
 import vecmech as vm
+from texts import HEAD_ON
 from vecmech import spheres
 from vecmech.pair_roots import NO_TOUCH, first_touch, scratch
 from vecmech.roots import hermite
@@ -365,29 +366,7 @@ def test_first_touch_finds_a_graze_and_misses_a_near_miss() -> None:
 def test_scenario_file_with_radius_and_collisions(tmp_path: object) -> None:
     from pathlib import Path
 
-    text = """
-[simulation]
-dimensions = 1
-dt = "0.3 s"
-t_end = "3 s"
-
-[[particles]]
-name = "a"
-mass = "1 kg"
-radius = "10 cm"
-position = ["0 m"]
-velocity = ["5 m/s"]
-
-[[particles]]
-name = "b"
-mass = "3 kg"
-radius = "100 mm"
-position = ["2.03 m"]
-velocity = ["-5 m/s"]
-
-[collisions]
-restitution = 0.5
-"""
+    text = HEAD_ON
     from vecmech.scenario import Scenario
 
     r = Scenario.from_string(text).run()

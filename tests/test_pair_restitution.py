@@ -8,6 +8,7 @@ import numpy as np
 import pytest
 
 import vecmech as vm
+from texts import HEAD_ON
 from vecmech import spheres
 from vecmech.scenario import Scenario
 
@@ -113,29 +114,9 @@ def test_bad_groups_and_pairs_are_refused(kwargs: dict[str, object], match: str)
         vm.simulate(s, [], dt=0.1, t_end=1.0, collisions=vm.Collisions(0.9, **kwargs))  # type: ignore[arg-type]
 
 
-SCENARIO = """
-[simulation]
-dimensions = 1
-dt = "0.3 s"
-t_end = "0.6 s"
-
-[[particles]]
-name = "a"
-mass = "1 kg"
-radius = "10 cm"
-position = ["0 m"]
-velocity = ["5 m/s"]
-
-[[particles]]
-name = "b"
-mass = "3 kg"
-radius = "10 cm"
-position = ["2.03 m"]
-velocity = ["-5 m/s"]
-
-[collisions]
-restitution = 1.0
-
+SCENARIO = (
+    HEAD_ON.replace("restitution = 0.5\n", "restitution = 1.0\n")
+    + """
 [collisions.groups]
 left = ["a"]
 right = ["b"]
@@ -144,6 +125,7 @@ right = ["b"]
 groups = ["right", "left"]
 restitution = 0.5
 """
+)
 
 GAS = """
 [simulation]

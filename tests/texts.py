@@ -26,3 +26,28 @@ velocity = [0.0, 1.7]
 kind = "newtonian_gravity"
 G = 1.0
 """
+
+#: Two rods head-on (masses 1 and 3, radius 0.1, +-5 m/s, a gap of 1.83 m), e = 0.5.
+HEAD_ON = """
+[simulation]
+dimensions = 1
+dt = "0.3 s"
+t_end = "3 s"
+
+[[particles]]
+name = "a"
+mass = "1 kg"
+radius = "10 cm"
+position = ["0 m"]
+velocity = ["5 m/s"]
+
+[[particles]]
+name = "b"
+mass = "3 kg"
+radius = "100 mm"
+position = ["2.03 m"]
+velocity = ["-5 m/s"]
+
+[collisions]
+restitution = 0.5
+"""
