@@ -211,7 +211,7 @@ class Scenario:
         collisions = None
         if spec.collisions is not None:
             c = spec.collisions
-            collisions = _collisions(c, spec, system)
+            collisions = _collisions(c, spec)
         options: dict[str, Any] = {
             "method": sim.method,
             "dt": sim.dt,
@@ -270,7 +270,13 @@ def _launch_rows(ln: LaunchSpec, d: int, f: str) -> tuple[np.ndarray, np.ndarray
     angles = _range(ln.angle, "angle", f"{f}.angle")
     v = _direction(speeds, angles, d, f"{f}.angle")
     x = np.broadcast_to(pos, v.shape)
-    return x, v, [f"{ln.name}[{j}]" for j in range(v.shape[0])]
+    return x, v, _members(ln.name, v.shape[0])
+
+
+def _members(name: str, count: int) -> list[str]:
+    """The names of a ``[[launches]]`` or ``[[gas]]`` table's particles: ``name[0]``,
+    ``name[1]``, ..."""
+    return [f"{name}[{j}]" for j in range(count)]
 
 
 def _system(spec: ScenarioSpec, d: int) -> System:
@@ -341,18 +347,14 @@ def _gas(gs: GasSpec, spec: ScenarioSpec, d: int, f: str) -> System:
                        gs.seed, gs.mass, gs.name)  # fmt: skip
     except ValueError as err:
         raise ValidationError(f"{f}.packing", str(err)) from None
-    gas.names = [f"{gs.name}[{k}]" for k in range(gas.n)]
+    gas.names = _members(gs.name, gas.n)
     return gas
 
 
-def _collisions(c: CollisionsSpec, spec: ScenarioSpec, system: System) -> Collisions:
+def _collisions(c: CollisionsSpec, spec: ScenarioSpec) -> Collisions:
     """The ``[collisions]`` table: in ``particles`` and the groups, a name is a
     particle's or a ``[[gas]]`` table's (all its disks)."""
-    disks: dict[str, list[str]] = {t.name: [] for t in spec.gas}
-    for nm in system.names:
-        base = nm.split("[", 1)[0]
-        if base in disks and nm.endswith("]"):
-            disks[base].append(nm)
+    disks = {t.name: _members(t.name, t.count) for t in spec.gas}
 
     def expanded(names: list[str]) -> list[str]:
         return [p for nm in names for p in disks.get(nm, [nm])]
