@@ -84,3 +84,21 @@ def test_animation(tmp_path, ball):
     path = plot.animate(ball, tmp_path / "b.gif", box=([-5, 0], [5, 8]), frames=12)
     with Image.open(path) as im:
         assert im.n_frames == 12
+
+
+def test_animation_frames_keep_the_still_parts_and_move(tmp_path, ball):
+    """Every frame shows the box and the axes (drawn once, under each frame), and
+    the ball is somewhere else in the first and the last frame."""
+    from PIL import Image
+
+    path = plot.animate(ball, tmp_path / "b.gif", box=([-5, 0], [5, 8]), frames=12)
+    frames = []
+    with Image.open(path) as im:
+        for k in range(im.n_frames):
+            im.seek(k)
+            frames.append(np.asarray(im.convert("RGB"), dtype=int))
+    blue = [((f[..., 2] > 120) & (f[..., 0] < 80)).sum() for f in frames]  # the box's edges
+    assert min(blue) > 500 and max(blue) - min(blue) < 0.1 * min(blue)
+    ink = [(f.sum(axis=2) < 300).sum() for f in frames]  # axis labels and ticks
+    assert min(ink) > 200
+    assert np.abs(frames[0] - frames[-1]).sum() > 1000  # the ball moved

@@ -8,7 +8,7 @@ Subscripts are written in mathtext (``$F_1$``), which every font can draw.
 
 from __future__ import annotations
 
-from collections.abc import Mapping, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
@@ -512,7 +512,6 @@ def animate(
     Returns the path written.
     """
     import matplotlib.pyplot as plt
-    from matplotlib.animation import FuncAnimation, PillowWriter
     from matplotlib.patches import Rectangle
 
     out = Path(path)
@@ -544,17 +543,14 @@ def animate(
     )
     label = ax.set_title(title)
 
-    def draw(k: int) -> list[Any]:
+    def draw(k: int) -> None:
         j = idx[k]
         for i, tr in enumerate(trails):
             tr.set_data(x[: j + 1, i, 0], x[: j + 1, i, 1])
         dots.set_offsets(x[j])
         label.set_text(f"{title}  t = {result.t[j]:.2f} s")
-        return [*trails, dots, label]
 
-    anim = FuncAnimation(fig, draw, frames=len(idx), blit=False)
-    anim.save(out, writer=PillowWriter(fps=fps))
-    plt.close(fig)
+    _write_gif(fig, [*trails, dots, label], draw, len(idx), fps, out)
     return out
 
 
@@ -571,7 +567,6 @@ def animate_disks(
     """Write a GIF of disks of their true size (radii ``(n,)``) moving in a 2-D
     ``box`` (its corners), coloured by speed. Returns the path written."""
     import matplotlib.pyplot as plt
-    from matplotlib.animation import FuncAnimation, PillowWriter
     from matplotlib.collections import EllipseCollection
 
     out = Path(path)
@@ -589,14 +584,43 @@ def animate_disks(
     ax.add_collection(disks)
     label = ax.set_title(title)
 
-    def draw(k: int) -> list[Any]:
+    def draw(k: int) -> None:
         j = idx[k]
         disks.set_offsets(result.x[j, :, :2])
         disks.set_array(speed[j])
         label.set_text(f"{title}  t = {result.t[j]:.2f} s")
-        return [disks, label]
 
-    anim = FuncAnimation(fig, draw, frames=len(idx), blit=False)
-    anim.save(out, writer=PillowWriter(fps=fps))
-    plt.close(fig)
+    _write_gif(fig, [disks, label], draw, len(idx), fps, out)
     return out
+
+
+def _write_gif(
+    fig: Figure, moving: list[Any], draw: Callable[[int], None], count: int, fps: int, out: Path
+) -> None:
+    """Write ``count`` frames of ``fig`` to the GIF ``out`` and close the figure.
+
+    The still parts are laid out and drawn once; each frame, ``draw(k)`` updates the
+    ``moving`` artists, which alone are drawn again over the still background
+    (matplotlib's own writers redraw and lay out the whole figure every frame,
+    which made the demo's four animations take most of its warm run).
+    """
+    import matplotlib.pyplot as plt
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from PIL import Image
+
+    canvas: Any = FigureCanvasAgg(fig)  # (its drawing methods carry no type hints)
+    for artist in moving:
+        artist.set_animated(True)
+    draw(0)
+    canvas.draw()  # the layout and the still parts (animated artists are left out)
+    fig.set_layout_engine("none")  # the layout stays as it is now
+    background = canvas.copy_from_bbox(fig.bbox)
+    frames = []
+    for k in range(count):
+        draw(k)
+        canvas.restore_region(background)
+        for artist in moving:
+            fig.draw_artist(artist)
+        frames.append(Image.fromarray(np.asarray(canvas.buffer_rgba()).copy()))
+    plt.close(fig)
+    frames[0].save(out, save_all=True, append_images=frames[1:], duration=int(1000 / fps), loop=0)
