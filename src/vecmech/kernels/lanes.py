@@ -43,9 +43,11 @@ import math
 
 import numpy as np
 from numba import literally, njit, prange  # type: ignore[attr-defined]
+from numba.extending import overload
 from numpy.typing import NDArray
 
 from .gravity import SUM_FASTMATH
+from .laws import literal_code
 from .roots import first_crossing, hermite, reach
 from .steppers import evaluations, forces, step, trapezoid, uses_trapezoid
 from .walls import LOG_FULL, RUNAWAY, release, wall_step
@@ -53,6 +55,8 @@ from .walls import LOG_FULL, RUNAWAY, release, wall_step
 FloatArray = NDArray[np.float64]
 
 LANES = 16
+#: The locate rule of a box (its walls' contacts resolved exactly; see :func:`_chunk`).
+_BOX = 5
 #: The flag word's value when a chunk's contact log is full (see
 #: :mod:`vecmech.engine.fan`: records overflowing set 1, a request to stop 2).
 _LOG_FULL = 3
@@ -197,7 +201,7 @@ def _sub(METHOD, K1, K2, K3, EV, q, st):  # type: ignore[no-untyped-def]
     r = step(METHOD, K1, K2, K3, h, x, y, z, vx, vy, vz, fc, im, P1, P2, P3)
     sn = s + 1.0
     f = (sn >= max_steps) | (tn >= t_end)
-    if EV == 5:
+    if EV == _BOX:
         # a wall within reach of the step (the bound the walls' search uses), or a
         # particle resting on one: the scalar pass takes the step through its contacts
         near = _near(h, x, vx, r[0], r[3], lo[0], hi[0]) | _near(h, y, vy, r[1], r[4], lo[1], hi[1])
@@ -426,8 +430,8 @@ def _flagged(METHOD, K1, K2, K3, EV, ln, i, T, S, run, box, m, log, hs, chunk, e
     fc, im, P1, P2, P3 = _lane(T, ln, S)
     x = (T[_X, ln], T[_X + 1, ln], T[_X + 2, ln])
     v = (T[_V, ln], T[_V + 1, ln], T[_V + 2, ln])
-    if EV == 5:
-        return _walls(METHOD, K1, K2, K3, ln, i, T, S, h, ts, x, v, box, m, log, hs, chunk)
+    if EV == _BOX:
+        return in_box(EV, METHOD, K1, K2, K3, ln, i, T, S, h, ts, x, v, box, m, log, hs, chunk)
     r = step(METHOD, K1, K2, K3, h, x[0], x[1], x[2], v[0], v[1], v[2], fc, im, P1, P2, P3)
     for k in range(3):
         T[_X1 + k, ln] = r[k]
@@ -505,6 +509,31 @@ def _event(METHOD, K1, K2, K3, EV, ln, i, T, S, run, h, ts, ev_t, ev_dir):  # ty
     ev_dir[i] = dirn
     T[_NF, ln] += evaluations(METHOD, K1, K2, K3)  # the re-step
     return True
+
+
+def in_box(EV, METHOD, K1, K2, K3, ln, i, T, S, h, ts, x, v, box, m, log, hs, chunk):  # type: ignore[no-untyped-def]
+    """:func:`_walls` where the locate rule ``EV`` is the box's (compiled code only).
+
+    numba prunes no branch on a literal's value, so a plain ``if EV == 5`` would
+    type and compile the walls' kernels into every variant: a third of the compile
+    time of a variant that has no walls. This overload reaches them only for the
+    box's rule."""
+    raise NotImplementedError("in_box is reached from compiled code only")
+
+
+@overload(in_box, inline="always")
+def _in_box(EV, METHOD, K1, K2, K3, ln, i, T, S, h, ts, x, v, box, m, log, hs, chunk):  # type: ignore[no-untyped-def]
+    if literal_code(EV) != _BOX:
+
+        def never(EV, METHOD, K1, K2, K3, ln, i, T, S, h, ts, x, v, box, m, log, hs, chunk):  # type: ignore[no-untyped-def]
+            return True
+
+        return never
+
+    def walls(EV, METHOD, K1, K2, K3, ln, i, T, S, h, ts, x, v, box, m, log, hs, chunk):  # type: ignore[no-untyped-def]
+        return _walls(METHOD, K1, K2, K3, ln, i, T, S, h, ts, x, v, box, m, log, hs, chunk)
+
+    return walls
 
 
 @njit(cache=True, error_model="numpy")
