@@ -40,6 +40,7 @@ Python around them.
 from __future__ import annotations
 
 import math
+from typing import Any
 
 import numpy as np
 from numba import literally, njit, prange  # type: ignore[attr-defined]
@@ -511,7 +512,7 @@ def _event(METHOD, K1, K2, K3, EV, ln, i, T, S, run, h, ts, ev_t, ev_dir):  # ty
     return True
 
 
-def in_box(EV, METHOD, K1, K2, K3, ln, i, T, S, h, ts, x, v, box, m, log, hs, chunk):  # type: ignore[no-untyped-def]
+def in_box(EV: int, METHOD: int, K1: int, K2: int, K3: int, *lane: Any) -> bool:
     """:func:`_walls` where the locate rule ``EV`` is the box's (compiled code only).
 
     numba prunes no branch on a literal's value, so a plain ``if EV == 5`` would
