@@ -7,8 +7,10 @@ import json
 import math
 import os
 import re
+import signal
 import subprocess
 import sys
+import time
 
 import numpy as np
 import pytest
@@ -161,3 +163,34 @@ def test_collisions_section(demo):
         assert abs(point["Z"] / point["henderson"] - 1) <= 0.03, point
     assert "Newton's cradle" in p.stdout
     assert (out / "10-collisions.png").exists()
+
+
+def test_ctrl_c_ends_the_demo_and_its_workers(tmp_path):
+    """Ctrl-C (SIGINT to the whole process group, as a terminal sends it) while the
+    workers compute: exit 130 with one line, and no worker process left behind."""
+    p = subprocess.Popen(
+        [sys.executable, "-m", "vecmech", "demo", "--out", str(tmp_path / "d")],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+        start_new_session=True,
+        env={**os.environ, "MPLBACKEND": "Agg"},
+    )
+    assert "forces and work" in p.stdout.readline()  # the workers are running
+    os.killpg(p.pid, signal.SIGINT)
+    try:
+        _, err = p.communicate(timeout=60)
+    finally:
+        if p.poll() is None:
+            os.killpg(p.pid, signal.SIGKILL)
+    assert p.returncode == 130 and err == "vecmech: interrupted\n"
+    deadline = time.monotonic() + 10
+    while time.monotonic() < deadline:
+        try:
+            os.killpg(p.pid, 0)  # someone of the demo's group is still there
+        except ProcessLookupError:
+            break
+        time.sleep(0.1)
+    else:
+        os.killpg(p.pid, signal.SIGKILL)
+        pytest.fail("a worker outlived the demo")

@@ -10,39 +10,51 @@ figures, four GIF animations, ``summary.json`` with every number printed, and
 
 from __future__ import annotations
 
+import gc
+import os
 import sys
 import time
+from contextlib import contextmanager
 from pathlib import Path
 from typing import Any
 
-from .sections import CHAPTER, SECTIONS, Section
+from .sections import CHAPTER, READS_EARLIER, SECTIONS, Section
 
 __all__ = ["CHAPTER", "run_demo"]
 
 
-def run_demo(out: str | Path = "vecmech-demo", *, quiet: bool = False) -> dict[str, Any]:
+def run_demo(
+    out: str | Path = "vecmech-demo", *, quiet: bool = False, processes: int | None = None
+) -> dict[str, Any]:
     """Run the whole chapter demo into ``out``; returns the summary dict.
 
-    Prints a line per section as it goes (not with ``quiet``), then the table of
-    the chapter's numbers beside vecmech's and what was written.
+    The sections are computed in ``processes`` worker processes (default: one a
+    core, at most two; 1 computes them all here), which also compile their kernels
+    side by side on a machine that has none cached; this process draws each
+    section's figures, in the chapter's order, as its data arrives. Prints a line
+    per section as it goes (not with ``quiet``): the time of its computation and
+    of its figures. Then the table of the chapter's numbers beside vecmech's and
+    what was written.
     """
     import matplotlib
 
-    from .figures import ANIMATIONS, FIGURES
+    from .figures import ANIMATIONS
     from .page import table, write
 
     matplotlib.use("Agg")
     start = time.perf_counter()
     path = Path(out)
     path.mkdir(parents=True, exist_ok=True)
-    done: dict[str, Section] = {}
-    figures = []
-    for key, label, compute in SECTIONS:
-        t0 = time.perf_counter()
-        done[key] = compute(done)
-        figures += FIGURES[key](done[key].data, path)
-        if not quiet:
-            sys.stdout.write(f"  {label:<18} {time.perf_counter() - t0:5.1f} s\n")
+    try:
+        done, figures = _sections(path, quiet, processes)
+    except KeyboardInterrupt:
+        stopped = True  # (the traceback, which holds the workers' pool, goes here)
+    else:
+        stopped = False
+    if stopped:
+        # the pool's semaphores are released with it, not left to the exit
+        gc.collect()
+        raise KeyboardInterrupt
     summary: dict[str, Any] = {}
     rows = []
     for sec in done.values():
@@ -59,3 +71,69 @@ def run_demo(out: str | Path = "vecmech-demo", *, quiet: bool = False) -> dict[s
         f"in {elapsed:.1f} s\n"
     )
     return summary
+
+
+def _sections(
+    path: Path, quiet: bool, processes: int | None
+) -> tuple[dict[str, Section], list[Any]]:
+    """Every section computed (in the workers, but for those that read earlier
+    ones) and its figures drawn into ``path``, in the chapter's order."""
+    from .figures import FIGURES
+
+    done: dict[str, Section] = {}
+    figures = []
+    with _workers(processes) as pool:
+        pending = {
+            key: pool.apply_async(_compute, (key,))
+            for key, _, _ in SECTIONS
+            if pool is not None and key not in READS_EARLIER
+        }
+        for key, label, compute in SECTIONS:
+            t0 = time.perf_counter()
+            if key in pending:
+                done[key], took = pending[key].get()
+            else:
+                done[key] = compute(done)
+                took = time.perf_counter() - t0
+            t1 = time.perf_counter()
+            figures += FIGURES[key](done[key].data, path)
+            if not quiet:
+                drawn = time.perf_counter() - t1
+                sys.stdout.write(f"  {label:<18} {took:5.1f} s, figures {drawn:4.1f} s\n")
+                sys.stdout.flush()
+    return done, figures
+
+
+def _compute(key: str) -> tuple[Section, float]:
+    """Section ``key`` computed (in a worker process), and the seconds it took."""
+    t0 = time.perf_counter()
+    compute = next(fn for k, _, fn in SECTIONS if k == key)
+    return compute({}), time.perf_counter() - t0
+
+
+def _quiet_worker() -> None:
+    """A worker leaves Ctrl-C to the demo's process, which ends the workers."""
+    import signal
+
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+
+
+@contextmanager
+def _workers(processes: int | None) -> Any:
+    """A pool of worker processes (started afresh, not forked: numba's threads
+    and matplotlib's state stay in this process), or None for one process."""
+    n = min(2, os.cpu_count() or 1) if processes is None else processes
+    if n < 2:
+        yield None
+        return
+    import multiprocessing
+
+    pool = multiprocessing.get_context("spawn").Pool(n, initializer=_quiet_worker)
+    try:
+        yield pool
+        pool.close()
+    except BaseException:
+        pool.terminate()  # Ctrl-C or a failure: the other sections are not waited for
+        raise
+    finally:
+        pool.join()

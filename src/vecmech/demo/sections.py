@@ -22,7 +22,7 @@ from ..system import System
 from . import problems
 from .problems import G
 
-__all__ = ["CHAPTER", "SECTIONS", "Row", "Section"]
+__all__ = ["CHAPTER", "READS_EARLIER", "SECTIONS", "Row", "Section"]
 
 #: The numbers the chapter prints, at the precision it prints them.
 CHAPTER: dict[str, Any] = {
@@ -544,6 +544,10 @@ def collisions(done: dict[str, Section]) -> Section:
 #: The sections in the page's order: (key, progress label, function). A section
 #: reads the sections before it from ``done`` (the exercises' hard one is the
 #: two-body run).
+#: The sections that read an earlier section's results (the demo computes them
+#: in its own process, after those).
+READS_EARLIER = frozenset({"exercises"})
+
 SECTIONS = (
     ("superposition", "forces and work", superposition),
     ("projectile", "projectile", projectile),
