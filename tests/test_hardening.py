@@ -8,6 +8,7 @@ import copy
 import fcntl
 import json
 import math
+import os
 import signal
 import subprocess
 import sys
@@ -187,13 +188,14 @@ def _default_signals():
         signal.signal(sig, signal.SIG_DFL)
 
 
-def popen(args):
+def popen(args, env=None):
     return subprocess.Popen(
         [sys.executable, "-m", "vecmech", *map(str, args)],
         stdout=subprocess.PIPE,
         stderr=subprocess.PIPE,
         text=True,
         preexec_fn=_default_signals,
+        env=env,
     )
 
 
@@ -258,6 +260,25 @@ def test_sigterm_and_sighup_stop_like_sigint(tmp_path, sig):
     s = json.loads((out / "summary.json").read_text())
     assert s["status"] == "interrupted"
     assert list((out / "checkpoints").glob("ckpt-*.npz"))  # resumable from there
+
+
+def test_sigint_while_the_kernel_compiles_stops_the_run(tmp_path, example):
+    """A short launch fan on an empty kernel cache: a Ctrl-C during the kernel's
+    compilation (seconds) stops the run there, with the initial state, where the
+    run would otherwise go on to finish once compiled."""
+    env = {**os.environ, "NUMBA_CACHE_DIR": str(tmp_path / "kernels")}
+    out = tmp_path / "o"
+    p = popen(["run", example("launch-fan"), "--out", out, "--quiet"], env)
+    end = time.time() + 120
+    while time.time() < end and not (out / ".vecmech.lock").exists():
+        time.sleep(0.05)
+    time.sleep(0.5)  # the kernel takes seconds to compile here
+    p.send_signal(signal.SIGINT)
+    err = finish(p)
+    assert p.returncode == 130 and "Traceback" not in err
+    assert "compiling or loading" in err
+    s = json.loads((out / "summary.json").read_text())
+    assert s["status"] == "interrupted" and s["steps"] == 0
 
 
 def test_sigint_while_loading_is_one_line(tmp_path):

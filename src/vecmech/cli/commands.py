@@ -12,7 +12,7 @@ from typing import Any
 from ..errors import SimulationError, ValidationError
 from .files import claim, lock, occupied, plot_run, refusal
 from .printing import fail
-from .session import Session, drive, execute_run, parse_every
+from .session import Session, drive, execute_run, parse_every, stop_signals
 
 
 def _scenario_file(arg: str) -> str:
@@ -33,6 +33,11 @@ def _scenario_file(arg: str) -> str:
 
 
 def cmd_run(args: argparse.Namespace) -> int:
+    with stop_signals() as caught:
+        return _run(args, caught)
+
+
+def _run(args: argparse.Namespace, caught: list[int]) -> int:
     from ..scenario import Scenario
 
     out = Path(args.out) if args.out else None
@@ -51,7 +56,8 @@ def cmd_run(args: argparse.Namespace) -> int:
         return fail(str(exc), 2)
     from ..engine import Run, choose_engine, execute
 
-    session = Session(out, args.format, Path(args.file).read_text(encoding="utf-8"), every)
+    text = Path(args.file).read_text(encoding="utf-8")
+    session = Session(out, args.format, text, every, caught)
     if every is None and choose_engine(problem) == "compiled":
         session.stream = False  # one compiled loop: it has no steps to write as it goes
         session.start(problem)
@@ -145,6 +151,11 @@ def cmd_sweep(args: argparse.Namespace) -> int:
 
 
 def cmd_resume(args: argparse.Namespace) -> int:
+    with stop_signals() as caught:
+        return _resume(args, caught)
+
+
+def _resume(args: argparse.Namespace, caught: list[int]) -> int:
     from ..checkpoint import load_latest
     from ..scenario import Scenario
 
@@ -163,7 +174,7 @@ def cmd_resume(args: argparse.Namespace) -> int:
     run = Run(problem)
     run.restore(state)
     every = tuple(meta["every"]) if meta["every"] else None
-    session = Session(out, meta["format"], meta["scenario"], every)
+    session = Session(out, meta["format"], meta["scenario"], every, caught)
     run.step_hook = session.hook
     session.start(problem, records=run.records, resume_meta=meta)
     return execute_run(session, partial(drive, run), args)

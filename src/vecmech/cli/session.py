@@ -6,7 +6,8 @@ import argparse
 import math
 import os
 import sys
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
+from contextlib import contextmanager
 from functools import partial
 from pathlib import Path
 from typing import Any
@@ -27,13 +28,24 @@ class Session:
     CHUNK = 512  # recorded rows per appended chunk
 
     def __init__(
-        self, out: Path | None, fmt: str, scenario_text: str, every: tuple[str, float] | None
+        self,
+        out: Path | None,
+        fmt: str,
+        scenario_text: str,
+        every: tuple[str, float] | None,
+        caught: list[int] | None = None,
     ) -> None:
         self.out, self.fmt, self.text, self.every = out, fmt, scenario_text, every
         self.rows = 0  # recorded instants already in trajectory.csv
         self.next_t = every[1] if every and every[0] == "time" else math.inf
-        self.interrupted = False
+        #: the stop signals caught so far (see :func:`stop_signals`)
+        self.caught: list[int] = [] if caught is None else caught
         self.stream = out is not None and fmt == "csv"
+
+    @property
+    def interrupted(self) -> bool:
+        """Whether a stop signal came."""
+        return bool(self.caught)
 
     def start(
         self, problem: Any, records: Any = None, resume_meta: dict[str, Any] | None = None
@@ -161,36 +173,46 @@ def parse_every(text: str | None) -> tuple[str, float] | None:
 _STOP_SIGNALS = ("SIGINT", "SIGTERM", "SIGHUP")
 
 
-def execute_run(session: Session, go: Callable[..., Any], args: argparse.Namespace) -> int:
-    """Run to the end (or a stop signal, or failure) and write and print what there is.
-
-    SIGINT, SIGTERM and SIGHUP stop the run at the next step boundary (the compiled
-    loop within 50 ms); what was computed is written, then the exit status is
-    128 + the signal's number. A signal that comes once the run is over changes
-    nothing: the files are written in full and a finished run exits 0.
-    """
+@contextmanager
+def stop_signals() -> Iterator[list[int]]:
+    """SIGINT, SIGTERM and SIGHUP, while the block runs, append their number to the
+    list it yields instead of ending the process: a run polls it (its
+    :class:`Session`'s ``caught``) and stops at its next step boundary (the
+    compiled loop within 50 ms, and a kernel still compiling or loading is not
+    waited for). Installed before the scenario is read, so a signal at any moment
+    of a run stops it alike."""
     import signal
-
-    import numpy as np
 
     caught: list[int] = []
 
     def on_signal(signum: int, frame: Any) -> None:
         caught.append(signum)
-        session.interrupted = True
 
     previous = {}
     for name in _STOP_SIGNALS:
         if hasattr(signal, name):
             sig = getattr(signal, name)
             previous[sig] = signal.signal(sig, on_signal)
-    bar = Progress(not (args.quiet or args.json))
     try:
-        with np.errstate(all="ignore"):  # a failing run says so in one line
-            return _finish_run(session, partial(go, bar), args, bar, caught)
+        yield caught
     finally:
         for sig, handler in previous.items():
             signal.signal(sig, handler)
+
+
+def execute_run(session: Session, go: Callable[..., Any], args: argparse.Namespace) -> int:
+    """Run to the end (or a stop signal, or failure) and write and print what there is.
+
+    A stop signal (see :func:`stop_signals`) stops the run; what was computed is
+    written, then the exit status is 128 + the signal's number. A signal that
+    comes once the run is over changes nothing: the files are written in full and
+    a finished run exits 0.
+    """
+    import numpy as np
+
+    bar = Progress(not (args.quiet or args.json))
+    with np.errstate(all="ignore"):  # a failing run says so in one line
+        return _finish_run(session, partial(go, bar), args, bar, session.caught)
 
 
 def _finish_run(

@@ -14,6 +14,7 @@ everything.
 from __future__ import annotations
 
 from collections.abc import Callable
+from functools import partial
 from typing import Literal
 
 import numpy as np
@@ -22,11 +23,16 @@ from ..errors import ValidationError
 from ..result import Result
 from .driver import Run
 from .problem import Problem
+from .watch import watched
 
 __all__ = ["ENGINES", "Engine", "choose_engine", "execute"]
 
 Engine = Literal["auto", "numpy", "compiled"]
 ENGINES: tuple[str, ...] = ("auto", "numpy", "compiled")
+_STOPPED_LOADING = (
+    "interrupted while its compiled kernel was compiling or loading: only the initial "
+    "state is kept"
+)
 _STOPPED = (
     "interrupted during the compiled run: a compiled batch keeps no state "
     "between its start and its end, so only the initial state is kept"
@@ -71,11 +77,19 @@ def execute(
     ``Result.engine`` says which ran.
 
     ``step_hook`` (the driver only) is called after every step with the
-    :class:`Run`; ``stop_requested`` (the compiled executor) is polled on large
-    batches. A run stopped either way ends with status ``interrupted``.
+    :class:`Run`; ``stop_requested`` (the compiled executors) is polled every
+    20 ms, a kernel that is still compiling or loading included. A run stopped
+    either way ends with status ``interrupted``.
     """
     if choose_engine(problem, engine) == "compiled":
-        res = _compiled(problem, engine, progress, stop_requested)
+        run = partial(_compiled, problem, engine, progress, stop_requested)
+        if stop_requested is None:
+            res = run()
+        else:
+            ended, out = watched(run, stop_requested, grace=STOP_GRACE)
+            if not ended or out is None:
+                return Run(problem).stopped_at_start(_STOPPED_LOADING)
+            res = out
         if isinstance(res, Result):
             if progress is not None:
                 progress(1.0)
@@ -84,6 +98,12 @@ def execute(
             return Run(problem).stopped_at_start(_STOPPED)
         # a state or an energy went non-finite: the driver finds where and says so
     return Run(problem, progress, step_hook).run()
+
+
+#: How long a stop request waits for a compiled executor to end (each polls it at
+#: least every 50 ms while it runs); one still busy then is compiling or loading
+#: its kernel, which is not waited for.
+STOP_GRACE = 1.0
 
 
 def _compiled(

@@ -40,6 +40,7 @@ from ..kernels import stepper_runs
 from ..result import ContactTable, EventTable, Result
 from ..system import Labels
 from .problem import Problem
+from .watch import watched
 
 FloatArray = NDArray[np.float64]
 
@@ -204,9 +205,6 @@ def _launch(parallel: bool, lits: tuple[int, ...], nchunks: int, args: tuple[Any
 #: is repeated with more rows), the caller asked it to stop, or the contact log
 #: overflowed (the run is repeated with a longer one).
 _OVERFLOW, _STOP, _LOG_FULL = 1, 2, 3
-#: From this many particle-steps a run that can be interrupted runs the kernel on
-#: a thread of its own, and this thread watches for the request to stop.
-WATCH_MIN_WORK = 1_000_000
 
 
 def _launch_watched(
@@ -217,27 +215,14 @@ def _launch_watched(
     stop: Callable[[], bool],
 ) -> None:
     """``_launch`` on a worker thread (the kernels let go of the GIL), while this
-    thread polls ``stop()`` every 50 ms and, when it says so, sets the kernel's
-    flag word: each chunk returns at its next pass (a few microseconds)."""
-    import threading
-
+    thread polls ``stop()`` and, when it says so, sets the kernel's flag word: each
+    chunk returns at its next pass (a few microseconds)."""
     full = args[-1]
-    failure: list[BaseException] = []
 
-    def work() -> None:
-        try:
-            _launch(parallel, lits, nchunks, args)
-        except BaseException as exc:  # re-raised on the caller's thread
-            failure.append(exc)
+    def ask() -> None:
+        full[0] = _STOP
 
-    worker = threading.Thread(target=work, name="vecmech-fan", daemon=True)
-    worker.start()
-    while worker.is_alive():
-        worker.join(0.05)
-        if stop():
-            full[0] = _STOP
-    if failure:
-        raise failure[0]
+    watched(partial(_launch, parallel, lits, nchunks, args), stop, on_stop=ask)
 
 
 def _field_inputs(
@@ -332,7 +317,7 @@ def run_fan(
 ) -> Result | None:
     """Integrate an eligible problem with the compiled per-particle loop.
 
-    ``stop_requested``, polled every 50 ms on large batches, asks the loop to stop;
+    ``stop_requested``, polled every 20 ms, asks the loop to stop;
     it then returns None (a compiled batch keeps no state between its start and
     its end, so there is nothing to return but the initial state)."""
     import numba
@@ -353,7 +338,7 @@ def run_fan(
     log_rows = max(LOG_MIN, LOG_PER_PARTICLE * n) if problem.boundary is not None else nchunks
     inputs = _kernel_inputs(problem, grav, slots, rec_every)
     launch: Any = _launch
-    if stop_requested is not None and est_work >= WATCH_MIN_WORK:
+    if stop_requested is not None:
         launch = partial(_launch_watched, stop=stop_requested)
     while True:
         rec, ends, out, full = _buffers(n, d, rows, rec_every, len(slots), nchunks)
