@@ -30,8 +30,7 @@ __all__ = ["ENGINES", "Engine", "choose_engine", "execute"]
 Engine = Literal["auto", "numpy", "compiled"]
 ENGINES: tuple[str, ...] = ("auto", "numpy", "compiled")
 _STOPPED_LOADING = (
-    "interrupted while its compiled kernel was compiling or loading: only the initial "
-    "state is kept"
+    "interrupted while its compiled kernel was compiling or loading: only the initial state is kept"
 )
 _STOPPED = (
     "interrupted during the compiled run: a compiled batch keeps no state "
