@@ -201,4 +201,7 @@ def test_run_plot_in_one_go(tmp_path, example):
 
 def test_no_progress_bar_when_piped(example):
     p = run_cli("run", example("kepler"))
-    assert p.returncode == 0 and p.stderr == ""
+    # (on a machine where the kernel is not compiled yet, the two lines that say so)
+    notes = ("vecmech: compiling the whole-system kernels", "vecmech: compiled in ")
+    assert p.returncode == 0
+    assert all(line.startswith(notes) for line in p.stderr.splitlines())

@@ -11,7 +11,7 @@ from typing import Any
 
 from ..errors import SimulationError, ValidationError
 from .files import claim, lock, occupied, plot_run, refusal
-from .printing import fail
+from .printing import compile_notes, fail
 from .session import Session, drive, execute_run, parse_every, stop_signals
 
 
@@ -63,7 +63,8 @@ def _run(args: argparse.Namespace, caught: list[int]) -> int:
         session.start(problem)
 
         def fast(bar: Any) -> Any:
-            return execute(problem, progress=bar, stop_requested=session.stop_requested)
+            with compile_notes(args.quiet):
+                return execute(problem, progress=bar, stop_requested=session.stop_requested)
 
         return execute_run(session, fast, args)
     run = Run(problem, step_hook=session.hook)

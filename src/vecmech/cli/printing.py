@@ -3,12 +3,29 @@
 from __future__ import annotations
 
 import sys
+from contextlib import AbstractContextManager, nullcontext
 from typing import Any
 
 
 def fail(message: str, code: int) -> int:
     sys.stderr.write(f"vecmech: error: {message}\n")
     return code
+
+
+def note(message: str) -> None:
+    """A line of news on stderr (as ``vecmech: ...``)."""
+    sys.stderr.write(f"vecmech: {message}\n")
+    sys.stderr.flush()
+
+
+def compile_notes(quiet: bool) -> AbstractContextManager[None]:
+    """A block in which a kernel that compiles says so on stderr (not with
+    ``quiet``); see :func:`vecmech.kernels.notice.announcing`."""
+    if quiet:
+        return nullcontext()
+    from ..kernels.notice import announcing  # (imports numba: compiled runs only)
+
+    return announcing(note)
 
 
 class Progress:
