@@ -383,11 +383,15 @@ def _high_water_mib(pid: int) -> float:
     return 0.0
 
 
-def fresh(args: list[str], repeats: int, peak: list[float] | None = None) -> list[float]:
+def fresh(
+    args: list[str], repeats: int, peak: list[float] | None = None, cold: bool = False
+) -> list[float]:
     """Wall times of fresh ``vecmech`` processes (after one untimed run, which leaves
     the compiled kernels in the disk cache as a user's second run finds them); each
     process's peak memory (MiB, its VmHWM read every 5 ms until it exits) goes to
-    ``peak``."""
+    ``peak``. With ``cold``, each process gets an empty kernel cache of its own
+    (``NUMBA_CACHE_DIR`` a new directory), as on a fresh machine, and no untimed
+    run comes first."""
     import shutil
     import subprocess
     import tempfile
@@ -395,11 +399,13 @@ def fresh(args: list[str], repeats: int, peak: list[float] | None = None) -> lis
     def once() -> float:
         out = tempfile.mkdtemp(prefix="vecmech-bench-")
         argv = [a.replace("{out}", f"{out}/o") for a in args]
+        env = {**os.environ, "NUMBA_CACHE_DIR": f"{out}/kernels"} if cold else None
         t = time.perf_counter()
         p = subprocess.Popen(
             [sys.executable, "-m", "vecmech", *argv],
             stdout=subprocess.DEVNULL,
             stderr=subprocess.DEVNULL,
+            env=env,
         )
         hwm = 0.0
         while p.poll() is None:
@@ -413,8 +419,25 @@ def fresh(args: list[str], repeats: int, peak: list[float] | None = None) -> lis
             peak.append(hwm)
         return dt
 
-    once()
+    if not cold:
+        once()
     return [once() for _ in range(repeats)]
+
+
+def bench_first_impression(repeats: int) -> None:
+    """The README's main job, as a newcomer runs it: fresh ``vecmech demo`` processes
+    with the kernels in the disk cache, and on an empty kernel cache."""
+    load = os.getloadavg()[0]
+    warm = fresh(["demo", "--out", "{out}", "--quiet"], repeats)
+    cold = fresh(["demo", "--out", "{out}", "--quiet"], repeats, cold=True)
+    row(
+        "14. vecmech demo (fresh process)",
+        "kernels cached",
+        warm,
+        "empty kernel cache",
+        cold,
+        note=f"install excluded; load average {load:.2f} at the start",
+    )
 
 
 def bench_cli(repeats: int, quick: bool) -> list[tuple[int, float]]:
@@ -1077,9 +1100,7 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--quick", action="store_true", help="smaller problems")
     p.add_argument("--repeats", type=int, default=3)
     p.add_argument("--json", metavar="FILE")
-    p.add_argument(
-        "--only", nargs="*", help="run only these comparisons (0 1 2 3 4 5 6 7 8 9 10 11 12)"
-    )
+    p.add_argument("--only", nargs="*", help="run only these comparisons (0 to 14)")
     p.add_argument("--out", metavar="DIR", help="where figures go (default benchmarks/out)")
     a = p.parse_args(argv)
     global OUT
@@ -1110,7 +1131,7 @@ def main(argv: list[str] | None = None) -> int:
     except PackageNotFoundError:
         pass
     print("machine:", json.dumps(machine))
-    only = set(a.only or [str(k) for k in range(14)])
+    only = set(a.only or [str(k) for k in range(15)])
     r = a.repeats
     if "0" in only:
         bench_latency(r)
@@ -1144,6 +1165,8 @@ def main(argv: list[str] | None = None) -> int:
         bench_ias15(r, a.quick)
     if "13" in only:
         bench_gas(r, a.quick)
+    if "14" in only:
+        bench_first_impression(r)
     if a.json:
         Path(a.json).write_text(json.dumps({"machine": machine, "rows": ROWS}, indent=2))
     return 0
