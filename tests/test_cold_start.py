@@ -31,3 +31,32 @@ def test_a_kernel_that_compiles_says_so_and_a_cached_one_does_not(tmp_path, exam
     assert again.stdout == first.stdout  # the same run, loaded from the cache
     quiet = run(["run", fan, "--quiet"], tmp_path / "other")
     assert quiet.returncode == 0 and quiet.stderr == ""
+
+
+def test_the_explorer_warm_up_shared_out_runs_each_kernel_once(monkeypatch):
+    """`vecmech warm` runs the explorer's warm-up in parts side by side: together
+    they make the same runs as the whole, each once."""
+    from collections import Counter
+
+    from vecmech.engine import bodies, fan
+    from vecmech.explorer.server import warm_kernels
+
+    seen = []
+    monkeypatch.setattr(fan, "run_fan", lambda p, parallel: seen.append(("fan", fan._variant(p))))
+    monkeypatch.setattr(bodies, "run_bodies", lambda p: seen.append(("bodies", p.system.n)))
+    warm_kernels()
+    whole = Counter(seen)
+    seen.clear()
+    for part in range(4):
+        warm_kernels(part, 4)
+    assert Counter(seen) == whole and sum(whole.values()) == 22 and len(whole) == 22
+
+
+def test_warm_lists_the_demo_sections_and_the_explorer_parts():
+    from vecmech.cli.warm import EXPLORER_PARTS, tasks
+    from vecmech.demo.sections import READS_EARLIER, SECTIONS
+
+    demo = [label for label, _ in tasks("demo")]
+    assert demo == [f"demo: {label}" for key, label, _ in SECTIONS if key not in READS_EARLIER]
+    assert len(tasks("explorer")) == EXPLORER_PARTS
+    assert len(tasks()) == len(demo) + EXPLORER_PARTS

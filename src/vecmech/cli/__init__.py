@@ -25,6 +25,7 @@ from .commands import (
     cmd_run,
     cmd_serve,
     cmd_sweep,
+    cmd_warm,
 )
 from .files import release
 from .printing import fail
@@ -132,6 +133,13 @@ def _add_others(sub: Any) -> None:
         "--quiet", action="store_true", help="no progress lines (the table is still printed)"
     )
 
+    w = sub.add_parser(
+        "warm", help="compile the kernels of the demo and the explorer now, once for this machine"
+    )
+    w.add_argument(
+        "--only", choices=("demo", "explorer"), help="the kernels of one of the two only"
+    )
+
     e = sub.add_parser("examples", help="list the built-in scenarios, or print one as TOML")
     e.add_argument("name", nargs="?", help="scenario to print")
 
@@ -159,6 +167,7 @@ def main(argv: Sequence[str] | None = None) -> int:
             "demo": cmd_demo,
             "examples": cmd_examples,
             "serve": cmd_serve,
+            "warm": cmd_warm,
         }
         return commands[args.command](args)
     except BrokenPipeError:  # output piped into `head` and the like

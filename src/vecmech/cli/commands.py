@@ -1,4 +1,5 @@
-"""The subcommands: ``run``, ``resume``, ``sweep``, ``plot``, ``demo``, ``examples``, ``serve``."""
+"""The subcommands: ``run``, ``resume``, ``sweep``, ``plot``, ``demo``, ``warm``, ``examples``,
+``serve``."""
 
 from __future__ import annotations
 
@@ -201,6 +202,12 @@ def cmd_demo(args: argparse.Namespace) -> int:
 
     run_demo(out, quiet=args.quiet)
     return 0
+
+
+def cmd_warm(args: argparse.Namespace) -> int:
+    from .warm import main
+
+    return main(args.only)
 
 
 def cmd_examples(args: argparse.Namespace) -> int:

@@ -10,14 +10,13 @@ figures, four GIF animations, ``summary.json`` with every number printed, and
 
 from __future__ import annotations
 
-import gc
-import os
 import sys
 import time
-from contextlib import contextmanager
+from functools import partial
 from pathlib import Path
 from typing import Any
 
+from ..workers import interruptible, pool
 from .sections import CHAPTER, READS_EARLIER, SECTIONS, Section
 
 __all__ = ["CHAPTER", "run_demo"]
@@ -45,16 +44,7 @@ def run_demo(
     start = time.perf_counter()
     path = Path(out)
     path.mkdir(parents=True, exist_ok=True)
-    try:
-        done, figures = _sections(path, quiet, processes)
-    except KeyboardInterrupt:
-        stopped = True  # (the traceback, which holds the workers' pool, goes here)
-    else:
-        stopped = False
-    if stopped:
-        # the pool's semaphores are released with it, not left to the exit
-        gc.collect()
-        raise KeyboardInterrupt
+    done, figures = interruptible(partial(_sections, path, quiet, processes))
     summary: dict[str, Any] = {}
     rows = []
     for sec in done.values():
@@ -82,11 +72,11 @@ def _sections(
 
     done: dict[str, Section] = {}
     figures = []
-    with _workers(processes) as pool:
+    with pool(processes) as workers:
         pending = {
-            key: pool.apply_async(_compute, (key,))
+            key: workers.apply_async(_compute, (key,))
             for key, _, _ in SECTIONS
-            if pool is not None and key not in READS_EARLIER
+            if workers is not None and key not in READS_EARLIER
         }
         for key, label, compute in SECTIONS:
             t0 = time.perf_counter()
@@ -109,31 +99,3 @@ def _compute(key: str) -> tuple[Section, float]:
     t0 = time.perf_counter()
     compute = next(fn for k, _, fn in SECTIONS if k == key)
     return compute({}), time.perf_counter() - t0
-
-
-def _quiet_worker() -> None:
-    """A worker leaves Ctrl-C to the demo's process, which ends the workers."""
-    import signal
-
-    signal.signal(signal.SIGINT, signal.SIG_IGN)
-
-
-@contextmanager
-def _workers(processes: int | None) -> Any:
-    """A pool of worker processes (started afresh, not forked: numba's threads
-    and matplotlib's state stay in this process), or None for one process."""
-    n = min(2, os.cpu_count() or 1) if processes is None else processes
-    if n < 2:
-        yield None
-        return
-    import multiprocessing
-
-    pool = multiprocessing.get_context("spawn").Pool(n, initializer=_quiet_worker)
-    try:
-        yield pool
-        pool.close()
-    except BaseException:
-        pool.terminate()  # Ctrl-C or a failure: the other sections are not waited for
-        raise
-    finally:
-        pool.join()

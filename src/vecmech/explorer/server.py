@@ -12,6 +12,7 @@ import socket
 import threading
 from collections.abc import Callable
 from dataclasses import dataclass
+from functools import partial
 from typing import TYPE_CHECKING, Literal
 
 from ..errors import ValidationError
@@ -48,7 +49,7 @@ def _server(sock: socket.socket, host: str, limits: Limits) -> uvicorn.Server:
     return uvicorn.Server(config)
 
 
-def warm_kernels() -> None:
+def warm_kernels(part: int = 0, parts: int = 1) -> None:
     """Load (compiling them the first time on a machine) the compiled kernels of the
     pages' runs: one particle under gravity, with or without a wind force and a
     drag, by Verlet with an exact landing or by Euler-Cromer with the chapter's
@@ -58,7 +59,15 @@ def warm_kernels() -> None:
     mutual gravity (one kernel for every method). Once a kernel is loaded, ``engine="auto"`` runs
     such a scenario on it (milliseconds instead of the numpy driver's tenths of
     a second); until then requests run on the numpy driver, with the same
-    results."""
+    results. With ``parts``, only every ``parts``-th kernel from the ``part``-th
+    (for workers side by side: ``vecmech warm``)."""
+    for k, run in enumerate(_warm_runs()):
+        if k % parts == part:
+            run()
+
+
+def _warm_runs() -> list[Callable[[], object]]:
+    """One small run of each kernel :func:`warm_kernels` loads, not yet made."""
     import vecmech as vm
     from vecmech.engine import Problem, bodies, fan
 
@@ -69,6 +78,7 @@ def warm_kernels() -> None:
         ("euler-cromer", "step", "steps"),
         ("verlet", "exact", "ends"),
     )
+    out: list[Callable[[], object]] = []
     for method, locate, record in runs:
         ground = [vm.Plane("ground", "y", 0.0, "down", terminal=True, locate=locate)]
         for wind in ([], [vm.Constant([1.0, 0.0], name="wind")]):
@@ -77,15 +87,16 @@ def warm_kernels() -> None:
                 problem = Problem.build(
                     s, forces, method=method, dt=0.01, max_steps=1000, events=ground, record=record
                 )
-                fan.run_fan(problem, parallel=False)
+                out.append(partial(fan.run_fan, problem, parallel=False))
     box = vm.Box([-5.0, 0.0], [5.0, 8.0], restitution=0.85)
     for method in ("verlet", "euler-cromer", "rk4"):
         gravity = [vm.UniformGravity([0.0, -9.81])]
         problem = Problem.build(s, gravity, method=method, dt=0.03, t_end=1.0, boundary=box)
-        fan.run_fan(problem, parallel=False)
+        out.append(partial(fan.run_fan, problem, parallel=False))
     pair = vm.System.from_arrays([[0.0, 0.0], [1.0, 0.0]], [[0.0, 0.0], [0.0, 1.0]], [1.0, 0.1])
     problem = Problem.build(pair, [vm.NewtonianGravity(G=1.0)], dt=0.01, max_steps=10)
-    bodies.run_bodies(problem)
+    out.append(partial(bodies.run_bodies, problem))
+    return out
 
 
 def url_of(sock: socket.socket) -> str:

@@ -1,0 +1,60 @@
+"""Worker processes for work that runs side by side on the machine's cores.
+
+The workers are spawned, not forked (numba's threads and matplotlib's state stay
+in the parent), and leave Ctrl-C to the parent, which ends them: a block run
+through :func:`interruptible` releases its pools (and their semaphores) before
+the KeyboardInterrupt goes on.
+"""
+
+from __future__ import annotations
+
+import gc
+import os
+from collections.abc import Callable, Iterator
+from contextlib import contextmanager
+from typing import Any, TypeVar
+
+__all__ = ["interruptible", "pool"]
+
+T = TypeVar("T")
+
+
+def _leave_ctrl_c_to_the_parent() -> None:
+    import signal
+
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+
+
+@contextmanager
+def pool(processes: int | None = None) -> Iterator[Any]:
+    """A ``multiprocessing`` pool of ``processes`` spawned workers (default: one a
+    core, at most two), or None when that is fewer than two (do the work here).
+    Leaving the block waits for the workers; an exception (Ctrl-C included)
+    ends them first."""
+    n = min(2, os.cpu_count() or 1) if processes is None else processes
+    if n < 2:
+        yield None
+        return
+    import multiprocessing
+
+    workers = multiprocessing.get_context("spawn").Pool(n, initializer=_leave_ctrl_c_to_the_parent)
+    try:
+        yield workers
+        workers.close()
+    except BaseException:
+        workers.terminate()  # the work still queued is not waited for
+        raise
+    finally:
+        workers.join()
+
+
+def interruptible(work: Callable[[], T]) -> T:
+    """``work()``; on Ctrl-C the pools it made are released (their semaphores
+    with them, not left to the exit, which warns of each) before the
+    KeyboardInterrupt goes on."""
+    try:
+        return work()
+    except KeyboardInterrupt:
+        pass  # (the traceback, which holds the pools, goes here)
+    gc.collect()
+    raise KeyboardInterrupt
