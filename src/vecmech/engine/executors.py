@@ -29,6 +29,7 @@ __all__ = ["ENGINES", "Engine", "choose_engine", "execute"]
 
 Engine = Literal["auto", "numpy", "compiled"]
 ENGINES: tuple[str, ...] = ("auto", "numpy", "compiled")
+_STOPPED_BEFORE = "interrupted before the run started: only the initial state is kept"
 _STOPPED_LOADING = (
     "interrupted while its compiled kernel was compiling or loading: only the initial state is kept"
 )
@@ -80,6 +81,8 @@ def execute(
     20 ms, a kernel that is still compiling or loading included. A run stopped
     either way ends with status ``interrupted``.
     """
+    if stop_requested is not None and stop_requested():
+        return Run(problem).stopped_at_start(_STOPPED_BEFORE)
     if choose_engine(problem, engine) == "compiled":
         run = partial(_compiled, problem, engine, progress, stop_requested)
         if stop_requested is None:
