@@ -39,7 +39,7 @@ def test_the_explorer_warm_up_shared_out_runs_each_kernel_once(monkeypatch):
     from collections import Counter
 
     from vecmech.engine import bodies, fan
-    from vecmech.explorer.server import warm_kernels
+    from vecmech.explorer.warmup import warm_kernels
 
     seen = []
     monkeypatch.setattr(fan, "run_fan", lambda p, parallel: seen.append(("fan", fan._variant(p))))
@@ -53,10 +53,11 @@ def test_the_explorer_warm_up_shared_out_runs_each_kernel_once(monkeypatch):
 
 
 def test_warm_lists_the_demo_sections_and_the_explorer_parts():
-    from vecmech.cli.warm import EXPLORER_PARTS, tasks
+    from vecmech.cli.warm import tasks
     from vecmech.demo.sections import READS_EARLIER, SECTIONS
+    from vecmech.explorer.warmup import PARTS
 
     demo = [label for label, _ in tasks("demo")]
     assert demo == [f"demo: {label}" for key, label, _ in SECTIONS if key not in READS_EARLIER]
-    assert len(tasks("explorer")) == EXPLORER_PARTS
-    assert len(tasks()) == len(demo) + EXPLORER_PARTS
+    assert len(tasks("explorer")) == PARTS
+    assert len(tasks()) == len(demo) + PARTS

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 import socket
+import time
 import urllib.error
 import urllib.request
 from pathlib import Path
@@ -227,3 +228,44 @@ def test_vectors_are_the_libraries_operations(server):
     for bad, field in (({**body, "r": [1.0]}, "r"), ({**body, "forces": []}, "forces")):
         status, reply = post(server, "/api/vectors", bad)
         assert status == 422 and reply["error"]["field"] == field
+
+
+def test_while_the_kernels_compile_runs_take_the_numpy_engine_with_the_same_answer(warming):
+    """300 launches, which the compiled engine takes once its kernels are warm: while
+    the warm-up compiles, the numpy engine answers, to the bit the same."""
+    fan = Path(example_path("launch-fan")).read_text(encoding="utf-8")
+    fan = fan.replace("count = 80", "count = 300")
+    served = start(limits=Limits(particles=300, points=10**6), warm=warming)
+    try:
+        assert json.loads(call(served, "/api/status")[2])["compiling"] is True
+        status, during = post(served, "/api/run", {"scenario": fan, "fields": ["x"]})
+        assert status == 200 and during["summary"]["engine"] == "numpy"
+        warming.compiling = False
+        status, after = post(served, "/api/run", {"scenario": fan, "fields": ["x"]})
+        assert status == 200 and after["summary"]["engine"] == "compiled"
+        assert during["trajectory"]["x"] == after["trajectory"]["x"]
+        assert json.loads(call(served, "/api/status")[2])["compiling"] is False
+    finally:
+        served.stop()
+
+
+def test_the_warm_up_counts_its_parts_and_hands_the_runs_back_when_done(monkeypatch):
+    import threading
+
+    from vecmech.explorer import warmup
+
+    gate = threading.Event()
+    monkeypatch.setattr(warmup, "warm_kernels", lambda part, parts: gate.wait(30))
+    warm = warmup.WarmUp(processes=1)  # (the parts one after the other, on its thread)
+    assert warm.engine() == "auto" and warm.status()["compiling"] is False
+    warm.start()
+    first = warm.status()
+    assert warm.engine() == "numpy" and first["compiling"] is True
+    assert first["parts_done"] == 0 and first["remaining_s"] is None
+    gate.set()
+    deadline = time.monotonic() + 30
+    while warm.busy and time.monotonic() < deadline:
+        time.sleep(0.01)
+    last = warm.status()
+    assert last["compiling"] is False and last["parts_done"] == warmup.PARTS
+    assert warm.engine() == "auto" and last["failed"] == ""

@@ -289,3 +289,27 @@ def test_dragging_a_force_updates_the_work_and_the_torque_as_vecmech_computes_th
     assert float(got[1]) == float(vectors.work(net, vecs["d"]))
     assert float(got[2]) == float(vectors.torque(vecs["r"], net))
     assert page.problems == []
+
+
+def test_pages_say_that_the_kernels_compile_and_runs_meanwhile_take_the_numpy_engine(
+    browser, warming
+):
+    warm = warming
+    served = start(warm=warm)
+    pg = browser.new_page(viewport={"width": 1300, "height": 800})
+    try:
+        answers = []
+        pg.on("response", lambda r: answers.append(r) if r.url.endswith("/api/run") else None)
+        pg.goto(served.url.rstrip("/") + "/projectile")
+        notice = pg.locator("#warmup")
+        notice.wait_for(state="visible")
+        text = notice.inner_text()
+        assert "1 of 4 parts done after 30 s, about 90 s left" in text and "numpy engine" in text
+        landing(pg)
+        assert answers and answers[-1].json()["summary"]["engine"] == "numpy"
+        assert "busy" not in (pg.eval_on_selector("body", "b => b.className") or "")
+        warm.compiling = False
+        notice.wait_for(state="hidden", timeout=10_000)
+    finally:
+        pg.close()
+        served.stop()

@@ -3,7 +3,7 @@ ahead of their first use, side by side in worker processes.
 
 numba keeps what it compiles in its disk cache, so a machine compiles each kernel
 once; this does it up front. Each task is a demo section's computation or a part
-of the explorer's warm-up (:func:`vecmech.explorer.server.warm_kernels`): the
+of the explorer's warm-up (:func:`vecmech.explorer.warmup.warm_kernels`): the
 runs themselves, so that the list cannot drift from what they use.
 """
 
@@ -14,10 +14,7 @@ import time
 from collections.abc import Callable
 from functools import partial
 
-__all__ = ["EXPLORER_PARTS", "tasks", "warm"]
-
-#: The explorer's warm-up, cut into this many tasks (its kernels shared out).
-EXPLORER_PARTS = 4
+__all__ = ["tasks", "warm"]
 
 
 def _demo(key: str) -> float:
@@ -29,10 +26,10 @@ def _demo(key: str) -> float:
 
 def _explorer(part: int) -> float:
     """Part ``part`` of the explorer's warm-up (in a worker); the seconds it took."""
-    from ..explorer.server import warm_kernels
+    from ..explorer.warmup import PARTS, warm_kernels
 
     t0 = time.perf_counter()
-    warm_kernels(part, EXPLORER_PARTS)
+    warm_kernels(part, PARTS)
     return time.perf_counter() - t0
 
 
@@ -41,6 +38,7 @@ def tasks(only: str | None = None) -> list[tuple[str, Callable[[], float]]]:
     those that only read others), then the explorer's parts; ``only`` ``"demo"``
     or ``"explorer"`` keeps one of the two."""
     from ..demo.sections import READS_EARLIER, SECTIONS
+    from ..explorer.warmup import PARTS
 
     out: list[tuple[str, Callable[[], float]]] = []
     if only in (None, "demo"):
@@ -51,8 +49,8 @@ def tasks(only: str | None = None) -> list[tuple[str, Callable[[], float]]]:
         ]
     if only in (None, "explorer"):
         out += [
-            (f"explorer: part {k + 1} of {EXPLORER_PARTS}", partial(_explorer, k))
-            for k in range(EXPLORER_PARTS)
+            (f"explorer: part {k + 1} of {PARTS}", partial(_explorer, k))
+            for k in range(PARTS)
         ]
     return out
 

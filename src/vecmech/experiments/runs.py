@@ -7,7 +7,7 @@ import copy
 import math
 import re
 from collections.abc import Callable, Mapping, Sequence
-from typing import Any
+from typing import Any, Literal
 
 import numpy as np
 
@@ -137,9 +137,13 @@ def batchable(base: dict[str, Any], paths: Sequence[str], first: Problem) -> boo
 
 
 def run_batch(
-    base: dict[str, Any], paths: list[str], grid: list[list[Any]]
+    base: dict[str, Any],
+    paths: list[str],
+    grid: list[list[Any]],
+    engine: Literal["compiled", "numpy"] = "compiled",
 ) -> list[dict[str, Any]]:
-    """All runs as independent particles of one system: one compiled fan run."""
+    """All runs as independent particles of one system: one compiled fan run (or,
+    with ``engine="numpy"``, one run of the numpy driver: the same results)."""
     data = copy.deepcopy(base)
     proto = data["particles"][0]
     name = str(proto.get("name", "p0"))
@@ -159,7 +163,7 @@ def run_batch(
     from ..engine import execute
 
     setup = Scenario.from_dict(data).build()
-    result = execute(setup.problem, engine="compiled")
+    result = execute(setup.problem, engine=engine)
     m = setup.system.m
     forces = setup.forces
     first_event: dict[str, Any] = {}

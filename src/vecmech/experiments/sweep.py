@@ -42,7 +42,7 @@ import os
 import time
 from collections.abc import Callable, Mapping, Sequence
 from pathlib import Path
-from typing import Any
+from typing import Any, Literal
 
 from ..errors import ValidationError
 from ..scenario import Scenario
@@ -84,6 +84,7 @@ def sweep(
     batch: bool = True,
     progress: Callable[[int, int], None] | None = None,
     force: bool = False,
+    engine: Literal["auto", "numpy"] = "auto",
 ) -> Any:
     """Run a scenario over a grid of parameters; one row per run (a pandas DataFrame).
 
@@ -122,6 +123,9 @@ def sweep(
         ``progress(done, total)`` as runs complete.
     force : bool
         Discard the results of another sweep in ``out`` and start afresh.
+    engine : {"auto", "numpy"}
+        Where a batch runs: ``"auto"`` compiled, ``"numpy"`` on the numpy driver
+        (the same results, without waiting for a kernel to compile).
 
     The frame's ``attrs`` say ``mode`` (``batch``, ``serial`` or ``dask``),
     ``computed`` (runs done by this call) and ``skipped`` (runs reused from ``out``).
@@ -154,7 +158,9 @@ def sweep(
     rows = list(done_rows)
     if todo and batch and not extra and batchable(base, paths, first.problem):
         mode = "batch"
-        new = run_batch(base, paths, [grid[i] for i in todo])
+        new = run_batch(
+            base, paths, [grid[i] for i in todo], "numpy" if engine == "numpy" else "compiled"
+        )
         for r, i in zip(new, todo, strict=True):
             r["run"] = i
         write_chunk(outdir, new)

@@ -16,7 +16,7 @@ from typing import Any
 
 import numpy as np
 
-from ..engine import Problem
+from ..engine import Engine, Problem, execute
 from ..errors import SimulationError, ValidationError
 from ..result import Result
 from ..scenario import Scenario
@@ -159,13 +159,14 @@ def handle_validate(body: Any, limits: Limits = LIMITS) -> Reply:
     return 200, {"ok": True, "particles": system.n, "dimensions": system.d}
 
 
-def handle_run(body: Any, limits: Limits = LIMITS) -> Reply:
+def handle_run(body: Any, limits: Limits = LIMITS, engine: Engine = "auto") -> Reply:
     """``POST /api/run``: 200 ``{"summary": {...}, "trajectory": {...}}`` (the
     summary is ``vecmech run``'s ``summary.json``; the trajectory holds the arrays
     of :data:`TRAJECTORY_FIELDS` that ``"fields"`` names, all without it); 422 for a
     bad scenario or an unknown field; a run
     that fails answers 200 with its summary (status ``failed``) and what was
-    recorded before the failure."""
+    recorded before the failure. ``engine``: where it runs (see
+    :func:`vecmech.engine.execute`)."""
     try:
         setup = _scenario(body).build()  # (built once: checked, then run)
         fields = _fields(body)
@@ -173,7 +174,7 @@ def handle_run(body: Any, limits: Limits = LIMITS) -> Reply:
         if refused is not None:
             return refused
         try:
-            result = setup.run()
+            result = execute(setup.problem, engine)
         except SimulationError as err:
             if not isinstance(err.result, Result):
                 raise
@@ -183,12 +184,13 @@ def handle_run(body: Any, limits: Limits = LIMITS) -> Reply:
     return 200, {"summary": summarize(result), "trajectory": _trajectory(result, fields)}
 
 
-def handle_sweep(body: Any, limits: Limits = LIMITS) -> Reply:
+def handle_sweep(body: Any, limits: Limits = LIMITS, engine: Engine = "auto") -> Reply:
     """``POST /api/sweep``: ``{"scenario": TOML, "parameters": {path: spec}}``
     (the command line's ``--param path=spec``) and optionally ``"maximize"`` or
     ``"minimize"``: a metric, refined past the grid as ``vecmech sweep`` does;
-    run in this process. 200 ``{"columns": [...], "rows": [[...], ...],
-    "optimum": {...} or null}``, one row per run."""
+    run in this process (a batch on the numpy driver with ``engine="numpy"``).
+    200 ``{"columns": [...], "rows": [[...], ...], "optimum": {...} or null}``,
+    one row per run."""
     from ..sweep import parse_spec, sweep
 
     try:
@@ -211,7 +213,10 @@ def handle_sweep(body: Any, limits: Limits = LIMITS) -> Reply:
         for k, metric in goal.items():
             if not isinstance(metric, str):
                 raise ValidationError(k, "must be the name of a metric, like range")
-        df = sweep(scenario, params, client="serial", **goal)
+        df = sweep(
+            scenario, params, client="serial", engine="numpy" if engine == "numpy" else "auto",
+            **goal,
+        )  # fmt: skip
     except ValidationError as exc:
         return _error(422, exc.field, exc.reason)
     columns = [str(c) for c in df.columns]

@@ -33,6 +33,7 @@ from .api import (
     handle_vectors,
     limits_dict,
 )
+from .warmup import WarmUp
 
 __all__ = ["PAGES", "create_app"]
 
@@ -104,7 +105,14 @@ async def _json_body(request: Request, limit: int) -> Any:
     return json.loads(b"".join(chunks) or b"null")
 
 
-def _endpoint(handler: Callable[[Any, Limits], tuple[int, dict[str, Any]]], limits: Limits) -> Any:
+def _endpoint(
+    handler: Callable[..., tuple[int, dict[str, Any]]],
+    limits: Limits,
+    engine: Callable[[], str] | None = None,
+) -> Any:
+    """The endpoint of ``handler(body, limits)`` (with ``engine``, also the engine
+    its run takes now: ``handler(body, limits, engine())``)."""
+
     async def endpoint(request: Request) -> Response:
         try:
             body = await _json_body(request, limits.body_bytes)
@@ -114,7 +122,8 @@ def _endpoint(handler: Callable[[Any, Limits], tuple[int, dict[str, Any]]], limi
         except (ValueError, UnicodeDecodeError):
             return JSONResponse({"error": {"field": "", "message": "the body is not JSON"}}, 400)
         try:
-            status, payload = await run_in_threadpool(handler, body, limits)
+            extra = () if engine is None else (engine(),)
+            status, payload = await run_in_threadpool(handler, body, limits, *extra)
         except Exception as exc:  # a failing run must not take the server down
             return JSONResponse(
                 {"error": {"field": "", "message": f"{type(exc).__name__}: {exc}"}}, 500
@@ -124,9 +133,13 @@ def _endpoint(handler: Callable[[Any, Limits], tuple[int, dict[str, Any]]], limi
     return endpoint
 
 
-def create_app(limits: Limits = LIMITS, hosts: tuple[str, ...] = ()) -> Starlette:
+def create_app(
+    limits: Limits = LIMITS, hosts: tuple[str, ...] = (), warm: WarmUp | None = None
+) -> Starlette:
     """The explorer application; ``hosts``: Host names it answers to beside the
-    local ones (the address it is bound to, when that is not local)."""
+    local ones (the address it is bound to, when that is not local); ``warm``: the
+    kernels' warm-up, whose progress ``GET /api/status`` reports and during which
+    the runs take the numpy engine."""
     assets = _assets()
 
     def page(name: str) -> Any:
@@ -145,6 +158,12 @@ def create_app(limits: Limits = LIMITS, hosts: tuple[str, ...] = ()) -> Starlett
     async def get_limits(request: Request) -> Response:
         return JSONResponse(limits_dict(limits))
 
+    async def status(request: Request) -> Response:
+        return JSONResponse(warm.status() if warm is not None else {"compiling": False})
+
+    def engine() -> str:
+        return warm.engine() if warm is not None else "auto"
+
     async def icon(request: Request) -> Response:
         return Response(assets["favicon.svg"][0], media_type="image/svg+xml")
 
@@ -154,8 +173,9 @@ def create_app(limits: Limits = LIMITS, hosts: tuple[str, ...] = ()) -> Starlett
         Route("/static/{name}", static),
         Route("/api/limits", get_limits),
         Route("/api/validate", _endpoint(handle_validate, limits), methods=["POST"]),
-        Route("/api/run", _endpoint(handle_run, limits), methods=["POST"]),
-        Route("/api/sweep", _endpoint(handle_sweep, limits), methods=["POST"]),
+        Route("/api/status", status),
+        Route("/api/run", _endpoint(handle_run, limits, engine), methods=["POST"]),
+        Route("/api/sweep", _endpoint(handle_sweep, limits, engine), methods=["POST"]),
         Route("/api/vectors", _endpoint(handle_vectors, limits), methods=["POST"]),
     ]
     allowed = tuple(dict.fromkeys([*LOCAL_HOSTS, *hosts]))

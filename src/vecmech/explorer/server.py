@@ -12,16 +12,17 @@ import socket
 import threading
 from collections.abc import Callable
 from dataclasses import dataclass
-from functools import partial
-from typing import TYPE_CHECKING, Literal
+from typing import TYPE_CHECKING
 
 from ..errors import ValidationError
 from .api import LIMITS, Limits
 from .app import LOCAL_HOSTS, create_app
+from .warmup import WarmUp, warm_kernels
 
 if TYPE_CHECKING:
     import uvicorn
 
+# (warm_kernels lives in .warmup; it is named here too, where it used to be)
 __all__ = ["Served", "bind", "serve", "start", "warm_kernels"]
 
 
@@ -39,64 +40,16 @@ def bind(host: str, port: int) -> socket.socket:
     return sock
 
 
-def _server(sock: socket.socket, host: str, limits: Limits) -> uvicorn.Server:
+def _server(
+    sock: socket.socket, host: str, limits: Limits, warm: WarmUp | None = None
+) -> uvicorn.Server:
     import uvicorn
 
     hosts = () if host in LOCAL_HOSTS else (host,)
     config = uvicorn.Config(
-        create_app(limits, hosts), log_level="warning", access_log=False, lifespan="off"
+        create_app(limits, hosts, warm), log_level="warning", access_log=False, lifespan="off"
     )
     return uvicorn.Server(config)
-
-
-def warm_kernels(part: int = 0, parts: int = 1) -> None:
-    """Load (compiling them the first time on a machine) the compiled kernels of the
-    pages' runs: one particle under gravity, with or without a wind force and a
-    drag, by Verlet with an exact landing or by Euler-Cromer with the chapter's
-    stop rule, recorded every step (the projectile page) or at the ends (the
-    launch-angle page's sweeps); a ball in a box with exact contacts, by each
-    of the bouncing-ball page's methods; and the orbits page's bodies under their
-    mutual gravity (one kernel for every method). Once a kernel is loaded, ``engine="auto"`` runs
-    such a scenario on it (milliseconds instead of the numpy driver's tenths of
-    a second); until then requests run on the numpy driver, with the same
-    results. With ``parts``, only every ``parts``-th kernel from the ``part``-th
-    (for workers side by side: ``vecmech warm``)."""
-    for k, run in enumerate(_warm_runs()):
-        if k % parts == part:
-            run()
-
-
-def _warm_runs() -> list[Callable[[], object]]:
-    """One small run of each kernel :func:`warm_kernels` loads, not yet made."""
-    import vecmech as vm
-    from vecmech.engine import Problem, bodies, fan
-
-    s = vm.System.from_arrays([[0.0, 0.0]], [[10.0, 10.0]], [1.0])
-    drags: list[list[vm.Force]] = [[], [vm.LinearDrag(0.1)], [vm.QuadraticDrag(0.01)]]
-    runs: tuple[tuple[str, Literal["exact", "step"], Literal["steps", "ends"]], ...] = (
-        ("verlet", "exact", "steps"),
-        ("euler-cromer", "step", "steps"),
-        ("verlet", "exact", "ends"),
-    )
-    out: list[Callable[[], object]] = []
-    for method, locate, record in runs:
-        ground = [vm.Plane("ground", "y", 0.0, "down", terminal=True, locate=locate)]
-        for wind in ([], [vm.Constant([1.0, 0.0], name="wind")]):
-            for drag in drags:
-                forces = [vm.UniformGravity([0.0, -9.81]), *wind, *drag]
-                problem = Problem.build(
-                    s, forces, method=method, dt=0.01, max_steps=1000, events=ground, record=record
-                )
-                out.append(partial(fan.run_fan, problem, parallel=False))
-    box = vm.Box([-5.0, 0.0], [5.0, 8.0], restitution=0.85)
-    for method in ("verlet", "euler-cromer", "rk4"):
-        gravity = [vm.UniformGravity([0.0, -9.81])]
-        problem = Problem.build(s, gravity, method=method, dt=0.03, t_end=1.0, boundary=box)
-        out.append(partial(fan.run_fan, problem, parallel=False))
-    pair = vm.System.from_arrays([[0.0, 0.0], [1.0, 0.0]], [[0.0, 0.0], [0.0, 1.0]], [1.0, 0.1])
-    problem = Problem.build(pair, [vm.NewtonianGravity(G=1.0)], dt=0.01, max_steps=10)
-    out.append(partial(bodies.run_bodies, problem))
-    return out
 
 
 def url_of(sock: socket.socket) -> str:
@@ -126,8 +79,9 @@ def serve(
         import webbrowser
 
         threading.Timer(0.5, webbrowser.open, args=(url,)).start()
-    threading.Thread(target=warm_kernels, name="vecmech-warm", daemon=True).start()
-    server = _server(sock, host, limits)
+    warm = WarmUp()
+    warm.start()
+    server = _server(sock, host, limits, warm)
     try:
         server.run(sockets=[sock])
     finally:
@@ -147,10 +101,13 @@ class Served:
         self.thread.join(10)
 
 
-def start(host: str = "127.0.0.1", port: int = 0, limits: Limits = LIMITS) -> Served:
-    """Start the explorer on a thread and return once it accepts connections."""
+def start(
+    host: str = "127.0.0.1", port: int = 0, limits: Limits = LIMITS, warm: WarmUp | None = None
+) -> Served:
+    """Start the explorer on a thread and return once it accepts connections (with
+    ``warm``, a warm-up whose progress it reports; it warms nothing itself)."""
     sock = bind(host, port)
-    server = _server(sock, host, limits)
+    server = _server(sock, host, limits, warm)
     thread = threading.Thread(
         target=server.run,
         kwargs={"sockets": [sock]},

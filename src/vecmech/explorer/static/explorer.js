@@ -17,13 +17,51 @@ if (bar) {
   }
 }
 
+// While the server compiles the pages' kernels (its first start on a machine), a
+// line under the bar says how far it has come; the runs take the numpy engine
+// meanwhile (GET /api/status: vecmech/explorer/warmup.py).
+const warmup = document.createElement("p");
+warmup.id = "warmup";
+warmup.className = "warmup";
+warmup.hidden = true;
+if (bar) bar.after(warmup);
+
+async function watchWarmUp() {
+  let s;
+  try {
+    s = await (await fetch("/api/status")).json();
+  } catch {
+    warmup.hidden = true;
+    return;
+  }
+  warmup.hidden = !s.compiling;
+  if (!s.compiling) return;
+  const left = s.remaining_s === null ? "a few minutes in all" : `about ${Math.ceil(s.remaining_s)} s left`;
+  warmup.textContent = `Compiling the explorer's kernels, once for this machine: ${s.parts_done} of ` +
+    `${s.parts} parts done after ${Math.round(s.elapsed_s)} s, ${left}. Until then the runs take ` +
+    "the numpy engine: the same answers, more slowly.";
+  setTimeout(watchWarmUp, 2000);
+}
+watchWarmUp();
+
+// A request in flight dims what the page shows (the answer to the request before),
+// so that an answer on the screen is never taken for the one being computed.
+let inFlight = 0;
+
 export async function api(path, body) {
-  const response = await fetch(path, {
-    method: "POST",
-    headers: { "Content-Type": "application/json" },
-    body: JSON.stringify(body),
-  });
-  return { status: response.status, data: await response.json() };
+  inFlight += 1;
+  document.body.classList.add("busy");
+  try {
+    const response = await fetch(path, {
+      method: "POST",
+      headers: { "Content-Type": "application/json" },
+      body: JSON.stringify(body),
+    });
+    return { status: response.status, data: await response.json() };
+  } finally {
+    inFlight -= 1;
+    if (inFlight === 0) document.body.classList.remove("busy");
+  }
 }
 
 export function fmt(x, digits = 4) {
