@@ -48,10 +48,7 @@ def tasks(only: str | None = None) -> list[tuple[str, Callable[[], float]]]:
             if key not in READS_EARLIER
         ]
     if only in (None, "explorer"):
-        out += [
-            (f"explorer: part {k + 1} of {PARTS}", partial(_explorer, k))
-            for k in range(PARTS)
-        ]
+        out += [(f"explorer: part {k + 1} of {PARTS}", partial(_explorer, k)) for k in range(PARTS)]
     return out
 
 
