@@ -1,4 +1,4 @@
-"""Shared helpers for the test suite, and the order its files start in."""
+"""Shared helpers for the test suite."""
 
 from __future__ import annotations
 
@@ -7,18 +7,6 @@ from pathlib import Path
 import pytest
 
 from vecmech.examples import example_path
-
-#: The files that compile the most kernel variants on an empty kernel cache
-#: (minutes each on two cores), heaviest first. They are collected first, so that
-#: the workers (``--dist loadfile``: a file a worker, in collection order) start
-#: on them side by side rather than one after the other at the end.
-HEAVY_FIRST = ("test_fan_walls.py", "test_fan.py", "test_sweep.py", "test_cli_scale.py")
-
-
-def pytest_collection_modifyitems(items: list[pytest.Item]) -> None:
-    rank = {name: k for k, name in enumerate(HEAVY_FIRST)}
-    items.sort(key=lambda item: rank.get(item.path.name, len(rank)))  # (stable)
-
 
 @pytest.fixture
 def example():
