@@ -8,6 +8,7 @@ import pytest
 
 from vecmech.examples import example_path
 
+
 @pytest.fixture
 def example():
     """Path of a built-in example scenario by name."""
