@@ -19,10 +19,16 @@ __all__ = ["interruptible", "pool"]
 T = TypeVar("T")
 
 
-def _leave_ctrl_c_to_the_parent() -> None:
+def _worker_start() -> None:
+    """A worker leaves Ctrl-C to the parent, and runs its kernels on one thread (the
+    workers already take a core each: two threads each would share them out in
+    time slices, which a parallel kernel's every step waits on)."""
     import signal
 
+    import numba
+
     signal.signal(signal.SIGINT, signal.SIG_IGN)
+    numba.set_num_threads(1)
 
 
 @contextmanager
@@ -37,7 +43,7 @@ def pool(processes: int | None = None) -> Iterator[Any]:
         return
     import multiprocessing
 
-    workers = multiprocessing.get_context("spawn").Pool(n, initializer=_leave_ctrl_c_to_the_parent)
+    workers = multiprocessing.get_context("spawn").Pool(n, initializer=_worker_start)
     try:
         yield workers
         workers.close()
