@@ -197,7 +197,8 @@ def test_serve_command_says_where_and_warns_off_loopback(monkeypatch, capsys):
     from vecmech.explorer import server as srv
 
     ran = []
-    monkeypatch.setattr(srv, "_server", lambda sock, host, limits: _Fake(ran))
+    monkeypatch.setattr(srv, "_server", lambda sock, host, limits, warm: _Fake(ran))
+    monkeypatch.setattr(srv.WarmUp, "start", lambda self: None)  # (compiles nothing here)
     assert main(["serve", "--port", "0", "--no-browser"]) == 0
     err = capsys.readouterr().err
     assert "vecmech explorer at http://127.0.0.1:" in err and "warning" not in err
