@@ -5,9 +5,10 @@ A stripped-down lane loop (16 lanes, 8 Verlet steps a pass, two force slots, thr
 field laws) compiled twice: once with the slots' kinds as literals (straight-line
 code, as :mod:`vecmech.kernels.lanes` does), once with a runtime branch on each
 kind. Prints each variant's compile time and steady time, and their ratio, for
-several combinations of kinds. (On a 2-core AMD EPYC: the runtime branch ran
-1.4x to 3.8x slower: it keeps the compiler from vectorising the lanes; each
-literal combination costs its compile.)
+several combinations of kinds. (On a 2-core AMD EPYC, two runs: the runtime
+branch ran 1.2x to 5.5x slower, most where the laws are cheapest: it keeps the
+compiler from vectorising the lanes; each literal combination costs its compile,
+about a second here and 13 s for a whole lane kernel.)
 """
 
 from __future__ import annotations
