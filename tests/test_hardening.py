@@ -276,7 +276,7 @@ def test_sigint_while_the_kernel_compiles_stops_the_run(tmp_path, example):
     p.send_signal(signal.SIGINT)
     err = finish(p)
     assert p.returncode == 130 and "Traceback" not in err
-    assert "compiling or loading" in err
+    assert "while its kernel was compiling" in err
     s = json.loads((out / "summary.json").read_text())
     assert s["status"] == "interrupted" and s["steps"] == 0
 

@@ -178,7 +178,7 @@ def stop_signals() -> Iterator[list[int]]:
     """SIGINT, SIGTERM and SIGHUP, while the block runs, append their number to the
     list it yields instead of ending the process: a run polls it (its
     :class:`Session`'s ``caught``) and stops at its next step boundary (the
-    compiled loop within 50 ms, and a kernel still compiling or loading is not
+    compiled loop within 50 ms, and a kernel still compiling is not
     waited for). Installed before the scenario is read, so a signal at any moment
     of a run stops it alike."""
     import signal

@@ -30,9 +30,7 @@ __all__ = ["ENGINES", "Engine", "choose_engine", "execute"]
 Engine = Literal["auto", "numpy", "compiled"]
 ENGINES: tuple[str, ...] = ("auto", "numpy", "compiled")
 _STOPPED_BEFORE = "interrupted before the run started: only the initial state is kept"
-_STOPPED_LOADING = (
-    "interrupted while its compiled kernel was compiling or loading: only the initial state is kept"
-)
+_STOPPED_COMPILING = "interrupted while its kernel was compiling: only the initial state is kept"
 _STOPPED = (
     "interrupted during the compiled run: a compiled batch keeps no state "
     "between its start and its end, so only the initial state is kept"
@@ -78,7 +76,7 @@ def execute(
 
     ``step_hook`` (the driver only) is called after every step with the
     :class:`Run`; ``stop_requested`` (the compiled executors) is polled every
-    20 ms, a kernel that is still compiling or loading included. A run stopped
+    20 ms, a kernel that is still compiling included. A run stopped
     either way ends with status ``interrupted``.
     """
     if stop_requested is not None and stop_requested():
@@ -88,9 +86,12 @@ def execute(
         if stop_requested is None:
             res = run()
         else:
-            ended, out = watched(run, stop_requested, grace=STOP_GRACE)
+            from ..kernels.notice import compiling, counting_compiles  # (imports numba)
+
+            with counting_compiles():
+                ended, out = watched(run, stop_requested, grace=STOP_GRACE, abandon=compiling)
             if not ended or out is None:
-                return Run(problem).stopped_at_start(_STOPPED_LOADING)
+                return Run(problem).stopped_at_start(_STOPPED_COMPILING)
             res = out
         if isinstance(res, Result):
             if progress is not None:
@@ -102,9 +103,9 @@ def execute(
     return Run(problem, progress, step_hook).run()
 
 
-#: How long a stop request waits for a compiled executor to end (each polls it at
-#: least every 50 ms while it runs); one still busy then is compiling or loading
-#: its kernel, which is not waited for.
+#: How long a stop request waits for a compiled executor to end (each polls it
+#: between its kernel's calls); past it, one that is compiling its kernel is not
+#: waited for (and one that is running is, to keep what it computed).
 STOP_GRACE = 1.0
 
 

@@ -23,16 +23,19 @@ def watched(
     *,
     on_stop: Callable[[], None] | None = None,
     grace: float | None = None,
+    abandon: Callable[[], bool] | None = None,
     poll: float = 0.02,
 ) -> tuple[bool, T | None]:
     """``call()`` on a worker thread while this thread polls ``stop()`` every
     ``poll`` seconds.
 
     At the first stop request ``on_stop()`` is called (to ask the call to end
-    early), then the call is waited for at most ``grace`` seconds (None: to its
-    end). Returns ``(True, result)`` when the call ended, or ``(False, None)`` when
-    it was left running: its result is dropped, and its thread (a daemon) does not
-    keep the process alive. An exception raised by the call is raised here.
+    early), then the call is waited for ``grace`` seconds (None: to its end); past
+    them it is left running when ``abandon()`` says so (without ``abandon``: at
+    once), and waited for while it does not. Returns ``(True, result)`` when the
+    call ended, or ``(False, None)`` when it was left running: its result is
+    dropped, and its thread (a daemon) does not keep the process alive. An
+    exception raised by the call is raised here.
     """
     out: list[T] = []
     failure: list[BaseException] = []
@@ -51,6 +54,8 @@ def watched(
         if on_stop is not None:
             on_stop()
         worker.join(grace)
+        while worker.is_alive() and abandon is not None and not abandon():
+            worker.join(poll)
     if failure:
         raise failure[0]
     if worker.is_alive():

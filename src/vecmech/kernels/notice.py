@@ -20,7 +20,7 @@ from typing import Any
 
 from numba.core import event
 
-__all__ = ["AFTER", "FAMILIES", "announcing"]
+__all__ = ["AFTER", "FAMILIES", "announcing", "compiling", "counting_compiles"]
 
 #: Seconds a compilation goes on before it is announced.
 AFTER = 1.0
@@ -96,3 +96,37 @@ def announcing(say: Callable[[str], None]) -> Iterator[None]:
         events.unregister("numba:compile", listener)
         if listener.timer is not None:
             listener.timer.cancel()
+
+
+class _Depth(event.Listener):
+    """How many compilations are under way now, in any thread."""
+
+    def __init__(self) -> None:
+        self.depth = 0
+
+    def on_start(self, ev: Any) -> None:
+        self.depth += 1
+
+    def on_end(self, ev: Any) -> None:
+        self.depth = max(self.depth - 1, 0)
+
+
+_depth = _Depth()
+
+
+@contextmanager
+def counting_compiles() -> Iterator[None]:
+    """While the block runs, :func:`compiling` says whether numba compiles (a
+    compilation that started before the block is not seen)."""
+    events: Any = event  # (numba's functions carry no type hints)
+    _depth.depth = 0
+    events.register("numba:compile", _depth)
+    try:
+        yield
+    finally:
+        events.unregister("numba:compile", _depth)
+
+
+def compiling() -> bool:
+    """Whether numba is compiling now (inside :func:`counting_compiles`)."""
+    return _depth.depth > 0
