@@ -10,11 +10,11 @@ from __future__ import annotations
 
 import gc
 import os
-from collections.abc import Callable, Iterator
+from collections.abc import Callable, Iterable, Iterator
 from contextlib import contextmanager
 from typing import Any, TypeVar
 
-__all__ = ["interruptible", "pool"]
+__all__ = ["interruptible", "pool", "unordered"]
 
 T = TypeVar("T")
 
@@ -52,6 +52,12 @@ def pool(processes: int | None = None) -> Iterator[Any]:
         raise
     finally:
         workers.join()
+
+
+def unordered(workers: Any, fn: Callable[[Any], T], items: Iterable[Any]) -> Iterator[T]:
+    """``fn`` of each of ``items``: in the pool's ``workers`` as each ends, or here,
+    in order, when there is no pool (``workers`` None, see :func:`pool`)."""
+    return map(fn, items) if workers is None else workers.imap_unordered(fn, items)
 
 
 def interruptible(work: Callable[[], T]) -> T:

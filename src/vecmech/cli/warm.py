@@ -63,15 +63,11 @@ def warm(
     """Compile (or load) the kernels of :func:`tasks` side by side in ``processes``
     workers (see :func:`vecmech.workers.pool`); ``say`` gets a line as each task
     ends. Returns the seconds it took."""
-    from ..workers import interruptible, pool
+    from ..workers import interruptible, pool, unordered
 
     def work() -> None:
         with pool(processes) as workers:
-            done = (
-                map(_run, tasks(only))
-                if workers is None
-                else workers.imap_unordered(_run, tasks(only))
-            )
+            done = unordered(workers, _run, tasks(only))
             for label, took in done:
                 if say is not None:
                     say(f"  {label:<34} {took:6.1f} s")

@@ -98,16 +98,12 @@ class WarmUp:
         threading.Thread(target=self._run, name="vecmech-warm", daemon=True).start()
 
     def _run(self) -> None:
-        from ..workers import pool
+        from ..workers import pool, unordered
 
         try:
             with pool(self.processes) as workers:
                 share = partial(warm_kernels, parts=PARTS)
-                each = (
-                    map(share, range(PARTS))
-                    if workers is None
-                    else workers.imap_unordered(share, range(PARTS))
-                )
+                each = unordered(workers, share, range(PARTS))
                 for _ in each:
                     self.done += 1
         except Exception as exc:  # the runs go on, on the numpy engine
