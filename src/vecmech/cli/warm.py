@@ -19,9 +19,9 @@ __all__ = ["tasks", "warm"]
 
 def _demo(key: str) -> float:
     """Demo section ``key`` computed (in a worker); the seconds it took."""
-    from ..demo import _compute
+    from ..demo import compute_section
 
-    return _compute(key)[1]
+    return compute_section(key)[1]
 
 
 def _explorer(part: int) -> float:

@@ -19,7 +19,7 @@ from typing import Any
 from ..workers import interruptible, pool
 from .sections import CHAPTER, READS_EARLIER, SECTIONS, Section
 
-__all__ = ["CHAPTER", "run_demo"]
+__all__ = ["CHAPTER", "compute_section", "run_demo"]
 
 
 def run_demo(
@@ -74,7 +74,7 @@ def _sections(
     figures = []
     with pool(processes) as workers:
         pending = {
-            key: workers.apply_async(_compute, (key,))
+            key: workers.apply_async(compute_section, (key,))
             for key, _, _ in SECTIONS
             if workers is not None and key not in READS_EARLIER
         }
@@ -94,7 +94,7 @@ def _sections(
     return done, figures
 
 
-def _compute(key: str) -> tuple[Section, float]:
+def compute_section(key: str) -> tuple[Section, float]:
     """Section ``key`` computed (in a worker process), and the seconds it took."""
     t0 = time.perf_counter()
     compute = next(fn for k, _, fn in SECTIONS if k == key)
