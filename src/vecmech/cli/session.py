@@ -177,8 +177,8 @@ _STOP_SIGNALS = ("SIGINT", "SIGTERM", "SIGHUP")
 def stop_signals() -> Iterator[list[int]]:
     """SIGINT, SIGTERM and SIGHUP, while the block runs, append their number to the
     list it yields instead of ending the process: a run polls it (its
-    :class:`Session`'s ``caught``) and stops at its next step boundary (the
-    compiled loop within 50 ms, and a kernel still compiling is not
+    :class:`Session`'s ``caught``) and stops at its next step boundary (a
+    compiled run within 20 ms of its poll, and a kernel still compiling is not
     waited for). Installed before the scenario is read, so a signal at any moment
     of a run stops it alike."""
     import signal
@@ -212,12 +212,10 @@ def execute_run(session: Session, go: Callable[..., Any], args: argparse.Namespa
 
     bar = Progress(not (args.quiet or args.json))
     with np.errstate(all="ignore"):  # a failing run says so in one line
-        return _finish_run(session, partial(go, bar), args, bar, session.caught)
+        return _finish_run(session, partial(go, bar), args, bar)
 
 
-def _finish_run(
-    session: Session, go: Callable[[], Any], args: argparse.Namespace, bar: Any, caught: list[int]
-) -> int:
+def _finish_run(session: Session, go: Callable[[], Any], args: argparse.Namespace, bar: Any) -> int:
     try:
         result = go()
     except SimulationError as exc:
@@ -241,7 +239,7 @@ def _finish_run(
                 sys.stdout.write(f"  drew {out / 'figures.png'}\n")
     if result.status == "interrupted":
         sys.stderr.write(f"vecmech: {result.message}\n")
-        return 128 + (caught[0] if caught else 2)
+        return 128 + (session.caught[0] if session.caught else 2)
     return 0
 
 

@@ -36,7 +36,7 @@ from ..boundaries import Box
 from ..events import Plane
 from ..forces import FieldForce, UniformGravity, field_code
 from ..integrators import get_integrator, integrator_names
-from ..kernels import stepper_runs
+from ..kernels import BOX_RULE, stepper_runs
 from ..result import ContactTable, EventTable, Result
 from ..system import Labels
 from .problem import Problem
@@ -70,8 +70,6 @@ BLOCK = 8
 BLOCK_EVERY = 64
 
 _GRAVITY = UniformGravity
-#: The kernel's locate rule for a box (0: nothing, 1-4: an event plane).
-_WALLS = 5
 # The contact log holds at least this many contacts, and this many a particle, at
 # the first try; a run that makes more runs again with four times as many.
 LOG_MIN, LOG_PER_PARTICLE = 4096, 16
@@ -111,7 +109,7 @@ def _variant(problem: Problem) -> tuple[int, ...] | None:
     if ev is not None and ev.axis_index < 0:
         ev_kind += 2  # an oblique plane
     if problem.boundary is not None:
-        ev_kind = _WALLS
+        ev_kind = BOX_RULE
     often = problem.record == "steps" and problem.record_every < BLOCK_EVERY
     one = often or problem.integrator.evaluations(False) > 2
     return (_METHOD[problem.integrator.name], *kinds[:3], ev_kind, 1 if one else BLOCK)

@@ -23,7 +23,11 @@ from __future__ import annotations
 
 from ..integrators import SplittingCoefficients, Tableau
 
-__all__ = ["stepper_runs"]
+__all__ = ["BOX_RULE", "stepper_runs"]
+
+#: The lanes' locate rule for a box, its walls' contacts resolved exactly (0: no
+#: event, 1-4: an event plane; see :func:`.lanes._chunk`).
+BOX_RULE = 5
 
 
 def stepper_runs(scheme: object) -> bool:

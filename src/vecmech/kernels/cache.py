@@ -27,9 +27,17 @@ __all__ = ["BARE", "definitions_stamp", "drop_stale_cache"]
 #: most of a gas kernel's call, a fifth of an IAS15 step's).
 BARE: dict[str, Any] = {"cache": True, "error_model": "numpy", "_nrt": False}
 
-#: The kernel modules whose code the lanes inline (numba's cache of the lanes does
+#: The kernel modules whose code or constants the lanes compile in (numba's cache of the lanes does
 #: not see them change either).
-_INLINED = ("laws.py", "steppers.py", "roots.py", "walls.py", "../roots.py", "../boundaries.py")
+_INLINED = (
+    "__init__.py",
+    "laws.py",
+    "steppers.py",
+    "roots.py",
+    "walls.py",
+    "../roots.py",
+    "../boundaries.py",
+)
 
 
 def definitions_stamp(modules: tuple[str, ...] = _INLINED) -> str:

@@ -47,6 +47,7 @@ from numba import literally, njit, prange  # type: ignore[attr-defined]
 from numba.extending import overload
 from numpy.typing import NDArray
 
+from . import BOX_RULE
 from .gravity import SUM_FASTMATH
 from .laws import literal_code
 from .roots import first_crossing, hermite, reach
@@ -56,8 +57,6 @@ from .walls import LOG_FULL, RUNAWAY, release, wall_step
 FloatArray = NDArray[np.float64]
 
 LANES = 16
-#: The locate rule of a box (its walls' contacts resolved exactly; see :func:`_chunk`).
-_BOX = 5
 #: The flag word's value when a chunk's contact log is full (see
 #: :mod:`vecmech.engine.fan`: records overflowing set 1, a request to stop 2).
 _LOG_FULL = 3
@@ -202,7 +201,7 @@ def _sub(METHOD, K1, K2, K3, EV, q, st):  # type: ignore[no-untyped-def]
     r = step(METHOD, K1, K2, K3, h, x, y, z, vx, vy, vz, fc, im, P1, P2, P3)
     sn = s + 1.0
     f = (sn >= max_steps) | (tn >= t_end)
-    if EV == _BOX:
+    if EV == BOX_RULE:
         # a wall within reach of the step (the bound the walls' search uses), or a
         # particle resting on one: the scalar pass takes the step through its contacts
         near = _near(h, x, vx, r[0], r[3], lo[0], hi[0]) | _near(h, y, vy, r[1], r[4], lo[1], hi[1])
@@ -431,7 +430,7 @@ def _flagged(METHOD, K1, K2, K3, EV, ln, i, T, S, run, box, m, log, hs, chunk, e
     fc, im, P1, P2, P3 = _lane(T, ln, S)
     x = (T[_X, ln], T[_X + 1, ln], T[_X + 2, ln])
     v = (T[_V, ln], T[_V + 1, ln], T[_V + 2, ln])
-    if EV == _BOX:
+    if EV == BOX_RULE:
         return in_box(EV, METHOD, K1, K2, K3, ln, i, T, S, h, ts, x, v, box, m, log, hs, chunk)
     r = step(METHOD, K1, K2, K3, h, x[0], x[1], x[2], v[0], v[1], v[2], fc, im, P1, P2, P3)
     for k in range(3):
@@ -524,7 +523,7 @@ def in_box(EV: int, METHOD: int, K1: int, K2: int, K3: int, *lane: Any) -> bool:
 
 @overload(in_box, inline="always")
 def _in_box(EV, METHOD, K1, K2, K3, ln, i, T, S, h, ts, x, v, box, m, log, hs, chunk):  # type: ignore[no-untyped-def]
-    if literal_code(EV) != _BOX:
+    if literal_code(EV) != BOX_RULE:
 
         def never(EV, METHOD, K1, K2, K3, ln, i, T, S, h, ts, x, v, box, m, log, hs, chunk):  # type: ignore[no-untyped-def]
             return True
