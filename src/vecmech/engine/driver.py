@@ -9,6 +9,9 @@ Each step reads as its phases, in this order:
    events on the step's interpolant, in time order; the system is re-stepped to
    each with the integrator itself, the contact resolved (or the event logged,
    the particle frozen, the run ended), and the rest of the step taken again.
+   Particles that do not interact (forces on each alone, no collisions, a fixed
+   step) take their contacts each by itself, so that one particle's contact never
+   splits another's step: each path is the bits of that particle alone.
 3. **guard the state**: a non-finite state ends the run at the last good one.
 4. **walls by the chapter's rule** (``resolve = "clamp"``) and **step-rule events**.
 5. **ledger and guards**: the work ledger took each (sub)step as it was made;
@@ -32,7 +35,7 @@ from numpy.typing import NDArray
 from ..errors import SimulationError
 from ..events import Plane
 from ..integrators import Dynamics, StepResult
-from ..result import Event, Result
+from ..result import Contact, Event, Result
 from .ledger import Ledger
 from .locate import Hit, event_hits, sort_hits, step_rule_crossings
 from .pairs import PairError, Pairs
@@ -341,31 +344,42 @@ class Run:
         hold: bool = True,
         dyn: Dynamics | None = None,
         carry: FloatArray | None = None,
+        rows: NDArray[np.intp] | None = None,
     ) -> StepResult:
+        """The integrator's step of ``h`` from ``x, v`` (the rows ``rows`` of the
+        system, or all of it), with held particles put back where they are held."""
         try:
             r = self.problem.integrator.step(
                 self.dyn if dyn is None else dyn, t, x, v, h, F, carry=carry
             )
         except SimulationError as err:
             raise self._fail(str(err).split(" at t =")[0], err.particle) from err.__cause__
-        if hold and self._constrain(r, x, v, F):
+        if hold and self._constrain(r, x, v, F, rows):
             r.F1 = None
             r.carry = None  # (its compensated sums are of the state before the hold)
             r.dense = None  # (nor is the path of a held particle that)
         return r
 
-    def _constrain(self, r: StepResult, x0: FloatArray, v0: FloatArray, F: FloatArray) -> bool:
+    def _constrain(
+        self,
+        r: StepResult,
+        x0: FloatArray,
+        v0: FloatArray,
+        F: FloatArray,
+        rows: NDArray[np.intp] | None = None,
+    ) -> bool:
         """Hold frozen particles, particles resting on walls and spheres resting on
         each other at the end of the step ``r`` from ``x0, v0`` (forces ``F`` at its
-        start); True if anything changed."""
+        start; the system's ``rows``, or all of it); True if anything changed."""
         x1, v1 = r.x, r.v
         changed = False
-        if self.frozen.any():
-            x1[self.frozen] = x0[self.frozen]
-            v1[self.frozen] = v0[self.frozen]
+        frozen = self.frozen if rows is None else self.frozen[rows]
+        if frozen.any():
+            x1[frozen] = x0[frozen]
+            v1[frozen] = v0[frozen]
             changed = True
-        changed = self.walls.hold(x1, v1) or changed
-        if not self.pairs.resting:
+        changed = self.walls.hold(x1, v1, rows) or changed
+        if not self.pairs.resting or rows is not None:
             return changed
         r.held += self.pairs.hold(x1, v1, self._inverse_masses(), F.sum(axis=0))
         return True
@@ -393,42 +407,114 @@ class Run:
 
         Returns the per-force array at the new state and whether the run terminated.
         """
-        seg = _Segment(self.t, self.x, self.v, F, h, self.steps == 0)
+        seg = _Segment(self.t, self.x, self.v, F, h, self.steps == 0, self.dyn)
+        hits = None
+        if self._rowwise and _finite(trial):
+            hits = self._hits(seg, trial)
+            if any(hit.kind == 0 for hit in hits):
+                return self._advance_rows(seg, trial, hits), False
+        x1, v1, F1, stop, carry = self._segments(seg, trial, hits)
+        self.x, self.v, self.carry = x1, v1, carry
+        return F1, stop
+
+    @property
+    def _rowwise(self) -> bool:
+        """Whether each particle's contacts split its own step only: particles that
+        do not interact (forces on each alone, no collisions), a fixed step and no
+        terminal event. Then a particle's path does not depend on the others."""
+        p = self.problem
+        return (
+            p.system.n > 1
+            and p.forces.per_particle
+            and p.collisions is None
+            and not p.integrator.adaptive
+            and not any(ev.terminal for ev in p.events)
+        )
+
+    def _advance_rows(self, seg: _Segment, trial: StepResult, hits: list[Hit]) -> FloatArray:
+        """:meth:`_advance` for particles that do not interact, when some meet a wall
+        in the step: the others keep the trial (their events resolved on it), and
+        each of those particles takes its contacts by itself, as it would alone.
+        Returns the per-force array at the new state."""
+        busy = sorted({hit.row for hit in hits if hit.kind == 0})
+        quiet = np.ones(self.problem.system.n, dtype=bool)
+        quiet[busy] = False
+        held = self._held()
+        seg_work = None if trial.work is None else trial.work.copy()
+        logged = len(self.event_log), len(self.walls.log)
+        for hit in hits:
+            if hit.kind == 1 and quiet[hit.row] and not self.frozen[hit.row]:
+                self._event(seg, hit, trial, held, seg_work)  # (none is terminal)
+        x1, v1 = trial.x, trial.v
+        F1 = trial.F1 if trial.F1 is not None else self._eval(seg.t + seg.h, x1, v1)
+        self.ledger.add_step(
+            seg.x[quiet], seg.F[:, quiet], x1[quiet], F1[:, quiet],
+            None if seg_work is None else seg_work[:, quiet], held[quiet],
+        )  # fmt: skip
+        for r in busy:
+            x1[r], v1[r], F1[:, r] = self._advance_alone(seg, r)
+        self.event_log[logged[0] :] = sorted(self.event_log[logged[0] :], key=_time)
+        self.walls.log[logged[1] :] = sorted(self.walls.log[logged[1] :], key=_time)
+        self.x, self.v, self.carry = x1, v1, None
+        return F1
+
+    def _advance_alone(self, seg: _Segment, row: int) -> tuple[FloatArray, FloatArray, FloatArray]:
+        """Particle ``row``'s step from the start of ``seg``, taken by itself:
+        its position and velocity at the end, shape ``(d,)``, and its per-force
+        array there, shape ``(k, d)``."""
+        idx = np.array([row], dtype=np.intp)
+        dyn = Dynamics(self.problem.forces, self.problem.system.m[idx], idx)
+        one = _Segment(seg.t, seg.x[idx], seg.v[idx], seg.F[:, idx], seg.h, seg.first, dyn, idx)
+        trial = self._trial(one.t, one.x, one.v, one.h, one.F, dyn=dyn, rows=idx)
+        x1, v1, F1, _, _ = self._segments(one, trial)
+        return x1[0], v1[0], F1[:, 0]
+
+    def _segments(
+        self, seg: _Segment, trial: StepResult, hits: list[Hit] | None = None
+    ) -> tuple[FloatArray, FloatArray, FloatArray, bool, FloatArray | None]:
+        """The segments of a step from ``seg`` (its rows), given its trial (and its
+        hits, if found already): each contact and exact event resolved in time order.
+
+        Returns the state at the end, the per-force array there, whether a terminal
+        event ended the run, and what the method carries to the next step.
+        """
         for segment in range(_MAX_SEGMENTS):
             x1, v1 = trial.x, trial.v
-            if not (np.isfinite(x1).all() and np.isfinite(v1).all()):
+            if not _finite(trial):
                 # no contact or event is found on a NaN path: the step loop reports it
-                self.x, self.v = x1, v1
-                return F, False
+                return x1, v1, seg.F, False, None
             if segment and segment % 64 == 0:
                 self._guard_time()  # a long contact cascade is bounded too
-            held = self._held()
+            held = seg.take(self._held())
             seg_work = None if trial.work is None else trial.work.copy()
-            contact, ended = self._events_before_contact(seg, trial, held, seg_work)
+            contact, ended = self._events_before_contact(seg, trial, held, seg_work, hits)
+            hits = None
             if ended is not None:
-                return ended, True
+                return self.x, self.v, ended, True, None
             if not contact:
-                F1 = trial.F1 if trial.F1 is not None else self._eval(seg.t + seg.h, x1, v1)
+                F1 = trial.F1
+                if F1 is None:
+                    F1 = self._eval(seg.t + seg.h, x1, v1, seg.dyn)
                 self.ledger.add_step(seg.x, seg.F, x1, F1, seg_work, held)
                 self.ledger.add_collisions(trial.held)
-                self.x, self.v = x1, v1
-                self.carry = trial.carry if segment == 0 else None
-                return F1, False
+                return x1, v1, F1, False, trial.carry if segment == 0 else None
             self._contact(seg, contact, held)
-            if seg.h <= 1e-14 * h:
-                self.x, self.v = seg.x, seg.v
-                return seg.F, False
-            trial = self._trial(seg.t, seg.x, seg.v, seg.h, seg.F)
+            if seg.h <= 1e-14 * seg.h0:
+                return seg.x, seg.v, seg.F, False, None
+            trial = self._trial(seg.t, seg.x, seg.v, seg.h, seg.F, dyn=seg.dyn, rows=seg.rows)
         raise self._fail(f"more than {_MAX_SEGMENTS} contacts inside one step")
 
     def _hits(self, seg: _Segment, trial: StepResult) -> list[Hit]:
-        live = ~self.frozen
+        """Every contact and exact event on the segment's trial, in time order (rows
+        of the segment's arrays)."""
+        live = seg.take(~self.frozen)
         x1, v1, dense = trial.x, trial.v, trial.dense
-        walls = self.walls
-        hits = walls.hits(seg.x, seg.v, x1, v1, seg.h, live, dense) if walls.exact else []
-        hits += self._pair_hits(seg, trial, live)
+        walls, rows = self.walls, seg.rows
+        hits = walls.hits(seg.x, seg.v, x1, v1, seg.h, live, dense, rows) if walls.exact else []
+        if rows is None:
+            hits += self._pair_hits(seg, trial, live)
         events = self.problem.events
-        hits += event_hits(events, seg.x, seg.v, x1, v1, seg.h, live, seg.first, dense)
+        hits += event_hits(events, seg.x, seg.v, x1, v1, seg.h, live, seg.first, dense, rows)
         return sort_hits(hits)
 
     def _pair_hits(self, seg: _Segment, trial: StepResult, live: NDArray[np.bool_]) -> list[Hit]:
@@ -452,13 +538,15 @@ class Run:
         trial: StepResult,
         held: NDArray[np.bool_],
         seg_work: FloatArray | None,
+        hits: list[Hit] | None = None,
     ) -> tuple[list[Hit], FloatArray | None]:
-        """Resolve the exact events before the segment's first contact; returns the
-        first contact's hits (all at its instant) and, if a terminal event ended the
-        run, the per-force array at its state."""
+        """Resolve the exact events before the segment's first contact (among
+        ``hits``, or those on the trial); returns the first contact's hits (all at
+        its instant) and, if a terminal event ended the run, the per-force array at
+        its state."""
         contact: list[Hit] = []
-        for hit in self._hits(seg, trial):
-            if self.frozen[hit.row]:
+        for hit in self._hits(seg, trial) if hits is None else hits:
+            if self.frozen[seg.row(hit.row)]:
                 continue
             if contact:
                 if hit.kind == 0 and hit.s <= contact[0].s * (1 + 1e-12) + 1e-15:
@@ -498,16 +586,17 @@ class Run:
             j = hit.row
         xe, ve = re.x, re.v
         ev.place(xe[j])
-        self._log_event(hit.event, hit.row, seg.t + tau, xe[j], ve[j], hit.direction)
+        row = seg.row(hit.row)
+        self._log_event(hit.event, row, seg.t + tau, xe[j], ve[j], hit.direction)
         if ev.terminal:
-            Fe = self._eval(seg.t + tau, xe, ve)
+            Fe = self._eval(seg.t + tau, xe, ve, seg.dyn)
             self.ledger.add_step(seg.x, seg.F, xe, Fe, re.work, held)
             self.ledger.add_collisions(re.held)
             self.t, self.x, self.v = seg.t + tau, xe, ve
-            self._terminate(ev, hit.row, seg.t + tau)
+            self._terminate(ev, row, seg.t + tau)
             return Fe
         if ev.freeze:
-            self.frozen[hit.row] = True
+            self.frozen[row] = True
             trial.x[hit.row], trial.v[hit.row] = xe[j], ve[j]
             trial.F1 = None
             trial.carry = None
@@ -524,14 +613,14 @@ class Run:
         on_walls = [hit for hit in contact if hit.other < 0]
         if on_walls:
             self.walls.place(on_walls, xc)
-        Fpre = self._eval(seg.t + tau, xc, vc)
+        Fpre = self._eval(seg.t + tau, xc, vc, seg.dyn)
         self.ledger.add_step(seg.x, seg.F, xc, Fpre, re.work, held)
         self.ledger.add_collisions(re.held)
         if on_walls:
-            a = self.dyn.accel(Fpre)
+            a = seg.dyn.accel(Fpre)
             t, dt = seg.t + tau, self.problem.dt
-            before = self.walls.reflect(on_walls, vc, a, dt, t, self._names)
-            self.ledger.add_reflections(self.problem.system.m, before, vc)
+            before = self.walls.reflect(on_walls, vc, a, dt, t, self._names, seg.rows)
+            self.ledger.add_reflections(seg.dyn.m, before, vc)
         if len(on_walls) < len(contact):
             pairs = [hit for hit in contact if hit.other >= 0]
             w, a = self._inverse_masses(), self.dyn.accel(Fpre)
@@ -540,26 +629,27 @@ class Run:
             except PairError as err:
                 raise self._fail(str(err)) from None
             self.ledger.add_collisions(change)
-        Fpost = self._eval(seg.t + tau, xc, vc) if self.dyn.velocity_dependent else Fpre
+        Fpost = self._eval(seg.t + tau, xc, vc, seg.dyn) if seg.dyn.velocity_dependent else Fpre
         seg.move(xc, vc, Fpost, tau)
 
     def _restep(
         self, seg: _Segment, tau: float, hold: bool = True, rows: list[int] | None = None
     ) -> StepResult:
-        """The whole system advanced by ``tau`` from the segment's start with the
+        """The segment's particles advanced by ``tau`` from its start with the
         integrator itself; with ``hold=False`` frozen and resting particles are not
-        held (for a caller that reads only rows that are neither); with ``rows`` (a
-        per-particle force set, ``hold=False``) only those particles, by themselves:
-        the result's rows are theirs, in that order."""
+        held (for a caller that reads only rows that are neither); with ``rows`` (of
+        the segment's arrays; a per-particle force set, ``hold=False``) only those
+        particles, by themselves: the result's rows are theirs, in that order."""
         x, v, F = seg.x, seg.v, seg.F
-        dyn = self.dyn
+        dyn, on = seg.dyn, seg.rows
         if rows is not None:
             idx = np.asarray(rows, dtype=np.intp)
             x, v, F = x[idx], v[idx], F[:, idx]
-            dyn = Dynamics(self.problem.forces, self.problem.system.m[idx], idx)
+            on = idx if seg.rows is None else seg.rows[idx]
+            dyn = Dynamics(self.problem.forces, self.problem.system.m[on], on)
         if tau <= 0.0:
             return StepResult(x.copy(), v.copy(), work=np.zeros((len(F), x.shape[0])))
-        return self._trial(seg.t, x, v, tau, F, hold and rows is None, dyn)
+        return self._trial(seg.t, x, v, tau, F, hold and rows is None, dyn, rows=on)
 
     def _terminate(self, ev: Plane, row: int, t: float, rule: str = "") -> None:
         self.status = "terminated"
@@ -693,9 +783,11 @@ class Run:
         except SimulationError as err:
             raise self._fail(str(err).split(" at t =")[0], err.particle) from err.__cause__
 
-    def _eval(self, t: float, x: FloatArray, v: FloatArray) -> FloatArray:
+    def _eval(
+        self, t: float, x: FloatArray, v: FloatArray, dyn: Dynamics | None = None
+    ) -> FloatArray:
         try:
-            return self.dyn.per_force(t, x, v)
+            return (self.dyn if dyn is None else dyn).per_force(t, x, v)
         except SimulationError as err:
             raise self._fail(str(err).split(" at t =")[0], err.particle) from err.__cause__
 
@@ -709,15 +801,43 @@ class Run:
 
 
 class _Segment:
-    """The start of the part of a step not yet taken (after the contacts so far)."""
+    """The start of the part of a step not yet taken (after the contacts so far),
+    for the system's particles ``rows`` (all of them when None), whose right-hand
+    side is ``dyn``; ``h0`` is the whole step."""
 
     def __init__(
-        self, t: float, x: FloatArray, v: FloatArray, F: FloatArray, h: float, first: bool
+        self,
+        t: float,
+        x: FloatArray,
+        v: FloatArray,
+        F: FloatArray,
+        h: float,
+        first: bool,
+        dyn: Dynamics,
+        rows: NDArray[np.intp] | None = None,
     ) -> None:
         self.t, self.x, self.v, self.F, self.h, self.first = t, x, v, F, h, first
+        self.h0, self.dyn, self.rows = h, dyn, rows
+
+    def row(self, i: int) -> int:
+        """The system's index of the segment's row ``i``."""
+        return i if self.rows is None else int(self.rows[i])
+
+    def take(self, a: NDArray[Any]) -> NDArray[Any]:
+        """The segment's rows of a per-particle array (first axis)."""
+        return a if self.rows is None else a[self.rows]
 
     def move(self, x: FloatArray, v: FloatArray, F: FloatArray, tau: float) -> None:
         """Start the rest of the step at time ``t + tau``, state ``x, v``, forces ``F``."""
         self.t, self.x, self.v, self.F = self.t + tau, x, v, F
         self.h -= tau
         self.first = False
+
+
+def _finite(trial: StepResult) -> bool:
+    """Whether a trial step's state is finite."""
+    return bool(np.isfinite(trial.x).all() and np.isfinite(trial.v).all())
+
+
+def _time(entry: Event | Contact) -> float:
+    return entry.t

@@ -10,13 +10,10 @@ event plane, or the walls of a box (:mod:`vecmech.kernels.walls`: each contact
 at its exact time, O(1) a contact).
 The arithmetic is the general driver's, step for step: the same step times, the
 same interpolant and root finding for events and contacts, the same re-step to
-them, the same work quadrature; a particle's result agrees with the numpy
-driver's run of that particle alone to rounding (to the bit in the tests).
-
-(With walls, the numpy driver takes a system as one: a contact splits every
-particle's step, where here it splits its own particle's only. The two agree to
-rounding for a method that is exact on the forces, such as Verlet under gravity,
-and otherwise to the method's error.)
+them, the same work quadrature. A particle's path is the bits of the numpy
+driver's run of the same system, and of that particle alone (the driver, too,
+splits only a contacting particle's step at its contact); the work totals agree
+to rounding (they are summed in another order).
 
 :func:`vecmech.engine.choose_engine` picks it when :func:`eligible` (and, for
 ``engine="auto"``, :func:`worthwhile`) say so; otherwise the numpy driver runs.

@@ -52,15 +52,19 @@ def event_hits(
     live: NDArray[np.bool_],
     first: bool,
     dense: DenseOutput | None = None,
+    system_rows: NDArray[np.intp] | None = None,
 ) -> list[Hit]:
     """Exact events' crossings by ``live (n,)`` particles on the step from ``x0, v0``
     to ``x1, v1 (n, d)`` of length ``h``; ``first``: the run's first step. With the
-    step's ``dense`` output they are found on it, otherwise on the cubic."""
+    step's ``dense`` output they are found on it, otherwise on the cubic. The
+    arrays are the system's ``system_rows`` (all of it when None); a hit's row is
+    theirs."""
     hits: list[Hit] = []
     for j, ev in enumerate(events):
         if ev.locate != "exact":
             continue
-        rows = ev.rows[live[ev.rows]]
+        watched = ev.rows if system_rows is None else np.flatnonzero(np.isin(system_rows, ev.rows))
+        rows = watched[live[watched]]
         if rows.size == 0:
             continue
         g0, g1 = ev.level(x0[rows]), ev.level(x1[rows])

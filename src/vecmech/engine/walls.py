@@ -54,14 +54,16 @@ class Walls:
         """Particles resting on some wall, shape ``(n,)``."""
         return np.asarray(np.any(self.resting >= 0, axis=1))
 
-    def hold(self, x1: FloatArray, v1: FloatArray) -> bool:
-        """Put resting particles back on their walls at rest; True if any rests."""
+    def hold(self, x1: FloatArray, v1: FloatArray, rows: NDArray[np.intp] | None = None) -> bool:
+        """Put resting particles back on their walls at rest (``x1, v1`` are the
+        system's ``rows``, or all of it); True if any rests."""
         if self.box is None:
             return False
-        rp, rk = np.nonzero(self.resting >= 0)
+        resting = self._resting(rows)
+        rp, rk = np.nonzero(resting >= 0)
         if not rp.size:
             return False
-        side = self.resting[rp, rk]
+        side = resting[rp, rk]
         x1[rp, rk] = np.where(side == 0, self.box.lo[rk], self.box.hi[rk])
         v1[rp, rk] = 0.0
         return True
@@ -81,16 +83,19 @@ class Walls:
         h: float,
         live: NDArray[np.bool_],
         dense: DenseOutput | None = None,
+        rows: NDArray[np.intp] | None = None,
     ) -> list[Hit]:
         """Contacts of ``live`` particles on the step from ``x0, v0`` to ``x1, v1
         (n, d)`` of length ``h``, each at its fraction of the step (on the step's
-        ``dense`` output where it has one, otherwise on the cubic)."""
+        ``dense`` output where it has one, otherwise on the cubic). The arrays are
+        the system's ``rows`` (all of it when None); a hit's row is theirs."""
         out: list[Hit] = []
         box = self.box
         if box is None:
             return out
+        resting = self._resting(rows)
         if dense is not None:
-            return self._dense_hits(box, x0, x1, live, dense)
+            return self._dense_hits(box, x0, x1, live, dense, resting)
         near = _near_walls(box, x0, v0, x1, v1, h) & live[:, None, None]
         if not near.any():
             return out
@@ -98,7 +103,7 @@ class Walls:
             for side, wall in ((0, box.lo[k]), (1, box.hi[k])):
                 if not math.isfinite(wall):
                     continue
-                rows = np.nonzero(near[:, k, side] & (self.resting[:, k] != side))[0]
+                rows = np.nonzero(near[:, k, side] & (resting[:, k] != side))[0]
                 if rows.size == 0:
                     continue
                 sign = 1.0 if side == 0 else -1.0  # g >= 0 inside
@@ -118,6 +123,7 @@ class Walls:
         x1: FloatArray,
         live: NDArray[np.bool_],
         dense: DenseOutput,
+        resting: NDArray[np.int8],
     ) -> list[Hit]:
         """:meth:`hits` on a dense output: every live particle not resting on the wall."""
         out: list[Hit] = []
@@ -125,7 +131,7 @@ class Walls:
             for side, wall in ((0, box.lo[k]), (1, box.hi[k])):
                 if not math.isfinite(wall):
                     continue
-                rows = np.nonzero(live & (self.resting[:, k] != side))[0]
+                rows = np.nonzero(live & (resting[:, k] != side))[0]
                 if rows.size == 0:
                     continue
                 sign = 1.0 if side == 0 else -1.0  # g >= 0 inside
@@ -155,10 +161,12 @@ class Walls:
         dt: float,
         t: float,
         names: list[str],
+        rows: NDArray[np.intp] | None = None,
     ) -> FloatArray:
-        """Resolve simultaneous contacts at time ``t``: velocities ``vc (n, d)`` in
-        place, given the accelerations ``a (n, d)`` there; logs each contact and
-        returns the velocities before, shape ``(n, d)``."""
+        """Resolve simultaneous contacts at time ``t``: velocities ``vc (n, d)`` (of
+        the system's ``rows``, or all of it) in place, given the accelerations
+        ``a (n, d)`` there; logs each contact and returns the velocities before,
+        shape ``(n, d)``."""
         box = self._box()
         before = vc.copy()
         e = box.restitution
@@ -168,8 +176,8 @@ class Walls:
             r, k = hit.row, hit.axis
             if settles(float(vc[r, k]), float(a[r, k]), hit.side, box.rest_fraction, dt):
                 vc[r, k] = 0.0  # the Zeno cascade has converged: rest on the wall
-                self.resting[r, k] = hit.side
-            self._log(t, names[r], k, hit.side, before[r], vc[r])
+                self.resting[r if rows is None else rows[r], k] = hit.side
+            self._log(t, names[r if rows is None else rows[r]], k, hit.side, before[r], vc[r])
         return before
 
     def clamp(
@@ -203,6 +211,10 @@ class Walls:
                 tuple(map(float, after)),
             )
         )
+
+    def _resting(self, rows: NDArray[np.intp] | None) -> NDArray[np.int8]:
+        """:attr:`resting` of the system's ``rows`` (all of it when None)."""
+        return self.resting if rows is None else self.resting[rows]
 
     def _box(self) -> Box:
         if self.box is None:
