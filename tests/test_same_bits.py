@@ -4,6 +4,7 @@ bits, and a particle's path does not depend on particles it does not touch."""
 from __future__ import annotations
 
 import numpy as np
+import pytest
 
 import vecmech as vm
 
@@ -47,3 +48,69 @@ def test_300_balls_in_a_box_give_the_same_bits_on_every_engine_and_alone():
         np.testing.assert_array_equal(numpy.x[:, i], alone.x[:, 0])
         np.testing.assert_array_equal(numpy.v[:, i], alone.v[:, 0])
         assert [c for c in numpy.contacts if c.particle == s.names[i]] == list(alone.contacts)
+
+
+def _example_scenarios():
+    from importlib.resources import files
+
+    return sorted(p.name for p in files("vecmech").joinpath("scenarios").iterdir())
+
+
+#: Larger examples take the numpy driver minutes (the 2,000-disk gas).
+_NUMPY_MAX_PARTICLES = 500
+
+
+def _compiled_executor(name):
+    from vecmech.engine.executors import _compiled_executor
+    from vecmech.scenario import load
+
+    problem = load(_scenario_path(name)).build().problem
+    if problem.system.n > _NUMPY_MAX_PARTICLES:
+        return None
+    return _compiled_executor(problem, "compiled")
+
+
+def _scenario_path(name):
+    from importlib.resources import files
+
+    return str(files("vecmech").joinpath("scenarios", name))
+
+
+def _cases():
+    out = []
+    for name in _example_scenarios():
+        executor = _compiled_executor(name)
+        if executor is None:
+            continue
+        marks = []
+        if executor == "gas":
+            marks = [pytest.mark.xfail(strict=True, reason=_GAS_ORDER)]
+        out.append(pytest.param(name, marks=marks, id=f"{name}-{executor}"))
+    return out
+
+
+#: The one disagreement left between engines: the compiled gas takes the contacts
+#: of one instant one at a time in (time, particle) order, where the numpy driver
+#: sweeps them in pair order; a rack of touching balls breaks differently.
+_GAS_ORDER = "simultaneous contacts are taken in another order by the compiled gas"
+
+
+@pytest.mark.parametrize("name", _cases())
+def test_each_example_scenario_gives_the_same_bits_on_every_engine(name):
+    from vecmech.engine import execute
+    from vecmech.scenario import load
+
+    numpy = execute(load(_scenario_path(name)).build().problem, engine="numpy")
+    fast = execute(load(_scenario_path(name)).build().problem, engine="compiled")
+    assert (numpy.engine, fast.engine) == ("numpy", "compiled")
+    for key in ("t", "x", "v"):
+        np.testing.assert_array_equal(getattr(fast, key), getattr(numpy, key), err_msg=key)
+    assert (fast.status, fast.message, fast.steps) == (numpy.status, numpy.message, numpy.steps)
+    assert list(fast.events) == list(numpy.events)
+    assert list(fast.contacts) == list(numpy.contacts)
+    assert list(fast.collisions) == list(numpy.collisions)
+    # the energies are sums over particles and steps, taken in another order
+    scale = float(np.abs(numpy.kinetic).max() + np.abs(numpy.potential).max())
+    for key in ("kinetic", "potential", "work_history", "boundary_history"):
+        want, got = getattr(numpy, key), getattr(fast, key)
+        np.testing.assert_allclose(got, want, rtol=0, atol=1e-13 * scale, err_msg=key)

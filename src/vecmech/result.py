@@ -401,6 +401,9 @@ class Result:
         Steps each particle took before it stopped (independent-particle runs only).
     engine : {"numpy", "compiled"}
         The executor that ran it (see :func:`vecmech.engine.choose_engine`).
+    warnings : list of str
+        What makes the result untrustworthy, if anything (see
+        :mod:`vecmech.engine.trust`); made when first read.
     """
 
     t: FloatArray
@@ -425,6 +428,19 @@ class Result:
     particle_work: FloatArray | None = None
     particle_steps: NDArray[np.integer[Any]] | None = None
     engine: str = "numpy"
+    _checks: Callable[[Result], list[str]] | None = field(default=None, repr=False)
+    _warnings: list[str] | None = field(default=None, repr=False)
+
+    def check_with(self, checks: Callable[[Result], list[str]]) -> None:
+        """Let ``checks(result)`` make :attr:`warnings` (when first read)."""
+        self._checks, self._warnings = checks, None
+
+    @property
+    def warnings(self) -> list[str]:
+        """What makes this result untrustworthy (short sentences), if anything."""
+        if self._warnings is None:
+            self._warnings = [] if self._checks is None else self._checks(self)
+        return self._warnings
 
     def __repr__(self) -> str:
         """A short account: status, time span, steps, particles, events (no arrays)."""

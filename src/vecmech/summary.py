@@ -103,6 +103,7 @@ def _summary(result: Result) -> dict[str, Any]:
         "boundary_work": _num(result.boundary_work),
         **_collision_work(result),
         "work_residual": _num(result.work_residual),
+        "warnings": list(result.warnings),
     }
 
 

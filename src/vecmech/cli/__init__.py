@@ -77,11 +77,17 @@ def _add_run(sub: Any) -> None:
         metavar="N|TIME",
         help='write a checkpoint every N steps, or every simulated TIME such as "10 s"',
     )
+    r.add_argument(
+        "--strict", action="store_true", help="exit 1 when the run has warnings (see the summary)"
+    )
 
     rs = sub.add_parser("resume", help="finish a checkpointed run in DIR")
     rs.add_argument("dir", help="the run's --out directory")
     rs.add_argument("--json", action="store_true", help="print the summary as JSON on stdout")
     rs.add_argument("--quiet", action="store_true", help="no progress bar")
+    rs.add_argument(
+        "--strict", action="store_true", help="exit 1 when the run has warnings (see the summary)"
+    )
 
 
 def _add_sweep(sub: Any) -> None:

@@ -53,6 +53,11 @@ class Progress:
             self.bar.close()
 
 
+def plural(n: int, word: str) -> str:
+    """``1 contact``, ``2 contacts``."""
+    return f"{n} {word}" if n == 1 else f"{n} {word}s"
+
+
 def _fmt(v: Any) -> str:
     if v is None:
         return "-"
@@ -89,14 +94,18 @@ def print_summary(s: dict[str, Any]) -> None:
     _print_events(s["events"])
     contacts = s["contacts"]
     if isinstance(contacts, dict):
-        w(f"  {contacts['count']} wall contacts, last at t = {_fmt(contacts['t']['max'])} s\n")
+        last = contacts["t"]["max"]
+        w(f"  {plural(contacts['count'], 'wall contact')}, last at t = {_fmt(last)} s\n")
     elif contacts:
-        w(f"  {len(contacts)} wall contacts, last at t = {_fmt(contacts[-1]['t'])} s\n")
+        last = contacts[-1]["t"]
+        w(f"  {plural(len(contacts), 'wall contact')}, last at t = {_fmt(last)} s\n")
     collisions = s.get("collisions")
     if isinstance(collisions, dict):
-        w(f"  {collisions['count']} collisions, last at t = {_fmt(collisions['t']['max'])} s\n")
+        last = collisions["t"]["max"]
+        w(f"  {plural(collisions['count'], 'collision')}, last at t = {_fmt(last)} s\n")
     elif collisions:
-        w(f"  {len(collisions)} collisions, last at t = {_fmt(collisions[-1]['t'])} s\n")
+        last = collisions[-1]["t"]
+        w(f"  {plural(len(collisions), 'collision')}, last at t = {_fmt(last)} s\n")
 
 
 def _print_particles(parts: Any) -> None:
@@ -123,7 +132,7 @@ def _print_events(events: Any) -> None:
         for name, ev in events["by_event"].items():
             t = ev["t"]
             w(
-                f"  event {name}: {ev['count']} times, t from {_fmt(t['min'])} to "
+                f"  event {name}: {plural(ev['count'], 'time')}, t from {_fmt(t['min'])} to "
                 f"{_fmt(t['max'])} s (median {_fmt(t['median'])})\n"
             )
         return
@@ -133,4 +142,4 @@ def _print_events(events: Any) -> None:
             f"x = {_fmt(ev['position'])} m\n"
         )
     if len(events) > 10:
-        w(f"  ... and {len(events) - 10} more events\n")
+        w(f"  ... and {len(events) - 10} more\n")

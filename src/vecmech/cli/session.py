@@ -14,7 +14,7 @@ from typing import Any
 
 from ..errors import SimulationError, ValidationError
 from .files import plot_run, to_json, write_atomic, write_tables
-from .printing import Progress, fail, print_summary
+from .printing import Progress, fail, plural, print_summary
 
 
 class Session:
@@ -237,9 +237,13 @@ def _finish_run(session: Session, go: Callable[[], Any], args: argparse.Namespac
             sys.stdout.write(f"  wrote {files} to {out}\n")
             if getattr(args, "plot", False):
                 sys.stdout.write(f"  drew {out / 'figures.png'}\n")
+    for warning in summary["warnings"]:
+        sys.stderr.write(f"vecmech: warning: {warning}\n")
     if result.status == "interrupted":
         sys.stderr.write(f"vecmech: {result.message}\n")
         return 128 + (session.caught[0] if session.caught else 2)
+    if summary["warnings"] and getattr(args, "strict", False):
+        return fail(f"--strict: the run has {plural(len(summary['warnings']), 'warning')}", 1)
     return 0
 
 

@@ -27,6 +27,7 @@ from __future__ import annotations
 import math
 import time
 from collections.abc import Callable
+from functools import partial
 from typing import Any
 
 import numpy as np
@@ -41,6 +42,7 @@ from .locate import Hit, event_hits, sort_hits, step_rule_crossings
 from .pairs import PairError, Pairs
 from .problem import Problem
 from .recorder import Recorder
+from .trust import warnings_of
 from .walls import Walls
 
 __all__ = ["Run"]
@@ -194,7 +196,7 @@ class Run:
         """What the run has recorded so far, as a Result."""
         rec = self.records
         p = self.problem
-        return Result(
+        res = Result(
             t=rec.column("t"),
             x=rec.column("x"),
             v=rec.column("v"),
@@ -216,6 +218,8 @@ class Run:
             collision_history=rec.column("collision") if p.collisions else np.zeros(0),
             engine="numpy",
         )
+        res.check_with(partial(warnings_of, p))
+        return res
 
     def stopped_at_start(self, message: str) -> Result:
         """The result of a run stopped before anything was kept: its initial state
@@ -304,12 +308,9 @@ class Run:
         """Why a running run ends now (every particle frozen, the steps, the time),
         or None while it goes on."""
         p = self.problem
-        if self.steps and self.frozen.all():
-            return "every particle was frozen by an event"
-        if self.steps >= p.max_steps:
-            return f"max_steps = {self.steps} reached at t = {self.t:.9g} s"
-        if self.t >= p.t_end:
-            return f"t_end = {p.t_end:.9g} s reached after {self.steps} steps"
+        frozen = bool(self.steps and self.frozen.all())
+        if frozen or self.steps >= p.max_steps or self.t >= p.t_end:
+            return p.end_message(self.steps, self.t, frozen)
         return None
 
     # -- phase 1: the trial step --------------------------------------------------------
@@ -651,11 +652,9 @@ class Run:
             return StepResult(x.copy(), v.copy(), work=np.zeros((len(F), x.shape[0])))
         return self._trial(seg.t, x, v, tau, F, hold and rows is None, dyn, rows=on)
 
-    def _terminate(self, ev: Plane, row: int, t: float, rule: str = "") -> None:
+    def _terminate(self, ev: Plane, row: int, t: float) -> None:
         self.status = "terminated"
-        self.message = (
-            f"terminal event {ev.name!r} ({self.problem.system.names[row]}) at t = {t:.9g} s{rule}"
-        )
+        self.message = self.problem.terminal_message(ev, self.problem.system.names[row], t)
 
     def _log_event(
         self, j: int, row: int, t: float, x: FloatArray, v: FloatArray, direction: int
@@ -710,7 +709,7 @@ class Run:
                 if ev.freeze:
                     self.frozen[r] = True
             if ev.terminal and rows.size:
-                self._terminate(ev, int(rows[0]), self.t, " (first step past the plane)")
+                self._terminate(ev, int(rows[0]), self.t)
                 return True
         return False
 

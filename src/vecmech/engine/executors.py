@@ -23,6 +23,7 @@ from ..errors import ValidationError
 from ..result import Result
 from .driver import Run
 from .problem import Problem
+from .trust import warnings_of
 from .watch import watched
 
 __all__ = ["ENGINES", "Engine", "choose_engine", "execute"]
@@ -96,6 +97,7 @@ def execute(
         if isinstance(res, Result):
             if progress is not None:
                 progress(1.0)
+            res.check_with(partial(warnings_of, problem))
             return res
         if res == "stopped":
             return Run(problem).stopped_at_start(_STOPPED)

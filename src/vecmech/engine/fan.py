@@ -550,13 +550,7 @@ def _ending(problem: Problem, S: int, nfired: int, t_final: float) -> tuple[str,
     """The status and message of a run of ``S`` steps in which ``nfired`` particles'
     events fired."""
     ev = problem.events[0] if problem.events else None
-    if S == 0:
-        return "completed", "nothing to do: t_end or max_steps already reached"
-    if ev is not None and ev.terminal and nfired:
-        name = problem.system.names[0]
-        return "terminated", f"terminal event {ev.name!r} ({name}) at t = {t_final:.9g} s"
-    if ev is not None and nfired == problem.system.n:
-        return "completed", "every particle was frozen by an event"
-    if S >= problem.max_steps:
-        return "completed", f"max_steps = {S} reached at t = {t_final:.9g} s"
-    return "completed", f"t_end = {problem.t_end:.9g} s reached after {S} steps"
+    if S and ev is not None and ev.terminal and nfired:
+        return "terminated", problem.terminal_message(ev, problem.system.names[0], t_final)
+    every_frozen = ev is not None and nfired == problem.system.n
+    return "completed", problem.end_message(S, t_final, every_frozen)

@@ -153,13 +153,23 @@ class Problem:
         b = steps / self.max_steps if math.isfinite(self.max_steps) else 0.0
         return min(1.0, max(a, b))
 
-    def end_message(self, steps: int, t: float) -> str:
-        """The message of a run that ended by itself at ``steps`` steps and time ``t``."""
+    def end_message(self, steps: int, t: float, every_frozen: bool = False) -> str:
+        """The message of a run that ended by itself at ``steps`` steps and time ``t``
+        (``every_frozen``: every particle was frozen by an event). Every executor's
+        end messages are these and :meth:`terminal_message`."""
         if steps == 0:
             return "nothing to do: t_end or max_steps already reached"
+        if every_frozen:
+            return "every particle was frozen by an event"
         if steps >= self.max_steps:
             return f"max_steps = {steps} reached at t = {t:.9g} s"
         return f"t_end = {self.t_end:.9g} s reached after {steps} steps"
+
+    @staticmethod
+    def terminal_message(event: Plane, particle: str, t: float) -> str:
+        """The message of a run that ``event`` of ``particle`` ended at time ``t``."""
+        rule = " (first step past the plane)" if event.locate == "step" else ""
+        return f"terminal event {event.name!r} ({particle}) at t = {t:.9g} s{rule}"
 
     @property
     def quadrature(self) -> NDArray[np.bool_]:

@@ -17,6 +17,7 @@ and call it per lane (see :mod:`vecmech.kernels.laws`).
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
 from typing import Any, ClassVar
@@ -119,6 +120,19 @@ class Force:
     keys: ClassVar[dict[str, Key]] = {}
     #: Whether the scenario table may name the ``particles`` it acts on.
     selectable: ClassVar[bool] = True
+
+    @property
+    def dissipative(self) -> bool:
+        """Whether the force can only take energy (a drag through still air): its
+        work is never positive in a run that resolves it."""
+        return False
+
+    def step_limits(self, m: FloatArray, v: FloatArray) -> tuple[FloatArray, str]:
+        """The longest fixed step (s) that resolves this force for particles of
+        masses ``m (n,)`` at each of the velocities ``v (k, n, d)`` a run recorded,
+        shape ``(k,)``, and the rule it comes from (``"m / b"``); ``inf`` for a
+        force with no timescale of its own."""
+        return np.full(v.shape[0], math.inf), ""
 
     @classmethod
     def from_spec(cls, spec: SpecReader, name: str | None, particles: list[str] | None) -> Force:

@@ -3,6 +3,7 @@ law written once for the numpy and the compiled executors."""
 
 from __future__ import annotations
 
+import math
 from collections.abc import Sequence
 from typing import Any, ClassVar
 
@@ -36,6 +37,8 @@ class _Drag(FieldForce):
 
     velocity_dependent = True
     symbol = ""
+    #: How its timescale is computed, for :meth:`step_limit`'s message.
+    timescale = ""
 
     def __init__(
         self,
@@ -63,6 +66,22 @@ class _Drag(FieldForce):
     def params(self) -> tuple[float, float, float, float, float, float]:
         return (*padded(self.wind), float(getattr(self, self.symbol)), 0.0, 0.0)
 
+    @property
+    def dissipative(self) -> bool:
+        return not np.any(self.wind)
+
+    def step_limits(self, m: FloatArray, v: FloatArray) -> tuple[FloatArray, str]:
+        rows = slice(None) if self._idx is None else self._idx
+        rate = self._rates(v[:, rows] - self.wind) * self.coefficients(rows) / m[rows]
+        fastest = np.max(rate, axis=1, initial=0.0)
+        with np.errstate(divide="ignore"):
+            return np.where(fastest > 0, 1.0 / fastest, math.inf), self.timescale
+
+    def _rates(self, relative: FloatArray) -> FloatArray:
+        """The drag's coefficient times what it grows with, per record and particle,
+        for the velocities relative to the air ``(k, n, d)``: shape ``(k, n)``."""
+        raise NotImplementedError
+
 
 class LinearDrag(_Drag):
     """Linear (Stokes) drag ``F = -b (v - w)``.
@@ -78,6 +97,7 @@ class LinearDrag(_Drag):
     kind = "linear_drag"
     law = linear_law
     symbol = "b"
+    timescale = "m / b"
     b: float
     keys: ClassVar[dict[str, Key]] = {
         "b": Key("linear_drag", required=True),
@@ -92,6 +112,9 @@ class LinearDrag(_Drag):
         particles: Sequence[str] | None = None,
     ) -> None:
         super().__init__(b, wind, name, particles)
+
+    def _rates(self, relative: FloatArray) -> FloatArray:
+        return np.full(relative.shape[:2], self.b)
 
 
 class QuadraticDrag(_Drag):
@@ -108,6 +131,7 @@ class QuadraticDrag(_Drag):
     kind = "quadratic_drag"
     law = quadratic_law
     symbol = "c"
+    timescale = "m / (c |v|) at the fastest"
     c: float
     keys: ClassVar[dict[str, Key]] = {
         "c": Key("quadratic_drag", required=True),
@@ -122,3 +146,6 @@ class QuadraticDrag(_Drag):
         particles: Sequence[str] | None = None,
     ) -> None:
         super().__init__(c, wind, name, particles)
+
+    def _rates(self, relative: FloatArray) -> FloatArray:
+        return np.asarray(self.c * np.sqrt(np.einsum("knd,knd->kn", relative, relative)))

@@ -3,6 +3,7 @@ with damping along the spring's axis."""
 
 from __future__ import annotations
 
+import math
 from collections.abc import Sequence
 from typing import ClassVar
 
@@ -154,6 +155,11 @@ class Spring(Force):
         if self._ib >= 0:
             out[self._ib] = -f
         return out
+
+    def step_limits(self, m: FloatArray, v: FloatArray) -> tuple[FloatArray, str]:
+        inverse = 1.0 / m[self._ia] + (1.0 / m[self._ib] if self._ib >= 0 else 0.0)
+        omega = math.sqrt(self.k * inverse)
+        return np.full(v.shape[0], 2.0 / omega if omega > 0 else math.inf), "2 / ω"
 
     def potential(self, x: FloatArray, m: FloatArray) -> float:
         _, length = self._axis(x)
