@@ -205,3 +205,14 @@ def test_no_progress_bar_when_piped(example):
     notes = ("vecmech: compiling the whole-system kernels", "vecmech: compiled in ")
     assert p.returncode == 0
     assert all(line.startswith(notes) for line in p.stderr.splitlines())
+
+
+def test_rounding_is_printed_as_zero_and_counts_agree_with_their_nouns(capsys):
+    # the cradle's first ball ends at -3e-19 m and at rest, to rounding
+    assert main(["run", "newtons-cradle", "--quiet"]) == 0
+    out = capsys.readouterr().out
+    assert "ball1  x = (0, 0) m   v = (0, 0) m/s" in out
+    assert "ball5  x = (0.56, 0) m   v = (1, 0) m/s" in out
+    assert "4 collisions, last at" in out
+    assert main(["run", "bouncing-ball", "--quiet"]) == 0
+    assert " wall contacts, last at" in capsys.readouterr().out

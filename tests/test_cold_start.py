@@ -26,11 +26,13 @@ def test_a_kernel_that_compiles_says_so_and_a_cached_one_does_not(tmp_path, exam
     lines = first.stderr.splitlines()
     assert lines[0] == "vecmech: compiling the per-particle kernels, once for this machine ..."
     assert lines[1].startswith("vecmech: compiled in ") and lines[1].endswith(" s")
+    warned = lines[2:]  # (the chapter's Euler-Cromer at dt = 20 ms: a 1.7 % energy error)
+    assert warned and all(w.startswith("vecmech: warning: ") for w in warned)
     again = run(["run", fan], cache)
-    assert again.returncode == 0 and again.stderr == ""
+    assert again.returncode == 0 and again.stderr.splitlines() == warned
     assert again.stdout == first.stdout  # the same run, loaded from the cache
     quiet = run(["run", fan, "--quiet"], tmp_path / "other")
-    assert quiet.returncode == 0 and quiet.stderr == ""
+    assert quiet.returncode == 0 and quiet.stderr.splitlines() == warned
 
 
 def test_the_explorer_warm_up_shared_out_runs_each_kernel_once(monkeypatch):

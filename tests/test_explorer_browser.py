@@ -313,3 +313,25 @@ def test_pages_say_that_the_kernels_compile_and_runs_meanwhile_take_the_numpy_en
     finally:
         pg.close()
         served.stop()
+
+
+def test_a_run_that_cannot_be_trusted_says_so_until_a_resolved_one_replaces_it(page):
+    from test_warnings import PING_PONG
+
+    page.goto(page.base + "/scenario")
+    page.wait_for_function("document.getElementById('status').textContent.startsWith('valid')")
+    for dt, count in (("100 ms", 3), ("1 ms", 0)):
+        toml = PING_PONG.format(dt=dt, speed="10 m/s")
+        want = Scenario.from_string(toml).run().warnings
+        assert len(want) == count
+        page.fill("#text", toml)
+        page.wait_for_function("document.getElementById('status').textContent.startsWith('valid')")
+        page.click("#run")
+        page.wait_for_function("!document.body.classList.contains('busy')")
+        page.wait_for_function(
+            "document.getElementById('message').textContent.startsWith('completed')"
+        )
+        shown = page.locator("#warnings li").all_text_contents()
+        assert shown == [f"Warning: {w}." for w in want]
+        assert page.is_hidden("#warnings") == (count == 0)
+    assert page.problems == []

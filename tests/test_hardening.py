@@ -22,6 +22,7 @@ from hypothesis import strategies as st
 
 import vecmech as vm
 from texts import LONG
+from vecmech.cli import main
 from vecmech.examples import example_names, example_text
 from vecmech.scenario import Scenario
 
@@ -374,6 +375,15 @@ def test_one_writer_per_run_directory(tmp_path):
         r = cli("run", "projectile", "--out", out, "--force")
     assert r.returncode == 2 and "another vecmech (pid 4242)" in r.stderr
     assert sorted(p.name for p in out.iterdir()) == [".vecmech.lock"]
+
+
+def test_the_lock_file_goes_when_the_run_ends(tmp_path):
+    out = tmp_path / "o"
+    assert main(["run", "projectile", "--out", str(out), "--quiet"]) == 0
+    assert (out / "summary.json").exists() and not (out / ".vecmech.lock").exists()
+    assert main(["run", "projectile", "--out", str(out), "--quiet"]) == 2  # still refused
+    assert main(["run", "projectile", "--out", str(out), "--quiet", "--force"]) == 0
+    assert not (out / ".vecmech.lock").exists()
 
 
 def test_a_killed_resumable_directory_is_not_overwritten_without_force(tmp_path):

@@ -311,3 +311,39 @@ terminal = true
     assert len(runs) == 9 and np.all(runs["status"] == "terminated")
     assert (tmp_path / "o" / "runs.parquet").exists()
     assert main(["sweep", str(f), "--param", "nope.x=1"]) == 2
+
+
+def test_metrics_take_names_and_named_functions(tmp_path):
+    f = tmp_path / "s.toml"
+    f.write_text(SPRING)
+    params = {"forces.spring.damping": [0.1, 0.2]}
+
+    def peak(result):
+        return float(np.abs(result.x[:, 0, 0]).max())
+
+    plain = sweep(f, params, client="serial")
+    named = sweep(f, params, client="serial", metrics=["energy_error", "t_final", peak])
+    same(plain, named.drop(columns="peak"))
+    assert np.all(named["peak"] > 0)
+    with pytest.raises(vm.ValidationError, match=r"metrics\[1\]: unknown metric 'flight_tme'; "
+                       "did you mean 'flight_time'"):  # fmt: skip
+        sweep(f, params, client="serial", metrics=["range", "flight_tme"])
+    with pytest.raises(vm.ValidationError, match=r"metrics\[0\]: .*a lambda has no name"):
+        sweep(f, params, client="serial", metrics=[lambda r: 1.0])
+
+
+def test_a_small_sweep_that_cannot_batch_runs_here_not_on_a_new_cluster(tmp_path):
+    f = tmp_path / "s.toml"
+    f.write_text(SPRING)
+    df = sweep(f, {"forces.spring.damping": [0.1, 0.2, 0.3]})
+    assert df.attrs["mode"] == "serial" and len(df) == 3
+    same(df, sweep(f, {"forces.spring.damping": [0.1, 0.2, 0.3]}, client="serial"))
+
+
+def test_a_finished_sweep_read_back_names_how_it_ran(tmp_path):
+    out = tmp_path / "out"
+    params = {"particles.ball.angle": "30deg:60deg:4"}
+    first = sweep(LAUNCH, params, out=out)
+    again = sweep(LAUNCH, params, out=out)
+    assert first.attrs["mode"] == again.attrs["mode"] == "batch"
+    assert again.attrs["computed"] == 0

@@ -30,21 +30,35 @@ def _finite(data: Any) -> Any:
 
 def lock(out: Path) -> None:
     """Lock the run directory ``out`` for this process (one writer at a time; another
-    vecmech holding it is an error naming its pid) until the command ends."""
+    vecmech holding it is an error naming its pid) until the command ends, when
+    :func:`release` removes the lock file."""
     import fcntl
 
-    fd = os.open(out / _LOCK, os.O_RDWR | os.O_CREAT, _file_mode())
-    try:
-        fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
-    except BlockingIOError:
-        holder = os.read(fd, 32).decode(errors="replace").strip() or "?"
-        os.close(fd)
-        raise ValidationError(
-            "--out", f"{str(out)!r} is being written by another vecmech (pid {holder})"
-        ) from None
+    path = out / _LOCK
+    while True:
+        fd = os.open(path, os.O_RDWR | os.O_CREAT, _file_mode())
+        try:
+            fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except BlockingIOError:
+            holder = os.read(fd, 32).decode(errors="replace").strip() or "?"
+            os.close(fd)
+            raise ValidationError(
+                "--out", f"{str(out)!r} is being written by another vecmech (pid {holder})"
+            ) from None
+        if _still_there(fd, path):
+            break
+        os.close(fd)  # its holder removed the file as we took it: lock the new one
     os.ftruncate(fd, 0)
     os.write(fd, f"{os.getpid()}\n".encode())
-    _HELD.append(fd)
+    _HELD.append((fd, path))
+
+
+def _still_there(fd: int, path: Path) -> bool:
+    """Whether ``path`` is still the file open as ``fd``."""
+    try:
+        return os.stat(path).st_ino == os.fstat(fd).st_ino
+    except FileNotFoundError:
+        return False
 
 
 def claim(out: Path, force: bool) -> None:
@@ -80,12 +94,18 @@ def refusal(out: Path) -> ValidationError:
 _LOCK = ".vecmech.lock"
 
 
-_HELD: list[int] = []  # the run directories this command holds, released when it ends
+#: The lock files this command holds (descriptor, path), released when it ends.
+_HELD: list[tuple[int, Path]] = []
 
 
 def release() -> None:
+    """Let go of the run directories this command holds, removing their lock files
+    (while still holding them: a second vecmech that opened one first sees it gone)."""
     while _HELD:
-        os.close(_HELD.pop())
+        fd, path = _HELD.pop()
+        if _still_there(fd, path):
+            path.unlink(missing_ok=True)
+        os.close(fd)
 
 
 _RUN_FILES = (

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 import sys
 from contextlib import AbstractContextManager, nullcontext
 from typing import Any
@@ -58,14 +59,27 @@ def plural(n: int, word: str) -> str:
     return f"{n} {word}" if n == 1 else f"{n} {word}s"
 
 
-def _fmt(v: Any) -> str:
+#: A printed number below this fraction of its scale (the largest of its kind on
+#: the screen) is rounding, and printed as 0.
+ROUNDING = 1e-12
+
+
+def _fmt(v: Any, scale: float = 0.0) -> str:
+    """A number, or a vector as ``(x, y)``; ``None`` as ``-``; a number below
+    :data:`ROUNDING` of ``scale`` as 0."""
     if v is None:
         return "-"
     if isinstance(v, list):
-        return "(" + ", ".join(_fmt(x) for x in v) + ")"
+        return "(" + ", ".join(_fmt(x, scale) for x in v) + ")"
     if isinstance(v, float):
-        return f"{v:.6g}"
+        return "0" if abs(v) < ROUNDING * scale else f"{v:.6g}"
     return str(v)
+
+
+def _scale(vectors: list[Any]) -> float:
+    """The largest finite component of some vectors (``None`` entries aside)."""
+    values = [abs(c) for vec in vectors for c in vec or () if c is not None and math.isfinite(c)]
+    return max(values, default=0.0)
 
 
 def print_summary(s: dict[str, Any]) -> None:
@@ -120,8 +134,10 @@ def _print_particles(parts: Any) -> None:
         return
     shown = parts[:10]
     width = max(len(p["name"]) for p in shown)
+    xs, vs = _scale([p["position"] for p in parts]), _scale([p["velocity"] for p in parts])
     for p in shown:
-        w(f"  {p['name']:<{width}}  x = {_fmt(p['position'])} m   v = {_fmt(p['velocity'])} m/s\n")
+        x, v = _fmt(p["position"], xs), _fmt(p["velocity"], vs)
+        w(f"  {p['name']:<{width}}  x = {x} m   v = {v} m/s\n")
     if len(parts) > len(shown):
         w(f"  ... and {len(parts) - len(shown)} more particles\n")
 

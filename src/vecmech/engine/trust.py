@@ -58,9 +58,9 @@ def _energy_error(result: Result) -> list[str]:
     if not rel > ENERGY_WARNING:  # (NaN too: a failed run says so itself)
         return []
     return [
-        f"the numerical energy error reached {_times(rel)} the energy scale (warning above "
-        f"{ENERGY_WARNING:.0%}): the steps are too long for this problem; take a smaller "
-        "dt or another method"
+        f"the numerical energy error reached {_times(rel)} the energy scale (above "
+        f"{ENERGY_WARNING:.0%}): take a smaller dt or a more accurate method to trust the "
+        "energies"
     ]
 
 

@@ -4,6 +4,7 @@ whole sweep as one compiled batch of independent particles."""
 from __future__ import annotations
 
 import copy
+import difflib
 import math
 import re
 from collections.abc import Callable, Mapping, Sequence
@@ -34,6 +35,46 @@ METRICS = (
 
 
 _PARTICLE_KEYS = {"mass", "position", "velocity", "speed", "angle"}
+
+#: What ``sweep(..., metrics=...)`` takes: the user's own by name, or a list of
+#: built-in metrics' names and callables (each named by its ``__name__``).
+Metrics = Mapping[str, Metric] | Sequence[str | Metric]
+
+
+def user_metrics(
+    metrics: Metrics | None, forces: Sequence[str], events: Sequence[str]
+) -> dict[str, Metric]:
+    """The user's own metrics by name, from ``metrics``; a built-in metric's name
+    (those of :data:`METRICS`, ``work:<force>``, ``event_t:<event>``,
+    ``event_x:<event>`` for the scenario's ``forces`` and ``events``) is checked
+    and adds nothing: the built-in metrics are in every row."""
+    if metrics is None:
+        return {}
+    if isinstance(metrics, Mapping):
+        for name, fn in metrics.items():
+            if not callable(fn):
+                raise ValidationError(f"metrics[{name!r}]", "must be a callable fn(result)")
+        return dict(metrics)
+    if isinstance(metrics, str):
+        metrics = [metrics]
+    known = [*METRICS, *(f"work:{f}" for f in forces)]
+    known += [f"event_{c}:{e}" for e in events for c in "tx"]
+    out: dict[str, Metric] = {}
+    for i, m in enumerate(metrics):
+        if isinstance(m, str):
+            if m not in known:
+                close = difflib.get_close_matches(m, known, n=1)
+                hint = f"did you mean {close[0]!r}?" if close else f"one of {', '.join(known)}"
+                raise ValidationError(f"metrics[{i}]", f"unknown metric {m!r}; {hint}")
+        elif callable(m) and getattr(m, "__name__", "<lambda>") != "<lambda>":
+            out[m.__name__] = m
+        else:
+            raise ValidationError(
+                f"metrics[{i}]",
+                "must be a metric's name or a named function (a lambda has no name: "
+                "give metrics={name: fn})",
+            )
+    return out
 
 
 # -- metrics ------------------------------------------------------------------------------

@@ -63,6 +63,16 @@ def make_manifest(
     }
 
 
+def previous_mode(outdir: Path | None) -> str | None:
+    """How the sweep in ``outdir`` ran (``batch``, ``serial``, ``dask``), if it says."""
+    try:
+        meta = json.loads((outdir / "sweep.json").read_text(encoding="utf-8")) if outdir else {}
+    except (OSError, ValueError):
+        return None
+    mode = meta.get("mode") if isinstance(meta, dict) else None
+    return mode if isinstance(mode, str) else None
+
+
 def claim(outdir: Path, manifest: dict[str, Any], force: bool) -> list[dict[str, Any]]:
     """Take ``outdir`` for this sweep; return the rows of an identical earlier one.
 

@@ -41,6 +41,7 @@ import math
 import os
 import time
 from collections.abc import Callable, Mapping, Sequence
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Literal
 
@@ -48,8 +49,8 @@ from ..errors import ValidationError
 from ..scenario import Scenario
 from .grid import apply_values, base_dict, locate, make_grid, parse_spec
 from .optimise import optimise_metric
-from .runs import Metric, batchable, run_batch, run_chunk
-from .store import claim, finish, frame, make_manifest, write_chunk
+from .runs import Metric, Metrics, batchable, run_batch, run_chunk, user_metrics
+from .store import claim, finish, frame, make_manifest, previous_mode, write_chunk
 
 
 def _connect(client: Any, scheduler: str | None) -> tuple[Any, Any, bool]:
@@ -69,11 +70,82 @@ def _connect(client: Any, scheduler: str | None) -> tuple[Any, Any, bool]:
     return Client(cluster), cluster, True
 
 
+#: A sweep that cannot batch and names no cluster runs in this process, not on a
+#: new local Dask cluster, when its first run says that all of them take less
+#: than this many seconds: the cluster's start costs about that much and more.
+SERIAL_BELOW_S = 10.0
+
+
+@dataclass
+class _Job:
+    """What the runs of a sweep share, and the rows they have made so far."""
+
+    base: dict[str, Any]
+    paths: list[str]
+    grid: list[Any]
+    extra: dict[str, Metric]
+    outdir: Path | None
+    rows: list[dict[str, Any]]
+    progress: Callable[[int, int], None] | None
+    done: set[int] = field(default_factory=set)
+
+    def keep(self, new: list[dict[str, Any]]) -> None:
+        """Write finished rows, keep them, and say how far the sweep is."""
+        write_chunk(self.outdir, new)
+        self.rows += new
+        self.done.update(int(r["run"]) for r in new)
+        if self.progress:
+            self.progress(len(self.rows), len(self.grid))
+
+
+def _serially(job: _Job, todo: Sequence[int]) -> None:
+    """The runs ``todo`` one after another in this process."""
+    for i in todo:
+        job.keep(run_chunk(job.base, job.paths, [(i, job.grid[i])], job.extra))
+
+
+def _small_for_a_cluster(job: _Job, todo: list[int], client: Any, scheduler: str | None) -> bool:
+    """Whether a sweep that would start its own cluster is better run here: its
+    first run is run here and timed, and the rest would take less than
+    :data:`SERIAL_BELOW_S`."""
+    if client is not None or scheduler or os.environ.get("DASK_SCHEDULER_ADDRESS"):
+        return False
+    started = time.perf_counter()
+    _serially(job, todo[:1])
+    return (time.perf_counter() - started) * (len(todo) - 1) < SERIAL_BELOW_S
+
+
+def _on_dask(
+    job: _Job, todo: list[int], client: Any, scheduler: str | None, chunk_size: int | None
+) -> None:
+    """The runs ``todo`` as chunks of runs on Dask (the client, or a cluster of its own)."""
+    from dask.distributed import as_completed
+
+    cl, cluster, own = _connect(client, scheduler)
+    try:
+        workers = max(len(cl.scheduler_info().get("workers", {})), 1)
+        size = chunk_size or max(1, math.ceil(len(todo) / (4 * workers)))
+        chunks = [todo[k : k + size] for k in range(0, len(todo), size)]
+        # (the base is small: shipped with each task; a scattered copy can be reused
+        # across sweeps by content key and released under a later one)
+        tasks = [[(i, job.grid[i]) for i in ch] for ch in chunks]
+        futures = [
+            cl.submit(run_chunk, job.base, job.paths, t, job.extra, pure=False) for t in tasks
+        ]
+        for fut in as_completed(futures):
+            job.keep(fut.result())
+    finally:
+        if own:
+            cl.close()
+        if cluster is not None:
+            cluster.close()
+
+
 def sweep(
     scenario: Scenario | str | Path | Mapping[str, Any],
     params: Mapping[str, Sequence[Any] | str],
     *,
-    metrics: Mapping[str, Metric] | None = None,
+    metrics: Metrics | None = None,
     client: Any = None,
     scheduler: str | None = None,
     zipped: bool = False,
@@ -95,8 +167,11 @@ def sweep(
     params : mapping of path to values
         Each value a list (numbers or quantity strings) or a SPEC string
         ``start:stop:count`` / comma list (see :func:`parse_spec`).
-    metrics : mapping of name to callable, optional
-        Extra metrics ``fn(result) -> float``, computed for every run.
+    metrics : mapping of name to callable, or list of names and callables, optional
+        Extra metrics ``fn(result) -> float``, computed for every run (a function
+        in a list is named by its ``__name__``). A built-in metric's name is
+        checked (an unknown one is a ``ValidationError`` with a did-you-mean) and
+        adds nothing: the built-in metrics are in every row.
     client : dask.distributed.Client, "serial", or None
         Where the runs go: ``None`` starts an embedded ``LocalCluster`` (or uses
         ``scheduler`` / ``DASK_SCHEDULER_ADDRESS``), ``"serial"`` runs them in this
@@ -142,7 +217,8 @@ def sweep(
     first = Scenario.from_dict(
         apply_values(base, paths, grid[0])
     ).build()  # the scenario must be valid
-    extra = dict(metrics or {})
+    problem = first.problem
+    extra = user_metrics(metrics, problem.forces.names, [e.name for e in problem.events])
     target = maximize or minimize
     if maximize and minimize:
         raise ValidationError("--maximize", "give --maximize or --minimize, not both")
@@ -155,6 +231,8 @@ def sweep(
     todo = [i for i in range(len(grid)) if i not in done_idx]
     started = time.perf_counter()
     mode = "serial" if client == "serial" else "dask"
+    if not todo:  # (a finished sweep, read back: it ran as it said then)
+        mode = previous_mode(outdir) or mode
     rows = list(done_rows)
     if todo and batch and not extra and batchable(base, paths, first.problem):
         mode = "batch"
@@ -167,38 +245,13 @@ def sweep(
         rows += new
         if progress:
             progress(len(grid), len(grid))
-    elif todo and client == "serial":
-        for i in todo:
-            new = run_chunk(base, paths, [(i, grid[i])], extra)
-            write_chunk(outdir, new)
-            rows += new
-            if progress:
-                progress(len(rows), len(grid))
     elif todo:
-        from dask.distributed import as_completed
-
-        cl, cluster, own = _connect(client, scheduler)
-        try:
-            workers = max(len(cl.scheduler_info().get("workers", {})), 1)
-            size = chunk_size or max(1, math.ceil(len(todo) / (4 * workers)))
-            chunks = [todo[k : k + size] for k in range(0, len(todo), size)]
-            base_f = base  # small: shipped with each task (a scattered copy can be reused across
-            # sweeps by content key and released under a later one)
-            futures = [
-                cl.submit(run_chunk, base_f, paths, [(i, grid[i]) for i in ch], extra, pure=False)
-                for ch in chunks
-            ]
-            for fut in as_completed(futures):
-                new = fut.result()
-                write_chunk(outdir, new)
-                rows += new
-                if progress:
-                    progress(len(rows), len(grid))
-        finally:
-            if own:
-                cl.close()
-            if cluster is not None:
-                cluster.close()
+        job = _Job(base, paths, grid, extra, outdir, rows, progress)
+        if client == "serial" or _small_for_a_cluster(job, todo, client, scheduler):
+            mode = "serial"
+            _serially(job, [i for i in todo if i not in job.done])
+        else:
+            _on_dask(job, [i for i in todo if i not in job.done], client, scheduler, chunk_size)
     elapsed = time.perf_counter() - started
     df = frame(rows, paths, grid)
     df.attrs["mode"] = mode

@@ -44,6 +44,25 @@ async function watchWarmUp() {
 }
 watchWarmUp();
 
+// A run that cannot be trusted (its numerical energy error, a drag that gave
+// energy, a step too long for a force: the summary's warnings) says so in a line
+// under the bar, for as long as its answer is the one shown.
+const warnings = document.createElement("ul");
+warnings.id = "warnings";
+warnings.className = "warnings";
+warnings.hidden = true;
+if (bar) warmup.after(warnings);
+
+function showWarnings(data) {
+  const list = (data && data.summary && data.summary.warnings) || [];
+  warnings.replaceChildren(...list.map((text) => {
+    const li = document.createElement("li");
+    li.textContent = `Warning: ${text}.`;
+    return li;
+  }));
+  warnings.hidden = list.length === 0;
+}
+
 // A request in flight dims what the page shows (the answer to the request before),
 // so that an answer on the screen is never taken for the one being computed.
 let inFlight = 0;
@@ -57,7 +76,9 @@ export async function api(path, body) {
       headers: { "Content-Type": "application/json" },
       body: JSON.stringify(body),
     });
-    return { status: response.status, data: await response.json() };
+    const data = await response.json();
+    if (data && data.summary) showWarnings(data);
+    return { status: response.status, data };
   } finally {
     inFlight -= 1;
     if (inFlight === 0) document.body.classList.remove("busy");
