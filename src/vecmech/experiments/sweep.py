@@ -70,10 +70,11 @@ def _connect(client: Any, scheduler: str | None) -> tuple[Any, Any, bool]:
     return Client(cluster), cluster, True
 
 
-#: A sweep that cannot batch and names no cluster runs in this process, not on a
-#: new local Dask cluster, when its first run says that all of them take less
-#: than this many seconds: the cluster's start costs about that much and more.
-SERIAL_BELOW_S = 10.0
+#: What a new local Dask cluster costs before it pays (s): its processes, vecmech
+#: imported in each, the results sent back. Measured on a 2-core machine, 12 runs
+#: of the damped spring: 5.9-6.1 s on a new cluster against 6.4-9.1 s in this
+#: process, about 2 s of overhead beside half the serial time.
+CLUSTER_START_S = 2.0
 
 
 @dataclass
@@ -106,13 +107,15 @@ def _serially(job: _Job, todo: Sequence[int]) -> None:
 
 def _small_for_a_cluster(job: _Job, todo: list[int], client: Any, scheduler: str | None) -> bool:
     """Whether a sweep that would start its own cluster is better run here: its
-    first run is run here and timed, and the rest would take less than
-    :data:`SERIAL_BELOW_S`."""
+    first run is run here and timed, and the rest would take less time here than
+    on a cluster of one worker a core (:data:`CLUSTER_START_S` more, shared out)."""
     if client is not None or scheduler or os.environ.get("DASK_SCHEDULER_ADDRESS"):
         return False
     started = time.perf_counter()
     _serially(job, todo[:1])
-    return (time.perf_counter() - started) * (len(todo) - 1) < SERIAL_BELOW_S
+    rest = (time.perf_counter() - started) * (len(todo) - 1)
+    workers = os.cpu_count() or 1
+    return workers < 2 or rest < CLUSTER_START_S * workers / (workers - 1)
 
 
 def _on_dask(
