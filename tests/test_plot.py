@@ -102,3 +102,41 @@ def test_animation_frames_keep_the_still_parts_and_move(tmp_path, ball):
     ink = [(f.sum(axis=2) < 300).sum() for f in frames]  # axis labels and ticks
     assert min(ink) > 200
     assert np.abs(frames[0] - frames[-1]).sum() > 1000  # the ball moved
+
+
+def test_a_trajectory_keeps_its_angles_and_the_ledger_names_every_term():
+    # two balls meet head-on in a box: the walls and the collision each take energy
+    s = vm.System.from_arrays(
+        [[-1.0, 1.0], [1.0, 1.0]], [[2.0, 0.5], [-2.0, 0.5]], [1.0, 1.0], radius=[0.1, 0.1]
+    )
+    r = vm.simulate(
+        s, [], method="verlet", dt=0.01, t_end=5.0, boundary=vm.Box([-3, 0], [3, 2], 0.5),
+        collisions=vm.Collisions(restitution=0.5),
+    )  # fmt: skip
+    assert r.collision_work < 0 and r.boundary_work < 0
+    ax = plot.trajectory(r)
+    assert ax.get_aspect() == 1.0
+    ax = plot.work_ledger(r)
+    labels = [t.get_text() for t in ax.get_legend().get_texts()]
+    assert "walls (restitution)" in labels and "collisions (restitution)" in labels
+    assert ax.get_title() == "Work ledger: ΔKE = Σ work + walls + collisions + numerical error"
+
+
+def test_a_damped_spring_books_its_spring_and_its_damping_apart():
+    s = vm.System.from_arrays([[1.0]], [[0.0]], [1.0])
+    spring = vm.Spring(4.0, particle=s.names[0], anchor=[0.0], damping=0.4)
+    r = vm.simulate(s, [spring], method="rk4", dt=0.01, t_end=20.0)
+    assert r.work_names == ["spring", "spring damping"]
+    # the spring gave back what it stored (2 J less what is left), the damping took it
+    assert r.work["spring"] == pytest.approx(2.0 - float(r.potential[-1]), abs=1e-12)
+    assert r.work["spring damping"] == pytest.approx(r.energy_change, abs=1e-7)
+    assert r.work["spring damping"] < -1.99
+    assert "spring damping" in r.summary()["work"]
+
+
+def test_no_two_lines_of_a_comparison_look_alike(ball):
+    runs = {f"run {k}": ball for k in range(12)}
+    ax = plot.energy_error(runs)
+    looks = {(line.get_color(), line.get_linestyle()) for line in ax.get_lines()}
+    assert len(looks) == 12
+    assert "(1)" not in ax.get_ylabel()

@@ -268,7 +268,7 @@ def test_killed_sweep_restarts_where_it_stopped(tmp_path):
     assert json.loads((out / "sweep.json").read_text())["skipped_already_done"] >= 5
 
 
-def test_cli_sweep_writes_outputs(tmp_path):
+def test_cli_sweep_writes_outputs(tmp_path, capsys):
     from vecmech.cli import main
 
     f = tmp_path / "l.toml"
@@ -307,6 +307,9 @@ terminal = true
         )
         == 0
     )
+    printed = capsys.readouterr().out
+    assert " range (m) " in printed and "maximize range: 2" in printed
+    assert printed.split("maximize range: ")[1].split(" at ")[0].endswith(" m")
     runs = pd.read_csv(tmp_path / "o" / "runs.csv")
     assert len(runs) == 9 and np.all(runs["status"] == "terminated")
     assert (tmp_path / "o" / "runs.parquet").exists()

@@ -39,7 +39,17 @@ __all__ = [
 ]
 
 FloatArray = NDArray[np.float64]
-COLORS = ["tab:red", "tab:green", "tab:blue", "tab:orange", "tab:purple", "tab:brown"]
+COLORS = [
+    "tab:red", "tab:green", "tab:blue", "tab:orange", "tab:purple",
+    "tab:brown", "tab:pink", "tab:gray", "tab:olive", "tab:cyan",
+]  # fmt: skip
+#: Past the colours, lines of a figure differ by their style.
+LINESTYLES = ["-", "--", ":", "-."]
+
+
+def _style(n: int) -> dict[str, str]:
+    """The ``n``-th line of a figure: no two of its first 40 look alike."""
+    return {"color": COLORS[n % len(COLORS)], "linestyle": LINESTYLES[n // len(COLORS) % 4]}
 
 
 def _axes(ax: Axes | None, size: tuple[float, float] = (6.4, 4.8)) -> Axes:
@@ -235,6 +245,7 @@ def trajectory(
     per_path = max(1, min(arrows, _ARROWS_SHOWN // max(len(rows), 1)))
     skip = max(len(result.t) // per_path, 1)
     _velocity_arrows(ax, x[::skip], v[::skip], colors)
+    ax.set_aspect("equal", adjustable="datalim")  # angles as they are: a 32° bounce looks 32°
     ax.autoscale_view()
     ax.plot([], [], "ko", ms=6, label="start")
     ax.plot([], [], "ks", ms=6, label="end")
@@ -301,8 +312,13 @@ def work_ledger(result: Result, *, ax: Axes | None = None) -> Axes:
     ax.plot(led["t"], led["kinetic"] - led["kinetic"].iloc[0], "k", lw=2.4, label="ΔKE")
     for name in result.work_names:
         ax.plot(led["t"], led[f"work:{name}"], lw=1.6, label=f"work by {name}")
+    terms = ["Σ work"]
     if np.any(led["boundary"] != 0):
         ax.plot(led["t"], led["boundary"], lw=1.6, label="walls (restitution)")
+        terms.append("walls")
+    if "collision" in led and np.any(led["collision"] != 0):
+        ax.plot(led["t"], led["collision"], lw=1.6, label="collisions (restitution)")
+        terms.append("collisions")
     ax.plot(
         led["t"],
         led["numerical_error"],
@@ -313,7 +329,7 @@ def work_ledger(result: Result, *, ax: Axes | None = None) -> Axes:
     )
     ax.set_xlabel("t (s)")
     ax.set_ylabel("work, energy (J)")
-    ax.set_title("Work ledger: ΔKE = Σ work + walls + numerical error")
+    ax.set_title(f"Work ledger: ΔKE = {' + '.join(terms)} + numerical error")
     ax.legend(fontsize=8)
     return ax
 
@@ -461,11 +477,11 @@ def energy_error(results: Mapping[str, Result], *, ax: Axes | None = None) -> Ax
             r.t[1:],
             np.maximum(rel[1:], 1e-17),
             lw=1.4,
-            color=COLORS[n % len(COLORS)],
+            **_style(n),
             label=f"{label} ({r.nfev} force evals)",
         )
     ax.set_xlabel("t (s)")
-    ax.set_ylabel(r"relative energy error $|E - E_0| / |E_0|$ (1)")
+    ax.set_ylabel(r"relative energy error $|E - E_0| / |E_0|$ (dimensionless)")
     ax.set_title("Energy error against time")
     ax.legend(fontsize=8)
     return ax
@@ -486,13 +502,13 @@ def convergence(
         ax.loglog(
             h,
             np.asarray(err, float),
-            "o-",
-            color=COLORS[n % len(COLORS)],
+            marker="o",
+            **_style(n),
             lw=1.6,
             label=f"{label}{extra}",
         )
     ax.set_xlabel("step dt (s)")
-    ax.set_ylabel("error at t_end (m + m/s)")
+    ax.set_ylabel("error at t_end, |Δx| / (1 m) + |Δv| / (1 m/s)")
     ax.set_title("Error against step size")
     ax.legend(fontsize=8)
     return ax

@@ -74,6 +74,7 @@ def _run(args: argparse.Namespace, caught: list[int]) -> int:
 
 
 def cmd_sweep(args: argparse.Namespace) -> int:
+    from ..experiments import metric_unit
     from ..sweep import sweep
 
     params: dict[str, str] = {}
@@ -139,12 +140,15 @@ def cmd_sweep(args: argparse.Namespace) -> int:
     target = args.maximize or args.minimize
     wanted = [*params, *([target] if target else ["range", "flight_time", "apex_height"])]
     cols = [c for c in dict.fromkeys([*wanted, "status"]) if c in df.columns]
-    sys.stdout.write(df[cols].head(10).to_string(index=False) + "\n")
+    table = df[cols].head(10).rename(columns=_with_unit)
+    sys.stdout.write(table.to_string(index=False) + "\n")
     opt = info["optimum"]
     if opt:
         where = ", ".join(f"{k} = {v:.9g}" for k, v in opt["params"].items())
+        unit = metric_unit(opt["metric"])
         sys.stdout.write(
-            f"{opt['goal']} {opt['metric']}: {opt['value']:.9g} at {where} "
+            f"{opt['goal']} {opt['metric']}: {opt['value']:.9g}{' ' + unit if unit else ''} "
+            f"at {where} "
             f"({opt['evaluations']} evaluations, {opt['method']})\n"
         )
     if args.out:
@@ -235,3 +239,11 @@ def cmd_serve(args: argparse.Namespace) -> int:
     except KeyboardInterrupt:
         pass
     return 0
+
+
+def _with_unit(column: str) -> str:
+    """A printed table's heading: a metric with its SI unit, ``range (m)``."""
+    from ..experiments import metric_unit
+
+    unit = metric_unit(column)
+    return f"{column} ({unit})" if unit else column

@@ -11,7 +11,7 @@ the same API at its first path.
 from __future__ import annotations
 
 from .grid import parse_spec
-from .runs import METRICS, Metric
+from .runs import METRICS, Metric, metric_unit
 from .sweep import sweep
 
-__all__ = ["METRICS", "Metric", "parse_spec", "sweep"]
+__all__ = ["METRICS", "Metric", "metric_unit", "parse_spec", "sweep"]

@@ -34,6 +34,19 @@ METRICS = (
 )
 
 
+#: The SI unit of each built-in metric (``""``: a label or a ratio).
+_UNITS = {
+    "t_final": "s", "range": "m", "flight_time": "s", "apex_height": "m",
+    "final_energy": "J", "energy_change": "J", "work": "J", "event_t": "s", "event_x": "m",
+}  # fmt: skip
+
+
+def metric_unit(name: str) -> str:
+    """The SI unit of a built-in metric's column (``"work:gravity"``: ``"J"``), or
+    ``""`` for a label, a ratio or the user's own."""
+    return _UNITS.get(name.split(":")[0] if ":" in name else name, "")
+
+
 _PARTICLE_KEYS = {"mass", "position", "velocity", "speed", "angle"}
 
 #: What ``sweep(..., metrics=...)`` takes: the user's own by name, or a list of

@@ -121,6 +121,11 @@ class Force:
     #: Whether the scenario table may name the ``particles`` it acts on.
     selectable: ClassVar[bool] = True
 
+    def parts(self) -> list[Force]:
+        """The mechanisms this force is made of, each with its own line in the work
+        ledger (a damped spring: its spring and its damping); itself for most."""
+        return [self]
+
     @property
     def dissipative(self) -> bool:
         """Whether the force can only take energy (a drag through still air): its
@@ -291,6 +296,7 @@ class ForceSet:
                 raise ValidationError(
                     f"forces[{i}]", f"must be a Force, got {type(f).__name__}{hint}"
                 )
+        forces = [part for f in forces for part in f.parts()]
         names = [f.name for f in forces]
         repeat = first_repeat(names)
         if repeat is not None:

@@ -149,12 +149,33 @@ class Spring(Force):
             )
         rhat = r / length
         vrel = v[self._ia] - (v[self._ib] if self._ib >= 0 else 0.0)
-        mag = self.k * (length - self.rest_length) + self.damping * float(vrel @ rhat)
-        f = -mag * rhat
+        f = -self._tension(length, float(vrel @ rhat)) * rhat
         out[self._ia] = f
         if self._ib >= 0:
             out[self._ib] = -f
         return out
+
+    def _tension(self, length: float, closing: float) -> float:
+        """The force's magnitude along the axis, pulling the ends together, at
+        ``length`` (m) with the ends separating at ``closing`` (m/s)."""
+        return self.k * (length - self.rest_length) + self.damping * closing
+
+    def parts(self) -> list[Force]:
+        """A damped spring is its spring and its damping, two lines in the ledger:
+        the spring's work is its potential's change, the damping's (named
+        ``"<name> damping"``) the energy it took."""
+        if self.damping == 0.0:
+            return [self]
+        pair = len(self.ends) == 2
+        between = self.ends if pair else None
+        particle, anchor = (None, None) if pair else (self.ends[0], self._anchor_in)
+        L = self.rest_length
+        return [
+            Spring(self.k, between, particle=particle, anchor=anchor, rest_length=L,
+                   name=self.name),
+            SpringDamping(self.damping, between, particle=particle, anchor=anchor,
+                          rest_length=L, name=f"{self.name} damping"),
+        ]  # fmt: skip
 
     def step_limits(self, m: FloatArray, v: FloatArray) -> tuple[FloatArray, str]:
         inverse = 1.0 / m[self._ia] + (1.0 / m[self._ib] if self._ib >= 0 else 0.0)
@@ -165,3 +186,41 @@ class Spring(Force):
         _, length = self._axis(x)
         stretch = np.float64(length - self.rest_length)  # overflows to inf, not an error
         return float(0.5 * self.k * stretch * stretch)
+
+
+class SpringDamping(Spring):
+    """The damping of a damped :class:`Spring` alone, ``F_a = -c (v_rel · r̂) r̂``
+    along the same axis: the part of the spring that a ledger books apart (see
+    :meth:`Spring.parts`). It stores no energy, and only takes it."""
+
+    kind = "spring_damping"
+    conservative = False
+    keys: ClassVar[dict[str, Key]] = {}
+
+    def __init__(
+        self,
+        damping: float,
+        between: Sequence[str] | None = None,
+        *,
+        particle: str | None = None,
+        anchor: ArrayLike | None = None,
+        rest_length: float = 0.0,
+        name: str | None = None,
+    ) -> None:
+        super().__init__(
+            0.0, between, particle=particle, anchor=anchor, rest_length=rest_length,
+            damping=damping, name=name,
+        )  # fmt: skip
+
+    def _tension(self, length: float, closing: float) -> float:
+        return self.damping * closing
+
+    def parts(self) -> list[Force]:
+        return [self]
+
+    @property
+    def dissipative(self) -> bool:
+        return True
+
+    def potential(self, x: FloatArray, m: FloatArray) -> float:
+        return 0.0
