@@ -53,9 +53,9 @@ def test_a_sweep_resumes_only_into_its_own_directory(tmp_path, capsys):
             {**LAUNCH, "simulation": {**LAUNCH["simulation"], "dt": 0.01}},
         ),
     ):
-        with pytest.raises(vm.ValidationError, match=r"different sweep.*--force"):
-            sweep(base, params, client="serial", out=out)
-    # --force starts the new sweep afresh, with the right labels and optimum
+        with pytest.raises(vm.ValidationError, match=r"^out: .*different sweep.*force=True"):
+            sweep(base, params, client="serial", out=out)  # (the library's own names)
+    # force=True starts the new sweep afresh, with the right labels and optimum
     fresh = sweep(
         LAUNCH, {"particles.ball.angle": "20deg:60deg:9"}, client="serial", out=out, force=True
     )

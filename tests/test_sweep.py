@@ -350,3 +350,15 @@ def test_a_finished_sweep_read_back_names_how_it_ran(tmp_path):
     again = sweep(LAUNCH, params, out=out)
     assert first.attrs["mode"] == again.attrs["mode"] == "batch"
     assert again.attrs["computed"] == 0
+
+
+def test_the_library_names_its_parameters_and_the_command_line_its_flags(capsys):
+    from vecmech.cli import main
+
+    with pytest.raises(vm.ValidationError, match=r"^maximize: give maximize or minimize, not"):
+        sweep(LAUNCH, {"particles.ball.angle": ["30 deg"]}, maximize="range", minimize="range")
+    with pytest.raises(vm.ValidationError, match=r"^params: a range is start:stop:count"):
+        sweep(LAUNCH, {"particles.ball.angle": "1:2"})
+    args = ["sweep", "launch", "--param", "particles.ball.angle=1:2", "--quiet"]
+    assert main(args) == 2
+    assert "--param: a range is start:stop:count" in capsys.readouterr().err

@@ -113,7 +113,7 @@ def cmd_sweep(args: argparse.Namespace) -> int:
             force=args.force,
         )
     except ValidationError as exc:
-        return fail(str(exc), 2)
+        return fail(_as_flags(exc), 2)
     except SimulationError as exc:
         return fail(f"sweep failed: {exc}", 1)
     except OSError as exc:
@@ -247,3 +247,26 @@ def _with_unit(column: str) -> str:
 
     unit = metric_unit(column)
     return f"{column} ({unit})" if unit else column
+
+
+#: The sweep's parameters that the command line spells as flags, as an error's
+#: field and in its message.
+_FIELDS = {
+    "params": "--param", "zipped": "--zip", "maximize": "--maximize",
+    "minimize": "--minimize", "out": "--out",
+}  # fmt: skip
+_PHRASES = {
+    "force=True": "--force",
+    "another out": "another --out",
+    "maximize or minimize": "--maximize or --minimize",
+}
+
+
+def _as_flags(exc: ValidationError) -> str:
+    """A sweep's error as the command line says it: its parameters as the flags
+    that set them (``maximize`` as ``--maximize``)."""
+    reason = exc.reason
+    for phrase, flags in _PHRASES.items():
+        reason = reason.replace(phrase, flags)
+    field = _FIELDS.get(exc.field, exc.field)
+    return f"{field}: {reason}" if field else reason

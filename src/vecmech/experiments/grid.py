@@ -31,15 +31,13 @@ def parse_spec(spec: str) -> list[Any]:
     if ":" in text:
         parts = text.split(":")
         if len(parts) != 3:
-            raise ValidationError("--param", f"a range is start:stop:count, got {spec!r}")
+            raise ValidationError("params", f"a range is start:stop:count, got {spec!r}")
         try:
             count = int(parts[2])
         except ValueError:
-            raise ValidationError(
-                "--param", f"count must be an integer, got {parts[2]!r}"
-            ) from None
+            raise ValidationError("params", f"count must be an integer, got {parts[2]!r}") from None
         if count < 1:
-            raise ValidationError("--param", f"count must be at least 1, got {count}")
+            raise ValidationError("params", f"count must be at least 1, got {count}")
         (a, ua), (b, ub) = (_split_unit(p) for p in parts[:2])
         if ua != ub and ua and ub:
             from ..units import _registry
@@ -47,7 +45,7 @@ def parse_spec(spec: str) -> list[Any]:
             try:
                 b = float(_registry().Quantity(b, ub).to(ua).magnitude)
             except Exception as exc:
-                raise ValidationError("--param", f"{spec!r}: {exc}") from None
+                raise ValidationError("params", f"{spec!r}: {exc}") from None
         unit = ua or ub
         vals = np.linspace(a, b, count)
         return [f"{float(v)!r} {unit}" if unit else float(v) for v in vals]
@@ -56,14 +54,14 @@ def parse_spec(spec: str) -> list[Any]:
         v, u = _split_unit(piece)
         out.append(f"{v!r} {u}" if u else v)
     if not out:
-        raise ValidationError("--param", f"no values in {spec!r}")
+        raise ValidationError("params", f"no values in {spec!r}")
     return out
 
 
 def _split_unit(text: str) -> tuple[float, str]:
     m = re.match(r"^\s*([-+]?(?:\d+\.?\d*|\.\d+)(?:[eE][-+]?\d+)?)\s*(.*?)\s*$", text)
     if not m:
-        raise ValidationError("--param", f"cannot read a number from {text!r}")
+        raise ValidationError("params", f"cannot read a number from {text!r}")
     return float(m.group(1)), m.group(2)
 
 
@@ -135,7 +133,7 @@ def make_grid(params: Mapping[str, Sequence[Any]], zipped: bool) -> list[list[An
     if zipped:
         if len({len(v) for v in lists}) > 1:
             raise ValidationError(
-                "--zip",
+                "zipped",
                 "zipped parameters need lists of equal length, got "
                 + ", ".join(str(len(v)) for v in lists),
             )

@@ -85,7 +85,7 @@ def claim(outdir: Path, manifest: dict[str, Any], force: bool) -> list[dict[str,
         for name in _OUTPUTS:
             (outdir / name).unlink(missing_ok=True)
     if outdir.exists() and not outdir.is_dir():
-        raise ValidationError("--out", f"{str(outdir)!r} exists and is not a directory")
+        raise ValidationError("out", f"{str(outdir)!r} exists and is not a directory")
     if path.exists():
         try:
             held = json.loads(path.read_text(encoding="utf-8"))
@@ -95,16 +95,16 @@ def claim(outdir: Path, manifest: dict[str, Any], force: bool) -> list[dict[str,
         if differs:
             what = {"scenario_sha256": "the scenario"}.get(differs[0], differs[0])
             raise ValidationError(
-                "--out",
-                f"{str(outdir)!r} holds a different sweep ({what} differs); pass --force "
-                "to start afresh there, or choose another --out",
+                "out",
+                f"{str(outdir)!r} holds a different sweep ({what} differs); pass force=True "
+                "to start afresh there, or choose another out",
             )
         return _read_chunks(outdir)
     if not force and outdir.is_dir() and any(outdir.iterdir()):
         raise ValidationError(
-            "--out",
-            f"{str(outdir)!r} is not empty and holds no sweep of this kind; pass --force to "
-            "start afresh there, or choose another --out",
+            "out",
+            f"{str(outdir)!r} is not empty and holds no sweep of this kind; pass force=True to "
+            "start afresh there, or choose another out",
         )
     outdir.mkdir(parents=True, exist_ok=True)
     tmp = outdir / f".{_MANIFEST}.tmp"

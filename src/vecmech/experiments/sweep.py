@@ -212,7 +212,7 @@ def sweep(
     base = base_dict(scenario)
     spec = {k: (parse_spec(v) if isinstance(v, str) else list(v)) for k, v in params.items()}
     if not spec:
-        raise ValidationError("--param", "give at least one parameter to sweep")
+        raise ValidationError("params", "give at least one parameter to sweep")
     paths = list(spec)
     for p in paths:
         locate(base, p)  # every path must exist before anything runs
@@ -224,7 +224,7 @@ def sweep(
     extra = user_metrics(metrics, problem.forces.names, [e.name for e in problem.events])
     target = maximize or minimize
     if maximize and minimize:
-        raise ValidationError("--maximize", "give --maximize or --minimize, not both")
+        raise ValidationError("maximize", "give maximize or minimize, not both")
     outdir = Path(out) if out is not None else None
     done_rows: list[dict[str, Any]] = []
     if outdir is not None:
@@ -267,7 +267,7 @@ def sweep(
             close = difflib.get_close_matches(target, list(df.columns), n=1)
             hint = f"; did you mean {close[0]!r}?" if close else ""
             raise ValidationError(
-                "--maximize" if maximize else "--minimize", f"no metric named {target!r}{hint}"
+                "maximize" if maximize else "minimize", f"no metric named {target!r}{hint}"
             )
         optimum = optimise_metric(
             base, paths, spec, df, target, sign=-1.0 if maximize else 1.0, extra=extra
