@@ -297,3 +297,45 @@ terminal = true
     bad = text.replace('name = "slope"', 'name = "slope"\naxis = "y"')
     with pytest.raises(vm.ValidationError, match=r"events\[0\]\.normal"):
         Scenario.from_string(bad).run()
+
+
+def _ping_pong(n, seed=0):
+    """``n`` 2.7 g balls thrown from 1 m at about 10 m/s, under quadratic drag."""
+    rng = np.random.default_rng(seed)
+    angle = rng.uniform(0.6, 0.9, n)
+    v = 10.0 * np.column_stack([np.cos(angle), np.sin(angle)])
+    return vm.System.from_arrays(np.column_stack([np.zeros(n), np.ones(n)]), v, np.full(n, 2.7e-3))
+
+
+def _thrown(system, dt, engine, terminal):
+    forces = [vm.UniformGravity([0.0, -G]), vm.QuadraticDrag(0.01)]
+    ground = vm.Plane("ground", "y", 0.0, "down", terminal=terminal, freeze=not terminal)
+    return vm.simulate(
+        system, forces, method="verlet", dt=dt, t_end=3.0, events=[ground], engine=engine,
+        record="ends",
+    )  # fmt: skip
+
+
+def test_a_crossing_the_method_does_not_make_is_not_an_event():
+    # m / (c |v|) = 27 ms: at dt = 100 ms Verlet is unstable, and the first step's
+    # cubic dips below the ground between two ends above it (1 m and 0.35 m, the
+    # end rising at 96 m/s); the method's own step to that crossing ends 1.07 m up
+    with pytest.raises(vm.SimulationError, match=r"event 'ground' is not resolved: .* ends "
+                       r"1.07 m from it .*; dt = 0.1 s is too long") as err:  # fmt: skip
+        _thrown(_ping_pong(1), 0.1, "numpy", terminal=True)
+    assert err.value.particle == "p0"
+    landed = _thrown(_ping_pong(1), 1e-3, "numpy", terminal=True)  # resolved
+    assert landed.status == "terminated" and landed.x[-1, 0, 1] == 0.0
+
+
+def test_every_engine_refuses_the_unresolved_crossing_alike():
+    balls = _ping_pong(300)
+    with pytest.raises(vm.SimulationError) as numpy:
+        _thrown(balls, 0.1, "numpy", terminal=False)
+    with pytest.raises(vm.SimulationError) as fast:
+        _thrown(balls, 0.1, "auto", terminal=False)
+    assert str(fast.value) == str(numpy.value) and "is not resolved" in str(numpy.value)
+    a, b = (_thrown(balls, 1e-3, engine, terminal=False) for engine in ("auto", "numpy"))
+    assert (a.engine, b.engine) == ("compiled", "numpy")
+    np.testing.assert_array_equal(a.x, b.x)
+    assert len(a.events) == len(b.events) == 300

@@ -21,7 +21,10 @@ from __future__ import annotations
 import math
 from typing import Any
 
-__all__ = ["BRACKET", "cubic", "first_crossing", "hermite", "reach", "refine", "turning_points"]
+__all__ = [
+    "BRACKET", "UNRESOLVED", "cubic", "first_crossing", "hermite", "reach", "refine",
+    "turning_points", "unresolved",
+]  # fmt: skip
 
 #: Brackets are refined until they are this narrow (2**-60), their ends are
 #: neighbouring floats, or the cubic is exactly zero at a point on the new side:
@@ -40,6 +43,25 @@ def hermite(g0: Any, v0: Any, g1: Any, v1: Any, h: float) -> tuple[Any, Any, Any
         3.0 * (g1 - g0) - h * (2.0 * v0 + v1),
         2.0 * (g0 - g1) + h * (v0 + v1),
     )
+
+
+#: A method's own step to a crossing found on the step's cubic that ends farther
+#: from the plane than this fraction of how far the level moves in the step says
+#: that the step does not resolve the motion: the crossing is the interpolant's,
+#: not the method's, and the event is not reported.
+UNRESOLVED = 0.25
+
+
+def unresolved(g_re: float, g0: float, g1: float, v0: float, v1: float, h: float) -> float:
+    """How far the method's step to a crossing ends from the plane (its level
+    ``g_re``), as a fraction of the step's scale: the farther of the step's ends
+    from the plane (levels ``g0``, ``g1``), plus how far the slower end's rate
+    (``v0``, ``v1``; step ``h``) goes in a step. The step does not resolve the
+    motion where this passes :data:`UNRESOLVED`. A resolved step gives rounding
+    for a method exact on the forces, and the method's own error otherwise; an
+    unstable one, whose end rate is the instability's, is not measured by it."""
+    scale = max(abs(g0), abs(g1)) + h * min(abs(v0), abs(v1))
+    return abs(g_re) / scale if scale > 0.0 else 0.0
 
 
 def reach(h: float, v0: Any, v1: Any, g0: Any, g1: Any) -> Any:

@@ -37,6 +37,7 @@ from ..errors import SimulationError
 from ..events import Plane
 from ..integrators import Dynamics, StepResult
 from ..result import Contact, Event, Result
+from ..roots import UNRESOLVED, unresolved
 from .ledger import Ledger
 from .locate import Hit, event_hits, sort_hits, step_rule_crossings
 from .pairs import PairError, Pairs
@@ -586,8 +587,9 @@ class Run:
             re = self._restep(seg, tau, hold=not own_row)
             j = hit.row
         xe, ve = re.x, re.v
-        ev.place(xe[j])
         row = seg.row(hit.row)
+        self._check_resolved(ev, seg, trial, hit.row, float(ev.level(xe[j])), tau)
+        ev.place(xe[j])
         self._log_event(hit.event, row, seg.t + tau, xe[j], ve[j], hit.direction)
         if ev.terminal:
             Fe = self._eval(seg.t + tau, xe, ve, seg.dyn)
@@ -604,6 +606,28 @@ class Run:
             if seg_work is not None and re.work is not None:
                 seg_work[:, hit.row] = re.work[:, j]
         return None
+
+    def _check_resolved(
+        self, ev: Plane, seg: _Segment, trial: StepResult, i: int, g_re: float, tau: float
+    ) -> None:
+        """Fail the run where the method's own step to an event's crossing (on the
+        segment's row ``i``) ends off the plane, at level ``g_re``, by more than
+        :data:`~vecmech.roots.UNRESOLVED` of the level's motion over the segment:
+        the crossing is the interpolant's, not the method's."""
+        x0, v0, x1, v1 = seg.x[i], seg.v[i], trial.x[i], trial.v[i]
+        g0, g1 = float(ev.level(x0)), float(ev.level(x1))
+        off = unresolved(g_re, g0, g1, float(ev.rate(v0)), float(ev.rate(v1)), seg.h)
+        if off <= UNRESOLVED:
+            return
+        p = self.problem
+        step = "the adaptive step" if p.integrator.adaptive else f"dt = {p.dt:.3g} s"
+        raise self._fail(
+            f"event {ev.name!r} is not resolved: the step's interpolant crosses the plane at "
+            f"t = {seg.t + tau:.9g} s, where the method's own step ends {abs(g_re):.3g} m from "
+            f"it ({off:.0%} of the step's scale, above {UNRESOLVED:.0%}); {step} is too long "
+            "for this motion: take a shorter step",
+            p.system.names[seg.row(i)],
+        )
 
     def _contact(self, seg: _Segment, contact: list[Hit], held: NDArray[np.bool_]) -> None:
         """Re-step to the contacts' instant, resolve them (walls, then pairs) and

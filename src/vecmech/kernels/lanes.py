@@ -47,10 +47,11 @@ from numba import literally, njit, prange  # type: ignore[attr-defined]
 from numba.extending import overload
 from numpy.typing import NDArray
 
+from ..roots import UNRESOLVED
 from . import BOX_RULE
 from .gravity import SUM_FASTMATH
 from .laws import literal_code
-from .roots import first_crossing, hermite, reach
+from .roots import first_crossing, hermite, reach, unresolved
 from .steppers import evaluations, forces, step, trapezoid, uses_trapezoid
 from .walls import LOG_FULL, RUNAWAY, release, wall_step
 
@@ -496,6 +497,14 @@ def _event(METHOD, K1, K2, K3, EV, ln, i, T, S, run, h, ts, ev_t, ev_dir):  # ty
             fc, im, P1, P2, P3,
         )  # fmt: skip
     ex, ey, ez = _place(EV, ev_axis, ev_value, ev_n, e[0], e[1], e[2])
+    if EV >= 3:
+        g_re = e[0] * ev_n[0] + e[1] * ev_n[1] + e[2] * ev_n[2] - ev_value
+    else:
+        g_re = e[ev_axis] - ev_value
+    if unresolved(g_re, g0, g1, va, vb, h) > UNRESOLVED:
+        # the crossing is the interpolant's, not the method's: the run goes to the
+        # driver, which says so (a non-finite end hands it over)
+        ex = math.nan
     we = (e[6], e[7], e[8])
     if uses_trapezoid(METHOD) and tau > 0.0:
         # the trapezoid, to the event position itself

@@ -13,13 +13,15 @@ from numba.extending import register_jitable
 
 from .. import roots
 
-__all__ = ["first_crossing", "hermite", "reach", "refine"]
+__all__ = ["first_crossing", "hermite", "reach", "refine", "unresolved"]
 
 for _f in (roots.cubic, roots.turning_points, roots._above, roots.refine):
     register_jitable(error_model="numpy")(_f)
 #: :func:`vecmech.roots.hermite` and :func:`vecmech.roots.reach`, callable from compiled code.
 hermite = register_jitable(error_model="numpy")(roots.hermite)
 reach = register_jitable(error_model="numpy")(roots.reach)
+#: :func:`vecmech.roots.unresolved`, callable from compiled code.
+unresolved = register_jitable(error_model="numpy")(roots.unresolved)
 
 #: :func:`vecmech.roots.first_crossing`, compiled.
 first_crossing = njit(cache=True, error_model="numpy")(roots.first_crossing)
