@@ -270,3 +270,57 @@ def test_the_warm_up_counts_its_parts_and_hands_the_runs_back_when_done(monkeypa
     last = warm.status()
     assert last["compiling"] is False and last["parts_done"] == warmup.PARTS
     assert warm.engine() == "auto" and last["failed"] == ""
+
+
+def _raw_post(server, path, data, headers):
+    req = urllib.request.Request(server.url.rstrip("/") + path, data=data, method="POST")
+    for key, value in headers.items():
+        req.add_header(key, value)
+    try:
+        with urllib.request.urlopen(req, timeout=600) as r:
+            return r.status, json.loads(r.read())
+    except urllib.error.HTTPError as err:
+        return err.code, json.loads(err.read())
+
+
+def test_another_sites_page_cannot_make_the_machine_compute(server):
+    # what a hidden form on any site sends: a "simple" request the browser does not
+    # ask about, which the server used to run in full
+    body = json.dumps({"scenario": PROJECTILE}).encode()
+    evil = {"Origin": "http://evil.example", "Sec-Fetch-Site": "cross-site"}
+    for media in ("text/plain", "application/x-www-form-urlencoded", "multipart/form-data"):
+        status, reply = _raw_post(server, "/api/run", body, {"Content-Type": media, **evil})
+        assert status == 403 and "application/json" in reply["error"]["message"]
+    status, reply = _raw_post(
+        server, "/api/run", body, {"Content-Type": "application/json", **evil}
+    )
+    assert status == 403 and "'http://evil.example'" in reply["error"]["message"]
+    status, _ = _raw_post(server, "/api/run", body, {"Content-Type": "text/plain"})
+    assert status == 403
+    cross = {"Content-Type": "application/json", "Sec-Fetch-Site": "same-site"}
+    assert _raw_post(server, "/api/run", body, cross)[0] == 403
+    own = {"Content-Type": "application/json; charset=utf-8", "Origin": server.url.rstrip("/"),
+           "Sec-Fetch-Site": "same-origin"}  # fmt: skip
+    assert _raw_post(server, "/api/run", body, own)[0] == 200
+
+
+def test_bad_input_is_a_422_never_an_internal_error(server):
+    deep = b"[" * 5000 + b"]" * 5000
+    status, _, payload = call(server, "/api/run", raw=deep)
+    assert status == 422 and "nested too deeply" in json.loads(payload)["error"]["message"]
+    for vectors, field in (
+        ({"forces": [[1e-320, 0.0]], "displacement": [1e-320, 0.0], "r": [0.0, 0.0]},
+         "displacement"),
+        ({"forces": [[1.0, 1.0]], "displacement": [1e308, 1e308], "r": [0.0, 0.0]}, ""),
+    ):  # fmt: skip
+        status, reply = post(server, "/api/vectors", vectors)
+        assert status == 422 and reply["error"]["field"] == field
+        assert "Error" not in reply["error"]["message"]
+
+
+def test_host_names_are_case_insensitive(server):
+    port = server.url.rstrip("/").rsplit(":", 1)[1]
+    status, _, _ = call(server, "/api/limits", host=f"LOCALHOST:{port}")
+    assert status == 200
+    status, _, _ = call(server, "/api/limits", host=f"evil.example:{port}")
+    assert status == 400

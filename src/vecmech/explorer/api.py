@@ -254,8 +254,6 @@ def handle_vectors(body: Any, limits: Limits = LIMITS) -> Reply:
     the displacement, the net force's component and projection on it, and the
     torque ``r × F`` of each force and of the net force about the origin, by
     :mod:`vecmech.vectors`."""
-    from .. import vectors as vec
-
     try:
         if not isinstance(body, dict):
             raise ValidationError("", "the body must be a JSON object")
@@ -269,20 +267,38 @@ def handle_vectors(body: Any, limits: Limits = LIMITS) -> Reply:
             raise ValidationError("", "vectors must be lists of numbers") from None
         if not 1 <= len(forces) <= MAX_VECTORS:
             raise ValidationError("forces", f"must hold 1 to {MAX_VECTORS} vectors")
-        net = vec.net_force(forces)
-        moved = bool(np.any(d != 0))
-        return 200, {
-            "net": _json(net),
-            "magnitude": float(vec.magnitude(net)),
-            "work": _json(vec.work(forces, d)),
-            "net_work": float(vec.work(net, d)),
-            "component": float(vec.component(net, d)) if moved else None,
-            "projection": _json(vec.projection(net, d)) if moved else None,
-            "torque": _json(vec.torque(np.broadcast_to(r, forces.shape), forces)),
-            "net_torque": float(vec.torque(r, net)),
-        }
+        with np.errstate(all="ignore"):
+            answer = _vector_answer(forces, d, r)
+        numbers = [v for v in answer.values() if v is not None]
+        if not np.isfinite(np.hstack([np.ravel(np.asarray(v, float)) for v in numbers])).all():
+            raise ValidationError(
+                "", "the vectors are too large: their products pass float64's range (1.8e308)"
+            )
+        return 200, {k: _json(v) if isinstance(v, np.ndarray) else v for k, v in answer.items()}
     except ValidationError as exc:
         return _error(422, exc.field, exc.reason)
+
+
+def _vector_answer(forces: np.ndarray, d: np.ndarray, r: np.ndarray) -> dict[str, Any]:
+    """:func:`handle_vectors`'s numbers for ``forces (k, 2)``, ``d`` and ``r (2,)``."""
+    from .. import vectors as vec
+
+    net = vec.net_force(forces)
+    moved = bool(np.any(d != 0))
+    try:
+        along = (float(vec.component(net, d)), vec.projection(net, d)) if moved else None
+    except ValueError:  # a displacement too small for its length to be a float
+        raise ValidationError("displacement", "is too small to have a direction") from None
+    return {
+        "net": net,
+        "magnitude": float(vec.magnitude(net)),
+        "work": vec.work(forces, d),
+        "net_work": float(vec.work(net, d)),
+        "component": None if along is None else along[0],
+        "projection": None if along is None else along[1],
+        "torque": vec.torque(np.broadcast_to(r, forces.shape), forces),
+        "net_torque": float(vec.torque(r, net)),
+    }
 
 
 def _cell(v: Any) -> Any:

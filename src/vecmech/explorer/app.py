@@ -3,15 +3,23 @@
 The pages and their scripts ship inside the package (``explorer/static``) and
 are read into memory when the application is made: a request never reads or
 writes a file. The Host header must name this machine (or the address the
-server was told to bind), which keeps other sites' pages from reaching the API
-through DNS rebinding. A request body past the size limit is refused with a 413
-before it is read whole; a handler that fails answers 500 with the error and
-the server goes on.
+server was told to bind; in any case), which keeps other sites' pages from
+reaching the API through DNS rebinding. A POST must be JSON
+(``Content-Type: application/json``) and come from the explorer's own pages
+(an ``Origin`` header, where there is one, naming this server; a
+``Sec-Fetch-Site``, where there is one, ``same-origin`` or ``none``): any other
+site's page could otherwise make the machine compute with a plain form, which a
+browser sends without asking. Those are refused with a 403 before the body is
+read. A request body past the size limit is refused with a 413 before it is
+read whole, JSON nested too deeply with a 422; a handler that fails answers 500
+(its traceback goes to the server's log, not to the page) and the server goes on.
 """
 
 from __future__ import annotations
 
 import json
+import sys
+import traceback
 from collections.abc import Callable
 from importlib import resources
 from typing import Any
@@ -72,14 +80,14 @@ class HostCheck:
     of ``allowed`` is answered 400 with a JSON error, and goes no further."""
 
     def __init__(self, app: ASGIApp, allowed: tuple[str, ...]) -> None:
-        self.app, self.allowed = app, allowed
+        self.app, self.allowed = app, tuple(name.lower() for name in allowed)
 
     async def __call__(self, scope: Scope, receive: Receive, send: Send) -> None:
         if scope["type"] == "http":
             headers = dict(scope["headers"])
             host = headers.get(b"host", b"").decode("latin-1")
             name = host.rsplit(":", 1)[0] if not host.endswith("]") else host
-            if name not in self.allowed:
+            if name.lower() not in self.allowed:
                 message = f"Host {host!r} is not this server (allowed: {', '.join(self.allowed)})"
                 reply = JSONResponse({"error": {"field": "host", "message": message}}, 400)
                 await reply(scope, receive, send)
@@ -89,6 +97,29 @@ class HostCheck:
 
 class _TooLarge(Exception):
     pass
+
+
+#: ``Sec-Fetch-Site`` values of a request the explorer's own pages (or the user,
+#: typing) make.
+_SAME_SITE = ("same-origin", "none")
+
+
+def cross_site(request: Request) -> str | None:
+    """Why a POST is refused as another site's (or not JSON), or None: the body
+    must be declared JSON (a plain form or text, which any page may send without
+    asking the browser, is not), and an ``Origin`` or ``Sec-Fetch-Site`` header,
+    where there is one, must say it comes from this server's pages."""
+    media = request.headers.get("content-type", "").split(";")[0].strip().lower()
+    if media != "application/json":
+        return f"the body must be sent as application/json, not {media or 'without a type'!r}"
+    origin = request.headers.get("origin")
+    own = f"{request.url.scheme}://{request.headers.get('host', '')}".lower()
+    if origin is not None and origin.lower() != own:
+        return f"requests from {origin!r} are refused: only this server's pages may call it"
+    fetch = request.headers.get("sec-fetch-site")
+    if fetch is not None and fetch.lower() not in _SAME_SITE:
+        return f"a {fetch} request is refused: only this server's pages may call it"
+    return None
 
 
 async def _json_body(request: Request, limit: int) -> Any:
@@ -114,23 +145,33 @@ def _endpoint(
     its run takes now: ``handler(body, limits, engine())``)."""
 
     async def endpoint(request: Request) -> Response:
+        refused = cross_site(request)
+        if refused is not None:
+            return _error(403, "origin", refused)
         try:
             body = await _json_body(request, limits.body_bytes)
         except _TooLarge:
             message = f"the request body is larger than {limits.body_bytes} bytes"
-            return JSONResponse({"error": {"field": "limits.body_bytes", "message": message}}, 413)
+            return _error(413, "limits.body_bytes", message)
+        except RecursionError:
+            return _error(422, "", "the body's JSON is nested too deeply")
         except (ValueError, UnicodeDecodeError):
-            return JSONResponse({"error": {"field": "", "message": "the body is not JSON"}}, 400)
+            return _error(400, "", "the body is not JSON")
         try:
             extra = () if engine is None else (engine(),)
             status, payload = await run_in_threadpool(handler, body, limits, *extra)
-        except Exception as exc:  # a failing run must not take the server down
-            return JSONResponse(
-                {"error": {"field": "", "message": f"{type(exc).__name__}: {exc}"}}, 500
-            )
+        except RecursionError:
+            return _error(422, "", "the request is nested too deeply")
+        except Exception:  # a failing run must not take the server down
+            traceback.print_exc(file=sys.stderr)
+            return _error(500, "", "internal error: the server's log has the details")
         return JSONResponse(payload, status)
 
     return endpoint
+
+
+def _error(status: int, field: str, message: str) -> Response:
+    return JSONResponse({"error": {"field": field, "message": message}}, status)
 
 
 def create_app(
