@@ -140,3 +140,18 @@ def test_no_two_lines_of_a_comparison_look_alike(ball):
     looks = {(line.get_color(), line.get_linestyle()) for line in ax.get_lines()}
     assert len(looks) == 12
     assert "(1)" not in ax.get_ylabel()
+
+
+def test_rounding_is_drawn_as_nothing_not_as_a_trend():
+    # a free 1 kg particle at 1 m/s, its energy given a 3e-13 J drift: the size of
+    # the rounding that was drawn as a steep trend under an offset label
+    s = vm.System.from_arrays([[0.0, 0.0]], [[1.0, 0.0]], [1.0])
+    r = vm.simulate(s, [], method="verlet", dt=0.01, t_end=1.0)
+    r.kinetic = r.kinetic + 3e-13 * r.t
+    ax = plot.energy(r)
+    lo, hi = ax.get_ylim()
+    assert hi - lo >= 0.09 * r.energy_scale  # not 3e-13 J
+    ax = plot.work_ledger(r)
+    error = next(ln for ln in ax.get_lines() if ln.get_label().startswith("numerical error"))
+    assert "below 1e-12 of the energy scale" in error.get_label()
+    assert np.all(error.get_ydata() == 0.0)

@@ -52,6 +52,27 @@ def _style(n: int) -> dict[str, str]:
     return {"color": COLORS[n % len(COLORS)], "linestyle": LINESTYLES[n // len(COLORS) % 4]}
 
 
+#: Variations below this fraction of a figure's scale are rounding: drawn as
+#: nothing, never magnified into a trend.
+ROUNDING = 1e-12
+
+
+def _hold_rounding(ax: Axes, scale: float) -> None:
+    """Keep a linear axis from magnifying rounding: where every line drawn on it
+    varies by less than :data:`ROUNDING` of ``scale``, the y range is ``±5 %`` of
+    the scale about them; and no offset is taken off the tick labels."""
+    ax.ticklabel_format(axis="y", useOffset=False)
+    lines = [np.asarray(ln.get_ydata(), dtype=float).ravel() for ln in ax.get_lines()]
+    values = np.concatenate(lines) if lines else np.zeros(0)
+    values = values[np.isfinite(values)]
+    if not values.size or not scale > 0:
+        return
+    lo, hi = float(values.min()), float(values.max())
+    if hi - lo < ROUNDING * scale:
+        mid = 0.5 * (lo + hi)
+        ax.set_ylim(mid - 0.05 * scale, mid + 0.05 * scale)
+
+
 def _axes(ax: Axes | None, size: tuple[float, float] = (6.4, 4.8)) -> Axes:
     if ax is not None:
         return ax
@@ -294,6 +315,7 @@ def energy(result: Result, *, ax: Axes | None = None) -> Axes:
     if np.any(result.potential != 0):
         ax.plot(result.t, result.potential, lw=1.8, label="potential")
     ax.plot(result.t, result.total_energy, "k", lw=2.2, label="total")
+    _hold_rounding(ax, result.energy_scale)
     ax.set_xlabel("t (s)")
     ax.set_ylabel("energy (J)")
     ax.set_title(
@@ -319,14 +341,14 @@ def work_ledger(result: Result, *, ax: Axes | None = None) -> Axes:
     if "collision" in led and np.any(led["collision"] != 0):
         ax.plot(led["t"], led["collision"], lw=1.6, label="collisions (restitution)")
         terms.append("collisions")
-    ax.plot(
-        led["t"],
+    error, label = (
         led["numerical_error"],
-        "--",
-        color="tab:gray",
-        lw=1.6,
-        label=f"numerical error (integrator): {result.work_residual:.3g} J",
+        f"numerical error (integrator): {result.work_residual:.3g} J",
     )
+    if np.all(np.abs(error) < ROUNDING * result.energy_scale):
+        error, label = 0.0 * error, f"numerical error: below {ROUNDING:.0e} of the energy scale"
+    ax.plot(led["t"], error, "--", color="tab:gray", lw=1.6, label=label)
+    _hold_rounding(ax, result.energy_scale)
     ax.set_xlabel("t (s)")
     ax.set_ylabel("work, energy (J)")
     ax.set_title(f"Work ledger: ΔKE = {' + '.join(terms)} + numerical error")
