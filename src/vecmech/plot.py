@@ -620,6 +620,7 @@ def animate_disks(
     disks.set_array(speed[0])
     disks.set_clim(0.0, float(np.quantile(speed, 0.99)))
     ax.add_collection(disks)
+    fig.colorbar(disks, ax=ax, label="speed (m/s)", shrink=0.8)
     label = ax.set_title(title)
 
     def draw(k: int) -> None:
