@@ -27,6 +27,7 @@ from __future__ import annotations
 import math
 import time
 from collections.abc import Callable
+from dataclasses import replace
 from functools import partial
 from typing import Any
 
@@ -454,21 +455,28 @@ class Run:
             None if seg_work is None else seg_work[:, quiet], held[quiet],
         )  # fmt: skip
         for r in busy:
-            x1[r], v1[r], F1[:, r] = self._advance_alone(seg, r)
+            x1[r], v1[r], F1[:, r] = self._advance_alone(seg, r, trial, hits)
         self.event_log[logged[0] :] = sorted(self.event_log[logged[0] :], key=_time)
         self.walls.log[logged[1] :] = sorted(self.walls.log[logged[1] :], key=_time)
         self.x, self.v, self.carry = x1, v1, None
         return F1
 
-    def _advance_alone(self, seg: _Segment, row: int) -> tuple[FloatArray, FloatArray, FloatArray]:
-        """Particle ``row``'s step from the start of ``seg``, taken by itself:
-        its position and velocity at the end, shape ``(d,)``, and its per-force
-        array there, shape ``(k, d)``."""
+    def _advance_alone(
+        self, seg: _Segment, row: int, trial: StepResult, hits: list[Hit]
+    ) -> tuple[FloatArray, FloatArray, FloatArray]:
+        """Particle ``row``'s step from the start of ``seg``, taken by itself from
+        its row of the system's ``trial`` and ``hits`` (the bits of its own trial:
+        the forces act on each particle alone): its position and velocity at the
+        end, shape ``(d,)``, and its per-force array there, shape ``(k, d)``."""
         idx = np.array([row], dtype=np.intp)
         dyn = Dynamics(self.problem.forces, self.problem.system.m[idx], idx)
         one = _Segment(seg.t, seg.x[idx], seg.v[idx], seg.F[:, idx], seg.h, seg.first, dyn, idx)
-        trial = self._trial(one.t, one.x, one.v, one.h, one.F, dyn=dyn, rows=idx)
-        x1, v1, F1, _, _ = self._segments(one, trial)
+        F1 = None if trial.F1 is None else trial.F1[:, idx]
+        work = None if trial.work is None else trial.work[:, idx]
+        own = StepResult(trial.x[idx], trial.v[idx], F1, work=work)
+        x1, v1, F1, _, _ = self._segments(
+            one, own, [replace(h, row=0) for h in hits if h.row == row]
+        )
         return x1[0], v1[0], F1[:, 0]
 
     def _segments(
