@@ -202,11 +202,13 @@ def test_the_best_launch_angle_is_the_sweeps_optimum_and_45_degrees_without_drag
     assert best == df.attrs["optimum"]["params"]["particles.ball.angle"]
     assert abs(best - 45.0) < 1e-6  # Verlet is exact under gravity alone
     assert page.text_content("#closed-angle") == "45"
-    # quadratic drag lowers the best angle below 45 degrees
+    # quadratic drag lowers the best angle below 45 degrees (the angle shown is read
+    # before the change: a quick answer may replace it before a read after it)
+    drag_free = page.eval_on_selector("#best-angle", "e => e.dataset.value")
     page.select_option("#drag", "quadratic")
     page.wait_for_function(
         "p => document.getElementById('best-angle').dataset.value !== p",
-        arg=page.eval_on_selector("#best-angle", "e => e.dataset.value"),
+        arg=drag_free,
         timeout=300_000,
     )
     assert float(page.eval_on_selector("#best-angle", "e => e.dataset.value")) < 44.0
