@@ -74,7 +74,6 @@ def _run(args: argparse.Namespace, caught: list[int]) -> int:
 
 
 def cmd_sweep(args: argparse.Namespace) -> int:
-    from ..experiments import metric_unit
     from ..sweep import sweep
 
     params: dict[str, str] = {}
@@ -142,15 +141,8 @@ def cmd_sweep(args: argparse.Namespace) -> int:
     cols = [c for c in dict.fromkeys([*wanted, "status"]) if c in df.columns]
     table = df[cols].head(10).rename(columns=_with_unit)
     sys.stdout.write(table.to_string(index=False) + "\n")
-    opt = info["optimum"]
-    if opt:
-        where = ", ".join(f"{k} = {v:.9g}" for k, v in opt["params"].items())
-        unit = metric_unit(opt["metric"])
-        sys.stdout.write(
-            f"{opt['goal']} {opt['metric']}: {opt['value']:.9g}{' ' + unit if unit else ''} "
-            f"at {where} "
-            f"({opt['evaluations']} evaluations, {opt['method']})\n"
-        )
+    if info["optimum"]:
+        _print_optimum(info["optimum"])
     if args.out:
         sys.stdout.write(f"wrote {args.out}/runs.parquet, runs.csv, sweep.json, sweep.png\n")
     return 0
@@ -239,6 +231,18 @@ def cmd_serve(args: argparse.Namespace) -> int:
     except KeyboardInterrupt:
         pass
     return 0
+
+
+def _print_optimum(opt: dict[str, Any]) -> None:
+    """The line of a sweep's optimum: the metric's value, with its unit, and where."""
+    from ..experiments import metric_unit
+
+    where = ", ".join(f"{k} = {v:.9g}" for k, v in opt["params"].items())
+    unit = metric_unit(opt["metric"])
+    sys.stdout.write(
+        f"{opt['goal']} {opt['metric']}: {opt['value']:.9g}{' ' + unit if unit else ''} "
+        f"at {where} ({opt['evaluations']} evaluations, {opt['method']})\n"
+    )
 
 
 def _with_unit(column: str) -> str:
