@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+import re
 
 import numpy as np
 import pytest
@@ -324,8 +325,13 @@ def test_a_crossing_the_method_does_not_make_is_not_an_event():
                        r"1.07 m from it .*; dt = 0.1 s is too long") as err:  # fmt: skip
         _thrown(_ping_pong(1), 0.1, "numpy", terminal=True)
     assert err.value.particle == "p0"
-    landed = _thrown(_ping_pong(1), 1e-3, "numpy", terminal=True)  # resolved
+    # the message names the step that resolves it: the drag's timescale at the start
+    rule = r"\(m / \(c \|v\|\) at the fastest of 'quadratic_drag', at the step's start\)"
+    suggested = re.search(r"take a step below ([0-9.e-]+) s " + rule, str(err.value))
+    assert suggested, str(err.value)
+    landed = _thrown(_ping_pong(1), 0.99 * float(suggested.group(1)), "numpy", terminal=True)
     assert landed.status == "terminated" and landed.x[-1, 0, 1] == 0.0
+    assert landed.work["quadratic_drag"] < 0  # stable: the drag takes energy
 
 
 def test_every_engine_refuses_the_unresolved_crossing_alike():

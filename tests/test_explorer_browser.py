@@ -132,6 +132,12 @@ def test_the_angle_control_gives_the_landing_that_simulate_gives(page):
     toml = page.text_content("#toml")
     assert "velocity = [12.99038105676658, 7.499999999999999]" in toml
     assert float(second) == simulated_landing(toml) and float(second) != float(first)
+    # a landing at the launch height: gravity's work and ΔKE are rounding, shown as 0
+    ledger = {
+        row.query_selector("th").text_content(): row.query_selector("td").text_content()
+        for row in page.query_selector_all("#ledger tr")
+    }
+    assert ledger["ΔKE"] == "0 J" and ledger["work by gravity"] == "0 J", ledger
     assert page.problems == []
 
 

@@ -39,6 +39,18 @@ def labelled(ax, legend=True):
     assert "(" in ax.get_xlabel() and "(" in ax.get_ylabel()  # units
     if legend:
         assert ax.get_legend() is not None
+        assert legend_off_the_data(ax)
+    return True
+
+
+def legend_off_the_data(ax):
+    """The legend overlaps neither the frame (the data) nor the x axis' ticks and label."""
+    ax.figure.canvas.draw()
+    box = ax.get_legend().get_window_extent()
+    frame = ax.get_window_extent()
+    words = ax.xaxis.get_tightbbox()
+    assert not box.overlaps(frame), (box, frame)
+    assert not box.overlaps(words), (box, words)
     return True
 
 
@@ -49,6 +61,7 @@ def test_result_figures(ball):
     assert labelled(ax)
     fig = plot.standard(ball)
     assert len(fig.axes) == 4
+    assert all(legend_off_the_data(ax) for ax in fig.axes)
 
 
 def test_vector_figures():

@@ -73,6 +73,38 @@ def _hold_rounding(ax: Axes, scale: float) -> None:
         ax.set_ylim(mid - 0.05 * scale, mid + 0.05 * scale)
 
 
+#: How far below its axes a legend starts (points): past the tick labels and the
+#: x label, so the legend never sits on the data or on the axis' words.
+LEGEND_DROP = 42.0
+
+
+#: Labels longer than this (characters) are listed in one column, not two.
+LEGEND_SHORT = 32
+
+
+def legend(ax: Axes, *, columns: int = 2, fontsize: float = 8) -> None:
+    """Give ``ax`` its legend off the data: centred below the axes, under the x
+    label, in up to ``columns`` columns (one where a label is long), since a legend
+    inside the frame hides what it names. The figure's constrained layout makes
+    room for it."""
+    from matplotlib.transforms import ScaledTranslation
+
+    handles, labels = ax.get_legend_handles_labels()
+    if not handles:
+        return
+    if max(len(label) for label in labels) > LEGEND_SHORT:
+        columns = 1
+    drop = ScaledTranslation(0.0, -LEGEND_DROP / 72.0, ax.figure.dpi_scale_trans)
+    ax.legend(
+        loc="upper center",
+        bbox_to_anchor=(0.5, 0.0),
+        bbox_transform=ax.transAxes + drop,
+        ncol=min(columns, len(handles)),
+        fontsize=fontsize,
+        borderaxespad=0.0,
+    )
+
+
 def _axes(ax: Axes | None, size: tuple[float, float] = (6.4, 4.8)) -> Axes:
     if ax is not None:
         return ax
@@ -161,7 +193,7 @@ def forces(
     ax.set_title(
         "Force superposition: $F_{net} = " + " + ".join(lab.strip("$") for lab in labels) + "$"
     )
-    ax.legend(fontsize=8, loc="best")
+    legend(ax)
     return ax
 
 
@@ -204,7 +236,7 @@ def work_projection(force: ArrayLike, displacement: ArrayLike, *, ax: Axes | Non
     ax.set_xlabel("x (N or m)")
     ax.set_ylabel("y (N or m)")
     ax.set_title("Work = F · d: only the component along d counts")
-    ax.legend(fontsize=8, loc="lower right")
+    legend(ax)
     return ax
 
 
@@ -249,7 +281,7 @@ def trajectory(
         ax.set_xlabel("t (s)")
         ax.set_ylabel("x (m)")
         ax.set_title(f"Position over time ({len(rows)} particles)")
-        ax.legend(fontsize=8)
+        legend(ax)
         return ax
     x = result.x[:, rows, :2]  # (k, p, 2)
     v = result.v[:, rows, :2]
@@ -273,7 +305,7 @@ def trajectory(
     ax.set_xlabel("x (m)")
     ax.set_ylabel("y (m)")
     ax.set_title(f"Trajectory ({result.method}), velocity arrows")
-    ax.legend(fontsize=8, loc="best")
+    legend(ax)
     return ax
 
 
@@ -322,7 +354,7 @@ def energy(result: Result, *, ax: Axes | None = None) -> Axes:
         f"Energy: change {result.energy_change:.3g} J, "
         f"numerical error {result.max_relative_energy_error:.2g} of scale"
     )
-    ax.legend(fontsize=8)
+    legend(ax)
     return ax
 
 
@@ -352,7 +384,7 @@ def work_ledger(result: Result, *, ax: Axes | None = None) -> Axes:
     ax.set_xlabel("t (s)")
     ax.set_ylabel("work, energy (J)")
     ax.set_title(f"Work ledger: ΔKE = {' + '.join(terms)} + numerical error")
-    ax.legend(fontsize=8)
+    legend(ax)
     return ax
 
 
@@ -366,7 +398,7 @@ def momentum(result: Result, *, ax: Axes | None = None) -> Axes:
     ax.set_ylabel("total momentum (kg·m/s)")
     spread = float(np.max(np.abs(p - p[0]))) if len(p) else 0.0
     ax.set_title(f"Total momentum (max change {spread:.2g} kg·m/s)")
-    ax.legend(fontsize=8)
+    legend(ax)
     return ax
 
 
@@ -407,7 +439,7 @@ def launch_ranges(
     ax.set_xlabel("launch angle (deg)")
     ax.set_ylabel("range (m)")
     ax.set_title("Range against launch angle")
-    ax.legend(fontsize=8)
+    legend(ax)
     return ax
 
 
@@ -444,7 +476,7 @@ def work_paths(force: ArrayLike, paths: Mapping[str, ArrayLike], *, ax: Axes | N
     ax.set_ylabel("y (m)")
     ax.set_title("Work of a constant force does not depend on the path")
     ax.margins(0.08)  # room for the A and B labels inside the frame
-    ax.legend(fontsize=8, loc="upper center", bbox_to_anchor=(0.5, -0.12), ncol=1)
+    legend(ax, columns=1)
     return ax
 
 
@@ -481,7 +513,7 @@ def speed_trajectory(
         )
         ax.set_xlim(lo[0] - 0.5, hi[0] + 0.5)
         ax.set_ylim(lo[1] - 0.5, hi[1] + 0.5)
-        ax.legend(fontsize=8, loc="upper right")
+        legend(ax)
     ax.set_aspect("equal", adjustable="box")
     ax.set_xlabel("x (m)")
     ax.set_ylabel("y (m)")
@@ -505,7 +537,7 @@ def energy_error(results: Mapping[str, Result], *, ax: Axes | None = None) -> Ax
     ax.set_xlabel("t (s)")
     ax.set_ylabel(r"relative energy error $|E - E_0| / |E_0|$ (dimensionless)")
     ax.set_title("Energy error against time")
-    ax.legend(fontsize=8)
+    legend(ax)
     return ax
 
 
@@ -532,7 +564,7 @@ def convergence(
     ax.set_xlabel("step dt (s)")
     ax.set_ylabel("error at t_end, |Δx| / (1 m) + |Δv| / (1 m/s)")
     ax.set_title("Error against step size")
-    ax.legend(fontsize=8)
+    legend(ax)
     return ax
 
 

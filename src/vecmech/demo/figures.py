@@ -19,6 +19,9 @@ ANIMATIONS = ("projectile.gif", "bouncing-ball.gif", "two-body.gif", "hard-disks
 
 BOX = ([-5.0, 0.0], [5.0, 8.0])
 
+#: The unit system of the many-body figures, named on each panel that uses it.
+NBODY_UNITS = "N-body units: G = M = R = 1"
+
 
 def _save(fig: Any, out: Path, name: str, title: str, caption: str) -> Figure:
     import matplotlib.pyplot as plt
@@ -53,7 +56,7 @@ def projectile(data: dict[str, Any], out: Path) -> list[Figure]:
         label=f"exact landing x = {exact_v.x[-1, 0, 0]:.3f} m",
     )
     axs[0].axhline(0, color="k", lw=0.8)
-    axs[0].legend(fontsize=8, loc="upper left")
+    plot.legend(axs[0])
     axs[0].set_title("Projectile under gravity and wind (chapter: Euler-Cromer, dt 0.05 s)")
     axs[1].plot(chap.t, chap.kinetic, color="tab:purple", lw=2, label="Euler-Cromer (chapter)")
     axs[1].plot(
@@ -67,7 +70,7 @@ def projectile(data: dict[str, Any], out: Path) -> list[Figure]:
     axs[1].set_xlabel("t (s)")
     axs[1].set_ylabel("kinetic energy (J)")
     axs[1].set_title("KE = ½ m|v|² over time: drops to the apex, rises on the way down")
-    axs[1].legend(fontsize=8)
+    plot.legend(axs[1])
     figure = _save(
         fig,
         out,
@@ -102,7 +105,7 @@ def two_body(data: dict[str, Any], out: Path) -> list[Figure]:
     fig, axs = plt.subplots(1, 3, figsize=(17, 4.8), layout="constrained")
     plot.trajectory(r, ax=axs[0], arrows=12)
     axs[0].set_aspect("equal", adjustable="box")
-    axs[0].set_title("Two bodies under mutual gravity (G = 1), 500 verlet steps")
+    axs[0].set_title("Two bodies under mutual gravity (G = 1 m³/(kg·s²)), 500 verlet steps")
     plot.momentum(r, ax=axs[1])
     plot.energy(r, ax=axs[2])
     figure = _save(
@@ -126,7 +129,7 @@ def bounce(data: dict[str, Any], out: Path) -> list[Figure]:
         best,
         box=BOX,
         ax=axs[0],
-        title=f"Verlet, exact contacts: {len(best.contacts)} bounces, e = 0.85",
+        title=f"Verlet, exact contacts:\n{len(best.contacts)} bounces, e = 0.85",
     )
     for ax, e in zip(axs[1:], (0.85, 1.0), strict=True):
         for n, (label, r) in enumerate(runs[e].items()):
@@ -143,7 +146,7 @@ def bounce(data: dict[str, Any], out: Path) -> list[Figure]:
             f"Energy, restitution {e}"
             + (" (elastic: any loss is numerical)" if e == 1.0 else " (the chapter's)")
         )
-        ax.legend(fontsize=7)
+        plot.legend(ax)
     figure = _save(
         fig,
         out,
@@ -173,7 +176,7 @@ def integrators(data: dict[str, Any], out: Path) -> list[Figure]:
         lw=1.6,
         label=f"rk45 (mean step), order {orders['rk45']:.2f}",
     )
-    axs[1].legend(fontsize=8)
+    plot.legend(axs[1])
     axs[1].set_title("Error at t = 2 s against step size, with fitted orders")
     caption = (
         "Energy error over 20 periods (Euler grows, the symplectic methods stay "
@@ -201,7 +204,7 @@ def exercises(data: dict[str, Any], out: Path) -> list[Figure]:
     ax.set_xlabel("x (m)")
     ax.set_ylabel("y (m)")
     ax.set_title("Medium 1: simulated against analytic")
-    ax.legend(fontsize=8)
+    plot.legend(ax)
     caption = (
         "A fall from (0, 5) m at 2 m/s: Euler-Cromer against velocity Verlet and the "
         "analytic parabola."
@@ -219,22 +222,25 @@ def clusters(data: dict[str, Any], out: Path) -> list[Figure]:
     for q in (0.1, 0.5, 0.9):
         axs[0].plot(cold.t / tff, np.quantile(r, q, axis=1), label=f"{q:.0%} of the mass")
     axs[0].axvline(1.0, color="k", ls="--", lw=1, label="free-fall time")
-    axs[0].set(xlabel="t / free-fall time", ylabel="radius", yscale="log")
-    axs[0].set_title("A cold uniform sphere collapses")
-    axs[0].legend()
+    axs[0].set(xlabel="t / free-fall time", ylabel="radius (R)", yscale="log")
+    axs[0].set_title(f"A cold uniform sphere collapses ({NBODY_UNITS})")
+    plot.legend(axs[0])
     k = int(np.argmin(cold.potential))
     for row, label in ((0, "t = 0"), (k, f"t = {cold.t[k] / tff:.2f} free-fall times")):
         axs[1].scatter(cold.x[row, :, 0], cold.x[row, :, 1], s=1, label=label)
-    axs[1].set(xlabel="x", ylabel="y", aspect="equal")
+    axs[1].set(xlabel="x (R)", ylabel="y (R)", aspect="equal")
     axs[1].set_title("The sphere at the start and at its collapse")
-    axs[1].legend(markerscale=8)
+    plot.legend(axs[1])
+    for handle in axs[1].get_legend().legend_handles:
+        handle.set_sizes([30.0])
     axs[2].plot(eq.t / tc, 2 * eq.kinetic / np.abs(eq.potential))
     axs[2].axhline(1.0, color="k", ls="--", lw=1)
-    axs[2].set(xlabel="t / crossing time", ylabel="2K / |W|", ylim=(0.8, 1.2))
+    axs[2].set(xlabel="t / crossing time", ylabel="2K / |W| (dimensionless)", ylim=(0.8, 1.2))
     axs[2].set_title("A Plummer sphere stays in virial equilibrium")
     caption = (
         f"{cold.x.shape[1]} bodies under tree gravity (Barnes-Hut, theta 0.5 and 0.6, "
-        "quadrupoles): the collapse comes at the free-fall time "
+        "quadrupoles), in N-body units: G, the total mass M and the starting radius R "
+        "(Plummer's scale radius) are 1. The collapse comes at the free-fall time "
         "(pi/2) sqrt(R^3 / (2 G M)); a Plummer sphere keeps 2K/|W| near 1."
     )
     return [_save(fig, out, "09-many-bodies.png", "Many bodies: tree gravity", caption)]
@@ -252,7 +258,7 @@ def collisions(data: dict[str, Any], out: Path) -> list[Figure]:
         axs[0].plot(cradle.t, cradle.v[:, k, 0], label=name)
     axs[0].set(xlabel="t (s)", ylabel="v_x (m/s)")
     axs[0].set_title("Newton's cradle: the velocity passes down the row")
-    axs[0].legend(fontsize=8)
+    plot.legend(axs[0])
     for k in range(shot.x.shape[1]):
         axs[1].plot(shot.x[:, k, 0], shot.x[:, k, 1], lw=1)
         axs[1].plot(*shot.x[-1, k], "o", ms=5)
@@ -265,14 +271,14 @@ def collisions(data: dict[str, Any], out: Path) -> list[Figure]:
     axs[2].axvline(np.linalg.norm(gas.v[0], axis=1).mean(), color="r", ls="--", label="the start")
     axs[2].set(xlabel="speed (m/s)", ylabel="density")
     axs[2].set_title(f"{gas.x.shape[1]} hard disks: speeds relax to Rayleigh")
-    axs[2].legend(fontsize=8)
+    plot.legend(axs[2])
     eta = np.linspace(0.02, 0.55, 100)
     axs[3].plot(eta, [henderson(e) for e in eta], "k-", label="Henderson (1975)")
     axs[3].plot([p for p, _, _ in data["eos"]], [z for _, z, _ in data["eos"]], "o",
                 label="the collisions' virial")  # fmt: skip
     axs[3].set(xlabel="packing fraction", ylabel="PV / NkT")
     axs[3].set_title("The hard-disk equation of state")
-    axs[3].legend(fontsize=8)
+    plot.legend(axs[3])
     caption = (
         "Contacts between spheres at their exact times: five elastic balls pass the "
         "velocity on; 15 racked balls broken by the cue ball (restitution 0.95, "

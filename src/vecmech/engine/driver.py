@@ -44,7 +44,7 @@ from .locate import Hit, event_hits, sort_hits, step_rule_crossings
 from .pairs import PairError, Pairs
 from .problem import Problem
 from .recorder import Recorder
-from .trust import warnings_of
+from .trust import resolving_step, warnings_of
 from .walls import Walls
 
 __all__ = ["Run"]
@@ -633,9 +633,23 @@ class Run:
             f"event {ev.name!r} is not resolved: the step's interpolant crosses the plane at "
             f"t = {seg.t + tau:.9g} s, where the method's own step ends {abs(g_re):.3g} m from "
             f"it ({off:.0%} of the step's scale, above {UNRESOLVED:.0%}); {step} is too long "
-            "for this motion: take a shorter step",
+            f"for this motion: {self._shorter_step(seg, off)}",
             p.system.names[seg.row(i)],
         )
+
+    def _shorter_step(self, seg: _Segment, off: float) -> str:
+        """What step to take instead, where a step of ``seg.h`` left an event
+        unresolved by ``off`` of its scale: below the forces' shortest timescale at
+        the segment's start where one is shorter than the step; else the step scaled
+        down in proportion (a first guess: the miss falls at least as fast as h)."""
+        v = seg.v
+        if seg.rows is not None:  # (the forces read the whole system's rows)
+            v = np.zeros((self.problem.system.n, seg.v.shape[1]))
+            v[seg.rows] = seg.v
+        limit, why = resolving_step(self.problem, v)
+        if limit < seg.h:
+            return f"take a step below {limit:.2g} s ({why}, at the step's start)"
+        return f"take a step below about {seg.h * UNRESOLVED / off:.2g} s"
 
     def _contact(self, seg: _Segment, contact: list[Hit], held: NDArray[np.bool_]) -> None:
         """Re-step to the contacts' instant, resolve them (walls, then pairs) and

@@ -22,15 +22,19 @@ only say what is wrong with one that ran.
 
 from __future__ import annotations
 
+import math
 from typing import TYPE_CHECKING
 
 import numpy as np
+from numpy.typing import NDArray
 
 if TYPE_CHECKING:
     from ..result import Result
     from .problem import Problem
 
-__all__ = ["ENERGY_WARNING", "SPEED_OF_LIGHT", "warnings_of"]
+__all__ = ["ENERGY_WARNING", "SPEED_OF_LIGHT", "resolving_step", "warnings_of"]
+
+FloatArray = NDArray[np.float64]
 
 #: A numerical energy error above this fraction of the energy scale is a warning.
 ENERGY_WARNING = 0.01
@@ -92,6 +96,20 @@ def _long_steps(problem: Problem, result: Result) -> list[str]:
                 f"{limit:.3g} s: the steps do not resolve it; take dt below {limit:.2g} s"
             )
     return out
+
+
+def resolving_step(problem: Problem, v: FloatArray) -> tuple[float, str]:
+    """The longest fixed step that resolves every force of ``problem`` for its
+    particles at velocities ``v (n, d)``, and what sets it (``"m / b of 'drag'"``);
+    ``(inf, "")`` where no force has a timescale of its own."""
+    best, why = math.inf, ""
+    m = problem.system.m
+    for force in problem.forces.forces:
+        limits, rule = force.step_limits(m, v[None])
+        limit = float(np.min(limits, initial=math.inf))
+        if limit < best:
+            best, why = limit, f"{rule} of {force.name!r}"
+    return best, why
 
 
 def _faster_than_light(result: Result) -> list[str]:

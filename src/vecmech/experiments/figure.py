@@ -8,6 +8,8 @@ from typing import Any
 
 import numpy as np
 
+from ..plot import legend
+
 _UNITS = {
     "mass": "kg", "position": "m", "velocity": "m/s", "speed": "m/s", "angle": "deg",
     "dt": "s", "t_end": "s", "timeout": "s", "g": "m/s²", "force": "N", "b": "kg/s",
@@ -66,7 +68,7 @@ def draw_figure(
             ax.set_yscale("log" if np.all(vals[np.isfinite(vals)] > 0) else "symlog")
         ax.set_xlabel(_label(paths[0]))
         ax.set_ylabel(_label(metric))
-        ax.legend(fontsize=8)
+        legend(ax)
     else:
         piv = df.pivot_table(index=paths[1], columns=paths[0], values=metric)
         grid = piv.to_numpy(float)

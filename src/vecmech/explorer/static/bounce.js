@@ -60,13 +60,14 @@ async function update() {
   const row = (label, a, b) => `<tr><th>${label}</th><td>${a}</td><td>${b}</td></tr>`;
   const es = exact.data.summary, cs = clamp.data.summary;
   const ec = exact.data.trajectory, cc = clamp.data.trajectory;
+  const scale = (sum) => sum.energy.numerical_error.scale;
   const count = (sum) => (Array.isArray(sum.contacts) ? sum.contacts.length : sum.contacts.count);
   $("ledger").innerHTML =
     row("", "exact", "clamp") +
     row("contacts", count(es), count(cs)) +
-    row("walls' work (J)", fmt(es.boundary_work, 6), fmt(cs.boundary_work, 6)) +
+    row("walls' work (J)", fmt(es.boundary_work, 6, scale(es)), fmt(cs.boundary_work, 6, scale(cs))) +
     row("final energy (J)", fmt(es.energy.total.final, 6), fmt(cs.energy.total.final, 6)) +
-    row("residual (J)", fmt(es.work_residual, 3), fmt(cs.work_residual, 3));
+    row("residual (J)", fmt(es.work_residual, 3, scale(es)), fmt(cs.work_residual, 3, scale(cs)));
   $("ledger").dataset.exactContacts = String(count(es));
   $("ledger").dataset.exactResidual = String(es.work_residual);
   $("ledger").dataset.points = String(ec.t.length + cc.t.length);

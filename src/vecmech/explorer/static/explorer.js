@@ -85,8 +85,13 @@ export async function api(path, body) {
   }
 }
 
-export function fmt(x, digits = 4) {
+// Below this fraction of its scale a value is rounding, and is shown as 0.
+export const ROUNDING = 1e-12;
+
+// x to `digits` significant digits; 0 where |x| is below ROUNDING of `scale` (given).
+export function fmt(x, digits = 4, scale = 0) {
   if (x === null || x === undefined || !Number.isFinite(x)) return "–";
+  if (scale > 0 && Math.abs(x) < ROUNDING * scale) return "0";
   return Number(x).toPrecision(digits).replace(/\.?0+$/, "").replace(/\.?0+e/, "e");
 }
 

@@ -80,10 +80,11 @@ function readouts() {
   xs.forEach((p, j) => { if (p[1] > xs[k][1]) k = j; });
   $("apex-y").textContent = fmt(xs[k][1], 5);
   $("apex-x").textContent = fmt(xs[k][0], 5);
-  const rows = Object.entries(s.work).map(([name, w]) => `<tr><th>work by ${name}</th><td>${fmt(w, 6)} J</td></tr>`);
+  const scale = s.energy.numerical_error.scale;
+  const rows = Object.entries(s.work).map(([name, w]) => `<tr><th>work by ${name}</th><td>${fmt(w, 6, scale)} J</td></tr>`);
   const dke = s.energy.kinetic.final - s.energy.kinetic.initial;
-  rows.push(`<tr><th>ΔKE</th><td>${fmt(dke, 6)} J</td></tr>`);
-  rows.push(`<tr><th>residual (the method's error)</th><td>${fmt(s.work_residual, 3)} J</td></tr>`);
+  rows.push(`<tr><th>ΔKE</th><td>${fmt(dke, 6, scale)} J</td></tr>`);
+  rows.push(`<tr><th>residual (the method's error)</th><td>${fmt(s.work_residual, 3, scale)} J</td></tr>`);
   $("ledger").innerHTML = rows.join("");
   bars(latest.trajectory.kinetic.length - 1);
 }
