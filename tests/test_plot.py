@@ -12,6 +12,8 @@ import pytest
 
 import vecmech as vm
 from vecmech import plot
+from vecmech.examples import example_path
+from vecmech.scenario import Scenario
 
 
 @pytest.fixture(autouse=True)
@@ -168,3 +170,16 @@ def test_rounding_is_drawn_as_nothing_not_as_a_trend():
     error = next(ln for ln in ax.get_lines() if ln.get_label().startswith("numerical error"))
     assert "below 1e-12 of the energy scale" in error.get_label()
     assert np.all(error.get_ydata() == 0.0)
+
+
+def test_momentum_conserved_to_rounding_is_drawn_flat():
+    # two bodies whose total momentum wanders by ~1e-16 kg·m/s (the two-body
+    # example's): drawn over ±5 % of the momenta's scale, not as a trend
+    r = Scenario.from_file(example_path("two-body")).run()
+    p = r.momentum()
+    assert 0 < np.max(np.abs(p - p[0])) < 1e-12
+    ax = plot.momentum(r)
+    lo, hi = ax.get_ylim()
+    scale = float(np.max(np.linalg.norm(r.v, axis=2) @ r.m))
+    assert hi - lo >= 0.09 * scale
+    assert ax.yaxis.get_major_formatter().get_offset() == ""

@@ -394,6 +394,9 @@ def momentum(result: Result, *, ax: Axes | None = None) -> Axes:
     p = result.momentum()
     for k in range(result.d):
         ax.plot(result.t, p[:, k], lw=1.8, label=f"$p_{'xyz'[k]}$")
+    # the scale: the largest sum of the particles' momenta' sizes, Σ m |v|
+    speeds = np.linalg.norm(result.v, axis=2)
+    _hold_rounding(ax, float(np.max(speeds @ result.m, initial=0.0)))
     ax.set_xlabel("t (s)")
     ax.set_ylabel("total momentum (kg·m/s)")
     spread = float(np.max(np.abs(p - p[0]))) if len(p) else 0.0

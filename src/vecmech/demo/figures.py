@@ -105,7 +105,7 @@ def two_body(data: dict[str, Any], out: Path) -> list[Figure]:
     fig, axs = plt.subplots(1, 3, figsize=(17, 4.8), layout="constrained")
     plot.trajectory(r, ax=axs[0], arrows=12)
     axs[0].set_aspect("equal", adjustable="box")
-    axs[0].set_title("Two bodies under mutual gravity (G = 1 m³/(kg·s²)), 500 verlet steps")
+    axs[0].set_title("Two bodies, mutual gravity (G = 1 m³/(kg·s²)),\n500 verlet steps")
     plot.momentum(r, ax=axs[1])
     plot.energy(r, ax=axs[2])
     figure = _save(
