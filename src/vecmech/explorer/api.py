@@ -1,7 +1,8 @@
 """The explorer's JSON API, as plain functions of a request's JSON body.
 
-Each handler takes the decoded body and returns ``(status, payload)``: the
-server (:mod:`.app`) only moves bytes. A scenario arrives as TOML text and is
+Each handler takes the decoded body and returns ``(status, payload)``, the
+payload JSON values and numpy arrays (written as nested lists by
+:mod:`.encode`): the server (:mod:`.app`) only moves bytes. A scenario arrives as TOML text and is
 validated exactly as ``vecmech run`` validates a file; a bad one is a 422 whose
 ``error`` names the field with the command line's message. Requests past the
 :class:`Limits` are refused with a 4xx that names the limit, before anything
@@ -11,6 +12,8 @@ runs. Nothing here touches the file system.
 from __future__ import annotations
 
 import math
+import threading
+import time
 from dataclasses import asdict, dataclass
 from typing import Any
 
@@ -22,7 +25,16 @@ from ..result import Result
 from ..scenario import Scenario
 from ..summary import summarize
 
-__all__ = ["LIMITS", "Limits", "handle_run", "handle_sweep", "handle_validate", "handle_vectors"]
+__all__ = [
+    "LIMITS",
+    "Limits",
+    "Stop",
+    "handle_run",
+    "handle_sweep",
+    "handle_validate",
+    "handle_vectors",
+    "run_terms",
+]
 
 Reply = tuple[int, dict[str, Any]]
 
@@ -43,6 +55,16 @@ class Limits:
         Recorded values sent back: recorded times × particles.
     runs : int
         Runs of a sweep.
+    terms : float
+        The work a request may ask for: the force terms its runs sum (steps ×
+        force evaluations a step × each force's terms an evaluation,
+        :meth:`vecmech.forces.Force.terms`: a particle each for a field, every
+        pair for direct gravity), a particle a step more for walls and
+        collisions. The counts above bound what is sent back; this bounds the
+        computing (2,000 bodies under direct gravity for 1,000 steps pass it).
+    seconds : float
+        Wall-clock time a run request may take; past it the run stops, and the
+        answer says so (status ``interrupted``), as when its page goes away.
     """
 
     body_bytes: int = 256 * 1024
@@ -50,6 +72,8 @@ class Limits:
     steps: int = 200_000
     points: int = 200_000
     runs: int = 400
+    terms: float = 2.5e9
+    seconds: float = 30.0
 
 
 LIMITS = Limits()
@@ -66,17 +90,41 @@ def _scenario(body: Any) -> Scenario:
     return Scenario.from_string(body["scenario"], "scenario")
 
 
-def _check_size(problem: Problem, limits: Limits, trajectory: bool = True) -> Reply | None:
-    """A 413 naming the limit a scenario's run would pass (the recorded values
-    only when its ``trajectory`` is sent back), or None."""
+def _steps(problem: Problem) -> float:
+    """The steps a run may take: ``max_steps``, or ``t_end / dt``."""
+    if math.isfinite(problem.max_steps):
+        return float(problem.max_steps)
+    return problem.t_end / problem.dt if math.isfinite(problem.t_end) else math.inf
+
+
+def run_terms(problem: Problem) -> float:
+    """About how many force terms a run of ``problem`` sums (see :attr:`Limits.terms`)."""
+    n = problem.system.n
+    forces = problem.forces.forces
+    evaluations = problem.integrator.evaluations(any(f.velocity_dependent for f in forces))
+    contacts = n if problem.boundary is not None or problem.collisions is not None else 0
+    return _steps(problem) * (evaluations * sum(f.terms(n) for f in forces) + contacts)
+
+
+def _check_size(
+    problem: Problem, limits: Limits, trajectory: bool = True, runs: int = 1
+) -> Reply | None:
+    """A 413 naming the limit a scenario's ``runs`` would pass (the recorded
+    values only when its ``trajectory`` is sent back), or None."""
     n = problem.system.n
     if n > limits.particles:
         return _error(413, "limits.particles", f"{n} particles; at most {limits.particles}")
-    steps = problem.max_steps
-    if not math.isfinite(steps):
-        steps = problem.t_end / problem.dt if math.isfinite(problem.t_end) else math.inf
+    steps = _steps(problem)
     if steps > limits.steps:
         return _error(413, "limits.steps", f"about {steps:.4g} steps; at most {limits.steps}")
+    terms = runs * run_terms(problem)
+    if terms > limits.terms:
+        return _error(
+            413,
+            "limits.terms",
+            f"about {terms:.3g} force terms (steps × evaluations × particles, or pairs for "
+            f"a force between them); at most {limits.terms:.3g}: fewer bodies or steps",
+        )
     rows = steps / problem.record_every + 2 if problem.record == "steps" else 2
     if trajectory and rows * n > limits.points:
         return _error(
@@ -86,6 +134,28 @@ def _check_size(problem: Problem, limits: Limits, trajectory: bool = True) -> Re
             f'{limits.points}: record every more steps, or record = "ends"',
         )
     return None
+
+
+class Stop:
+    """Whether a request's run should stop, polled by the run (see
+    :func:`vecmech.engine.execute`): its wall-clock limit of ``seconds`` has
+    passed, or its client went away (:meth:`client_gone`). ``reason`` says which."""
+
+    def __init__(self, seconds: float) -> None:
+        self.seconds, self.reason = seconds, ""
+        self._deadline = time.monotonic() + seconds
+        self._gone = threading.Event()
+
+    def client_gone(self) -> None:
+        """The client closed its connection: nobody waits for the answer."""
+        self._gone.set()
+
+    def __call__(self) -> bool:
+        if self._gone.is_set():
+            self.reason = "the page that asked for it went away"
+        elif time.monotonic() > self._deadline:
+            self.reason = f"the limit of {self.seconds:g} s a request (limits.seconds)"
+        return bool(self.reason)
 
 
 #: The trajectory's arrays, each of which a run request may ask for alone.
@@ -118,7 +188,7 @@ def _fields(body: dict[str, Any]) -> tuple[str, ...]:
 
 
 def _trajectory(result: Result, fields: tuple[str, ...] = TRAJECTORY_FIELDS) -> dict[str, Any]:
-    """The recorded trajectory as JSON: the particles' names and the ``fields`` of
+    """The recorded trajectory: the particles' names and the ``fields`` (arrays) of
     ``t (k,)``, ``x, v (k, n, d)``, the energies ``(k,)``, each force's work
     ``(k,)`` and the walls', the total momentum ``(k, d)``. (Writing floats as
     JSON text costs about a microsecond each: a page asks for what it draws.)"""
@@ -127,22 +197,12 @@ def _trajectory(result: Result, fields: tuple[str, ...] = TRAJECTORY_FIELDS) -> 
     for f in fields:
         if f == "work":
             work = result.work_history
-            out[f] = {k: _json(work[:, j]) for j, k in enumerate(result.work_names)}
+            out[f] = {k: work[:, j] for j, k in enumerate(result.work_names)}
         elif f == "momentum":
-            out[f] = _json(result.momentum())
+            out[f] = result.momentum()
         else:
-            out[f] = _json(getattr(result, attribute.get(f, f)))
+            out[f] = np.asarray(getattr(result, attribute.get(f, f)), dtype=float)
     return out
-
-
-def _json(a: Any) -> Any:
-    """An array as nested lists, non-finite numbers (a failed run's last rows) as null."""
-    a = np.asarray(a, dtype=float)
-    if np.isfinite(a).all():
-        return a.tolist()
-    out = a.astype(object)
-    out[~np.isfinite(a)] = None
-    return out.tolist()
 
 
 def handle_validate(body: Any, limits: Limits = LIMITS) -> Reply:
@@ -159,14 +219,19 @@ def handle_validate(body: Any, limits: Limits = LIMITS) -> Reply:
     return 200, {"ok": True, "particles": system.n, "dimensions": system.d}
 
 
-def handle_run(body: Any, limits: Limits = LIMITS, engine: Engine = "auto") -> Reply:
+def handle_run(
+    body: Any, limits: Limits = LIMITS, engine: Engine = "auto", stop: Stop | None = None
+) -> Reply:
     """``POST /api/run``: 200 ``{"summary": {...}, "trajectory": {...}}`` (the
     summary is ``vecmech run``'s ``summary.json``; the trajectory holds the arrays
     of :data:`TRAJECTORY_FIELDS` that ``"fields"`` names, all without it); 422 for a
     bad scenario or an unknown field; a run
     that fails answers 200 with its summary (status ``failed``) and what was
     recorded before the failure. ``engine``: where it runs (see
-    :func:`vecmech.engine.execute`)."""
+    :func:`vecmech.engine.execute`); ``stop``: polled by the run, which ends
+    (status ``interrupted``, its message saying why) when it says so; by
+    default, at :attr:`Limits.seconds`."""
+    stop = stop or Stop(limits.seconds)
     try:
         setup = _scenario(body).build()  # (built once: checked, then run)
         fields = _fields(body)
@@ -174,13 +239,17 @@ def handle_run(body: Any, limits: Limits = LIMITS, engine: Engine = "auto") -> R
         if refused is not None:
             return refused
         try:
-            result = execute(setup.problem, engine)
+            result = execute(
+                setup.problem, engine, stop_requested=stop, step_hook=lambda _run: stop()
+            )
         except SimulationError as err:
             if not isinstance(err.result, Result):
                 raise
             result = err.result
     except ValidationError as exc:
         return _error(422, exc.field, exc.reason)
+    if result.status == "interrupted" and stop.reason:
+        result.message = f"stopped at {stop.reason}: {result.message}"
     return 200, {"summary": summarize(result), "trajectory": _trajectory(result, fields)}
 
 
@@ -206,7 +275,7 @@ def handle_sweep(body: Any, limits: Limits = LIMITS, engine: Engine = "auto") ->
         if runs > limits.runs:
             return _error(413, "limits.runs", f"{runs} runs; at most {limits.runs}")
         # (the sweep builds its own runs; this build is the limits' check only)
-        refused = _check_size(scenario.build().problem, limits, trajectory=False)
+        refused = _check_size(scenario.build().problem, limits, trajectory=False, runs=runs)
         if refused is not None:
             return refused
         goal = {k: body[k] for k in ("maximize", "minimize") if body.get(k) is not None}
@@ -274,7 +343,7 @@ def handle_vectors(body: Any, limits: Limits = LIMITS) -> Reply:
             raise ValidationError(
                 "", "the vectors are too large: their products pass float64's range (1.8e308)"
             )
-        return 200, {k: _json(v) if isinstance(v, np.ndarray) else v for k, v in answer.items()}
+        return 200, answer
     except ValidationError as exc:
         return _error(422, exc.field, exc.reason)
 
@@ -312,6 +381,6 @@ def _cell(v: Any) -> Any:
     return v if isinstance(v, (str, int, bool)) or v is None else str(v)
 
 
-def limits_dict(limits: Limits = LIMITS) -> dict[str, int]:
+def limits_dict(limits: Limits = LIMITS) -> dict[str, float]:
     """The limits as JSON (``GET /api/limits``)."""
     return asdict(limits)

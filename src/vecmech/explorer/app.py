@@ -18,14 +18,17 @@ read whole, JSON nested too deeply with a 422; a handler that fails answers 500
 from __future__ import annotations
 
 import json
+import os
 import sys
 import traceback
 from collections.abc import Callable
+from functools import partial
 from importlib import resources
-from typing import Any
+from typing import Any, cast
 
+import anyio
+import anyio.to_thread
 from starlette.applications import Starlette
-from starlette.concurrency import run_in_threadpool
 from starlette.middleware import Middleware
 from starlette.requests import Request
 from starlette.responses import JSONResponse, Response
@@ -35,12 +38,14 @@ from starlette.types import ASGIApp, Receive, Scope, Send
 from .api import (
     LIMITS,
     Limits,
+    Stop,
     handle_run,
     handle_sweep,
     handle_validate,
     handle_vectors,
     limits_dict,
 )
+from .encode import encode
 from .warmup import WarmUp
 
 __all__ = ["PAGES", "create_app"]
@@ -136,13 +141,55 @@ async def _json_body(request: Request, limit: int) -> Any:
     return json.loads(b"".join(chunks) or b"null")
 
 
+#: Threads for the runs and sweeps: heavy requests wait for one of these, so
+#: that the light ones (validation, vectors) always find a thread of their own.
+RUN_THREADS = max(2, (os.cpu_count() or 2) // 2)
+#: Threads for the light requests.
+LIGHT_THREADS = 4
+#: How often a running request checks whether its client is still there (s).
+CLIENT_POLL = 0.1
+
+
+def _encoded(handler: Callable[..., tuple[int, dict[str, Any]]], *args: Any) -> Response:
+    """``handler(*args)``'s answer, encoded as JSON where it is called (a worker
+    thread: a large answer is not written on the event loop, and lets it run
+    between its blocks, see :mod:`.encode`)."""
+    status, payload = handler(*args)
+    return Response(encode(payload), status, media_type="application/json")
+
+
+async def _while_connected(request: Request, stop: Stop, call: Callable[[], Any], pool: Any) -> Any:
+    """``call()`` on a thread of ``pool``; meanwhile, every :data:`CLIENT_POLL`
+    seconds, whether the client has gone, which tells ``stop`` (the run polls it)."""
+    done = anyio.Event()
+
+    async def watch() -> None:
+        while not done.is_set():
+            if await request.is_disconnected():
+                stop.client_gone()
+                return
+            with anyio.move_on_after(CLIENT_POLL):
+                await done.wait()
+
+    async with anyio.create_task_group() as group:
+        group.start_soon(watch)
+        try:
+            return await anyio.to_thread.run_sync(call, limiter=pool)
+        finally:
+            done.set()
+
+
 def _endpoint(
     handler: Callable[..., tuple[int, dict[str, Any]]],
     limits: Limits,
+    pool: Any,
     engine: Callable[[], str] | None = None,
+    stoppable: bool = False,
 ) -> Any:
-    """The endpoint of ``handler(body, limits)`` (with ``engine``, also the engine
-    its run takes now: ``handler(body, limits, engine())``)."""
+    """The endpoint of ``handler(body, limits)``, run on a thread of ``pool``
+    (with ``engine``, also the engine its run takes now; ``stoppable``, also a
+    :class:`~.api.Stop` that ends the run at :attr:`Limits.seconds` or when its
+    client goes: ``handler(body, limits, engine(), stop)``)."""
 
     async def endpoint(request: Request) -> Response:
         refused = cross_site(request)
@@ -157,15 +204,16 @@ def _endpoint(
             return _error(422, "", "the body's JSON is nested too deeply")
         except (ValueError, UnicodeDecodeError):
             return _error(400, "", "the body is not JSON")
+        stop = Stop(limits.seconds)
+        extra = (() if engine is None else (engine(),)) + ((stop,) if stoppable else ())
         try:
-            extra = () if engine is None else (engine(),)
-            status, payload = await run_in_threadpool(handler, body, limits, *extra)
+            call = partial(_encoded, handler, body, limits, *extra)
+            return cast(Response, await _while_connected(request, stop, call, pool))
         except RecursionError:
             return _error(422, "", "the request is nested too deeply")
         except Exception:  # a failing run must not take the server down
             traceback.print_exc(file=sys.stderr)
             return _error(500, "", "internal error: the server's log has the details")
-        return JSONResponse(payload, status)
 
     return endpoint
 
@@ -182,6 +230,7 @@ def create_app(
     kernels' warm-up, whose progress ``GET /api/status`` reports and during which
     the runs take the numpy engine."""
     assets = _assets()
+    runs, light = anyio.CapacityLimiter(RUN_THREADS), anyio.CapacityLimiter(LIGHT_THREADS)
 
     def page(name: str) -> Any:
         async def endpoint(request: Request) -> Response:
@@ -213,11 +262,15 @@ def create_app(
         Route("/favicon.ico", icon),
         Route("/static/{name}", static),
         Route("/api/limits", get_limits),
-        Route("/api/validate", _endpoint(handle_validate, limits), methods=["POST"]),
+        Route("/api/validate", _endpoint(handle_validate, limits, light), methods=["POST"]),
         Route("/api/status", status),
-        Route("/api/run", _endpoint(handle_run, limits, engine), methods=["POST"]),
-        Route("/api/sweep", _endpoint(handle_sweep, limits, engine), methods=["POST"]),
-        Route("/api/vectors", _endpoint(handle_vectors, limits), methods=["POST"]),
+        Route(
+            "/api/run",
+            _endpoint(handle_run, limits, runs, engine, stoppable=True),
+            methods=["POST"],
+        ),
+        Route("/api/sweep", _endpoint(handle_sweep, limits, runs, engine), methods=["POST"]),
+        Route("/api/vectors", _endpoint(handle_vectors, limits, light), methods=["POST"]),
     ]
     allowed = tuple(dict.fromkeys([*LOCAL_HOSTS, *hosts]))
     return Starlette(routes=routes, middleware=[Middleware(HostCheck, allowed=allowed)])

@@ -132,6 +132,13 @@ class Force:
         work is never positive in a run that resolves it."""
         return False
 
+    def terms(self, n: int) -> float:
+        """About how many terms one evaluation of this force sums for a system of
+        ``n`` particles: its cost, by which a server bounds what a request may run.
+        ``n`` (each particle alone) unless the force says otherwise; a force whose
+        particles interact and that does not say is taken as summing every pair."""
+        return float(n) if self.per_particle else 0.5 * n * max(n - 1, 1)
+
     def step_limits(self, m: FloatArray, v: FloatArray) -> tuple[FloatArray, str]:
         """The longest fixed step (s) that resolves this force for particles of
         masses ``m (n,)`` at each of the velocities ``v (k, n, d)`` a run recorded,

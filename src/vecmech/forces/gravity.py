@@ -4,6 +4,7 @@ reference), or a Barnes-Hut tree (:mod:`vecmech.kernels.tree`) for many bodies."
 
 from __future__ import annotations
 
+import math
 from collections.abc import Sequence
 from typing import ClassVar, Literal, cast
 
@@ -15,6 +16,9 @@ from .base import FloatArray, Force, Key, SpecReader
 
 __all__ = ["TREE_MIN_BODIES", "NewtonianGravity", "gravity_numpy"]
 
+#: The terms a body sums in the tree, per factor of two in the bodies' number
+#: (a cost estimate, see :meth:`NewtonianGravity.terms`).
+TREE_TERMS = 30.0
 #: From this many bodies ``method="auto"`` takes the tree: about where a force
 #: evaluation by the tree (theta 0.5, quadrupoles) takes as long as the direct sum
 #: on the 2-core machine of the benchmarks (row 11c and a finer sweep, Plummer
@@ -112,6 +116,13 @@ class NewtonianGravity(Force):
                 f"{at}order", f"must be 0 (monopoles) or 2 (quadrupoles), got {order!r}"
             )
         self.order = int(order)
+
+    def terms(self, n: int) -> float:
+        """Every pair directly; the tree, about ``TREE_TERMS log2(n)`` cells and
+        bodies a body (Barnes & Hut 1986: a body meets O(log n) cells)."""
+        if self.uses_tree(n):
+            return TREE_TERMS * n * math.log2(max(n, 2))
+        return 0.5 * n * max(n - 1, 1)
 
     def uses_tree(self, n: int) -> bool:
         """Whether ``n`` bodies are summed by the tree (else directly)."""

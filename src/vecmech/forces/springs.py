@@ -177,6 +177,9 @@ class Spring(Force):
                           rest_length=L, name=f"{self.name} damping"),
         ]  # fmt: skip
 
+    def terms(self, n: int) -> float:
+        return 1.0  # one pair, or a particle and its anchor
+
     def step_limits(self, m: FloatArray, v: FloatArray) -> tuple[FloatArray, str]:
         inverse = 1.0 / m[self._ia] + (1.0 / m[self._ib] if self._ib >= 0 else 0.0)
         omega = math.sqrt(self.k * inverse)
