@@ -26,7 +26,17 @@ from vecmech.cli import main
 from vecmech.examples import example_names, example_text
 from vecmech.scenario import Scenario
 
-ROOTS = {"simulation", "particles", "launches", "gas", "forces", "events", "boundary", "collisions"}
+ROOTS = {
+    "simulation",
+    "particles",
+    "launches",
+    "gas",
+    "forces",
+    "events",
+    "boundary",
+    "collisions",
+    "constraints",
+}
 WEIRD = [
     10**400, -(10**400), 1e308, -1e308, 5e-324, 0, -1, 2**63, True, None, 3.5,
     "nan", "inf", "5 kg**1000", "(((", "1e999 m", "", "x", "45 deg", "1 m/s", "1e-300 s",

@@ -59,6 +59,7 @@ if TYPE_CHECKING:
 _LAZY = {
     "Box": "boundaries",
     "Collisions": "collisions",
+    "Rod": "constraints",
     "SimulationError": "errors",
     "ValidationError": "errors",
     "Plane": "events",
@@ -127,6 +128,7 @@ __all__ = [
     "Problem",
     "QuadraticDrag",
     "Result",
+    "Rod",
     "Run",
     "SimulationError",
     "Spring",

@@ -385,7 +385,8 @@ class Result:
         ``h (F_end - F_start) · (v_end - v_start) / 12`` (exact for constant
         forces, fourth order for smooth ones).
     work_names : list of str
-        Force names, the columns of ``work_history``; ``work`` is its last row.
+        The columns of ``work_history``: the forces' names, then the rods'
+        (:mod:`vecmech.constraints`); ``work`` is its last row.
     boundary_history : ndarray, shape (k,)
         Cumulative kinetic energy change (J) at wall contacts at the recorded
         times (zero for restitution 1); ``boundary_work`` is its last value.
@@ -401,6 +402,11 @@ class Result:
         Steps each particle took before it stopped (independent-particle runs only).
     engine : {"numpy", "compiled"}
         The executor that ran it (see :func:`vecmech.engine.choose_engine`).
+    constraint_names : list of str
+        The rods' names (empty without rods), the columns of ``tension``.
+    tension : ndarray, shape (k, c)
+        Each rod's tension (N) at the recorded times, positive when it pulls its
+        ends together: exact at each state, under the forces there.
     warnings : list of str
         What makes the result untrustworthy, if anything (see
         :mod:`vecmech.engine.trust`); made when first read.
@@ -428,6 +434,8 @@ class Result:
     particle_work: FloatArray | None = None
     particle_steps: NDArray[np.integer[Any]] | None = None
     engine: str = "numpy"
+    constraint_names: list[str] = field(default_factory=list)
+    tension: FloatArray = field(default_factory=lambda: np.zeros((0, 0)))
     _checks: Callable[[Result], list[str]] | None = field(default=None, repr=False)
     _warnings: list[str] | None = field(default=None, repr=False)
 
@@ -594,7 +602,7 @@ class Result:
         ``boundary`` (and ``collision``, in a run with collisions),
         ``energy_change`` (``E − E0``: physics and error) and ``numerical_error``
         (``ΔKE − Σ work − boundary − collision``: the integrator's error alone), in
-        J (``t`` in s).
+        J (``t`` in s); then ``tension:<rod>`` for each rod (N).
         """
         cols: dict[str, FloatArray] = {
             "t": self.t,
@@ -609,6 +617,8 @@ class Result:
             cols["collision"] = self.collision_history
         cols["energy_change"] = self.total_energy - self.total_energy[0]
         cols["numerical_error"] = self.energy_error
+        for j, nm in enumerate(self.constraint_names):
+            cols[f"tension:{nm}"] = self.tension[:, j]
         return cols
 
     def to_dataframe(self) -> pd.DataFrame:
@@ -718,6 +728,7 @@ def load_run(directory: str | Path) -> Result:
     contacts = summary["contacts"] if isinstance(summary["contacts"], list) else []
     led = pd.read_csv(d / "ledger.csv")
     work_cols = [c for c in led.columns if c.startswith("work:")]
+    tension_cols = [c for c in led.columns if c.startswith("tension:")]
     return Result(
         t=np.asarray(t, float),
         x=np.asarray(x, float),
@@ -739,4 +750,6 @@ def load_run(directory: str | Path) -> Result:
         collisions=_read_collisions(summary),
         collision_history=led["collision"].to_numpy() if "collision" in led else np.zeros(0),
         engine=summary.get("engine", "numpy"),
+        constraint_names=[c[8:] for c in tension_cols],
+        tension=led[tension_cols].to_numpy() if tension_cols else np.zeros((0, 0)),
     )

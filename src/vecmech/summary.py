@@ -103,7 +103,26 @@ def _summary(result: Result) -> dict[str, Any]:
         "boundary_work": _num(result.boundary_work),
         **_collision_work(result),
         "work_residual": _num(result.work_residual),
+        **_tensions(result),
         "warnings": list(result.warnings),
+    }
+
+
+def _tensions(result: Result) -> dict[str, Any]:
+    """Each rod's tension (N): at the start, the end, its least and its most."""
+    if not result.constraint_names:
+        return {}
+    T = result.tension
+    return {
+        "tension": {
+            name: {
+                "initial": _num(T[0, k]),
+                "final": _num(T[-1, k]),
+                "min": _num(np.nanmin(T[:, k])),
+                "max": _num(np.nanmax(T[:, k])),
+            }
+            for k, name in enumerate(result.constraint_names)
+        }
     }
 
 

@@ -69,6 +69,27 @@ def components(values: Sequence[float], d: int, field: str) -> FloatArray:
     return arr
 
 
+def link_ends(
+    between: Sequence[str] | None, particle: str | None, anchor: object, what: str
+) -> list[str]:
+    """The particles a link (a spring, a rod; ``what``) joins: the two of
+    ``between``, or ``particle`` alone (tied to ``anchor``); anything else is an
+    error naming the field."""
+    if between is not None:
+        if particle is not None or anchor is not None:
+            raise ValidationError("between", "give either `between` or `particle` + `anchor`")
+        ends = [str(s) for s in between]
+        if len(ends) != 2 or ends[0] == ends[1]:
+            raise ValidationError("between", f"must name two different particles, got {ends}")
+        return ends
+    if particle is not None and anchor is not None:
+        return [str(particle)]
+    missing = (
+        "anchor" if particle is not None else ("particle" if anchor is not None else "between")
+    )
+    raise ValidationError(missing, f"a {what} needs `between = [a, b]` or `particle` and `anchor`")
+
+
 def check_positive(value: float, field: str, *, allow_zero: bool = False) -> float:
     """Return ``value`` as a float if finite and positive (or zero) or raise."""
     try:

@@ -102,9 +102,13 @@ def print_summary(s: dict[str, Any]) -> None:
         f"  numerical energy error (J): max {_fmt(err['max'])}, final {_fmt(err['final'])}; "
         f"{_fmt(err['max_relative'])} of the energy scale {_fmt(err['scale'])}\n"
     )
-    works = ", ".join(f"{k} {_fmt(v)}" for k, v in s["work"].items()) or "no forces"
-    collided = f"; collisions {_fmt(s['collision_work'])}" if "collision_work" in s else ""
-    w(f"  work (J): {works}; walls {_fmt(s['boundary_work'])}{collided}\n")
+    scale = err["scale"]  # (work below 1e-12 of the energy scale is rounding: 0)
+    works = ", ".join(f"{k} {_fmt(v, scale)}" for k, v in s["work"].items()) or "no forces"
+    collided = f"; collisions {_fmt(s['collision_work'], scale)}" if "collision_work" in s else ""
+    w(f"  work (J): {works}; walls {_fmt(s['boundary_work'], scale)}{collided}\n")
+    for name, T in s.get("tension", {}).items():
+        w(f"  tension of {name} (N): {_fmt(T['initial'])} -> {_fmt(T['final'])}, "
+          f"from {_fmt(T['min'])} to {_fmt(T['max'])}\n")  # fmt: skip
     _print_events(s["events"])
     contacts = s["contacts"]
     if isinstance(contacts, dict):

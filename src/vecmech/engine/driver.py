@@ -93,7 +93,7 @@ class Run:
         n, d = p.system.n, p.system.d
         self.progress = progress
         self.step_hook = step_hook
-        self.dyn = Dynamics(p.forces, p.system.m)
+        self.dyn = Dynamics(p.forces, p.system.m, rods=p.rods)
         self.t = 0.0
         self.steps = 0
         self.x, self.v = p.system.x, p.system.v  # the caller's arrays until start()
@@ -127,7 +127,7 @@ class Run:
             cap = 2 + (int(est) // p.record_every if math.isfinite(est) else 1000)
             n, d = p.system.n, p.system.d
             rows = min(cap, max(2, _RECORD_FLOATS // (n * d)))
-            self._records = Recorder(n, d, len(p.forces), rows)
+            self._records = Recorder(n, d, len(p.work_names), rows)
         return self._records
 
     @property
@@ -214,14 +214,29 @@ class Run:
             events=list(self.event_log),
             contacts=list(self.walls.log),
             work_history=rec.column("work"),
-            work_names=list(p.forces.names),
+            work_names=p.work_names,
             boundary_history=rec.column("boundary"),
             collisions=list(self.pairs.log),
             collision_history=rec.column("collision") if p.collisions else np.zeros(0),
             engine="numpy",
         )
+        if p.rods is not None:
+            res.constraint_names = list(p.rods.names)
+            res.tension = self._tensions(res)
         res.check_with(partial(warnings_of, p))
         return res
+
+    def _tensions(self, res: Result) -> FloatArray:
+        """Each rod's tension at each recorded state, shape ``(k, c)``: exact at
+        the state, under the forces there."""
+        rods = self.problem.rods
+        assert rods is not None
+        out = np.full((len(res.t), len(rods)), np.nan)
+        forces, m = self.problem.forces, self.problem.system.m
+        for j, (t, x, v) in enumerate(zip(res.t, res.x, res.v, strict=True)):
+            if np.isfinite(x).all() and np.isfinite(v).all():
+                out[j] = rods.tensions(x, v, forces.evaluate(t, x, v, m).sum(axis=0))
+        return out
 
     def stopped_at_start(self, message: str) -> Result:
         """The result of a run stopped before anything was kept: its initial state
@@ -264,7 +279,7 @@ class Run:
         self.walls.restore(st)
         self.pairs.restore(st)
         self.ledger.restore(st)
-        self._records = Recorder.from_state(st, p.system.n, p.system.d, len(p.forces))
+        self._records = Recorder.from_state(st, p.system.n, p.system.d, len(p.work_names))
         self.event_log = [Event.from_dict(e) for e in st["events"]]
         # (a checkpoint written by an older version has neither: it was running)
         self.status = str(st.get("status", "completed"))
@@ -428,7 +443,7 @@ class Run:
         p = self.problem
         return (
             p.system.n > 1
-            and p.forces.per_particle
+            and p.independent
             and p.collisions is None
             and not p.integrator.adaptive
             and not any(ev.terminal for ev in p.events)
@@ -505,7 +520,8 @@ class Run:
                 F1 = trial.F1
                 if F1 is None:
                     F1 = self._eval(seg.t + seg.h, x1, v1, seg.dyn)
-                self.ledger.add_step(seg.x, seg.F, x1, F1, seg_work, held)
+                motion = (seg.v, v1, seg.h)
+                self.ledger.add_step(seg.x, seg.F, x1, F1, seg_work, held, motion)
                 self.ledger.add_collisions(trial.held)
                 return x1, v1, F1, False, trial.carry if segment == 0 else None
             self._contact(seg, contact, held)
@@ -588,7 +604,7 @@ class Run:
         # event), and with forces that act on each particle alone the particle is
         # advanced by itself (row j of the re-step is the hit particle's)
         own_row = not ev.terminal and not held[hit.row]
-        if own_row and self.problem.forces.per_particle:
+        if own_row and self.problem.independent:
             re = self._restep(seg, tau, hold=False, rows=[hit.row])
             j = 0
         else:
@@ -601,7 +617,7 @@ class Run:
         self._log_event(hit.event, row, seg.t + tau, xe[j], ve[j], hit.direction)
         if ev.terminal:
             Fe = self._eval(seg.t + tau, xe, ve, seg.dyn)
-            self.ledger.add_step(seg.x, seg.F, xe, Fe, re.work, held)
+            self.ledger.add_step(seg.x, seg.F, xe, Fe, re.work, held, (seg.v, ve, tau))
             self.ledger.add_collisions(re.held)
             self.t, self.x, self.v = seg.t + tau, xe, ve
             self._terminate(ev, row, seg.t + tau)
@@ -661,7 +677,7 @@ class Run:
         if on_walls:
             self.walls.place(on_walls, xc)
         Fpre = self._eval(seg.t + tau, xc, vc, seg.dyn)
-        self.ledger.add_step(seg.x, seg.F, xc, Fpre, re.work, held)
+        self.ledger.add_step(seg.x, seg.F, xc, Fpre, re.work, held, (seg.v, vc, tau))
         self.ledger.add_collisions(re.held)
         if on_walls:
             a = seg.dyn.accel(Fpre)
@@ -802,6 +818,7 @@ class Run:
         (shape (k,) each)."""
         ke = float(0.5 * np.sum(self.problem.system.m * np.sum(self.v * self.v, axis=1)))
         U = np.asarray([self._potential(f) for f in self.problem.forces.forces])
+        U = np.concatenate([U, np.zeros(len(self.problem.work_names) - len(U))])  # (rods: 0)
         return ke, U, self.ledger.work(U)
 
     def _record(self) -> None:

@@ -56,6 +56,8 @@ def _compiled_executor(problem: Problem, engine: Engine) -> str | None:
     """``"fan"``, ``"bodies"`` or ``"gas"``: the compiled executor that takes ``problem``."""
     from . import bodies, fan, gas
 
+    if problem.rods is not None:  # (the numpy driver alone holds rods)
+        return None
     if fan.eligible(problem) and (engine == "compiled" or fan.worthwhile(problem)):
         return "fan"
     if bodies.eligible(problem) and (engine == "compiled" or bodies.worthwhile(problem)):

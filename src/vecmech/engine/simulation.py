@@ -7,6 +7,7 @@ from typing import Literal
 
 from ..boundaries import Box
 from ..collisions import Collisions
+from ..constraints import Rod
 from ..events import Plane
 from ..forces import Force
 from ..integrators import Integrator
@@ -39,6 +40,7 @@ def simulate(
     max_energy_error: float | None = None,
     timeout: float | None = None,
     max_energy_drift: float | None = None,
+    constraints: Sequence[Rod] = (),
 ) -> Result:
     """Integrate a system of point masses.
 
@@ -61,6 +63,10 @@ def simulate(
     boundary : Box, optional
     collisions : Collisions, optional
         Contacts between the particles that have a radius (the numpy driver).
+    constraints : sequence of Rod
+        Rods holding particles at fixed distances (the numpy driver, with a
+        splitting method: see :mod:`vecmech.constraints`); each rod's tension is
+        in ``Result.tension`` and its work in the ledger under its name.
     record_every : int
         Record every n-th step; the initial and final states are always recorded.
     rtol, atol : float
@@ -122,6 +128,7 @@ def simulate(
         max_energy_error=max_energy_error,
         timeout=timeout,
         max_energy_drift=max_energy_drift,
+        constraints=constraints,
     )
     choose_engine(problem, engine)  # an unknown engine fails before any step
     return execute(problem, engine, progress=progress)

@@ -11,7 +11,7 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from ..errors import SimulationError, ValidationError
-from ..system import System, check_positive, check_vector
+from ..system import System, check_positive, check_vector, link_ends
 from .base import FloatArray, Force, Key, SpecReader
 
 __all__ = ["Spring"]
@@ -103,19 +103,7 @@ class Spring(Force):
         self.rest_length = check_positive(rest_length, "rest_length", allow_zero=True)
         self.damping = check_positive(damping, "damping", allow_zero=True)
         self.velocity_dependent = self.damping > 0
-        if between is not None:
-            if particle is not None or anchor is not None:
-                raise ValidationError("between", "give either `between` or `particle` + `anchor`")
-            ends = [str(s) for s in between]
-            if len(ends) != 2 or ends[0] == ends[1]:
-                raise ValidationError("between", f"must name two different particles, got {ends}")
-            self.ends = ends
-        elif particle is not None and anchor is not None:
-            self.ends = [str(particle)]
-        else:
-            raise ValidationError(
-                "between", "a spring needs `between = [a, b]` or `particle` and `anchor`"
-            )
+        self.ends = link_ends(between, particle, anchor, "spring")
         self._anchor_in = anchor
         self.anchor: FloatArray = np.zeros(0)
         self._ia = 0

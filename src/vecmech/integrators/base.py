@@ -15,12 +15,15 @@ step need not evaluate them again.
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Protocol
+from typing import TYPE_CHECKING, Protocol
 
 import numpy as np
 from numpy.typing import NDArray
 
 from ..forces import ForceSet
+
+if TYPE_CHECKING:
+    from ..constraints import RodSet
 
 __all__ = ["DenseOutput", "Dynamics", "Integrator", "StepResult"]
 
@@ -37,14 +40,23 @@ class Dynamics:
     rows : ndarray of int, shape (n,), optional
         For a few particles advanced by themselves (a :attr:`ForceSet.per_particle`
         force set): their indices in the system, whose rows the states are.
+    rods : RodSet, optional
+        The rods the step holds (the splitting methods hold them by projection);
+        their forces, exact at each state, follow the forces' in the per-force
+        arrays, so the kicks, the work ledger and the records take them as any.
     """
 
     def __init__(
-        self, forces: ForceSet, m: FloatArray, rows: NDArray[np.intp] | None = None
+        self,
+        forces: ForceSet,
+        m: FloatArray,
+        rows: NDArray[np.intp] | None = None,
+        rods: RodSet | None = None,
     ) -> None:
         self.forces = forces
         self.m = m
         self.rows = rows
+        self.rods = rods
         self._inv_m: FloatArray | None = None
         self.velocity_dependent = forces.velocity_dependent
 
@@ -57,8 +69,12 @@ class Dynamics:
         return self._inv_m
 
     def per_force(self, t: float, x: FloatArray, v: FloatArray) -> FloatArray:
-        """Per-force contributions at a state, shape ``(k, n, d)``."""
-        return self.forces.evaluate(t, x, v, self.m, self.rows)
+        """Per-force contributions at a state, shape ``(k, n, d)``; with rods, each
+        rod's force after them, shape ``(k + c, n, d)``."""
+        F = self.forces.evaluate(t, x, v, self.m, self.rows)
+        if self.rods is None:
+            return F
+        return np.concatenate([F, self.rods.forces(x, v, F.sum(axis=0))])
 
     def accel(self, F: FloatArray) -> FloatArray:
         """Acceleration ``(n, d)`` from per-force contributions ``(k, n, d)``."""

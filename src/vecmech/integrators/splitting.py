@@ -8,7 +8,8 @@ method of Forest & Ruth (1990) and Yoshida (1990), three Verlet steps of
 ``θh, (1 - 2θ)h, θh`` with ``θ = 1 / (2 - 2^(1/3))``, is
 ``(θ/2; θ; (1-θ)/2; 1-2θ; (1-θ)/2; θ; θ/2)``. A kick at a zero coefficient is
 skipped; the forces of a final kick are those at the end of the step and start
-the next one.
+the next one. Where the dynamics hold rods (:mod:`vecmech.constraints`), each
+drift ends with SHAKE's projection and the step with RATTLE's.
 
 With velocity-dependent forces a kick needs a velocity it does not know yet: the
 forces are evaluated at the velocity predicted by the kick with the previous
@@ -93,6 +94,7 @@ class Splitting(Integrator):
     ) -> StepResult:
         co = self.coefficients
         veldep = dyn.velocity_dependent
+        rods = dyn.rods
         F, acc = F0, dyn.accel(F0)
         work: FloatArray | None = None
         elapsed = 0.0
@@ -104,19 +106,23 @@ class Splitting(Integrator):
                 acc = dyn.accel(F)
             if b != 0.0:
                 v = v + (b * h) * acc
-            x = x + (a * h) * v
+            x1 = x + (a * h) * v
+            if rods is not None:  # SHAKE: back onto the rods
+                x1, v = rods.shake(x, x1, v, a * h)
+            x = x1
             elapsed += a
             if co.work == "kick":
                 w = (a * h) * dyn.power(F, v)
                 work = w if work is None else work + w
         b = co.kicks[-1]
-        if b == 0.0:
-            return StepResult(x, v, work=work)
-        if veldep:
-            F1 = dyn.per_force(t + h, x, v + (b * h) * acc)
-            return StepResult(x, v + (b * h) * dyn.accel(F1), work=work)
-        F1 = dyn.per_force(t + h, x, v)  # velocity is not read
-        return StepResult(x, v + (b * h) * dyn.accel(F1), F1, work=work)
+        F1: FloatArray | None = None
+        if b != 0.0:
+            end = dyn.per_force(t + h, x, v + (b * h) * acc if veldep else v)
+            v = v + (b * h) * dyn.accel(end)
+            F1 = None if veldep else end  # (exact at the end only if they do not read v)
+        if rods is not None:  # RATTLE: no motion along the rods
+            v = rods.rattle(x, v)
+        return StepResult(x, v, F1, work=work)
 
 
 class EulerCromer(Splitting):

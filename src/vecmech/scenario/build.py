@@ -21,6 +21,7 @@ import pydantic
 
 from ..boundaries import Box
 from ..collisions import Collisions
+from ..constraints import Rod
 from ..engine import Problem, Run, execute
 from ..errors import ValidationError
 from ..events import Plane
@@ -213,6 +214,7 @@ class Scenario:
             c = spec.collisions
             collisions = _collisions(c, spec)
         options: dict[str, Any] = {
+            "constraints": _constraints(spec, d),
             "method": sim.method,
             "dt": sim.dt,
             "t_end": sim.t_end,
@@ -231,6 +233,26 @@ class Scenario:
             system, forces, events=events, boundary=box, collisions=collisions, **options
         )
         return Setup(system, forces, events, box, collisions, options, problem)
+
+
+def _constraints(spec: ScenarioSpec, d: int) -> list[Rod]:
+    """The ``[[constraints]]`` tables as rods (named ``rod``, ``rod_2``, ... where
+    a table gives no name); each error names its table's field."""
+    out = []
+    for k, c in enumerate(spec.constraints):
+        at = f"constraints[{k}]"
+        if c.between is not None and (c.particle is not None or c.anchor is not None):
+            raise ValidationError(
+                f"{at}.between", "give `between = [a, b]` or `particle` + `anchor`"
+            )
+        anchor = None if c.anchor is None else _vector(c.anchor, d, f"{at}.anchor")
+        name = c.name or ("rod" if k == 0 else f"rod_{k + 1}")
+        try:
+            rod = Rod(c.particle, anchor, between=c.between, length=c.length, name=name)
+        except ValidationError as exc:
+            raise ValidationError(f"{at}.{exc.field}", exc.reason) from None
+        out.append(rod)
+    return out
 
 
 #: The most shots one ``[[launches]]`` grid may make (each takes 40 bytes or more).

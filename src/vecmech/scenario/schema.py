@@ -269,6 +269,15 @@ class CollisionsSpec(_Strict):
     pairs: list[PairSpec] = []
 
 
+class ConstraintSpec(_Strict):
+    kind: Literal["rod"]
+    name: str | None = None
+    particle: str | None = None
+    anchor: list[Length] | None = None
+    between: list[str] | None = None
+    length: Length | None = None
+
+
 class ScenarioSpec(_Strict):
     simulation: SimulationSpec
     particles: list[ParticleSpec] = []
@@ -278,6 +287,7 @@ class ScenarioSpec(_Strict):
     events: list[EventSpec] = []
     boundary: BoundarySpec | None = None
     collisions: CollisionsSpec | None = None
+    constraints: list[ConstraintSpec] = []
 
 
 def _loc(loc: tuple[int | str, ...]) -> str:

@@ -1,0 +1,202 @@
+"""Rods: the pendulum's period, tension and order, a dumbbell and a chain held at
+their lengths, the ledger, and the errors of bad input (g = 9.81 m/s², m = 1 kg,
+L = 1 m)."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+from scipy.special import ellipk
+
+import vecmech as vm
+from vecmech.examples import example_path
+from vecmech.scenario import Scenario
+
+G, L = 9.81, 1.0
+T0 = 2 * math.pi * math.sqrt(L / G)
+
+
+def _pendulum(degrees, dt, method="forest-ruth", t_end=3.0, events=(), **kw):
+    a = math.radians(degrees)
+    s = vm.System(2)
+    s.add_particle("bob", 1.0, [L * math.sin(a), -L * math.cos(a)], [0.0, 0.0])
+    rod = vm.Rod("bob", [0.0, 0.0], name="rod")
+    gravity = vm.UniformGravity([0.0, -G], name="gravity")
+    return vm.simulate(
+        s, [gravity], method=method, dt=dt, t_end=t_end, constraints=[rod], events=events, **kw
+    )
+
+
+@pytest.mark.parametrize(("degrees", "ratio"), [(30, 1.0174087976), (90, 1.1803405990),
+                                                (170, 2.4393627197)])  # fmt: skip
+def test_the_period_from_events_is_the_elliptic_integrals(degrees, ratio):
+    exact = 4 * math.sqrt(L / G) * ellipk(math.sin(math.radians(degrees) / 2) ** 2)
+    assert exact / T0 == pytest.approx(ratio, abs=1e-10)  # (the reference values)
+    vertical = vm.Plane("vertical", "x", 0.0, "both")
+    r = _pendulum(degrees, 1e-3, t_end=1.6 * exact, events=[vertical])
+    t = [e.t for e in r.events]
+    assert len(t) == 3
+    assert 2 * (t[2] - t[1]) == pytest.approx(exact, rel=1e-9)
+    assert 2 * (t[1] - t[0]) == pytest.approx(exact, rel=1e-9)
+
+
+def test_the_rod_holds_its_length_and_does_no_work():
+    r = _pendulum(90, 1e-3, method="verlet")
+    assert r.engine == "numpy" and r.work_names == ["gravity", "rod"]
+    assert np.max(np.abs(np.linalg.norm(r.x[:, 0], axis=1) - L)) < 1e-12
+    along = np.abs(np.einsum("kd,kd->k", r.x[:, 0], r.v[:, 0]))  # the bob moves across the rod
+    assert np.all(along <= 1e-14 * np.linalg.norm(r.v[:, 0], axis=1) * L)
+    # the rod's force is across the bob's motion at every state: its work is rounding,
+    # and the ledger's numerical error is the method's energy error alone
+    assert abs(r.work["rod"]) < 1e-12 * r.energy_scale
+    assert r.work_residual == pytest.approx(r.total_energy[-1] - r.total_energy[0], abs=1e-12)
+    assert 1e-6 < abs(r.work_residual) < 1e-4  # verlet's error at dt 1 ms
+
+
+def test_the_tension_is_the_energy_laws():
+    # from rest at 90°: T = m g (3 cos θ - 2 cos θ0) = 3 m g cos θ, and 3 m g at the bottom
+    r = _pendulum(90, 1e-3)
+    cos = -r.x[:, 0, 1] / L
+    np.testing.assert_allclose(r.tension[:, 0], 3 * G * cos, rtol=0, atol=1e-8 * G)
+    assert r.constraint_names == ["rod"]
+    assert np.max(r.tension) == pytest.approx(3 * G, rel=1e-5)  # (the record nearest the bottom)
+    assert r.ledger()["tension:rod"].to_numpy() == pytest.approx(r.tension[:, 0])
+
+
+@pytest.mark.parametrize(("method", "order"), [("verlet", 2), ("forest-ruth", 4)])
+def test_each_method_keeps_its_order_with_a_rod(method, order):
+    ref = _pendulum(90, 1e-4, method, t_end=1.0).x[-1, 0]
+    dts = [0.02, 0.01, 0.005]
+    errors = [np.linalg.norm(_pendulum(90, dt, method, t_end=1.0).x[-1, 0] - ref) for dt in dts]
+    fitted = np.polyfit(np.log(dts), np.log(errors), 1)[0]
+    assert fitted == pytest.approx(order, abs=0.1)
+
+
+def test_the_energy_error_stays_bounded_over_many_periods():
+    r = _pendulum(60, 0.01, method="verlet", t_end=100 * T0, record_every=5)
+    error = np.abs(r.total_energy - r.total_energy[0])
+    tenth = len(error) // 10
+    assert np.max(error[-tenth:]) < 1.5 * np.max(error[:tenth])  # no drift
+    assert np.max(np.abs(np.linalg.norm(r.x[:, 0], axis=1) - L)) < 1e-12
+
+
+def test_a_thrown_dumbbell_turns_about_its_centre_which_falls_as_a_point():
+    s = vm.System(2)
+    s.add_particle("a", 1.0, [0.0, 0.0], [2.0, 7.0])
+    s.add_particle("b", 3.0, [0.6, 0.8], [2.0 - 4.0 * 0.8, 7.0 + 4.0 * 0.6])  # across the rod
+    r = vm.simulate(s, [vm.UniformGravity([0.0, -G])], method="forest-ruth", dt=1e-3, t_end=1.0,
+                    constraints=[vm.Rod(between=["a", "b"])])  # fmt: skip
+    m = np.array([1.0, 3.0])
+    centre = np.einsum("i,kid->kd", m, r.x) / 4
+    c0, u0 = centre[0], (np.array([2.0, 7.0]) + 3 * np.array([2.0 - 3.2, 7.0 + 2.4])) / 4
+    exact = c0 + u0 * r.t[:, None] + 0.5 * np.array([0.0, -G]) * r.t[:, None] ** 2
+    np.testing.assert_allclose(centre, exact, rtol=0, atol=1e-12)
+    sep = np.linalg.norm(r.x[:, 1] - r.x[:, 0], axis=1)
+    assert np.max(np.abs(sep - 1.0)) < 1e-12
+    rel = r.x - centre[:, None]
+    vrel = r.v - np.einsum("i,kid->kd", m, r.v)[:, None] / 4
+    spin = np.einsum("i,ki->k", m, rel[..., 0] * vrel[..., 1] - rel[..., 1] * vrel[..., 0])
+    assert np.ptp(spin) < 1e-12 * abs(spin[0])  # gravity exerts no torque about the centre
+    assert abs(r.work["rod"]) < 1e-12 * r.energy_scale
+
+
+def test_a_chain_of_rods_holds_every_link():
+    s = vm.System(2)
+    for i in range(4):
+        s.add_particle(f"p{i}", 1.0, [0.5 * (i + 1), 0.0], [0.0, 0.0])
+    rods = [vm.Rod("p0", [0.0, 0.0], name="top")]
+    rods += [vm.Rod(between=[f"p{i}", f"p{i + 1}"], name=f"link{i}") for i in range(3)]
+    r = vm.simulate(s, [vm.UniformGravity([0.0, -G])], method="verlet", dt=1e-3, t_end=2.0,
+                    constraints=rods)  # fmt: skip
+    ends = np.concatenate([np.zeros((len(r.t), 1, 2)), r.x], axis=1)
+    links = np.linalg.norm(np.diff(ends, axis=1), axis=2)
+    assert np.max(np.abs(links - 0.5)) < 1e-12
+    moving = np.concatenate([np.zeros((len(r.t), 1, 2)), r.v], axis=1)
+    along = np.einsum("knd,knd->kn", np.diff(ends, axis=1), np.diff(moving, axis=1))
+    assert np.max(np.abs(along)) < 1e-13 * np.max(np.abs(r.v))
+    assert r.max_relative_energy_error < 1e-2
+    assert r.tension.shape == (len(r.t), 4) and np.all(r.tension[-1] != 0)
+
+
+def test_every_engine_gives_the_numpy_drivers_bits():
+    a, b = (_pendulum(45, 1e-2, engine=engine) for engine in ("auto", "compiled"))
+    assert a.engine == b.engine == "numpy"
+    np.testing.assert_array_equal(a.x, b.x)
+
+
+def test_the_pendulum_example_runs_from_its_scenario_file():
+    r = Scenario.from_file(example_path("pendulum")).run()
+    assert [e.name for e in r.events] == ["vertical"] * 4
+    exact = 4 * math.sqrt(L / G) * ellipk(0.5)
+    assert 2 * (r.events[2].t - r.events[1].t) == pytest.approx(exact, rel=1e-9)
+
+
+def _scenario(constraint, method="verlet"):
+    return f"""
+[simulation]
+dimensions = 2
+method = "{method}"
+dt = 0.01
+max_steps = 10
+[[particles]]
+name = "bob"
+mass = 1.0
+position = [1.0, 0.0]
+velocity = [0.0, 0.0]
+[[particles]]
+name = "two"
+mass = 1.0
+position = [1.0, 0.0]
+velocity = [0.0, 0.0]
+[[constraints]]
+kind = "rod"
+{constraint}
+"""
+
+
+@pytest.mark.parametrize(
+    ("constraint", "method", "field", "words"),
+    [
+        ('particle = "bob"\nanchor = [0, 0]', "rk4", "method", "euler-cromer, verlet or forest"),
+        ('particle = "bob"\nanchor = [0, 0]\nlength = "2 m"', "verlet",
+         "constraints[0].length", "start 1 m apart, not at its length 2 m"),
+        ('between = ["bob", "two"]', "verlet", "constraints[0].length", "start at one point"),
+        ('particle = "nobody"\nanchor = [0, 0]', "verlet", "constraints[0].particle", "nobody"),
+        ('particle = "bob"', "verlet", "constraints[0].anchor", "`particle` and `anchor`"),
+        ('between = ["bob"]', "verlet", "constraints[0].between", "two different particles"),
+        ('particle = "bob"\nanchor = [0, 0]\nlength = -1', "verlet",
+         "constraints[0].length", "positive"),
+    ],
+)  # fmt: skip
+def test_bad_rods_are_one_line_errors_naming_the_field(constraint, method, field, words):
+    with pytest.raises(vm.ValidationError) as err:
+        Scenario.from_string(_scenario(constraint, method))
+    assert err.value.field == field and words in err.value.reason, str(err.value)
+
+
+def test_a_rod_whose_ends_start_moving_along_it_is_refused():
+    s = vm.System(2)
+    s.add_particle("bob", 1.0, [1.0, 0.0], [0.5, 1.0])
+    with pytest.raises(vm.ValidationError, match=r"start moving along it at 0\.5 m/s"):
+        vm.simulate(s, [], dt=0.01, max_steps=5, constraints=[vm.Rod("bob", [0.0, 0.0])])
+    s = vm.System(2)
+    s.add_particle("bob", 1.0, [1.0, 0.0], [0.0, 1.0])
+    with pytest.raises(vm.ValidationError, match="walls"):
+        vm.simulate(s, [], dt=0.01, max_steps=5, boundary=vm.Box([-2, -2], [2, 2]),
+                    constraints=[vm.Rod("bob", [0.0, 0.0])])  # fmt: skip
+
+
+def test_a_run_with_rods_resumed_from_its_state_gives_the_same_bits():
+    problem = Scenario.from_file(example_path("pendulum")).build().problem
+    whole = vm.Run(problem).run()
+    first = vm.Run(problem)
+    for _ in range(1234):
+        first.step()
+    resumed = vm.Run(problem)
+    resumed.restore(first.state())
+    rest = resumed.run()
+    np.testing.assert_array_equal(rest.x, whole.x)
+    np.testing.assert_array_equal(rest.tension, whole.tension)
+    assert rest.work == whole.work and len(rest.events) == len(whole.events) == 4
