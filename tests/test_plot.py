@@ -183,3 +183,15 @@ def test_momentum_conserved_to_rounding_is_drawn_flat():
     scale = float(np.max(np.linalg.norm(r.v, axis=2) @ r.m))
     assert hi - lo >= 0.09 * scale
     assert ax.yaxis.get_major_formatter().get_offset() == ""
+
+
+def test_a_run_with_rods_draws_their_tension():
+    r = Scenario.from_file(example_path("pendulum")).run()
+    fig = plot.standard(r)
+    assert len(fig.axes) == 5
+    ax = fig.axes[4]
+    assert labelled(ax) and ax.get_ylabel() == "tension (N)"
+    (line,) = [ln for ln in ax.get_lines() if ln.get_label() == "tension of rod"]
+    np.testing.assert_array_equal(line.get_ydata(), r.tension[:, 0])
+    ledger = plot.work_ledger(r)
+    assert "work by rod" in [ln.get_label() for ln in ledger.get_lines()]

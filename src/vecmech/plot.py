@@ -32,6 +32,7 @@ __all__ = [
     "momentum",
     "speed_trajectory",
     "standard",
+    "tension",
     "trajectory",
     "work_ledger",
     "work_paths",
@@ -405,15 +406,32 @@ def momentum(result: Result, *, ax: Axes | None = None) -> Axes:
     return ax
 
 
+def tension(result: Result, *, ax: Axes | None = None) -> Axes:
+    """Each rod's tension over time (positive: it pulls its ends together)."""
+    ax = _axes(ax)
+    for n, name in enumerate(result.constraint_names):
+        ax.plot(result.t, result.tension[:, n], lw=1.8, **_style(n), label=f"tension of {name}")
+    ax.axhline(0.0, color="k", lw=0.6)
+    ax.set_xlabel("t (s)")
+    ax.set_ylabel("tension (N)")
+    ax.set_title("Rod tension (positive pulls, negative pushes)")
+    legend(ax)
+    return ax
+
+
 def standard(result: Result) -> Figure:
-    """Trajectory, energy with work ledger, and momentum side by side."""
+    """Trajectory, energy with work ledger, and momentum side by side; a run with
+    rods adds their tensions."""
     import matplotlib.pyplot as plt
 
-    fig, axs = plt.subplots(1, 4, figsize=(20, 4.8), layout="constrained")
+    panels = 5 if result.constraint_names else 4
+    fig, axs = plt.subplots(1, panels, figsize=(5 * panels, 4.8), layout="constrained")
     trajectory(result, ax=axs[0])
     energy(result, ax=axs[1])
     work_ledger(result, ax=axs[2])
     momentum(result, ax=axs[3])
+    if result.constraint_names:
+        tension(result, ax=axs[4])
     return fig
 
 
