@@ -9,6 +9,7 @@ Screenshots of each page go to the test's directory, or to
 
 from __future__ import annotations
 
+import math
 import os
 import shutil
 from pathlib import Path
@@ -113,6 +114,7 @@ def test_every_page_loads_without_console_errors(page, tmp_path):
         ("/launch", "launch"),
         ("/bounce", "bounce"),
         ("/orbits", "orbits"),
+        ("/pendulum", "pendulum"),
         ("/vectors", "vectors"),
     )
     for path, name in (*pages, ("/scenario", "scenario")):
@@ -342,4 +344,33 @@ def test_a_run_that_cannot_be_trusted_says_so_until_a_resolved_one_replaces_it(p
         shown = page.locator("#warnings li").all_text_contents()
         assert shown == [f"Warning: {w}." for w in want]
         assert page.is_hidden("#warnings") == (count == 0)
+    assert page.problems == []
+
+
+def _page_period(page, previous=""):
+    page.wait_for_function(
+        "p => { const v = document.getElementById('period').dataset.value; return v && v !== p; }",
+        arg=previous,
+    )
+    return page.eval_on_selector("#period", "e => e.dataset.value")
+
+
+def test_the_pendulums_period_from_its_events_is_the_elliptic_integrals(page):
+    from scipy.special import ellipk
+
+    page.goto(page.base + "/pendulum")
+    for degrees, previous in ((60, ""), (170, None)):
+        if previous is None:
+            previous = page.eval_on_selector("#period", "e => e.dataset.value")
+            set_control(page, "#amplitude", degrees)
+        measured = float(_page_period(page, previous))
+        exact = 4 * math.sqrt(1.0 / 9.81) * ellipk(math.sin(math.radians(degrees) / 2) ** 2)
+        shown = float(page.eval_on_selector("#exact", "e => e.dataset.value"))
+        assert shown == pytest.approx(exact, rel=1e-14)  # the page's own closed form
+        assert measured == pytest.approx(exact, rel=1e-8)
+        shown_error = float(page.text_content("#period-error"))  # (1e-10 once read 1e-1)
+        assert shown_error == pytest.approx((measured - exact) / exact, rel=0.01, abs=1e-15)
+        # the page's readout is the library's number for the page's own scenario
+        events = Scenario.from_string(page.text_content("#toml")).run().events
+        assert measured == events[2].t - events[0].t
     assert page.problems == []

@@ -410,7 +410,9 @@ def tension(result: Result, *, ax: Axes | None = None) -> Axes:
     """Each rod's tension over time (positive: it pulls its ends together)."""
     ax = _axes(ax)
     for n, name in enumerate(result.constraint_names):
-        ax.plot(result.t, result.tension[:, n], lw=1.8, **_style(n), label=f"tension of {name}")
+        style = _style(n)
+        ax.plot(result.t, result.tension[:, n], style["linestyle"], color=style["color"], lw=1.8,
+                label=f"tension of {name}")  # fmt: skip
     ax.axhline(0.0, color="k", lw=0.6)
     ax.set_xlabel("t (s)")
     ax.set_ylabel("tension (N)")

@@ -168,6 +168,7 @@ TRAJECTORY_FIELDS = (
     "work",
     "boundary_work",
     "momentum",
+    "tension",
 )
 
 
@@ -190,7 +191,8 @@ def _fields(body: dict[str, Any]) -> tuple[str, ...]:
 def _trajectory(result: Result, fields: tuple[str, ...] = TRAJECTORY_FIELDS) -> dict[str, Any]:
     """The recorded trajectory: the particles' names and the ``fields`` (arrays) of
     ``t (k,)``, ``x, v (k, n, d)``, the energies ``(k,)``, each force's work
-    ``(k,)`` and the walls', the total momentum ``(k, d)``. (Writing floats as
+    ``(k,)`` and the walls', the total momentum ``(k, d)``, each rod's tension
+    ``(k, c)``. (Writing floats as
     JSON text costs about a microsecond each: a page asks for what it draws.)"""
     attribute = {"boundary_work": "boundary_history"}
     out: dict[str, Any] = {"names": list(result.names)}
@@ -200,6 +202,8 @@ def _trajectory(result: Result, fields: tuple[str, ...] = TRAJECTORY_FIELDS) -> 
             out[f] = {k: work[:, j] for j, k in enumerate(result.work_names)}
         elif f == "momentum":
             out[f] = result.momentum()
+        elif f == "tension":
+            out[f] = result.tension if result.constraint_names else np.zeros((len(result.t), 0))
         else:
             out[f] = np.asarray(getattr(result, attribute.get(f, f)), dtype=float)
     return out

@@ -57,6 +57,7 @@ PAGES = {
     "/launch": "launch.html",
     "/bounce": "bounce.html",
     "/orbits": "orbits.html",
+    "/pendulum": "pendulum.html",
     "/vectors": "vectors.html",
     "/scenario": "scenario.html",
 }

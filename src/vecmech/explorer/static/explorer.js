@@ -4,7 +4,7 @@
 // The pages, in the bar's order (the server's routes: vecmech/explorer/app.py).
 const PAGES = [
   ["/", "vecmech explorer"], ["/projectile", "Projectile"], ["/launch", "Launch angle"],
-  ["/bounce", "Bouncing ball"], ["/orbits", "Orbits"], ["/vectors", "Vectors"], ["/scenario", "Scenario"],
+  ["/bounce", "Bouncing ball"], ["/orbits", "Orbits"], ["/pendulum", "Pendulum"], ["/vectors", "Vectors"], ["/scenario", "Scenario"],
 ];
 const bar = document.getElementById("nav");
 if (bar) {
@@ -92,7 +92,10 @@ export const ROUNDING = 1e-12;
 export function fmt(x, digits = 4, scale = 0) {
   if (x === null || x === undefined || !Number.isFinite(x)) return "–";
   if (scale > 0 && Math.abs(x) < ROUNDING * scale) return "0";
-  return Number(x).toPrecision(digits).replace(/\.?0+$/, "").replace(/\.?0+e/, "e");
+  // trailing zeros of the mantissa's fraction go; those of an integer or an exponent stay
+  const [mantissa, exponent] = Number(x).toPrecision(digits).split("e");
+  const trimmed = mantissa.includes(".") ? mantissa.replace(/\.?0+$/, "") : mantissa;
+  return exponent === undefined ? trimmed : `${trimmed}e${exponent}`;
 }
 
 export function errorText(error) {
