@@ -200,3 +200,54 @@ def test_a_run_with_rods_resumed_from_its_state_gives_the_same_bits():
     np.testing.assert_array_equal(rest.x, whole.x)
     np.testing.assert_array_equal(rest.tension, whole.tension)
     assert rest.work == whole.work and len(rest.events) == len(whole.events) == 4
+
+
+def _atwood(method="verlet", t_end=0.8, offset=0.0, dt=1e-3):
+    s = vm.System(2)
+    s.add_particle("heavy", 2.0, [-offset, -1.0], [0.0, 0.0])
+    s.add_particle("light", 1.0, [offset, -2.0], [0.0, 0.0])
+    pulley = vm.Pulley(["heavy", "light"], [0.0, 0.0], name="string")
+    return vm.simulate(s, [vm.UniformGravity([0.0, -G], name="gravity")], method=method,
+                       dt=dt, t_end=t_end, constraints=[pulley])  # fmt: skip
+
+
+def test_an_atwood_machine_accelerates_at_a_third_of_g_under_13_08_newtons():
+    r = _atwood()
+    # 2 kg against 1 kg: a = g (m1 - m2) / (m1 + m2) = g/3, T = 2 m1 m2 g / (m1 + m2) = 4g/3
+    np.testing.assert_allclose(r.x[:, 0, 1], -1.0 - (G / 6) * r.t**2, rtol=1e-12, atol=1e-12)
+    np.testing.assert_allclose(r.x[:, 1, 1], -2.0 + (G / 6) * r.t**2, rtol=1e-12, atol=1e-12)
+    np.testing.assert_allclose(r.tension[:, 0], 4 * G / 3, rtol=1e-12)
+    assert 4 * G / 3 == pytest.approx(13.08)
+    assert abs(r.work["string"]) < 1e-12 * r.energy_scale
+
+
+def test_a_swinging_atwood_machine_keeps_its_string():
+    r = _atwood("forest-ruth", t_end=1.5, offset=0.3)
+    arms = np.linalg.norm(r.x, axis=2).sum(axis=1)
+    assert np.max(np.abs(arms - arms[0])) < 1e-12
+    # the energy error is forest-ruth's own: 16 times smaller at half the step
+    finer = _atwood("forest-ruth", t_end=1.5, offset=0.3, dt=5e-4)
+    ratio = r.max_relative_energy_error / finer.max_relative_energy_error
+    assert r.max_relative_energy_error < 2e-6 and 12 < ratio < 20
+    assert np.all(r.tension[:, 0] > 0)  # (taut throughout: a string going slack is not yet)
+    # the tension is what the light body's acceleration says: m (a - g) = -T r̂
+    a = np.gradient(finer.v[:, 1], finer.t, axis=0)
+    pull = 1.0 * (a - np.array([0.0, -G]))
+    r_hat = finer.x[:, 1] / np.linalg.norm(finer.x[:, 1], axis=1)[:, None]
+    inner = slice(5, -5)  # (one-sided differences at the ends)
+    np.testing.assert_allclose(-np.einsum("kd,kd->k", pull, r_hat)[inner],
+                               finer.tension[inner, 0], rtol=2e-3)  # fmt: skip
+
+
+@pytest.mark.parametrize(
+    ("table", "field", "words"),
+    [
+        ('between = ["bob", "two"]', "constraints[0].point", "`between = [a, b]` and `point`"),
+        ('particle = "bob"\npoint = [0, 1]', "constraints[0].between", "over its `point`"),
+    ],
+)
+def test_bad_pulleys_are_one_line_errors_naming_the_field(table, field, words):
+    text = _scenario(table).replace('kind = "rod"', 'kind = "pulley"')
+    with pytest.raises(vm.ValidationError) as err:
+        Scenario.from_string(text)
+    assert err.value.field == field and words in err.value.reason, str(err.value)

@@ -59,6 +59,7 @@ if TYPE_CHECKING:
 _LAZY = {
     "Box": "boundaries",
     "Collisions": "collisions",
+    "Pulley": "constraints",
     "Rod": "constraints",
     "SimulationError": "errors",
     "ValidationError": "errors",
@@ -126,6 +127,7 @@ __all__ = [
     "ParticleView",
     "Plane",
     "Problem",
+    "Pulley",
     "QuadraticDrag",
     "Result",
     "Rod",

@@ -1,40 +1,47 @@
-"""Rods: particles held at a fixed distance from an anchor or from each other, and
-the projections that hold them.
+"""Constraints: particles held to a rod's length or a pulley's string, and the
+projections that hold them, written once for every kind.
 
-A :class:`Rod` is a massless rigid link of length ``L``: between a particle and a
-fixed ``anchor`` (a pendulum), or between two particles (a dumbbell, a chain). Its
-constraint is ``g = (|r|² - L²) / 2 = 0`` with ``r`` the particle's position less
-the anchor's (or the first particle's less the second's), and its force is along
-``r``: ``-λ r`` on the first end and ``+λ r`` on the second, ``λ r`` a tension
-``T = λ L`` that pulls the ends together (negative: it pushes them apart).
+Each constraint is one equation ``g(x) = 0`` on one or two particles, in metres:
 
-The splitting methods hold rods by SHAKE and RATTLE (Ryckaert, Ciccotti &
-Berendsen 1977; Andersen 1983), written once here for every splitting (a
-composition of velocity-Verlet steps stays one, so Forest-Ruth keeps its order):
+- :class:`Rod`: ``g = |r| - L``, ``r`` the particle's position less its anchor's
+  (or the first particle's less the second's); a massless rigid link: a
+  pendulum, a dumbbell, a chain.
+- :class:`Pulley`: ``g = |x_a - p| + |x_b - p| - L``; two particles joined by
+  an ideal string over a fixed point ``p`` (an Atwood machine), held taut.
+
+A kind gives its ``g``, its gradient ``G_p = ∂g/∂x_p`` on each of its particles
+and its curvature ``q = Σ v_pᵀ (∂²g/∂x_p∂x_p') v_p'``; everything else is the
+one machinery below. The constraint's force on particle ``p`` is ``-λ G_p``:
+for both kinds ``|G_p| = 1`` on the first particle, so ``λ`` is the tension (N),
+positive when the rod or string pulls.
+
+The splitting methods hold constraints by SHAKE and RATTLE (Ryckaert, Ciccotti
+& Berendsen 1977; Andersen 1983); a composition of velocity-Verlet steps stays
+one, so Forest-Ruth keeps its order:
 
 - after each drift ``x1 = x0 + c h v``, the positions are moved back onto every
-  rod along the rods' directions at the drift's start, ``x1 += w μ r(x0)`` with
-  ``w = 1/m`` (SHAKE: each rod's ``μ`` is the root of a quadratic, nearest zero;
-  rods that share a particle are swept in turn until every one holds), and the
-  velocities take the same change over ``c h``;
-- at the end of the step, the velocities lose their components along the rods
-  (RATTLE's second half: each rod's ends stop closing or separating), by the
-  impulses that solve the rods' linear system at once.
+  constraint along its gradient at the drift's start, ``x1 += μ w G(x0)`` with
+  ``w = 1/m`` (each ``μ`` by Newton's method; constraints that share a particle
+  are swept in turn until every one holds), and the velocities take the same
+  change over ``c h``;
+- at the end of the step, the velocities lose what moves along the gradients
+  (``ġ = Σ G_p · v_p = 0``), by the impulses that solve the constraints' linear
+  system ``A ν = ġ``, ``A_kj = Σ_p w_p G_kp · G_jp``, at once.
 
-The tension at a state is exact, from the state and the other forces
-(:meth:`RodSet.tensions`): the ``λ`` that keeps ``g'' = 0``, the solution of
-``Σ_j (G_k M⁻¹ G_jᵀ) λ_j = |v_rel,k|² + G_k M⁻¹ F``. The work a rod does is the
-kinetic energy its projections changed, booked in the work ledger under its
-name: zero to the method's error for a fixed anchor (the projections' changes
-are of the step's order and do not accumulate), not zero where the rod's ends
-move (it passes energy between them).
+The multipliers at a state are exact, from the state and the other forces: the
+``λ`` that keeps ``g'' = 0``, the solution of ``A λ = Σ_p G_p · w_p F_p + q``
+(:meth:`ConstraintSet.tensions`). Each constraint's force is a row of the
+per-force arrays after the forces' (:class:`~vecmech.integrators.Dynamics`), so
+the kicks, the work ledger and the records take it as they take any force. Its
+work, the trapezoid of its power, is zero to rounding: the force is along ``G``
+and the velocities across it at every state the method visits.
 """
 
 from __future__ import annotations
 
 import math
 from collections.abc import Sequence
-from typing import Any, cast
+from typing import Any, ClassVar, cast
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -42,17 +49,92 @@ from numpy.typing import ArrayLike, NDArray
 from .errors import SimulationError, ValidationError
 from .system import System, check_positive, check_vector, link_ends
 
-__all__ = ["HOLD_TOLERANCE", "Rod", "RodSet"]
+__all__ = ["HOLD_TOLERANCE", "Constraint", "ConstraintSet", "Pulley", "Rod", "bound_constraints"]
 
 FloatArray = NDArray[np.float64]
 
-#: SHAKE holds a rod when ``|(|r|² - L²)| <= HOLD_TOLERANCE · L²``.
+#: SHAKE holds a constraint when ``|g| <= HOLD_TOLERANCE · L``.
 HOLD_TOLERANCE = 1e-14
-#: Sweeps of the rods, at most, before a step whose rods cannot all hold fails.
+#: Sweeps of the constraints, at most, before a step whose constraints cannot all hold fails.
 MAX_SWEEPS = 500
+#: Newton iterations of one constraint's SHAKE, at most, in one sweep.
+NEWTON_STEPS = 8
 
 
-class Rod:
+class Constraint:
+    """A scalar constraint ``g(x) = 0`` of one or two particles (see the module).
+
+    Subclasses set ``kind`` and give :meth:`level`, :meth:`gradient` and
+    :meth:`curvature` for their particles ``i`` and ``j`` (``j = -1`` for one)."""
+
+    kind: ClassVar[str] = ""
+
+    def __init__(self, ends: list[str], length: float | None, name: str | None) -> None:
+        self.ends = ends
+        self.name = self.kind if name is None else str(name)
+        self.length = None if length is None else check_positive(length, "length")
+        self.i, self.j = 0, -1
+        self.L = math.nan
+
+    def bind(self, system: System, at: str) -> None:
+        """Resolve the particles' names, and the length (given, or the start's)."""
+        if len(self.ends) == 2:
+            idx = system.indices(self.ends, f"{at}.between")
+        else:
+            try:
+                idx = system.indices(self.ends, at)
+            except ValidationError as exc:
+                raise ValidationError(f"{at}.particle", exc.reason) from None
+        self.i, self.j = int(idx[0]), int(idx[1]) if len(idx) == 2 else -1
+        self._bind_points(system.d, at)
+        start = self.span(system.x)
+        self.L = start if self.length is None else self.length
+        if not self.L > 0:
+            raise ValidationError(f"{at}.length", f"the {self.kind}'s ends start at one point: "
+                                  "give it a length")  # fmt: skip
+        if abs(start - self.L) > 1e-9 * self.L:
+            raise ValidationError(
+                f"{at}.length",
+                f"the {self.kind}'s ends start {start:.9g} m apart, not at its length "
+                f"{self.L:.9g} m: place them at that distance",
+            )
+
+    def _bind_points(self, d: int, at: str) -> None:
+        """Check the fixed points (an anchor, a pulley's point) in ``d`` dimensions."""
+
+    def span(self, x: FloatArray) -> float:
+        """The length the constraint holds at ``L``, measured at ``x`` (m)."""
+        raise NotImplementedError
+
+    def level(self, x: FloatArray) -> float:
+        """``g(x)`` (m): zero where the constraint holds."""
+        return self.span(x) - self.L
+
+    def gradient(self, x: FloatArray) -> tuple[FloatArray, FloatArray | None]:
+        """``∂g/∂x_i`` and ``∂g/∂x_j`` (None for one particle), shape ``(d,)`` each."""
+        raise NotImplementedError
+
+    def curvature(self, x: FloatArray, v: FloatArray) -> float:
+        """``Σ v_pᵀ (∂²g / ∂x_p ∂x_p') v_p'`` (1/s² · m): what ``g''`` has beside
+        the accelerations."""
+        raise NotImplementedError
+
+
+def _unit(r: FloatArray) -> tuple[FloatArray, float]:
+    """``r / |r|`` and ``|r|``; a zero ``r`` (no direction) fails the run."""
+    size = math.sqrt(float(r @ r))
+    if size == 0.0:
+        raise _failed("a constraint's ends met at one point, where it has no direction")
+    return r / size, size
+
+
+def _across(r_hat: FloatArray, size: float, u: FloatArray) -> float:
+    """``(|u|² - (r̂ · u)²) / |r|``: the curvature of ``|r|`` at relative velocity ``u``."""
+    along = float(r_hat @ u)
+    return (float(u @ u) - along * along) / size
+
+
+class Rod(Constraint):
     """A rigid massless link: ``particle`` at distance ``length`` from ``anchor``,
     or the two particles ``between`` at that distance from each other.
 
@@ -81,233 +163,257 @@ class Rod:
         length: float | None = None,
         name: str | None = None,
     ) -> None:
-        self.name = "rod" if name is None else str(name)
-        self.ends = link_ends(between, particle, anchor, "rod")
+        super().__init__(link_ends(between, particle, anchor, "rod"), length, name)
         self.anchor = anchor
-        self.length = None if length is None else check_positive(length, "length")
+        self._anchor = np.zeros(0)
+
+    def _bind_points(self, d: int, at: str) -> None:
+        if self.j < 0:
+            self._anchor = check_vector(cast(ArrayLike, self.anchor), d, f"{at}.anchor")
+
+    def _r(self, x: FloatArray) -> FloatArray:
+        return np.asarray(x[self.i] - (x[self.j] if self.j >= 0 else self._anchor))
+
+    def span(self, x: FloatArray) -> float:
+        r = self._r(x)
+        return math.sqrt(float(r @ r))
+
+    def gradient(self, x: FloatArray) -> tuple[FloatArray, FloatArray | None]:
+        r_hat, _ = _unit(self._r(x))
+        return r_hat, (-r_hat if self.j >= 0 else None)
+
+    def curvature(self, x: FloatArray, v: FloatArray) -> float:
+        r_hat, size = _unit(self._r(x))
+        u = v[self.i] - (v[self.j] if self.j >= 0 else 0.0)
+        return _across(r_hat, size, u)
 
     def __repr__(self) -> str:
         ends = " - ".join(self.ends) if len(self.ends) == 2 else f"{self.ends[0]} - anchor"
         return f"Rod({self.name!r}: {ends}, length={self.length})"
 
 
-class RodSet:
-    """Every rod of a problem, bound to its system: the arrays the projections use.
+class Pulley(Constraint):
+    """Two particles ``between`` joined by an ideal string of ``length`` over the
+    fixed point ``point``: ``|x_a - p| + |x_b - p| = length``, held taut (an
+    Atwood machine). The tension is the string's, the same on both sides.
+
+    Parameters
+    ----------
+    between : sequence of two str
+    point : array_like, shape (d,)
+        The pulley (m).
+    length : float, optional
+        The string's length (m); default: the two distances' sum at the start.
+    name : str, optional
+        Default ``"pulley"``.
+    """
+
+    kind = "pulley"
+
+    def __init__(
+        self,
+        between: Sequence[str],
+        point: ArrayLike,
+        *,
+        length: float | None = None,
+        name: str | None = None,
+    ) -> None:
+        if point is None:
+            raise ValidationError("point", "a pulley needs its `point`")
+        super().__init__(link_ends(between, None, None, "pulley"), length, name)
+        self.point = point
+        self._point = np.zeros(0)
+
+    def _bind_points(self, d: int, at: str) -> None:
+        self._point = check_vector(self.point, d, f"{at}.point")
+
+    def span(self, x: FloatArray) -> float:
+        a, b = x[self.i] - self._point, x[self.j] - self._point
+        return math.sqrt(float(a @ a)) + math.sqrt(float(b @ b))
+
+    def gradient(self, x: FloatArray) -> tuple[FloatArray, FloatArray | None]:
+        return _unit(x[self.i] - self._point)[0], _unit(x[self.j] - self._point)[0]
+
+    def curvature(self, x: FloatArray, v: FloatArray) -> float:
+        a_hat, a = _unit(x[self.i] - self._point)
+        b_hat, b = _unit(x[self.j] - self._point)
+        return _across(a_hat, a, v[self.i]) + _across(b_hat, b, v[self.j])
+
+
+class ConstraintSet:
+    """Every constraint of a problem, bound to its system: the projections and
+    the multipliers of :mod:`vecmech.constraints`.
 
     Attributes
     ----------
+    items : list of Constraint, length c
     names : list of str, length c
-    first, second : ndarray of int, shape (c,)
-        Each rod's ends (``second`` is -1 for an anchored rod).
-    anchors : ndarray, shape (c, d)
-        The anchored rods' anchors (zeros for the others).
-    length : ndarray, shape (c,)
     """
 
-    def __init__(self, rods: Sequence[Rod], system: System, field: str = "constraints") -> None:
-        c, d = len(rods), system.d
-        self.names = [rod.name for rod in rods]
-        self.first = np.zeros(c, dtype=np.intp)
-        self.second = np.full(c, -1, dtype=np.intp)
-        self.anchors = np.zeros((c, d))
-        for k, rod in enumerate(rods):
-            at = f"{field}[{k}]"
-            if len(rod.ends) == 2:
-                idx = system.indices(rod.ends, f"{at}.between")
-            else:
-                try:
-                    idx = system.indices(rod.ends, at)
-                except ValidationError as exc:
-                    raise ValidationError(f"{at}.particle", exc.reason) from None
-            self.first[k] = idx[0]
-            if len(idx) == 2:
-                self.second[k] = idx[1]
-            else:
-                self.anchors[k] = check_vector(cast(ArrayLike, rod.anchor), d, f"{at}.anchor")
+    def __init__(self, items: Sequence[Constraint], system: System, field: str) -> None:
+        self.items = list(items)
+        self.names = [c.name for c in self.items]
+        for k, c in enumerate(self.items):
+            c.bind(system, f"{field}[{k}]")
         self._w = 1.0 / system.m
-        self._w_first = self._w[self.first]
-        self._w_second = np.where(self.second >= 0, self._w[np.maximum(self.second, 0)], 0.0)
-        self.length = self._lengths(rods, system, field)
         self._check_start(system, field)
 
     def __len__(self) -> int:
-        return len(self.names)
-
-    def _lengths(self, rods: Sequence[Rod], system: System, field: str) -> FloatArray:
-        """Each rod's length: given, or the ends' distance at the start."""
-        start = np.sqrt(np.sum(self.separations(system.x) ** 2, axis=1))
-        out = np.empty(len(rods))
-        for k, rod in enumerate(rods):
-            length = start[k] if rod.length is None else rod.length
-            if not length > 0:
-                raise ValidationError(
-                    f"{field}[{k}].length", "the rod's ends start at one point: give it a length"
-                )
-            if abs(start[k] - length) > 1e-9 * length:
-                raise ValidationError(
-                    f"{field}[{k}].length",
-                    f"the rod's ends start {start[k]:.9g} m apart, not at its length "
-                    f"{length:.9g} m: place them at that distance",
-                )
-            out[k] = length
-        return out
+        return len(self.items)
 
     def _check_start(self, system: System, field: str) -> None:
-        """The ends may not start closing or separating along the rod."""
-        r = self.separations(system.x)
-        u = self.relative(system.v)
-        along = np.abs(np.sum(r * u, axis=1)) / self.length
-        speed = np.sqrt(np.sum(u * u, axis=1))
-        bad = np.flatnonzero(along > 1e-9 * np.maximum(speed, 1e-300))
-        if bad.size:
-            k = int(bad[0])
-            raise ValidationError(
-                f"{field}[{k}]",
-                f"the ends of rod {self.names[k]!r} start moving along it at "
-                f"{along[k]:.3g} m/s: a rod's ends may only move across it",
-            )
+        """The particles may not start moving along a constraint's gradient."""
+        for k, c in enumerate(self.items):
+            rate = self._rate(c, system.x, system.v)
+            speed = math.sqrt(float(np.sum(system.v[self._ends(c)] ** 2)))
+            if abs(rate) > 1e-9 * max(speed, 1e-300):
+                raise ValidationError(
+                    f"{field}[{k}]",
+                    f"the ends of {c.kind} {c.name!r} start moving along it at {abs(rate):.3g} "
+                    f"m/s: they may only move so that its length stays",
+                )
 
-    # -- geometry ------------------------------------------------------------------
-    def separations(self, x: FloatArray) -> FloatArray:
-        """Each rod's ``r``, first end less second (or anchor), shape ``(c, d)``."""
-        other = np.where((self.second >= 0)[:, None], x[np.maximum(self.second, 0)], self.anchors)
-        return np.asarray(x[self.first] - other)
+    @staticmethod
+    def _ends(c: Constraint) -> list[int]:
+        return [c.i] if c.j < 0 else [c.i, c.j]
 
-    def relative(self, v: FloatArray) -> FloatArray:
-        """Each rod's first end's velocity less its second's, shape ``(c, d)``."""
-        other = np.where((self.second >= 0)[:, None], v[np.maximum(self.second, 0)], 0.0)
-        return np.asarray(v[self.first] - other)
+    def _rate(self, c: Constraint, x: FloatArray, v: FloatArray) -> float:
+        """``ġ = Σ G_p · v_p`` (m/s)."""
+        gi, gj = c.gradient(x)
+        return float(gi @ v[c.i]) + (float(gj @ v[c.j]) if gj is not None else 0.0)
 
     # -- the projections -------------------------------------------------------------
     def shake(
         self, x0: FloatArray, x1: FloatArray, v: FloatArray, h: float
     ) -> tuple[FloatArray, FloatArray]:
         """Move the drift's end ``x1 (n, d)`` (from ``x0``, over ``h`` seconds) back
-        onto every rod along the rods' directions at ``x0``, and the velocities
+        onto every constraint along its gradient at ``x0``, and the velocities
         ``v`` by the same change over ``h``; returns the new ``x1`` and ``v``."""
         x1, v = x1.copy(), v.copy()
-        r0 = self.separations(x0)
+        start = [c.gradient(x0) for c in self.items]
         worst = math.inf
         for _ in range(MAX_SWEEPS):
             worst = 0.0
-            for k in range(len(self)):
-                r = self._separation(x1, k)
-                g = float(r @ r) - self.length[k] ** 2
-                worst = max(worst, abs(g) / self.length[k] ** 2)
-                if abs(g) > HOLD_TOLERANCE * self.length[k] ** 2:
-                    self._move(x1, v, k, self._shake_root(r, r0[k], g, k) * r0[k], h)
+            for c, G0 in zip(self.items, start, strict=True):
+                worst = max(worst, abs(c.level(x1)) / c.L)
+                self._hold(c, G0, x1, v, h)
             if worst <= HOLD_TOLERANCE:
                 return x1, v
-        raise _failed(f"the rods cannot all hold (|r|² - L² still {worst:.2g} L² after "
-                      f"{MAX_SWEEPS} sweeps): take a shorter step")  # fmt: skip
+        raise _failed(f"the constraints cannot all hold (|g| still {worst:.2g} of a length "
+                      f"after {MAX_SWEEPS} sweeps): take a shorter step")  # fmt: skip
+
+    def _hold(
+        self,
+        c: Constraint,
+        G0: tuple[FloatArray, FloatArray | None],
+        x1: FloatArray,
+        v: FloatArray,
+        h: float,
+    ) -> None:
+        """Newton's method for ``μ`` with ``g(x1 + μ w G0) = 0``, ``x1`` and ``v`` moved."""
+        for _ in range(NEWTON_STEPS):
+            g = c.level(x1)
+            if abs(g) <= HOLD_TOLERANCE * c.L:
+                return
+            G1 = c.gradient(x1)
+            slope = self._w[c.i] * float(G1[0] @ G0[0])
+            if c.j >= 0 and G0[1] is not None and G1[1] is not None:
+                slope += self._w[c.j] * float(G1[1] @ G0[1])
+            if not slope > 0.0:
+                raise _failed(f"{c.kind} {c.name!r} cannot be held: the step turned it too "
+                              "far (take a shorter step)")  # fmt: skip
+            self._move(c, G0, -g / slope, x1, v, h)
+
+    def _move(
+        self,
+        c: Constraint,
+        G: tuple[FloatArray, FloatArray | None],
+        mu: float,
+        x: FloatArray | None,
+        v: FloatArray,
+        h: float,
+    ) -> None:
+        """Move ``c``'s particles by ``μ w G`` (positions where given; velocities by
+        that over ``h``)."""
+        for p, Gp in ((c.i, G[0]), (c.j, G[1])):
+            if p >= 0 and Gp is not None:
+                step = (mu * self._w[p]) * Gp
+                if x is not None:
+                    x[p] += step
+                v[p] += step / h
 
     def rattle(self, x: FloatArray, v: FloatArray) -> FloatArray:
-        """The velocities ``v (n, d)`` at ``x`` less their components along the
-        rods, so that each rod's ends neither close nor separate: the impulses
-        ``ν`` solve ``A ν = (v_rel · r)`` (``A`` of :meth:`_coupling`), and a second
-        solve takes the first's rounding."""
+        """The velocities ``v (n, d)`` at ``x`` less what moves along the
+        constraints' gradients, so that no ``g`` changes: the impulses ``ν`` solve
+        ``A ν = ġ`` (a second solve takes the first's rounding)."""
         v = v.copy()
-        r = self.separations(x)
-        A = self._coupling(r)
+        G = [c.gradient(x) for c in self.items]
+        A = self._coupling(G)
         for _ in range(2):
-            along = np.sum(self.relative(v) * r, axis=1)
-            self._push(v, -np.linalg.solve(A, along), r)
+            rate = np.array([self._rate(c, x, v) for c in self.items])
+            for c, Gc, nu in zip(self.items, G, np.linalg.solve(A, rate), strict=True):
+                self._move(c, Gc, -float(nu), None, v, 1.0)
         return v
 
-    def _push(self, v: FloatArray, nu: FloatArray, r: FloatArray) -> None:
-        """Add each rod's impulse ``ν r`` (per unit mass: ``w ν r`` on its first
-        end, ``-w ν r`` on its second) to the velocities ``v`` in place."""
-        np.add.at(v, self.first, (self._w_first * nu)[:, None] * r)
-        held = np.flatnonzero(self.second >= 0)
-        np.add.at(v, self.second[held], -(self._w_second[held] * nu[held])[:, None] * r[held])
+    def _coupling(self, G: list[tuple[FloatArray, FloatArray | None]]) -> FloatArray:
+        """``A_kl = Σ_p w_p G_kp · G_lp`` over the particles ``p`` two share, ``(c, c)``."""
+        c = len(self)
+        A = np.zeros((c, c))
+        for k, (ck, Gk) in enumerate(zip(self.items, G, strict=True)):
+            for m, (cm, Gm) in enumerate(zip(self.items, G, strict=True)):
+                for p, Gkp in ((ck.i, Gk[0]), (ck.j, Gk[1])):
+                    for q, Gmq in ((cm.i, Gm[0]), (cm.j, Gm[1])):
+                        if p >= 0 and p == q and Gkp is not None and Gmq is not None:
+                            A[k, m] += self._w[p] * float(Gkp @ Gmq)
+        return A
 
     # -- the forces ------------------------------------------------------------------
     def tensions(self, x: FloatArray, v: FloatArray, F: FloatArray) -> FloatArray:
-        """Each rod's tension (N) at the state ``x, v (n, d)`` on the rods, under
-        the other forces' total ``F (n, d)``, shape ``(c,)``: positive pulls the
-        ends together."""
-        return np.asarray(self._multipliers(x, v, F) * self.length)
+        """Each constraint's tension (N) at the state ``x, v (n, d)`` under the
+        other forces' total ``F (n, d)``, shape ``(c,)``: positive pulls."""
+        return self._multipliers(x, v, F)[0]
 
     def forces(self, x: FloatArray, v: FloatArray, F: FloatArray) -> FloatArray:
-        """Each rod's force on each particle at the state ``x, v (n, d)`` under the
-        other forces' total ``F (n, d)``, shape ``(c, n, d)``: ``-λ r`` on its
-        first end, ``+λ r`` on its second."""
-        r = self.separations(x)
-        lam = self._multipliers(x, v, F)
-        c = len(self)
-        out = np.zeros((c, *x.shape))
-        out[np.arange(c), self.first] = -lam[:, None] * r
-        held = np.flatnonzero(self.second >= 0)
-        out[held, self.second[held]] = lam[held, None] * r[held]
+        """Each constraint's force on each particle at the state ``x, v (n, d)``
+        under the other forces' total ``F (n, d)``: ``-λ G_p``, shape ``(c, n, d)``."""
+        lam, G = self._multipliers(x, v, F)
+        out = np.zeros((len(self), *x.shape))
+        for k, (c, Gc) in enumerate(zip(self.items, G, strict=True)):
+            out[k, c.i] = -lam[k] * Gc[0]
+            if c.j >= 0 and Gc[1] is not None:
+                out[k, c.j] = -lam[k] * Gc[1]
         return out
 
-    def _multipliers(self, x: FloatArray, v: FloatArray, F: FloatArray) -> FloatArray:
-        """The ``λ (c,)`` that keep every rod's ``g'' = 0`` (see the module's text)."""
-        r = self.separations(x)
-        u = self.relative(v)
-        a_free = F * self._w[:, None]
-        other = np.where((self.second >= 0)[:, None], a_free[np.maximum(self.second, 0)], 0.0)
-        rhs = np.sum(u * u, axis=1) + np.sum(r * (a_free[self.first] - other), axis=1)
-        return np.asarray(np.linalg.solve(self._coupling(r), rhs))
-
-    def _coupling(self, r: FloatArray) -> FloatArray:
-        """``A_kj = Σ_p w_p G_kp · G_jp`` for the rods' gradients (``r`` at the first
-        end, ``-r`` at the second), shape ``(c, c)``."""
-        c = len(self)
-        ends = [(self.first, 1.0, self._w_first), (self.second, -1.0, self._w_second)]
-        A = np.zeros((c, c))
-        for idx_k, s_k, w_k in ends:
-            for idx_j, s_j, _ in ends:
-                same = (idx_k[:, None] == idx_j[None, :]) & (idx_k[:, None] >= 0)
-                A += np.where(same, s_k * s_j * w_k[:, None] * (r @ r.T), 0.0)
-        return A
-
-    # -- one rod ---------------------------------------------------------------------
-    def _separation(self, x: FloatArray, k: int) -> FloatArray:
-        j = self.second[k]
-        return np.asarray(x[self.first[k]] - (x[j] if j >= 0 else self.anchors[k]))
-
-    def _shake_root(self, r: FloatArray, r0: FloatArray, g: float, k: int) -> float:
-        """The ``μ`` nearest zero with ``|r + W μ r0|² = L²`` (``W`` the ends'
-        inverse masses' sum): ``A μ² + B μ + g = 0``."""
-        W = self._w_first[k] + self._w_second[k]
-        A = W * W * float(r0 @ r0)
-        B = 2.0 * W * float(r @ r0)
-        disc = B * B - 4.0 * A * g
-        if not disc >= 0.0 or B == 0.0:
-            raise _failed(f"rod {self.names[k]!r} cannot be held: the step turned it too "
-                          "far (take a shorter step)")  # fmt: skip
-        return float(-2.0 * g / (B + math.copysign(math.sqrt(disc), B)))
-
-    def _move(
-        self, x: FloatArray | None, v: FloatArray, k: int, push: FloatArray, h: float
-    ) -> None:
-        """Move rod ``k``'s first end by ``w push`` and its second by ``-w push``:
-        the positions where given, the velocities by that over ``h``."""
-        for idx, sign, w in ((self.first[k], 1.0, self._w_first[k]),
-                             (self.second[k], -1.0, self._w_second[k])):  # fmt: skip
-            if idx >= 0:
-                if x is not None:
-                    x[idx] += (sign * w) * push
-                v[idx] += (sign * w / h) * push
+    def _multipliers(
+        self, x: FloatArray, v: FloatArray, F: FloatArray
+    ) -> tuple[FloatArray, list[tuple[FloatArray, FloatArray | None]]]:
+        """The ``λ (c,)`` that keep every ``g'' = 0``, and the gradients at ``x``."""
+        G = [c.gradient(x) for c in self.items]
+        a = F * self._w[:, None]
+        rhs = np.array([
+            float(Gc[0] @ a[c.i]) + (float(Gc[1] @ a[c.j]) if Gc[1] is not None else 0.0)
+            + c.curvature(x, v)
+            for c, Gc in zip(self.items, G, strict=True)
+        ])  # fmt: skip
+        return np.asarray(np.linalg.solve(self._coupling(G), rhs)), G
 
 
 def _failed(message: str) -> SimulationError:
     return SimulationError(message, t=math.nan, step=-1, particle=None)
 
 
-def bound_rods(rods: Sequence[Any], system: System) -> RodSet | None:
-    """The problem's rods bound to ``system`` (None without any); a duplicate
-    name or something not a rod is an error naming the field."""
-    if not rods:
+def bound_constraints(items: Sequence[Any], system: System) -> ConstraintSet | None:
+    """The problem's constraints bound to ``system`` (None without any); a
+    duplicate name or something not a constraint is an error naming the field."""
+    if not items:
         return None
     seen: set[str] = set()
-    for k, rod in enumerate(rods):
-        if not isinstance(rod, Rod):
-            raise ValidationError(f"constraints[{k}]", f"must be a Rod, got {type(rod).__name__}")
-        if rod.name in seen:
+    for k, c in enumerate(items):
+        if not isinstance(c, Constraint):
             raise ValidationError(
-                f"constraints[{k}].name", f"duplicate constraint name {rod.name!r}"
+                f"constraints[{k}]", f"must be a Rod or a Pulley, got {type(c).__name__}"
             )
-        seen.add(rod.name)
-    return RodSet(rods, system)
+        if c.name in seen:
+            raise ValidationError(f"constraints[{k}].name", f"duplicate constraint name {c.name!r}")
+        seen.add(c.name)
+    return ConstraintSet(items, system, "constraints")

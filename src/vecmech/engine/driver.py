@@ -93,7 +93,7 @@ class Run:
         n, d = p.system.n, p.system.d
         self.progress = progress
         self.step_hook = step_hook
-        self.dyn = Dynamics(p.forces, p.system.m, rods=p.rods)
+        self.dyn = Dynamics(p.forces, p.system.m, constraints=p.constraints)
         self.t = 0.0
         self.steps = 0
         self.x, self.v = p.system.x, p.system.v  # the caller's arrays until start()
@@ -220,8 +220,8 @@ class Run:
             collision_history=rec.column("collision") if p.collisions else np.zeros(0),
             engine="numpy",
         )
-        if p.rods is not None:
-            res.constraint_names = list(p.rods.names)
+        if p.constraints is not None:
+            res.constraint_names = list(p.constraints.names)
             res.tension = self._tensions(res)
         res.check_with(partial(warnings_of, p))
         return res
@@ -229,13 +229,13 @@ class Run:
     def _tensions(self, res: Result) -> FloatArray:
         """Each rod's tension at each recorded state, shape ``(k, c)``: exact at
         the state, under the forces there."""
-        rods = self.problem.rods
-        assert rods is not None
-        out = np.full((len(res.t), len(rods)), np.nan)
+        held = self.problem.constraints
+        assert held is not None
+        out = np.full((len(res.t), len(held)), np.nan)
         forces, m = self.problem.forces, self.problem.system.m
         for j, (t, x, v) in enumerate(zip(res.t, res.x, res.v, strict=True)):
             if np.isfinite(x).all() and np.isfinite(v).all():
-                out[j] = rods.tensions(x, v, forces.evaluate(t, x, v, m).sum(axis=0))
+                out[j] = held.tensions(x, v, forces.evaluate(t, x, v, m).sum(axis=0))
         return out
 
     def stopped_at_start(self, message: str) -> Result:
@@ -818,7 +818,7 @@ class Run:
         (shape (k,) each)."""
         ke = float(0.5 * np.sum(self.problem.system.m * np.sum(self.v * self.v, axis=1)))
         U = np.asarray([self._potential(f) for f in self.problem.forces.forces])
-        U = np.concatenate([U, np.zeros(len(self.problem.work_names) - len(U))])  # (rods: 0)
+        U = np.concatenate([U, np.zeros(len(self.problem.work_names) - len(U))])  # (constraints: 0)
         return ke, U, self.ledger.work(U)
 
     def _record(self) -> None:

@@ -56,7 +56,7 @@ def _compiled_executor(problem: Problem, engine: Engine) -> str | None:
     """``"fan"``, ``"bodies"`` or ``"gas"``: the compiled executor that takes ``problem``."""
     from . import bodies, fan, gas
 
-    if problem.rods is not None:  # (the numpy driver alone holds rods)
+    if problem.constraints is not None:  # (the numpy driver alone holds them)
         return None
     if fan.eligible(problem) and (engine == "compiled" or fan.worthwhile(problem)):
         return "fan"

@@ -43,7 +43,7 @@ class Ledger:
     def __init__(self, problem: Problem) -> None:
         self.problem = problem
         self.quad = problem.quadrature
-        self.quad_work = np.zeros(len(problem.work_names))  # (forces, then rods)
+        self.quad_work = np.zeros(len(problem.work_names))  # (forces, then constraints)
         self.boundary_work = 0.0
         self.collision_work = 0.0
         self.max_kinetic = 0.0
@@ -63,28 +63,28 @@ class Ledger:
         motion: tuple[FloatArray, FloatArray, float] | None = None,
     ) -> None:
         """Add one (sub)step from ``x0`` to ``x1 (n, d)`` with per-force arrays
-        ``F0, F1 (k, n, d)`` (with rods, ``(k + c, n, d)``, the rods' last).
+        ``F0, F1 (k, n, d)`` (with constraints, ``(k + c, n, d)``, theirs last).
 
         ``work (k, n)`` is the integrator's own integral of ``F · v`` over the step
         (``None`` for methods without one); rows ``held`` by a constraint (frozen,
         or resting on a wall) and methods without their own integral use the
-        trapezoid, exact for constant forces. A rod's work is the trapezoid of its
-        power, ``h (F0 · v0 + F1 · v1) / 2`` from ``motion = (v0, v1, h)``: its
-        force is across its ends' relative motion at every state the method
+        trapezoid, exact for constant forces. A constraint's work is the trapezoid
+        of its power, ``h (F0 · v0 + F1 · v1) / 2`` from ``motion = (v0, v1, h)``:
+        its force is across the motion it allows at every state the method
         visits, where the displacement's trapezoid would book the chord's error.
         """
         q = self.quad.copy()
-        rods = slice(len(self.problem.forces), None)
-        q[rods] = False
+        tail = slice(len(self.problem.forces), None)  # (the constraints' rows)
+        q[tail] = False
         if q.any():
             trap = 0.5 * np.einsum("nd,knd->kn", x1 - x0, F0[q] + F1[q])
             if work is not None:
                 trap = np.where(held[None, :], trap, work[q])
             self.quad_work[q] += trap.sum(axis=1)
-        if motion is not None and self.problem.rods is not None:
+        if motion is not None and self.problem.constraints is not None:
             v0, v1, h = motion
-            power = np.einsum("knd,nd->k", F0[rods], v0) + np.einsum("knd,nd->k", F1[rods], v1)
-            self.quad_work[rods] += 0.5 * h * power
+            power = np.einsum("knd,nd->k", F0[tail], v0) + np.einsum("knd,nd->k", F1[tail], v1)
+            self.quad_work[tail] += 0.5 * h * power
 
     def add_reflections(self, m: FloatArray, before: FloatArray, after: FloatArray) -> None:
         """Book the kinetic energy that wall reflections changed: velocities

@@ -18,7 +18,7 @@ from numpy.typing import NDArray
 
 from ..boundaries import Box
 from ..collisions import Collisions
-from ..constraints import Rod, RodSet, bound_rods
+from ..constraints import Constraint, ConstraintSet, bound_constraints
 from ..errors import ValidationError
 from ..events import Plane
 from ..forces import Force, ForceSet, NewtonianGravity, UniformGravity
@@ -62,10 +62,10 @@ class Problem:
     record : {"steps", "ends"}
     max_energy_error, timeout : float or None
         The optional guards (see :func:`vecmech.simulate`).
-    potential0 : ndarray, shape (k,), or (k + c,) with rods
-        Each force's potential energy at the start (J), finite (a rod's is 0).
-    rods : RodSet or None
-        The rods (:mod:`vecmech.constraints`), bound to the system.
+    potential0 : ndarray, shape (k,), or (k + c,) with constraints
+        Each force's potential energy at the start (J), finite (a constraint's is 0).
+    constraints : ConstraintSet or None
+        The rods and pulleys (:mod:`vecmech.constraints`), bound to the system.
     """
 
     system: System
@@ -82,7 +82,7 @@ class Problem:
     max_energy_error: float | None
     timeout: float | None
     potential0: FloatArray
-    rods: RodSet | None = None
+    constraints: ConstraintSet | None = None
 
     @classmethod
     def build(
@@ -105,7 +105,7 @@ class Problem:
         max_energy_error: float | None = None,
         timeout: float | None = None,
         max_energy_drift: float | None = None,
-        constraints: Sequence[Rod] = (),
+        constraints: Sequence[Constraint] = (),
     ) -> Problem:
         """Check and bind a run's inputs (the parameters of :func:`vecmech.simulate`).
 
@@ -129,8 +129,8 @@ class Problem:
         force_set = ForceSet(forces, shared)
         if isinstance(integrator, IAS15):
             integrator = integrator.for_forces(_gravity_only(force_set))
-        rods = bound_rods(constraints, shared)
-        _check_rods(rods, integrator, events, boundary, collisions)
+        held = bound_constraints(constraints, shared)
+        _check_constraints(held, integrator, events, boundary, collisions)
         return cls(
             system=shared,
             forces=force_set,
@@ -146,21 +146,22 @@ class Problem:
             max_energy_error=_energy_bound(max_energy_error, max_energy_drift),
             timeout=None if timeout is None else check_positive(timeout, "timeout"),
             potential0=np.concatenate(  # (a rod stores no energy)
-                [_start_potentials(force_set, shared), np.zeros(0 if rods is None else len(rods))]
+                [_start_potentials(force_set, shared), np.zeros(0 if held is None else len(held))]
             ),
-            rods=rods,
+            constraints=held,
         )
 
     @property
     def independent(self) -> bool:
         """Whether each particle moves by itself: forces on each alone, and no rod
         joining it to another or holding it (collisions aside)."""
-        return self.forces.per_particle and self.rods is None
+        return self.forces.per_particle and self.constraints is None
 
     @property
     def work_names(self) -> list[str]:
         """The work ledger's columns: each force's name, then each rod's."""
-        return [*self.forces.names, *([] if self.rods is None else self.rods.names)]
+        held = self.constraints
+        return [*self.forces.names, *([] if held is None else held.names)]
 
     @property
     def step_bound(self) -> float:
@@ -202,8 +203,8 @@ class Problem:
         other force's work is a quadrature of ``F · v`` over each step.
         """
         forces = [not (f.conservative and not f.velocity_dependent) for f in self.forces.forces]
-        rods = [True] * (0 if self.rods is None else len(self.rods))  # (a rod's: the trapezoid)
-        return np.asarray(forces + rods, bool)
+        held = [True] * (0 if self.constraints is None else len(self.constraints))
+        return np.asarray(forces + held, bool)  # (a constraint's: its power's trapezoid)
 
 
 def _ends(
@@ -224,29 +225,31 @@ def _ends(
     return t_stop, steps
 
 
-def _check_rods(
-    rods: RodSet | None,
+def _check_constraints(
+    held: ConstraintSet | None,
     integrator: Integrator,
     events: Sequence[Plane],
     boundary: Box | None,
     collisions: Collisions | None,
 ) -> None:
-    """What rods may go with: the splitting methods (which hold them), no walls,
-    no collisions and no freezing events (for now: neither rule knows rods)."""
-    if rods is None:
+    """What constraints may go with: the splitting methods (which hold them), no
+    walls, no collisions and no freezing events (for now: neither rule knows them)."""
+    if held is None:
         return
     if not isinstance(integrator, Splitting):
         raise ValidationError(
             "method",
-            f"{integrator.name} cannot hold rods: take euler-cromer, verlet or forest-ruth "
+            f"{integrator.name} cannot hold constraints: take euler-cromer, verlet or forest-ruth "
             "(the splitting methods, which hold them by SHAKE and RATTLE)",
         )
     if boundary is not None or collisions is not None:
         field = "boundary" if boundary is not None else "collisions"
-        raise ValidationError(field, "rods do not yet go with walls or collisions")
+        raise ValidationError(field, "constraints do not yet go with walls or collisions")
     for i, ev in enumerate(events):
         if getattr(ev, "freeze", False):
-            raise ValidationError(f"events[{i}].freeze", "a particle on a rod cannot be frozen")
+            raise ValidationError(
+                f"events[{i}].freeze", "a constrained run cannot freeze particles"
+            )
 
 
 def _bound_events(events: Sequence[Plane], system: System) -> tuple[Plane, ...]:

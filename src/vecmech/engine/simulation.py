@@ -7,7 +7,7 @@ from typing import Literal
 
 from ..boundaries import Box
 from ..collisions import Collisions
-from ..constraints import Rod
+from ..constraints import Constraint
 from ..events import Plane
 from ..forces import Force
 from ..integrators import Integrator
@@ -40,7 +40,7 @@ def simulate(
     max_energy_error: float | None = None,
     timeout: float | None = None,
     max_energy_drift: float | None = None,
-    constraints: Sequence[Rod] = (),
+    constraints: Sequence[Constraint] = (),
 ) -> Result:
     """Integrate a system of point masses.
 

@@ -23,7 +23,7 @@ from numpy.typing import NDArray
 from ..forces import ForceSet
 
 if TYPE_CHECKING:
-    from ..constraints import RodSet
+    from ..constraints import ConstraintSet
 
 __all__ = ["DenseOutput", "Dynamics", "Integrator", "StepResult"]
 
@@ -40,8 +40,8 @@ class Dynamics:
     rows : ndarray of int, shape (n,), optional
         For a few particles advanced by themselves (a :attr:`ForceSet.per_particle`
         force set): their indices in the system, whose rows the states are.
-    rods : RodSet, optional
-        The rods the step holds (the splitting methods hold them by projection);
+    constraints : ConstraintSet, optional
+        What the step holds (the splitting methods hold it by projection);
         their forces, exact at each state, follow the forces' in the per-force
         arrays, so the kicks, the work ledger and the records take them as any.
     """
@@ -51,12 +51,12 @@ class Dynamics:
         forces: ForceSet,
         m: FloatArray,
         rows: NDArray[np.intp] | None = None,
-        rods: RodSet | None = None,
+        constraints: ConstraintSet | None = None,
     ) -> None:
         self.forces = forces
         self.m = m
         self.rows = rows
-        self.rods = rods
+        self.constraints = constraints
         self._inv_m: FloatArray | None = None
         self.velocity_dependent = forces.velocity_dependent
 
@@ -69,12 +69,12 @@ class Dynamics:
         return self._inv_m
 
     def per_force(self, t: float, x: FloatArray, v: FloatArray) -> FloatArray:
-        """Per-force contributions at a state, shape ``(k, n, d)``; with rods, each
-        rod's force after them, shape ``(k + c, n, d)``."""
+        """Per-force contributions at a state, shape ``(k, n, d)``; with constraints,
+        each one's force after them, shape ``(k + c, n, d)``."""
         F = self.forces.evaluate(t, x, v, self.m, self.rows)
-        if self.rods is None:
+        if self.constraints is None:
             return F
-        return np.concatenate([F, self.rods.forces(x, v, F.sum(axis=0))])
+        return np.concatenate([F, self.constraints.forces(x, v, F.sum(axis=0))])
 
     def accel(self, F: FloatArray) -> FloatArray:
         """Acceleration ``(n, d)`` from per-force contributions ``(k, n, d)``."""

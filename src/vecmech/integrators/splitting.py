@@ -8,7 +8,7 @@ method of Forest & Ruth (1990) and Yoshida (1990), three Verlet steps of
 ``θh, (1 - 2θ)h, θh`` with ``θ = 1 / (2 - 2^(1/3))``, is
 ``(θ/2; θ; (1-θ)/2; 1-2θ; (1-θ)/2; θ; θ/2)``. A kick at a zero coefficient is
 skipped; the forces of a final kick are those at the end of the step and start
-the next one. Where the dynamics hold rods (:mod:`vecmech.constraints`), each
+the next one. Where the dynamics hold constraints (:mod:`vecmech.constraints`), each
 drift ends with SHAKE's projection and the step with RATTLE's.
 
 With velocity-dependent forces a kick needs a velocity it does not know yet: the
@@ -94,7 +94,7 @@ class Splitting(Integrator):
     ) -> StepResult:
         co = self.coefficients
         veldep = dyn.velocity_dependent
-        rods = dyn.rods
+        held = dyn.constraints
         F, acc = F0, dyn.accel(F0)
         work: FloatArray | None = None
         elapsed = 0.0
@@ -107,8 +107,8 @@ class Splitting(Integrator):
             if b != 0.0:
                 v = v + (b * h) * acc
             x1 = x + (a * h) * v
-            if rods is not None:  # SHAKE: back onto the rods
-                x1, v = rods.shake(x, x1, v, a * h)
+            if held is not None:  # SHAKE: back onto the constraints
+                x1, v = held.shake(x, x1, v, a * h)
             x = x1
             elapsed += a
             if co.work == "kick":
@@ -120,8 +120,8 @@ class Splitting(Integrator):
             end = dyn.per_force(t + h, x, v + (b * h) * acc if veldep else v)
             v = v + (b * h) * dyn.accel(end)
             F1 = None if veldep else end  # (exact at the end only if they do not read v)
-        if rods is not None:  # RATTLE: no motion along the rods
-            v = rods.rattle(x, v)
+        if held is not None:  # RATTLE: no motion along the constraints
+            v = held.rattle(x, v)
         return StepResult(x, v, F1, work=work)
 
 

@@ -21,7 +21,7 @@ import pydantic
 
 from ..boundaries import Box
 from ..collisions import Collisions
-from ..constraints import Rod
+from ..constraints import Constraint, Pulley, Rod
 from ..engine import Problem, Run, execute
 from ..errors import ValidationError
 from ..events import Plane
@@ -31,6 +31,7 @@ from ..system import System, components, first_repeat
 from ..units import show, to_si
 from .schema import (
     CollisionsSpec,
+    ConstraintSpec,
     GasSpec,
     LaunchSpec,
     ParticleSpec,
@@ -235,24 +236,36 @@ class Scenario:
         return Setup(system, forces, events, box, collisions, options, problem)
 
 
-def _constraints(spec: ScenarioSpec, d: int) -> list[Rod]:
-    """The ``[[constraints]]`` tables as rods (named ``rod``, ``rod_2``, ... where
-    a table gives no name); each error names its table's field."""
-    out = []
+def _constraints(spec: ScenarioSpec, d: int) -> list[Constraint]:
+    """The ``[[constraints]]`` tables as rods and pulleys (named by their kind,
+    then ``<kind>_2``, ... where a table gives no name); each error names its
+    table's field."""
+    out: list[Constraint] = []
     for k, c in enumerate(spec.constraints):
         at = f"constraints[{k}]"
-        if c.between is not None and (c.particle is not None or c.anchor is not None):
-            raise ValidationError(
-                f"{at}.between", "give `between = [a, b]` or `particle` + `anchor`"
-            )
-        anchor = None if c.anchor is None else _vector(c.anchor, d, f"{at}.anchor")
-        name = c.name or ("rod" if k == 0 else f"rod_{k + 1}")
+        earlier = sum(1 for other in spec.constraints[:k] if other.kind == c.kind)
+        name = c.name or (c.kind if earlier == 0 else f"{c.kind}_{earlier + 1}")
         try:
-            rod = Rod(c.particle, anchor, between=c.between, length=c.length, name=name)
+            out.append(_constraint(c, d, at, name))
         except ValidationError as exc:
-            raise ValidationError(f"{at}.{exc.field}", exc.reason) from None
-        out.append(rod)
+            field = exc.field if exc.field.startswith(at) else f"{at}.{exc.field}"
+            raise ValidationError(field, exc.reason) from None
     return out
+
+
+def _constraint(c: ConstraintSpec, d: int, at: str, name: str) -> Constraint:
+    """One ``[[constraints]]`` table's constraint."""
+    if c.kind == "pulley":
+        if c.particle is not None or c.anchor is not None:
+            raise ValidationError("between", "a pulley joins `between = [a, b]` over its `point`")
+        if c.between is None or c.point is None:
+            missing = "between" if c.between is None else "point"
+            raise ValidationError(missing, "a pulley needs `between = [a, b]` and `point`")
+        return Pulley(c.between, _vector(c.point, d, f"{at}.point"), length=c.length, name=name)
+    if c.point is not None:
+        raise ValidationError("point", "a rod has an `anchor` (or `between`), not a `point`")
+    anchor = None if c.anchor is None else _vector(c.anchor, d, f"{at}.anchor")
+    return Rod(c.particle, anchor, between=c.between, length=c.length, name=name)
 
 
 #: The most shots one ``[[launches]]`` grid may make (each takes 40 bytes or more).

@@ -270,11 +270,12 @@ class CollisionsSpec(_Strict):
 
 
 class ConstraintSpec(_Strict):
-    kind: Literal["rod"]
+    kind: Literal["rod", "pulley"]
     name: str | None = None
     particle: str | None = None
     anchor: list[Length] | None = None
     between: list[str] | None = None
+    point: list[Length] | None = None
     length: Length | None = None
 
 
