@@ -374,3 +374,26 @@ def test_the_pendulums_period_from_its_events_is_the_elliptic_integrals(page):
         events = Scenario.from_string(page.text_content("#toml")).run().events
         assert measured == events[2].t - events[0].t
     assert page.problems == []
+
+
+def test_a_dragged_slider_asks_once_at_a_time_and_ends_on_its_last_value(page):
+    page.goto(page.base + "/projectile")
+    first = landing(page)
+    runs = []
+    page.on("request", lambda r: runs.append(r) if r.url.endswith("/api/run") else None)
+    # a drag: ten values in one go, faster than any answer
+    page.evaluate(
+        """() => { const e = document.getElementById('angle');
+                   for (let a = 20; a <= 65; a += 5) {
+                     e.value = a; e.dispatchEvent(new Event('input', {bubbles: true})); } }"""
+    )
+    last = landing(page, first)
+    page.wait_for_load_state("networkidle")
+    page.wait_for_function("!document.body.classList.contains('busy')")
+    last = page.eval_on_selector("#landing-x", "e => e.dataset.value")
+    # the first value's request, then one for the value the slider ended on
+    assert len(runs) == 2
+    toml = page.text_content("#toml")
+    assert "velocity = [6.3" in toml  # 15 m/s at 65°: (6.339, 13.59)
+    assert float(last) == simulated_landing(toml)
+    assert page.problems == []

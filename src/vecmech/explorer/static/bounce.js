@@ -1,10 +1,9 @@
 // The bouncing-ball page: the same ball with contacts at their exact times and
 // with the chapter's clamp rule, side by side; the total energy against time.
-import { animate, api, errorText, fmt, paths, polyline, scenarioLink, view } from "/static/explorer.js";
+import { coalesced, animate, api, errorText, fmt, paths, polyline, scenarioLink, view } from "/static/explorer.js";
 
 const $ = (id) => document.getElementById(id);
 const ids = ["e", "width", "height", "vx", "vy", "dt", "t_end"];
-let ticket = 0;
 
 function settings() {
   const s = Object.fromEntries(ids.map((k) => [k, Number($(k).value)]));
@@ -48,11 +47,9 @@ const drawn = ["t", "x", "kinetic", "potential"];
 async function update() {
   for (const k of ids) $(k).nextElementSibling.textContent = $(k).value;
   const s = settings();
-  const mine = ++ticket;
   const [exact, clamp] = await Promise.all(
     ["exact", "clamp"].map((r) => api("/api/run", { scenario: scenarioText(s, r), fields: drawn })),
   );
-  if (mine !== ticket) return;
   const bad = [exact, clamp].find((r) => r.status !== 200);
   if (bad) { $("error").textContent = errorText(bad.data.error); return; }
   $("error").textContent = "";
@@ -103,6 +100,7 @@ function draw(s, exact, clamp) {
   }
 }
 
-for (const k of [...ids, "method"]) $(k).addEventListener("input", update);
+const refresh = coalesced(update);
+for (const k of [...ids, "method"]) $(k).addEventListener("input", refresh);
 $("as-scenario").addEventListener("click", () => { window.location.href = scenarioLink(scenarioText(settings(), "exact")); });
-update();
+refresh();

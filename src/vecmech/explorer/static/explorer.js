@@ -89,6 +89,23 @@ export async function api(path, body) {
 export const ROUNDING = 1e-12;
 
 // x to `digits` significant digits; 0 where |x| is below ROUNDING of `scale` (given).
+// A page's update, run one at a time: the calls made while one runs come down to
+// one, run when it ends with the settings of then. A dragged slider so shows an
+// answer for each settings the server had time for, in order (a picture that
+// follows the drag), where dropping every answer but the last showed only the end.
+export function coalesced(update) {
+  let running = false, again = false;
+  return async function refresh() {
+    if (running) { again = true; return; }
+    running = true;
+    try {
+      do { again = false; await update(); } while (again);
+    } finally {
+      running = false;
+    }
+  };
+}
+
 export function fmt(x, digits = 4, scale = 0) {
   if (x === null || x === undefined || !Number.isFinite(x)) return "–";
   if (scale > 0 && Math.abs(x) < ROUNDING * scale) return "0";

@@ -1,12 +1,11 @@
 // The launch-angle page: range against angle for the current settings (a sweep
 // run on the server), the best angle refined past the grid, and the closed form
 // of the drag-free range beside it.
-import { api, errorText, flightForces, fmt, groundEvent, scenarioLink } from "/static/explorer.js";
+import { coalesced, api, errorText, flightForces, fmt, groundEvent, scenarioLink } from "/static/explorer.js";
 
 const $ = (id) => document.getElementById(id);
 const ids = ["speed", "height", "wind", "coef", "g"];
 const PARAM = "particles.ball.angle";
-let ticket = 0;
 
 function settings() {
   const s = Object.fromEntries(ids.map((k) => [k, Number($(k).value)]));
@@ -46,11 +45,9 @@ async function update() {
   const s = settings();
   const toml = scenarioText(s);
   $("toml").textContent = toml;
-  const mine = ++ticket;
   const { status, data } = await api("/api/sweep", {
     scenario: toml, parameters: { [PARAM]: "1deg:89deg:45" }, maximize: "range",
   });
-  if (mine !== ticket) return;
   if (status !== 200) { $("error").textContent = errorText(data.error); return; }
   $("error").textContent = "";
   const ia = data.columns.indexOf(PARAM), ir = data.columns.indexOf("range");
@@ -86,6 +83,7 @@ function draw(points, best, s) {
   ctx.moveTo(px(45), pad); ctx.lineTo(px(45), canvas.height - pad); ctx.stroke(); ctx.setLineDash([]);
 }
 
-for (const k of [...ids, "drag"]) $(k).addEventListener("input", update);
+const refresh = coalesced(update);
+for (const k of [...ids, "drag"]) $(k).addEventListener("input", refresh);
 $("as-scenario").addEventListener("click", () => { window.location.href = scenarioLink(scenarioText(settings())); });
-update();
+refresh();

@@ -1,11 +1,10 @@
 // The orbits page: two or three bodies under their mutual gravity; the energy
 // and momentum drift of the chosen method, drawn as they come from the server.
-import { animate, api, bounds, errorText, fmt, paths, polyline, scenarioLink, view } from "/static/explorer.js";
+import { coalesced, animate, api, bounds, errorText, fmt, paths, polyline, scenarioLink, view } from "/static/explorer.js";
 
 const $ = (id) => document.getElementById(id);
 const ids = ["m1", "m2", "m3", "f", "G", "dt", "steps"];
 const colours = ["#c90", "#36c", "#393"];
-let ticket = 0;
 
 function settings() {
   const s = Object.fromEntries(ids.map((k) => [k, Number($(k).value)]));
@@ -50,9 +49,7 @@ const drawn = ["t", "x", "kinetic", "potential", "momentum"];
 async function update() {
   for (const k of ids) $(k).nextElementSibling.textContent = $(k).value;
   const s = settings();
-  const mine = ++ticket;
   const { status, data } = await api("/api/run", { scenario: scenarioText(s), fields: drawn });
-  if (mine !== ticket) return;
   if (status !== 200) { $("error").textContent = errorText(data.error); return; }
   $("error").textContent = data.summary.status === "failed" ? data.summary.message : "";
   const tr = data.trajectory;
@@ -93,6 +90,7 @@ function plot(canvas, t, y, title) {
   ctx.stroke();
 }
 
-for (const k of [...ids, "bodies", "method"]) $(k).addEventListener("input", update);
+const refresh = coalesced(update);
+for (const k of [...ids, "bodies", "method"]) $(k).addEventListener("input", refresh);
 $("as-scenario").addEventListener("click", () => { window.location.href = scenarioLink(scenarioText(settings())); });
-update();
+refresh();

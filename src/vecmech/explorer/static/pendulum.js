@@ -1,11 +1,10 @@
 // The pendulum page: a bob on a rigid rod (a vecmech rod, held by SHAKE and
 // RATTLE); its period measured by the events of its crossings of the vertical,
 // beside the small-angle and the exact period; the rod's tension drawn on the bob.
-import { api, arrow, errorText, fmt, scenarioLink, view } from "/static/explorer.js";
+import { coalesced, api, arrow, errorText, fmt, scenarioLink, view } from "/static/explorer.js";
 
 const $ = (id) => document.getElementById(id);
 const ids = ["amplitude", "length", "mass", "g", "dt", "periods"];
-let ticket = 0;
 let frame = null;
 
 function settings() {
@@ -72,10 +71,8 @@ const drawn = ["t", "x", "kinetic", "potential", "tension"];
 async function update() {
   for (const k of ids) $(k).nextElementSibling.textContent = $(k).value;
   const s = settings();
-  const mine = ++ticket;
   const toml = scenarioText(s);
   const { status, data } = await api("/api/run", { scenario: toml, fields: drawn });
-  if (mine !== ticket) return;
   if (status !== 200) { $("error").textContent = errorText(data.error); return; }
   $("error").textContent = data.summary.status === "failed" ? data.summary.message : "";
   $("toml").textContent = toml;
@@ -140,6 +137,7 @@ function bars(ke, pe, top) {
   $("bars").innerHTML = bar("kinetic", ke, "#c33") + bar("potential", pe, "#36c") + bar("total", ke + pe, "#555");
 }
 
-for (const k of [...ids, "method"]) $(k).addEventListener("input", update);
+const refresh = coalesced(update);
+for (const k of [...ids, "method"]) $(k).addEventListener("input", refresh);
 $("as-scenario").addEventListener("click", () => { window.location.href = scenarioLink(scenarioText(settings())); });
-update();
+refresh();

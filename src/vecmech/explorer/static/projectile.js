@@ -1,6 +1,7 @@
 // The projectile page: the controls make a scenario, the server runs it, the
 // canvas draws it (the last ten paths kept for comparison).
 import {
+  coalesced,
   animate, api, arrow, bounds, errorText, flightForces, fmt, groundEvent, paths, polyline, scenarioLink, view,
 } from "/static/explorer.js";
 
@@ -8,7 +9,6 @@ const $ = (id) => document.getElementById(id);
 const ids = ["speed", "angle", "height", "mass", "wind", "coef", "g", "dt"];
 const kept = [];
 let latest = null;
-let pending = 0;
 
 function settings() {
   const s = Object.fromEntries(ids.map((k) => [k, Number($(k).value)]));
@@ -49,17 +49,16 @@ function showOutputs() {
 
 async function update() {
   showOutputs();
-  const toml = scenarioText(settings());
+  const asked = settings(); // (the controls may move while the answer is on its way)
+  const toml = scenarioText(asked);
   $("toml").textContent = toml;
-  const ticket = ++pending;
   const { status, data } = await api("/api/run", { scenario: toml });
-  if (ticket !== pending) return; // a newer request is on its way
   if (status !== 200) {
     $("error").textContent = errorText(data.error);
     return;
   }
   $("error").textContent = "";
-  latest = { toml, summary: data.summary, trajectory: data.trajectory, settings: settings() };
+  latest = { toml, summary: data.summary, trajectory: data.trajectory, settings: asked };
   kept.push(latest);
   if (kept.length > 10) kept.shift();
   readouts();
@@ -147,8 +146,9 @@ function probeAt(event) {
   draw(best);
 }
 
-for (const k of [...ids, "drag", "method"]) $(k).addEventListener("input", update);
+const refresh = coalesced(update);
+for (const k of [...ids, "drag", "method"]) $(k).addEventListener("input", refresh);
 $("clear").addEventListener("click", () => { kept.length = 0; if (latest) kept.push(latest); draw(); });
 $("as-scenario").addEventListener("click", () => { window.location.href = scenarioLink(scenarioText(settings())); });
 $("canvas").addEventListener("mousemove", probeAt);
-update();
+refresh();
