@@ -251,3 +251,88 @@ def test_bad_pulleys_are_one_line_errors_naming_the_field(table, field, words):
     with pytest.raises(vm.ValidationError) as err:
         Scenario.from_string(text)
     assert err.value.field == field and words in err.value.reason, str(err.value)
+
+
+def _whirled(v0_squared, method="forest-ruth", t_end=2.0, dt=1e-3):
+    s = vm.System(2)
+    s.add_particle("bob", 1.0, [0.0, -L], [math.sqrt(v0_squared), 0.0])
+    string = vm.String("bob", [0.0, 0.0], name="string")
+    gravity = vm.UniformGravity([0.0, -G], name="gravity")
+    return vm.simulate(s, [gravity], method=method, dt=dt, t_end=t_end, constraints=[string])
+
+
+def test_a_string_whirled_too_slowly_goes_slack_and_comes_taut_where_the_parabola_says():
+    # from the bottom at v0² = 3.5 g L: the tension m v²/L + m g cos θ (θ from the
+    # bottom, v² = v0² - 2 g L (1 - cos θ)) reaches zero at cos θ = (2 g L - v0²) / (3 g L)
+    v0_squared = 3.5 * G * L
+    r = _whirled(v0_squared)
+    slack, taut = r.events
+    assert (slack.name, slack.direction, taut.direction) == ("string", "slack", "taut")
+    cos_slack = (2 * G * L - v0_squared) / (3 * G * L)
+    assert -slack.position[1] / L == pytest.approx(cos_slack, abs=1e-8)
+    # then free flight from the closed-form state, until the string's length is reached
+    theta = math.acos(cos_slack)
+    p0 = L * np.array([math.sin(theta), -math.cos(theta)])
+    u0 = math.sqrt(v0_squared - 2 * G * L * (1 - cos_slack)) * np.array(
+        [cos_slack, math.sin(theta)]
+    )
+    np.testing.assert_allclose(slack.velocity, u0, atol=1e-8)
+
+    def flight(t):
+        return p0 + u0 * t + 0.5 * np.array([0.0, -G]) * t**2
+
+    from scipy.optimize import brentq
+
+    # (the flight leaves the circle at third order: bracket the return, not the start)
+    tau = brentq(lambda t: np.linalg.norm(flight(t)) - L, 0.1, 2.0, xtol=1e-15)
+    assert taut.t - slack.t == pytest.approx(tau, abs=1e-8)
+    np.testing.assert_allclose(taut.position, flight(tau), atol=1e-8)
+    # the jerk takes the velocity along the string: that energy is the string's work
+    u_end = u0 + np.array([0.0, -G]) * tau
+    radial = float(u_end @ flight(tau)) / L
+    assert r.work["string"] == pytest.approx(-0.5 * radial**2, rel=1e-6)
+    assert abs(float(np.asarray(taut.velocity) @ np.asarray(taut.position))) < 1e-12
+    assert abs(r.work_residual) < 1e-6 * r.energy_scale
+    assert np.max(np.linalg.norm(r.x[:, 0], axis=1)) <= L * (1 + 1e-12)
+    slack_rows = (r.t > slack.t) & (r.t < taut.t)
+    assert slack_rows.any() and np.all(r.tension[slack_rows, 0] == 0.0)
+    assert np.all(r.tension[~slack_rows, 0] >= 0.0)
+
+
+def test_a_string_that_starts_slack_comes_taut_at_the_free_fall_time():
+    s = vm.System(2)
+    s.add_particle("ball", 1.0, [0.6, 0.0], [0.0, 0.0])
+    r = vm.simulate(s, [vm.UniformGravity([0.0, -G])], method="verlet", dt=1e-2, t_end=1.0,
+                    constraints=[vm.String("ball", [0.0, 0.0], length=1.0)])  # fmt: skip
+    (taut,) = r.events
+    assert taut.direction == "taut" and taut.t == pytest.approx(math.sqrt(1.6 / G), abs=1e-12)
+    np.testing.assert_allclose(taut.position, [0.6, -0.8], atol=1e-12)
+    # the jerk leaves the velocity across the string: 0.6 of the fall's speed
+    speed = math.sqrt(2 * G * 0.8)
+    assert np.linalg.norm(taut.velocity) == pytest.approx(0.6 * speed, rel=1e-12)
+    assert r.work["string"] == pytest.approx(-0.5 * (0.8 * speed) ** 2, rel=1e-12)
+
+
+def test_a_string_that_starts_beyond_its_length_is_refused():
+    with pytest.raises(vm.ValidationError) as err:
+        Scenario.from_string(_scenario('particle = "bob"\nanchor = [0, 0]\nlength = 0.5')
+                             .replace('kind = "rod"', 'kind = "string"'))  # fmt: skip
+    assert err.value.field == "constraints[0].length"
+    assert "beyond its length 0.5 m" in err.value.reason
+
+
+def test_a_run_resumed_while_its_string_is_slack_gives_the_same_bits():
+    s = vm.System(2)
+    s.add_particle("bob", 1.0, [0.0, -L], [math.sqrt(3.5 * G * L), 0.0])
+    problem = vm.Problem.build(s, [vm.UniformGravity([0.0, -G])], method="verlet", dt=1e-3,
+                               t_end=1.5, constraints=[vm.String("bob", [0.0, 0.0])])  # fmt: skip
+    whole = vm.Run(problem).run()
+    first = vm.Run(problem)
+    for _ in range(700):  # slack from 0.48 s to 1.26 s
+        first.step()
+    assert first.held is not None and not first.held.active[0]
+    resumed = vm.Run(problem)
+    resumed.restore(first.state())
+    rest = resumed.run()
+    np.testing.assert_array_equal(rest.x, whole.x)
+    assert [e.t for e in rest.events] == [e.t for e in whole.events]

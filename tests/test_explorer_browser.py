@@ -397,3 +397,20 @@ def test_a_dragged_slider_asks_once_at_a_time_and_ends_on_its_last_value(page):
     assert "velocity = [6.3" in toml  # 15 m/s at 65°: (6.339, 13.59)
     assert float(last) == simulated_landing(toml)
     assert page.problems == []
+
+
+def test_a_pendulum_on_a_string_released_past_90_degrees_falls_until_its_string_is_taut(page):
+    page.goto(page.base + "/pendulum")
+    previous = _page_period(page)
+    page.select_option("#link", "string")
+    set_control(page, "#amplitude", 120)
+    page.wait_for_function("document.getElementById('transitions').textContent.startsWith('taut')")
+    # released at rest at 120°, the string is slack at once: the bob falls 1 m
+    # straight down to where the string is taut again, at t = sqrt(2 (1 m) / g)
+    toml = page.text_content("#toml")
+    assert 'kind = "string"' in toml and previous
+    events = Scenario.from_string(toml).run().events
+    (taut, *_) = [e for e in events if e.name == "string"]
+    assert taut.direction == "taut" and taut.t == pytest.approx(math.sqrt(2 / 9.81), abs=1e-12)
+    assert page.text_content("#transitions").startswith(f"taut at {taut.t:.4f}")
+    assert page.problems == []

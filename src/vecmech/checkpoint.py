@@ -32,6 +32,7 @@ _ARRAYS = (
     "F",
     "carry",
     "frozen",
+    "taut",
     "resting",
     "quad_work",
     "rec_t",
@@ -42,6 +43,7 @@ _ARRAYS = (
     "rec_work",
     "rec_boundary",
     "rec_collision",
+    "rec_tension",
 )
 _KEEP = 2
 

@@ -39,6 +39,7 @@ and the velocities across it at every state the method visits.
 
 from __future__ import annotations
 
+import copy
 import math
 from collections.abc import Sequence
 from typing import Any, ClassVar, cast
@@ -49,7 +50,15 @@ from numpy.typing import ArrayLike, NDArray
 from .errors import SimulationError, ValidationError
 from .system import System, check_positive, check_vector, link_ends
 
-__all__ = ["HOLD_TOLERANCE", "Constraint", "ConstraintSet", "Pulley", "Rod", "bound_constraints"]
+__all__ = [
+    "HOLD_TOLERANCE",
+    "Constraint",
+    "ConstraintSet",
+    "Pulley",
+    "Rod",
+    "String",
+    "bound_constraints",
+]
 
 FloatArray = NDArray[np.float64]
 
@@ -68,6 +77,9 @@ class Constraint:
     :meth:`curvature` for their particles ``i`` and ``j`` (``j = -1`` for one)."""
 
     kind: ClassVar[str] = ""
+    #: Whether it only pulls (a string): it goes slack where its tension would turn
+    #: negative, and comes taut again where its length is reached.
+    unilateral: ClassVar[bool] = False
 
     def __init__(self, ends: list[str], length: float | None, name: str | None) -> None:
         self.ends = ends
@@ -92,11 +104,13 @@ class Constraint:
         if not self.L > 0:
             raise ValidationError(f"{at}.length", f"the {self.kind}'s ends start at one point: "
                                   "give it a length")  # fmt: skip
-        if abs(start - self.L) > 1e-9 * self.L:
+        slack = self.unilateral and start < self.L
+        if abs(start - self.L) > 1e-9 * self.L and not slack:
             raise ValidationError(
                 f"{at}.length",
-                f"the {self.kind}'s ends start {start:.9g} m apart, not at its length "
-                f"{self.L:.9g} m: place them at that distance",
+                f"the {self.kind}'s ends start {start:.9g} m apart, "
+                f"{'beyond' if self.unilateral else 'not at'} its length {self.L:.9g} m: "
+                "place them at that distance" + (" or nearer" if self.unilateral else ""),
             )
 
     def _bind_points(self, d: int, at: str) -> None:
@@ -192,10 +206,24 @@ class Rod(Constraint):
         return f"Rod({self.name!r}: {ends}, length={self.length})"
 
 
+class String(Rod):
+    """A massless inextensible string: a :class:`Rod` that only pulls. It holds
+    ``|r| <= length``: it goes slack when its tension would turn negative, and when
+    it comes taut again the jerk takes the ends' relative velocity along it (a
+    perfectly inelastic jerk; the kinetic energy it takes is the string's work).
+    The parameters are a rod's; a string may start slack (its ends nearer than
+    ``length``). Each transition is an event under its name, ``direction``
+    ``"slack"`` or ``"taut"``."""
+
+    kind = "string"
+    unilateral = True
+
+
 class Pulley(Constraint):
     """Two particles ``between`` joined by an ideal string of ``length`` over the
-    fixed point ``point``: ``|x_a - p| + |x_b - p| = length``, held taut (an
-    Atwood machine). The tension is the string's, the same on both sides.
+    fixed point ``point``: ``|x_a - p| + |x_b - p| <= length``, taut while its
+    tension is positive and slack otherwise, as a :class:`String` (an Atwood
+    machine). The tension is the string's, the same on both sides.
 
     Parameters
     ----------
@@ -209,6 +237,7 @@ class Pulley(Constraint):
     """
 
     kind = "pulley"
+    unilateral = True
 
     def __init__(
         self,
@@ -248,6 +277,8 @@ class ConstraintSet:
     ----------
     items : list of Constraint, length c
     names : list of str, length c
+    active : ndarray of bool, shape (c,)
+        Which hold now (a slack string does not): one run's, see :meth:`for_run`.
     """
 
     def __init__(self, items: Sequence[Constraint], system: System, field: str) -> None:
@@ -256,14 +287,29 @@ class ConstraintSet:
         for k, c in enumerate(self.items):
             c.bind(system, f"{field}[{k}]")
         self._w = 1.0 / system.m
+        self.active = np.array([abs(c.level(system.x)) <= 1e-9 * c.L for c in self.items])
         self._check_start(system, field)
+
+    def for_run(self) -> ConstraintSet:
+        """A copy whose :attr:`active` is a run's own (a problem may run again)."""
+        out = copy.copy(self)
+        out.active = self.active.copy()
+        return out
+
+    @property
+    def unilateral(self) -> bool:
+        """Whether any of them can go slack."""
+        return any(c.unilateral for c in self.items)
+
+    def _live(self) -> list[tuple[int, Constraint]]:
+        return [(k, c) for k, c in enumerate(self.items) if self.active[k]]
 
     def __len__(self) -> int:
         return len(self.items)
 
     def _check_start(self, system: System, field: str) -> None:
         """The particles may not start moving along a constraint's gradient."""
-        for k, c in enumerate(self.items):
+        for k, c in self._live():
             rate = self._rate(c, system.x, system.v)
             speed = math.sqrt(float(np.sum(system.v[self._ends(c)] ** 2)))
             if abs(rate) > 1e-9 * max(speed, 1e-300):
@@ -290,11 +336,12 @@ class ConstraintSet:
         onto every constraint along its gradient at ``x0``, and the velocities
         ``v`` by the same change over ``h``; returns the new ``x1`` and ``v``."""
         x1, v = x1.copy(), v.copy()
-        start = [c.gradient(x0) for c in self.items]
+        live = [c for _, c in self._live()]
+        start = [c.gradient(x0) for c in live]
         worst = math.inf
         for _ in range(MAX_SWEEPS):
             worst = 0.0
-            for c, G0 in zip(self.items, start, strict=True):
+            for c, G0 in zip(live, start, strict=True):
                 worst = max(worst, abs(c.level(x1)) / c.L)
                 self._hold(c, G0, x1, v, h)
             if worst <= HOLD_TOLERANCE:
@@ -347,20 +394,26 @@ class ConstraintSet:
         constraints' gradients, so that no ``g`` changes: the impulses ``ν`` solve
         ``A ν = ġ`` (a second solve takes the first's rounding)."""
         v = v.copy()
-        G = [c.gradient(x) for c in self.items]
-        A = self._coupling(G)
+        live = [c for _, c in self._live()]
+        if not live:
+            return v
+        G = [c.gradient(x) for c in live]
+        A = self._coupling(live, G)
         for _ in range(2):
-            rate = np.array([self._rate(c, x, v) for c in self.items])
-            for c, Gc, nu in zip(self.items, G, np.linalg.solve(A, rate), strict=True):
+            rate = np.array([self._rate(c, x, v) for c in live])
+            for c, Gc, nu in zip(live, G, np.linalg.solve(A, rate), strict=True):
                 self._move(c, Gc, -float(nu), None, v, 1.0)
         return v
 
-    def _coupling(self, G: list[tuple[FloatArray, FloatArray | None]]) -> FloatArray:
-        """``A_kl = Σ_p w_p G_kp · G_lp`` over the particles ``p`` two share, ``(c, c)``."""
-        c = len(self)
+    def _coupling(
+        self, live: list[Constraint], G: list[tuple[FloatArray, FloatArray | None]]
+    ) -> FloatArray:
+        """``A_kl = Σ_p w_p G_kp · G_lp`` over the particles ``p`` two of the
+        ``live`` constraints share, shape ``(c, c)``."""
+        c = len(live)
         A = np.zeros((c, c))
-        for k, (ck, Gk) in enumerate(zip(self.items, G, strict=True)):
-            for m, (cm, Gm) in enumerate(zip(self.items, G, strict=True)):
+        for k, (ck, Gk) in enumerate(zip(live, G, strict=True)):
+            for m, (cm, Gm) in enumerate(zip(live, G, strict=True)):
                 for p, Gkp in ((ck.i, Gk[0]), (ck.j, Gk[1])):
                     for q, Gmq in ((cm.i, Gm[0]), (cm.j, Gm[1])):
                         if p >= 0 and p == q and Gkp is not None and Gmq is not None:
@@ -370,7 +423,8 @@ class ConstraintSet:
     # -- the forces ------------------------------------------------------------------
     def tensions(self, x: FloatArray, v: FloatArray, F: FloatArray) -> FloatArray:
         """Each constraint's tension (N) at the state ``x, v (n, d)`` under the
-        other forces' total ``F (n, d)``, shape ``(c,)``: positive pulls."""
+        other forces' total ``F (n, d)``, shape ``(c,)``: positive pulls (zero for
+        a slack one)."""
         return self._multipliers(x, v, F)[0]
 
     def forces(self, x: FloatArray, v: FloatArray, F: FloatArray) -> FloatArray:
@@ -378,7 +432,7 @@ class ConstraintSet:
         under the other forces' total ``F (n, d)``: ``-λ G_p``, shape ``(c, n, d)``."""
         lam, G = self._multipliers(x, v, F)
         out = np.zeros((len(self), *x.shape))
-        for k, (c, Gc) in enumerate(zip(self.items, G, strict=True)):
+        for (k, c), Gc in zip(self._live(), G, strict=True):
             out[k, c.i] = -lam[k] * Gc[0]
             if c.j >= 0 and Gc[1] is not None:
                 out[k, c.j] = -lam[k] * Gc[1]
@@ -387,15 +441,21 @@ class ConstraintSet:
     def _multipliers(
         self, x: FloatArray, v: FloatArray, F: FloatArray
     ) -> tuple[FloatArray, list[tuple[FloatArray, FloatArray | None]]]:
-        """The ``λ (c,)`` that keep every ``g'' = 0``, and the gradients at ``x``."""
-        G = [c.gradient(x) for c in self.items]
+        """The ``λ (c,)`` that keep every live ``g'' = 0`` (zero for the others),
+        and the live constraints' gradients at ``x``."""
+        live = self._live()
+        G = [c.gradient(x) for _, c in live]
+        lam = np.zeros(len(self))
+        if not live:
+            return lam, G
         a = F * self._w[:, None]
         rhs = np.array([
             float(Gc[0] @ a[c.i]) + (float(Gc[1] @ a[c.j]) if Gc[1] is not None else 0.0)
             + c.curvature(x, v)
-            for c, Gc in zip(self.items, G, strict=True)
+            for (_, c), Gc in zip(live, G, strict=True)
         ])  # fmt: skip
-        return np.asarray(np.linalg.solve(self._coupling(G), rhs)), G
+        lam[[k for k, _ in live]] = np.linalg.solve(self._coupling([c for _, c in live], G), rhs)
+        return lam, G
 
 
 def _failed(message: str) -> SimulationError:
@@ -411,7 +471,7 @@ def bound_constraints(items: Sequence[Any], system: System) -> ConstraintSet | N
     for k, c in enumerate(items):
         if not isinstance(c, Constraint):
             raise ValidationError(
-                f"constraints[{k}]", f"must be a Rod or a Pulley, got {type(c).__name__}"
+                f"constraints[{k}]", f"must be a Rod, String or Pulley, got {type(c).__name__}"
             )
         if c.name in seen:
             raise ValidationError(f"constraints[{k}].name", f"duplicate constraint name {c.name!r}")

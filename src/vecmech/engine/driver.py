@@ -44,6 +44,7 @@ from .locate import Hit, event_hits, sort_hits, step_rule_crossings
 from .pairs import PairError, Pairs
 from .problem import Problem
 from .recorder import Recorder
+from .slack import TAUT, transition_hits
 from .trust import resolving_step, warnings_of
 from .walls import Walls
 
@@ -93,7 +94,8 @@ class Run:
         n, d = p.system.n, p.system.d
         self.progress = progress
         self.step_hook = step_hook
-        self.dyn = Dynamics(p.forces, p.system.m, constraints=p.constraints)
+        self.held = None if p.constraints is None else p.constraints.for_run()
+        self.dyn = Dynamics(p.forces, p.system.m, constraints=self.held)
         self.t = 0.0
         self.steps = 0
         self.x, self.v = p.system.x, p.system.v  # the caller's arrays until start()
@@ -127,7 +129,8 @@ class Run:
             cap = 2 + (int(est) // p.record_every if math.isfinite(est) else 1000)
             n, d = p.system.n, p.system.d
             rows = min(cap, max(2, _RECORD_FLOATS // (n * d)))
-            self._records = Recorder(n, d, len(p.work_names), rows)
+            c = 0 if p.constraints is None else len(p.constraints)
+            self._records = Recorder(n, d, len(p.work_names), rows, c)
         return self._records
 
     @property
@@ -154,8 +157,10 @@ class Run:
             return
         self._started = True
         self.x, self.v = self.x.copy(), self.v.copy()
-        self._record()
         self.F = self._eval(self.t, self.x, self.v)
+        if self.held is not None and self.held.unilateral:
+            self._slacken_at_start()
+        self._record()
         self._release(self.F)
         if self.pairs.collisions is not None:  # spheres at rest, pressed together, rest
             w, a = self._inverse_masses(), self.dyn.accel(self.F)
@@ -222,21 +227,9 @@ class Run:
         )
         if p.constraints is not None:
             res.constraint_names = list(p.constraints.names)
-            res.tension = self._tensions(res)
+            res.tension = rec.column("tension")
         res.check_with(partial(warnings_of, p))
         return res
-
-    def _tensions(self, res: Result) -> FloatArray:
-        """Each rod's tension at each recorded state, shape ``(k, c)``: exact at
-        the state, under the forces there."""
-        held = self.problem.constraints
-        assert held is not None
-        out = np.full((len(res.t), len(held)), np.nan)
-        forces, m = self.problem.forces, self.problem.system.m
-        for j, (t, x, v) in enumerate(zip(res.t, res.x, res.v, strict=True)):
-            if np.isfinite(x).all() and np.isfinite(v).all():
-                out[j] = held.tensions(x, v, forces.evaluate(t, x, v, m).sum(axis=0))
-        return out
 
     def stopped_at_start(self, message: str) -> Result:
         """The result of a run stopped before anything was kept: its initial state
@@ -258,6 +251,7 @@ class Run:
             "F": self.F,
             "carry": np.zeros(0) if self.carry is None else self.carry,
             "frozen": self.frozen,
+            "taut": np.zeros(0, bool) if self.held is None else self.held.active,
             **self.walls.state(),
             **self.pairs.state(),
             **self.ledger.state(),
@@ -276,10 +270,13 @@ class Run:
         carry = np.array(st.get("carry", ()), dtype=float)  # (older checkpoints: none)
         self.carry = carry if carry.size else None
         self.frozen = np.array(st["frozen"], dtype=bool)
+        if self.held is not None:
+            self.held.active = np.array(st.get("taut", self.held.active), dtype=bool)
         self.walls.restore(st)
         self.pairs.restore(st)
         self.ledger.restore(st)
-        self._records = Recorder.from_state(st, p.system.n, p.system.d, len(p.work_names))
+        c = 0 if p.constraints is None else len(p.constraints)
+        self._records = Recorder.from_state(st, p.system.n, p.system.d, len(p.work_names), c)
         self.event_log = [Event.from_dict(e) for e in st["events"]]
         # (a checkpoint written by an older version has neither: it was running)
         self.status = str(st.get("status", "completed"))
@@ -541,6 +538,10 @@ class Run:
             hits += self._pair_hits(seg, trial, live)
         events = self.problem.events
         hits += event_hits(events, seg.x, seg.v, x1, v1, seg.h, live, seg.first, dense, rows)
+        if self.held is not None and self.held.unilateral:
+            p = self.problem
+            restep = partial(self._restep, seg)
+            hits += transition_hits(self.held, p.forces, p.system.m, seg.t, trial, seg.h, restep)
         return sort_hits(hits)
 
     def _pair_hits(self, seg: _Segment, trial: StepResult, live: NDArray[np.bool_]) -> list[Hit]:
@@ -575,10 +576,10 @@ class Run:
             if self.frozen[seg.row(hit.row)]:
                 continue
             if contact:
-                if hit.kind == 0 and hit.s <= contact[0].s * (1 + 1e-12) + 1e-15:
+                if hit.kind != 1 and hit.s <= contact[0].s * (1 + 1e-12) + 1e-15:
                     contact.append(hit)
                 continue
-            if hit.kind == 0:
+            if hit.kind != 1:  # a contact, or a string's transition
                 contact.append(hit)
                 continue
             ended = self._event(seg, hit, trial, held, seg_work)
@@ -673,7 +674,9 @@ class Run:
         tau = contact[0].s * seg.h
         re = self._restep(seg, tau)
         xc, vc = re.x, re.v
-        on_walls = [hit for hit in contact if hit.other < 0]
+        on_walls = [hit for hit in contact if hit.kind == 0 and hit.other < 0]
+        pairs = [hit for hit in contact if hit.kind == 0 and hit.other >= 0]
+        strings = [hit for hit in contact if hit.kind == TAUT]
         if on_walls:
             self.walls.place(on_walls, xc)
         Fpre = self._eval(seg.t + tau, xc, vc, seg.dyn)
@@ -684,16 +687,57 @@ class Run:
             t, dt = seg.t + tau, self.problem.dt
             before = self.walls.reflect(on_walls, vc, a, dt, t, self._names, seg.rows)
             self.ledger.add_reflections(seg.dyn.m, before, vc)
-        if len(on_walls) < len(contact):
-            pairs = [hit for hit in contact if hit.other >= 0]
+        if pairs:
             w, a = self._inverse_masses(), self.dyn.accel(Fpre)
             try:
                 change = self.pairs.resolve(pairs, xc, vc, w, a, self.problem.dt, seg.t + tau)
             except PairError as err:
                 raise self._fail(str(err)) from None
             self.ledger.add_collisions(change)
-        Fpost = self._eval(seg.t + tau, xc, vc, seg.dyn) if seg.dyn.velocity_dependent else Fpre
+        if strings:
+            self._switch_strings(strings, seg.t + tau, xc, vc)
+        again = seg.dyn.velocity_dependent or bool(strings)
+        Fpost = self._eval(seg.t + tau, xc, vc, seg.dyn) if again else Fpre
         seg.move(xc, vc, Fpost, tau)
+
+    def _switch_strings(self, hits: list[Hit], t: float, x: FloatArray, v: FloatArray) -> None:
+        """Turn the strings of ``hits`` slack or taut at time ``t``, state ``x, v``
+        (changed in place by a taut string's jerk, whose energy is its work), and
+        log each as an event under its name."""
+        held = self.held
+        assert held is not None
+        for hit in hits:
+            k, taut = hit.event, hit.direction > 0
+            held.active[k] = taut
+            if taut:
+                before = self._kinetic(v)
+                v[:] = held.rattle(x, v)
+                self.ledger.add_constraint(k, self._kinetic(v) - before)
+            row = hit.row
+            state = tuple(map(float, x[row])), tuple(map(float, v[row]))
+            direction = "taut" if taut else "slack"
+            self.event_log.append(
+                Event(held.names[k], float(t), self._names[row], *state, direction)
+            )
+
+    def _kinetic(self, v: FloatArray) -> float:
+        return float(0.5 * np.sum(self.problem.system.m * np.sum(v * v, axis=1)))
+
+    def _slacken_at_start(self) -> None:
+        """A string that starts taut but would push starts slack (no event)."""
+        held = self.held
+        assert held is not None
+        p = self.problem
+        for _ in range(len(held)):
+            applied = p.forces.evaluate(self.t, self.x, self.v, p.system.m).sum(axis=0)
+            T = held.tensions(self.x, self.v, applied)
+            pushing = [
+                k for k, c in enumerate(held.items) if c.unilateral and held.active[k] and T[k] < 0
+            ]
+            if not pushing:
+                return
+            held.active[pushing[0]] = False
+            self.F = self._eval(self.t, self.x, self.v)
 
     def _restep(
         self, seg: _Segment, tau: float, hold: bool = True, rows: list[int] | None = None
@@ -825,8 +869,12 @@ class Run:
         ke, U, work = self._energies()
         pe = float(U.sum())
         led = self.ledger
+        tension = None
+        if self.held is not None:
+            k = len(self.problem.forces)
+            tension = self.held.tensions(self.x, self.v, self.F[:k].sum(axis=0))
         self.records.append(
-            self.t, self.x, self.v, ke, pe, work, led.boundary_work, led.collision_work
+            self.t, self.x, self.v, ke, pe, work, led.boundary_work, led.collision_work, tension
         )
         if self.status != "failed" and not math.isfinite(ke + pe + work.sum()):
             m = self.problem.system.m

@@ -92,6 +92,10 @@ class Ledger:
         ke = np.sum(after * after, axis=1) - np.sum(before * before, axis=1)
         self.boundary_work += float(0.5 * np.sum(m * ke))
 
+    def add_constraint(self, k: int, change: float) -> None:
+        """Book the kinetic energy (J) constraint ``k`` changed at once (a string's jerk)."""
+        self.quad_work[len(self.problem.forces) + k] += change
+
     def add_collisions(self, change: float) -> None:
         """Book the kinetic energy (J) that impulses between spheres changed."""
         self.collision_work += change

@@ -1,7 +1,8 @@
 """The numpy driver's record: preallocated rows of recorded states and energies.
 
 Rows hold ``t``, ``x``, ``v (n, d)``, kinetic and potential energy, each force's
-work ``(k,)``, the walls' work and the collisions'; the buffers grow by doubling when a run
+work ``(k,)``, the walls' work and the collisions', each constraint's tension
+``(c,)``; the buffers grow by doubling when a run
 (adaptive, or ended early) needs more rows than estimated. :meth:`state` and
 :meth:`from_state` carry the recorded rows through a checkpoint.
 """
@@ -16,7 +17,7 @@ from numpy.typing import NDArray
 __all__ = ["Recorder", "grown"]
 
 FloatArray = NDArray[np.float64]
-_COLUMNS = ("t", "x", "v", "kinetic", "potential", "work", "boundary", "collision")
+_COLUMNS = ("t", "x", "v", "kinetic", "potential", "work", "boundary", "collision", "tension")
 
 
 class Recorder:
@@ -30,6 +31,8 @@ class Recorder:
         Forces in the work ledger.
     capacity : int
         Initial number of rows.
+    nconstraints : int
+        Constraints whose tensions are recorded.
 
     Attributes
     ----------
@@ -38,11 +41,13 @@ class Recorder:
     t, kinetic, potential, boundary, collision : ndarray, shape (capacity,)
     x, v : ndarray, shape (capacity, n, d)
     work : ndarray, shape (capacity, nforces)
+    tension : ndarray, shape (capacity, nconstraints)
     """
 
-    def __init__(self, n: int, d: int, nforces: int, capacity: int) -> None:
+    def __init__(self, n: int, d: int, nforces: int, capacity: int, nconstraints: int = 0) -> None:
         cap = max(int(capacity), 2)
         self.work = np.empty((cap, nforces))
+        self.tension = np.empty((cap, nconstraints))
         self.boundary = np.empty(cap)
         self.collision = np.empty(cap)
         self.t = np.empty(cap)
@@ -69,8 +74,10 @@ class Recorder:
         work: FloatArray,
         boundary: float,
         collision: float = 0.0,
+        tension: FloatArray | None = None,
     ) -> None:
-        """Record one row: ``x, v (n, d)``, ``work (nforces,)``."""
+        """Record one row: ``x, v (n, d)``, ``work (nforces,)``, ``tension
+        (nconstraints,)``."""
         if self.size == self.t.shape[0]:
             self._grow()
         i = self.size
@@ -82,6 +89,7 @@ class Recorder:
         self.work[i] = work
         self.boundary[i] = boundary
         self.collision[i] = collision
+        self.tension[i] = 0.0 if tension is None else tension
         self.size += 1
 
     def last_time(self) -> float | None:
@@ -97,10 +105,12 @@ class Recorder:
         return {f"rec_{name}": getattr(self, name)[: self.size] for name in _COLUMNS}
 
     @classmethod
-    def from_state(cls, st: dict[str, Any], n: int, d: int, nforces: int) -> Recorder:
+    def from_state(
+        cls, st: dict[str, Any], n: int, d: int, nforces: int, nconstraints: int = 0
+    ) -> Recorder:
         """The recorder that :meth:`state` described, with room to go on."""
         k = len(st["rec_t"])
-        rec = cls(n, d, nforces, max(k, 2) * 2)
+        rec = cls(n, d, nforces, max(k, 2) * 2, nconstraints)
         for name in _COLUMNS:
             if f"rec_{name}" in st:  # (older checkpoints have no collision column)
                 getattr(rec, name)[:k] = np.asarray(st[f"rec_{name}"], dtype=float)

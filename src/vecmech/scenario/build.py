@@ -21,7 +21,7 @@ import pydantic
 
 from ..boundaries import Box
 from ..collisions import Collisions
-from ..constraints import Constraint, Pulley, Rod
+from ..constraints import Constraint, Pulley, Rod, String
 from ..engine import Problem, Run, execute
 from ..errors import ValidationError
 from ..events import Plane
@@ -263,9 +263,10 @@ def _constraint(c: ConstraintSpec, d: int, at: str, name: str) -> Constraint:
             raise ValidationError(missing, "a pulley needs `between = [a, b]` and `point`")
         return Pulley(c.between, _vector(c.point, d, f"{at}.point"), length=c.length, name=name)
     if c.point is not None:
-        raise ValidationError("point", "a rod has an `anchor` (or `between`), not a `point`")
+        raise ValidationError("point", f"a {c.kind} has an `anchor` (or `between`), not a `point`")
     anchor = None if c.anchor is None else _vector(c.anchor, d, f"{at}.anchor")
-    return Rod(c.particle, anchor, between=c.between, length=c.length, name=name)
+    kind = String if c.kind == "string" else Rod
+    return kind(c.particle, anchor, between=c.between, length=c.length, name=name)
 
 
 #: The most shots one ``[[launches]]`` grid may make (each takes 40 bytes or more).

@@ -270,7 +270,7 @@ class CollisionsSpec(_Strict):
 
 
 class ConstraintSpec(_Strict):
-    kind: Literal["rod", "pulley"]
+    kind: Literal["rod", "string", "pulley"]
     name: str | None = None
     particle: str | None = None
     anchor: list[Length] | None = None

@@ -10,6 +10,7 @@ let frame = null;
 function settings() {
   const s = Object.fromEntries(ids.map((k) => [k, Number($(k).value)]));
   s.method = $("method").value;
+  s.link = $("link").value;
   return s;
 }
 
@@ -32,7 +33,7 @@ export function scenarioText(s) {
   const a = (s.amplitude * Math.PI) / 180;
   const tEnd = (s.periods + 0.5) * exactPeriod(s);
   const every = Math.max(1, Math.ceil(tEnd / s.dt / 2000));
-  return `# A pendulum from the explorer's pendulum page: ${s.amplitude} deg on a ${s.length} m rod.
+  return `# A pendulum from the explorer's pendulum page: ${s.amplitude} deg on a ${s.length} m ${s.link}.
 [simulation]
 dimensions = 2
 method = "${s.method}"
@@ -52,8 +53,8 @@ name = "gravity"
 g = [0.0, ${-s.g}]
 
 [[constraints]]
-kind = "rod"
-name = "rod"
+kind = "${s.link}"
+name = "${s.link}"
 particle = "bob"
 anchor = [0.0, 0.0]
 length = "${s.length} m"
@@ -81,7 +82,10 @@ async function update() {
 }
 
 function readouts(s, summary) {
-  const t = summary.events.map((e) => e.t);
+  const t = summary.events.filter((e) => e.name === "vertical").map((e) => e.t);
+  const changes = summary.events.filter((e) => e.name === s.link);
+  $("transitions").textContent = changes.length
+    ? changes.map((e) => `${e.direction} at ${fmt(e.t, 6)} s`).join(", ") : "none";
   const measured = t.length >= 3 ? t[2] - t[0] : null;
   const exact = exactPeriod(s);
   show("period", measured, 10);
@@ -90,9 +94,9 @@ function readouts(s, summary) {
   $("period-error").textContent = measured === null ? "–" : fmt((measured - exact) / exact, 3);
   const a = (s.amplitude * Math.PI) / 180;
   const closed = s.mass * s.g * (3 - 2 * Math.cos(a));
-  $("bottom").textContent = `${fmt(closed, 6)} (m g (3 - 2 cos a)); largest recorded ${fmt(summary.tension.rod.max, 6)}`;
+  $("bottom").textContent = `${fmt(closed, 6)} (a rod's: m g (3 - 2 cos a)); largest recorded ${fmt(summary.tension[s.link].max, 6)}`;
   const scale = summary.energy.numerical_error.scale;
-  $("rod-work").textContent = fmt(summary.work.rod, 3, scale);
+  $("rod-work").textContent = fmt(summary.work[s.link], 3, scale);
 }
 
 function show(id, value, digits) {
@@ -138,6 +142,6 @@ function bars(ke, pe, top) {
 }
 
 const refresh = coalesced(update);
-for (const k of [...ids, "method"]) $(k).addEventListener("input", refresh);
+for (const k of [...ids, "method", "link"]) $(k).addEventListener("input", refresh);
 $("as-scenario").addEventListener("click", () => { window.location.href = scenarioLink(scenarioText(settings())); });
 refresh();
