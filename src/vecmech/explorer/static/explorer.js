@@ -115,6 +115,14 @@ export function fmt(x, digits = 4, scale = 0) {
   return exponent === undefined ? trimmed : `${trimmed}e${exponent}`;
 }
 
+// Energy bars in the element `el`: kinetic `ke`, potential `pe` (above its least)
+// and their total (J), each as a share of `top`.
+export function energyBars(el, ke, pe, top) {
+  const bar = (label, value, colour) =>
+    `<div style="width:${Math.max(0, (100 * value) / top)}%;background:${colour}">${label} ${fmt(value, 4)} J</div>`;
+  el.innerHTML = bar("kinetic", ke, "#c33") + bar("potential", pe, "#36c") + bar("total", ke + pe, "#555");
+}
+
 export function errorText(error) {
   return error.field ? `${error.field}: ${error.message}` : error.message;
 }
@@ -180,9 +188,10 @@ export function scenarioLink(toml) {
 
 // Animate markers along paths (world points, one list a body) in time with the
 // trajectory's times `t` (seconds, played at `speed` x real time), drawing
-// `background()` under them each frame; a new call replaces the last animation.
+// `background()` under them and `overlay(k)` (k the record shown) over them each
+// frame; a new call replaces the last animation.
 let frame = null;
-export function animate(canvas, v, t, paths, background, colours = ["#000"], speed = 1) {
+export function animate(canvas, v, t, paths, background, colours = ["#000"], speed = 1, overlay = null) {
   if (frame !== null) cancelAnimationFrame(frame);
   const ctx = canvas.getContext("2d");
   const end = t[t.length - 1] || 0;
@@ -197,6 +206,7 @@ export function animate(canvas, v, t, paths, background, colours = ["#000"], spe
       ctx.fillStyle = colours[i % colours.length];
       ctx.beginPath(); ctx.arc(v.px(x), v.py(y), 6, 0, 2 * Math.PI); ctx.fill();
     });
+    if (overlay) overlay(k);
     frame = s < end ? requestAnimationFrame(step) : null;
   };
   frame = requestAnimationFrame(step);

@@ -1,11 +1,10 @@
 // The pendulum page: a bob on a rigid rod (a vecmech rod, held by SHAKE and
 // RATTLE); its period measured by the events of its crossings of the vertical,
 // beside the small-angle and the exact period; the rod's tension drawn on the bob.
-import { coalesced, api, arrow, errorText, fmt, scenarioLink, view } from "/static/explorer.js";
+import { animate, coalesced, energyBars, api, arrow, errorText, fmt, scenarioLink, view } from "/static/explorer.js";
 
 const $ = (id) => document.getElementById(id);
 const ids = ["amplitude", "length", "mass", "g", "dt", "periods"];
-let frame = null;
 
 function settings() {
   const s = Object.fromEntries(ids.map((k) => [k, Number($(k).value)]));
@@ -104,41 +103,31 @@ function show(id, value, digits) {
   $(id).dataset.value = value === null ? "" : String(value);
 }
 
-// The bob swinging in real time: the rod, the path so far, the tension on the bob
-// (towards the anchor, to a scale of the largest tension), the energy bars.
+// The bob swinging in real time: the rod or string (dashed while slack), the
+// tension on the bob (towards the anchor, to a scale of the largest), the energy bars.
 function play(s, tr) {
-  if (frame !== null) cancelAnimationFrame(frame);
   const canvas = $("canvas"), ctx = canvas.getContext("2d");
   const L = s.length, v = view(canvas, -1.15 * L, 1.15 * L, -1.15 * L, 1.15 * L);
   const Tmax = Math.max(...tr.tension.map((row) => Math.abs(row[0])), 1e-12);
-  const Emin = Math.min(...tr.potential), end = tr.t[tr.t.length - 1];
-  const start = performance.now();
-  const step = (now) => {
-    const time = Math.min((now - start) / 1000, end);
-    let k = 0;
-    while (k + 1 < tr.t.length && tr.t[k + 1] <= time) k++;
-    const [x, y] = tr.x[k][0];
+  const Emin = Math.min(...tr.potential), top = Math.max(...tr.kinetic) + 1e-12;
+  const background = () => {
     ctx.clearRect(0, 0, canvas.width, canvas.height);
     ctx.strokeStyle = "#bbb"; ctx.lineWidth = 1; ctx.beginPath();
     ctx.arc(v.px(0), v.py(0), L * v.s, 0, 2 * Math.PI); ctx.stroke();
-    ctx.strokeStyle = "#333"; ctx.lineWidth = 3; ctx.beginPath();
-    ctx.moveTo(v.px(0), v.py(0)); ctx.lineTo(v.px(x), v.py(y)); ctx.stroke();
-    const T = tr.tension[k][0];
+  };
+  const overlay = (k) => {
+    const [x, y] = tr.x[k][0], T = tr.tension[k][0];
+    ctx.strokeStyle = "#333"; ctx.lineWidth = 3; ctx.setLineDash(T === 0 ? [6, 6] : []);
+    ctx.beginPath(); ctx.moveTo(v.px(0), v.py(0)); ctx.lineTo(v.px(x), v.py(y)); ctx.stroke();
+    ctx.setLineDash([]);
     arrow(ctx, v, x, y, (-x / L) * T, (-y / L) * T, "#c33", (0.5 * L * v.s) / Tmax);
     ctx.fillStyle = "#36c"; ctx.beginPath(); ctx.arc(v.px(x), v.py(y), 10, 0, 2 * Math.PI); ctx.fill();
     ctx.fillStyle = "#c33"; ctx.font = "14px sans-serif";
     ctx.fillText(`tension ${fmt(T, 4)} N`, 10, 20);
     ctx.fillStyle = "#444"; ctx.fillText(`t = ${fmt(tr.t[k], 4)} s`, 10, 40);
-    bars(tr.kinetic[k], tr.potential[k] - Emin, Math.max(...tr.kinetic) + 1e-12);
-    frame = time < end ? requestAnimationFrame(step) : null;
+    energyBars($("bars"), tr.kinetic[k], tr.potential[k] - Emin, top);
   };
-  frame = requestAnimationFrame(step);
-}
-
-function bars(ke, pe, top) {
-  const bar = (label, value, colour) =>
-    `<div style="width:${Math.max(0, (100 * value) / top)}%;background:${colour}">${label} ${fmt(value, 4)} J</div>`;
-  $("bars").innerHTML = bar("kinetic", ke, "#c33") + bar("potential", pe, "#36c") + bar("total", ke + pe, "#555");
+  animate(canvas, v, tr.t, [], background, [], 1, overlay);
 }
 
 const refresh = coalesced(update);

@@ -1,7 +1,7 @@
 // The projectile page: the controls make a scenario, the server runs it, the
 // canvas draws it (the last ten paths kept for comparison).
 import {
-  coalesced,
+  coalesced, energyBars,
   animate, api, arrow, bounds, errorText, flightForces, fmt, groundEvent, paths, polyline, scenarioLink, view,
 } from "/static/explorer.js";
 
@@ -90,11 +90,9 @@ function readouts() {
 
 function bars(j) {
   const tr = latest.trajectory;
-  const ke = tr.kinetic[j], pe = tr.potential[j] - Math.min(...tr.potential), total = ke + pe;
-  const top = Math.max(1e-12, ...tr.kinetic.map((k, i) => k + tr.potential[i] - Math.min(...tr.potential)));
-  const bar = (label, v, colour) =>
-    `<div style="width:${Math.max(0, (100 * v) / top)}%;background:${colour}">${label} ${fmt(v, 4)} J</div>`;
-  $("bars").innerHTML = bar("kinetic", ke, "#c33") + bar("potential", pe, "#36c") + bar("total", total, "#555");
+  const low = Math.min(...tr.potential);
+  const top = Math.max(1e-12, ...tr.kinetic.map((k, i) => k + tr.potential[i] - low));
+  energyBars($("bars"), tr.kinetic[j], tr.potential[j] - low, top);
 }
 
 function draw(probe = null) {
