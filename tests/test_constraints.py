@@ -336,3 +336,12 @@ def test_a_run_resumed_while_its_string_is_slack_gives_the_same_bits():
     rest = resumed.run()
     np.testing.assert_array_equal(rest.x, whole.x)
     assert [e.t for e in rest.events] == [e.t for e in whole.events]
+
+
+def test_two_rods_that_repeat_each_other_fail_the_run_with_a_message():
+    s = vm.System(2)
+    s.add_particle("a", 1.0, [0.0, 0.0], [0.0, 1.0])
+    s.add_particle("b", 1.0, [1.0, 0.0], [0.0, 0.0])
+    twins = [vm.Rod(between=["a", "b"], name="one"), vm.Rod(between=["a", "b"], name="two")]
+    with pytest.raises(vm.SimulationError, match="not independent"):
+        vm.simulate(s, [], dt=0.01, max_steps=5, constraints=twins)

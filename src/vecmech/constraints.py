@@ -401,7 +401,7 @@ class ConstraintSet:
         A = self._coupling(live, G)
         for _ in range(2):
             rate = np.array([self._rate(c, x, v) for c in live])
-            for c, Gc, nu in zip(live, G, np.linalg.solve(A, rate), strict=True):
+            for c, Gc, nu in zip(live, G, _solve(A, rate), strict=True):
                 self._move(c, Gc, -float(nu), None, v, 1.0)
         return v
 
@@ -454,8 +454,18 @@ class ConstraintSet:
             + c.curvature(x, v)
             for (_, c), Gc in zip(live, G, strict=True)
         ])  # fmt: skip
-        lam[[k for k, _ in live]] = np.linalg.solve(self._coupling([c for _, c in live], G), rhs)
+        lam[[k for k, _ in live]] = _solve(self._coupling([c for _, c in live], G), rhs)
         return lam, G
+
+
+def _solve(A: FloatArray, b: FloatArray) -> FloatArray:
+    """``A⁻¹ b`` for the constraints' coupling ``A``; a singular one (constraints
+    that repeat each other, as two rods between the same particles) fails the run."""
+    try:
+        return np.asarray(np.linalg.solve(A, b))
+    except np.linalg.LinAlgError:
+        raise _failed("the constraints are not independent (two of them hold the same "
+                      "motion): remove the repeated one") from None  # fmt: skip
 
 
 def _failed(message: str) -> SimulationError:

@@ -870,9 +870,12 @@ class Run:
         pe = float(U.sum())
         led = self.ledger
         tension = None
-        if self.held is not None:
+        if self.held is not None:  # (a state gone non-finite has no tension)
             k = len(self.problem.forces)
-            tension = self.held.tensions(self.x, self.v, self.F[:k].sum(axis=0))
+            finite = bool(np.isfinite(self.x).all() and np.isfinite(self.v).all())
+            tension = np.full(len(self.held), np.nan)
+            if finite:
+                tension = self.held.tensions(self.x, self.v, self.F[:k].sum(axis=0))
         self.records.append(
             self.t, self.x, self.v, ke, pe, work, led.boundary_work, led.collision_work, tension
         )
