@@ -40,11 +40,11 @@ from ..integrators import Dynamics, StepResult
 from ..result import Contact, Event, Result
 from ..roots import UNRESOLVED, unresolved
 from .ledger import Ledger
-from .locate import Hit, event_hits, sort_hits, step_rule_crossings
+from .locate import TAUT, Hit, event_hits, sort_hits, step_rule_crossings
 from .pairs import PairError, Pairs
 from .problem import Problem
 from .recorder import Recorder
-from .slack import TAUT, transition_hits
+from .slack import slacken_at_start, switch, transition_hits
 from .trust import resolving_step, warnings_of
 from .walls import Walls
 
@@ -129,7 +129,7 @@ class Run:
             cap = 2 + (int(est) // p.record_every if math.isfinite(est) else 1000)
             n, d = p.system.n, p.system.d
             rows = min(cap, max(2, _RECORD_FLOATS // (n * d)))
-            c = 0 if p.constraints is None else len(p.constraints)
+            c = len(p.constraint_names)
             self._records = Recorder(n, d, len(p.work_names), rows, c)
         return self._records
 
@@ -159,7 +159,9 @@ class Run:
         self.x, self.v = self.x.copy(), self.v.copy()
         self.F = self._eval(self.t, self.x, self.v)
         if self.held is not None and self.held.unilateral:
-            self._slacken_at_start()
+            applied = self.F[: len(self.problem.forces)].sum(axis=0)
+            if slacken_at_start(self.held, self.x, self.v, applied):
+                self.F = self._eval(self.t, self.x, self.v)  # (without the slack strings' pull)
         self._record()
         self._release(self.F)
         if self.pairs.collisions is not None:  # spheres at rest, pressed together, rest
@@ -226,7 +228,7 @@ class Run:
             engine="numpy",
         )
         if p.constraints is not None:
-            res.constraint_names = list(p.constraints.names)
+            res.constraint_names = p.constraint_names
             res.tension = rec.column("tension")
         res.check_with(partial(warnings_of, p))
         return res
@@ -275,7 +277,7 @@ class Run:
         self.walls.restore(st)
         self.pairs.restore(st)
         self.ledger.restore(st)
-        c = 0 if p.constraints is None else len(p.constraints)
+        c = len(p.constraint_names)
         self._records = Recorder.from_state(st, p.system.n, p.system.d, len(p.work_names), c)
         self.event_log = [Event.from_dict(e) for e in st["events"]]
         # (a checkpoint written by an older version has neither: it was running)
@@ -694,50 +696,15 @@ class Run:
             except PairError as err:
                 raise self._fail(str(err)) from None
             self.ledger.add_collisions(change)
-        if strings:
-            self._switch_strings(strings, seg.t + tau, xc, vc)
+        tied, m = self.held, self.problem.system.m
+        if strings and tied is not None:  # (a taut string's jerk changes vc)
+            for hit in strings:
+                work, event = switch(tied, hit, seg.t + tau, xc, vc, m, self._names[hit.row])
+                self.ledger.add_constraint(hit.event, work)
+                self.event_log.append(event)
         again = seg.dyn.velocity_dependent or bool(strings)
         Fpost = self._eval(seg.t + tau, xc, vc, seg.dyn) if again else Fpre
         seg.move(xc, vc, Fpost, tau)
-
-    def _switch_strings(self, hits: list[Hit], t: float, x: FloatArray, v: FloatArray) -> None:
-        """Turn the strings of ``hits`` slack or taut at time ``t``, state ``x, v``
-        (changed in place by a taut string's jerk, whose energy is its work), and
-        log each as an event under its name."""
-        held = self.held
-        assert held is not None
-        for hit in hits:
-            k, taut = hit.event, hit.direction > 0
-            held.active[k] = taut
-            if taut:
-                before = self._kinetic(v)
-                v[:] = held.rattle(x, v)
-                self.ledger.add_constraint(k, self._kinetic(v) - before)
-            row = hit.row
-            state = tuple(map(float, x[row])), tuple(map(float, v[row]))
-            direction = "taut" if taut else "slack"
-            self.event_log.append(
-                Event(held.names[k], float(t), self._names[row], *state, direction)
-            )
-
-    def _kinetic(self, v: FloatArray) -> float:
-        return float(0.5 * np.sum(self.problem.system.m * np.sum(v * v, axis=1)))
-
-    def _slacken_at_start(self) -> None:
-        """A string that starts taut but would push starts slack (no event)."""
-        held = self.held
-        assert held is not None
-        p = self.problem
-        for _ in range(len(held)):
-            applied = p.forces.evaluate(self.t, self.x, self.v, p.system.m).sum(axis=0)
-            T = held.tensions(self.x, self.v, applied)
-            pushing = [
-                k for k, c in enumerate(held.items) if c.unilateral and held.active[k] and T[k] < 0
-            ]
-            if not pushing:
-                return
-            held.active[pushing[0]] = False
-            self.F = self._eval(self.t, self.x, self.v)
 
     def _restep(
         self, seg: _Segment, tau: float, hold: bool = True, rows: list[int] | None = None
@@ -860,9 +827,10 @@ class Run:
     def _energies(self) -> tuple[float, FloatArray, FloatArray]:
         """The current kinetic energy (J), each force's potential and its work so far
         (shape (k,) each)."""
-        ke = float(0.5 * np.sum(self.problem.system.m * np.sum(self.v * self.v, axis=1)))
-        U = np.asarray([self._potential(f) for f in self.problem.forces.forces])
-        U = np.concatenate([U, np.zeros(len(self.problem.work_names) - len(U))])  # (constraints: 0)
+        p = self.problem
+        ke = float(0.5 * np.sum(p.system.m * np.sum(self.v * self.v, axis=1)))
+        U = np.asarray([self._potential(f) for f in p.forces.forces])
+        U = np.concatenate([U, np.zeros(len(p.constraint_names))])  # (a constraint stores none)
         return ke, U, self.ledger.work(U)
 
     def _record(self) -> None:

@@ -18,7 +18,7 @@ from numpy.typing import NDArray
 from ..events import Plane, dense_transitions, hermite_coefficients, transitions
 from ..integrators import DenseOutput
 
-__all__ = ["Hit", "event_hits", "sort_hits", "step_rule_crossings"]
+__all__ = ["TAUT", "Hit", "event_hits", "sort_hits", "step_rule_crossings"]
 
 FloatArray = NDArray[np.float64]
 
@@ -28,13 +28,17 @@ class Hit:
     """One crossing inside a step, at fraction ``s`` of it."""
 
     s: float
-    kind: int  # 0 contact (a wall, or a pair with ``other``), 1 event
+    kind: int  # 0 contact (a wall, or a pair with ``other``), 1 event, TAUT a string
     row: int
     axis: int = 0
     side: int = 0
     event: int = -1
     direction: int = 0
     other: int = -1  # a contact between spheres: the second particle (``row < other``)
+
+
+#: The :attr:`Hit.kind` of a string going slack or taut (:mod:`.slack`).
+TAUT = 2
 
 
 def sort_hits(hits: list[Hit]) -> list[Hit]:

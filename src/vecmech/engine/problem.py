@@ -158,10 +158,14 @@ class Problem:
         return self.forces.per_particle and self.constraints is None
 
     @property
+    def constraint_names(self) -> list[str]:
+        """Each constraint's name (none without constraints)."""
+        return [] if self.constraints is None else list(self.constraints.names)
+
+    @property
     def work_names(self) -> list[str]:
-        """The work ledger's columns: each force's name, then each rod's."""
-        held = self.constraints
-        return [*self.forces.names, *([] if held is None else held.names)]
+        """The work ledger's columns: each force's name, then each constraint's."""
+        return [*self.forces.names, *self.constraint_names]
 
     @property
     def step_bound(self) -> float:
@@ -203,7 +207,7 @@ class Problem:
         other force's work is a quadrature of ``F · v`` over each step.
         """
         forces = [not (f.conservative and not f.velocity_dependent) for f in self.forces.forces]
-        held = [True] * (0 if self.constraints is None else len(self.constraints))
+        held = [True] * len(self.constraint_names)
         return np.asarray(forces + held, bool)  # (a constraint's: its power's trapezoid)
 
 
@@ -246,7 +250,7 @@ def _check_constraints(
         field = "boundary" if boundary is not None else "collisions"
         raise ValidationError(field, "constraints do not yet go with walls or collisions")
     for i, ev in enumerate(events):
-        if getattr(ev, "freeze", False):
+        if ev.freeze:
             raise ValidationError(
                 f"events[{i}].freeze", "a constrained run cannot freeze particles"
             )

@@ -1,4 +1,5 @@
-"""Where a string goes slack or comes taut inside a step: the transitions' times.
+"""Where a string goes slack or comes taut: the transitions' times inside a step,
+the switch at each, and the strings that start slack.
 
 A string (or a pulley) that holds goes slack where its tension would turn
 negative; one that is slack comes taut where its length is reached. Both are
@@ -21,13 +22,12 @@ from numpy.typing import NDArray
 from ..constraints import ConstraintSet
 from ..forces import ForceSet
 from ..integrators import StepResult
-from .locate import Hit
+from ..result import Event
+from .locate import TAUT, Hit
 
-__all__ = ["TAUT", "transition_hits"]
+__all__ = ["slacken_at_start", "switch", "transition_hits"]
 
 FloatArray = NDArray[np.float64]
-#: The :attr:`Hit.kind` of a string's transition (beside 0, a contact, and 1, an event).
-TAUT = 2
 
 
 def transition_hits(
@@ -89,3 +89,49 @@ def _root(f: Callable[[float], float], h: float) -> float:
         return 0.0
     tau = float(brentq(f, 0.0, h, xtol=1e-15 * h, rtol=8.9e-16))
     return tau if f(tau) <= 0.0 else float(np.nextafter(tau, h))
+
+
+def switch(
+    held: ConstraintSet,
+    hit: Hit,
+    t: float,
+    x: FloatArray,
+    v: FloatArray,
+    m: FloatArray,
+    particle: str,
+) -> tuple[float, Event]:
+    """Turn ``hit``'s string slack or taut at time ``t``, state ``x, v (n, d)`` of
+    particles of masses ``m (n,)``; ``v`` is changed in place by a taut string's
+    jerk, which takes the ends' velocity along it. Returns the kinetic energy the
+    jerk gave (J: the string's work) and the event to log for ``particle``."""
+    k, taut = hit.event, hit.direction > 0
+    held.active[k] = taut
+    work = 0.0
+    if taut:
+        before = _kinetic(m, v)
+        v[:] = held.rattle(x, v)
+        work = _kinetic(m, v) - before
+    row = hit.row
+    event = Event(held.names[k], float(t), particle, tuple(map(float, x[row])),
+                  tuple(map(float, v[row])), "taut" if taut else "slack")  # fmt: skip
+    return work, event
+
+
+def _kinetic(m: FloatArray, v: FloatArray) -> float:
+    return float(0.5 * np.sum(m * np.sum(v * v, axis=1)))
+
+
+def slacken_at_start(held: ConstraintSet, x: FloatArray, v: FloatArray, F: FloatArray) -> bool:
+    """Let the strings that start taut but would push (``F (n, d)`` the forces'
+    total at the start) start slack instead, one at a time, as those that remain
+    change the tensions; True when any did (no event: the run starts so)."""
+    changed = False
+    while True:
+        T = held.tensions(x, v, F)
+        pushing = [
+            k for k, c in enumerate(held.items) if c.unilateral and held.active[k] and T[k] < 0
+        ]
+        if not pushing:
+            return changed
+        held.active[pushing[0]] = False
+        changed = True
