@@ -830,7 +830,8 @@ class Run:
         p = self.problem
         ke = float(0.5 * np.sum(p.system.m * np.sum(self.v * self.v, axis=1)))
         U = np.asarray([self._potential(f) for f in p.forces.forces])
-        U = np.concatenate([U, np.zeros(len(p.constraint_names))])  # (a constraint stores none)
+        if p.constraints is not None:
+            U = np.concatenate([U, np.zeros(len(p.constraints))])  # (a constraint stores none)
         return ke, U, self.ledger.work(U)
 
     def _record(self) -> None:

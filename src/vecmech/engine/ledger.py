@@ -43,6 +43,10 @@ class Ledger:
     def __init__(self, problem: Problem) -> None:
         self.problem = problem
         self.quad = problem.quadrature
+        #: The forces' rows of :attr:`quad` alone (the constraints' work is their power's).
+        self._quad_forces = self.quad.copy()
+        self._tail = slice(len(problem.forces), None)  # (the constraints' rows)
+        self._quad_forces[self._tail] = False
         self.quad_work = np.zeros(len(problem.work_names))  # (forces, then constraints)
         self.boundary_work = 0.0
         self.collision_work = 0.0
@@ -73,9 +77,7 @@ class Ledger:
         its force is across the motion it allows at every state the method
         visits, where the displacement's trapezoid would book the chord's error.
         """
-        q = self.quad.copy()
-        tail = slice(len(self.problem.forces), None)  # (the constraints' rows)
-        q[tail] = False
+        q, tail = self._quad_forces, self._tail
         if q.any():
             trap = 0.5 * np.einsum("nd,knd->kn", x1 - x0, F0[q] + F1[q])
             if work is not None:
