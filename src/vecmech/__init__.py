@@ -13,6 +13,7 @@ from typing import TYPE_CHECKING, Any
 if TYPE_CHECKING:
     from .boundaries import Box
     from .collisions import Collisions
+    from .constraints import Pulley, Rod, String, Surface
     from .engine import Problem, Run, simulate
     from .errors import SimulationError, ValidationError
     from .events import Plane
@@ -62,6 +63,7 @@ _LAZY = {
     "Pulley": "constraints",
     "Rod": "constraints",
     "String": "constraints",
+    "Surface": "constraints",
     "SimulationError": "errors",
     "ValidationError": "errors",
     "Plane": "events",
@@ -136,6 +138,7 @@ __all__ = [
     "SimulationError",
     "Spring",
     "String",
+    "Surface",
     "System",
     "UniformGravity",
     "ValidationError",

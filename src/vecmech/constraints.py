@@ -8,12 +8,16 @@ Each constraint is one equation ``g(x) = 0`` on one or two particles, in metres:
   pendulum, a dumbbell, a chain.
 - :class:`Pulley`: ``g = |x_a - p| + |x_b - p| - L``; two particles joined by
   an ideal string over a fixed point ``p`` (an Atwood machine), held taut.
+- :class:`Surface`: ``g = ∓d(x)``, ``d`` the signed distance to a shape of
+  :mod:`vecmech.shapes` (a plane, a sphere, a cylinder); a bead on a wire, or a
+  particle resting on a dome until it leaves it.
 
 A kind gives its ``g``, its gradient ``G_p = ∂g/∂x_p`` on each of its particles
 and its curvature ``q = Σ v_pᵀ (∂²g/∂x_p∂x_p') v_p'``; everything else is the
 one machinery below. The constraint's force on particle ``p`` is ``-λ G_p``:
-for both kinds ``|G_p| = 1`` on the first particle, so ``λ`` is the tension (N),
-positive when the rod or string pulls.
+for every kind ``|G_p| = 1`` on the first particle, so ``λ`` is the tension (N),
+positive when the rod or string pulls, or the normal force, positive when the
+surface pushes.
 
 The splitting methods hold constraints by SHAKE and RATTLE (Ryckaert, Ciccotti
 & Berendsen 1977; Andersen 1983); a composition of velocity-Verlet steps stays
@@ -48,6 +52,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from .errors import SimulationError, ValidationError
+from .shapes import Shape
 from .system import System, check_positive, check_vector, link_ends
 
 __all__ = [
@@ -57,6 +62,7 @@ __all__ = [
     "Pulley",
     "Rod",
     "String",
+    "Surface",
     "bound_constraints",
 ]
 
@@ -77,9 +83,14 @@ class Constraint:
     :meth:`curvature` for their particles ``i`` and ``j`` (``j = -1`` for one)."""
 
     kind: ClassVar[str] = ""
-    #: Whether it only pulls (a string): it goes slack where its tension would turn
-    #: negative, and comes taut again where its length is reached.
-    unilateral: ClassVar[bool] = False
+    #: Whether it only pulls (a string) or pushes (a surface the particle rests
+    #: on): it lets go where its multiplier would turn negative, and holds again
+    #: where ``g`` comes back to zero.
+    unilateral: bool = False
+    #: The events' words for letting go and holding again.
+    transitions: ClassVar[tuple[str, str]] = ("slack", "taut")
+    #: What its multiplier is called (the summary's and the figures' word).
+    force_word: ClassVar[str] = "tension"
 
     def __init__(self, ends: list[str], length: float | None, name: str | None) -> None:
         self.ends = ends
@@ -99,7 +110,11 @@ class Constraint:
                 raise ValidationError(f"{at}.particle", exc.reason) from None
         self.i, self.j = int(idx[0]), int(idx[1]) if len(idx) == 2 else -1
         self._bind_points(system.d, at)
-        start = self.span(system.x)
+        self._bind_length(system.x, at)
+
+    def _bind_length(self, x: FloatArray, at: str) -> None:
+        """The length held (given, or the start's ``x (n, d)``), checked against the start."""
+        start = self.span(x)
         self.L = start if self.length is None else self.length
         if not self.L > 0:
             raise ValidationError(f"{at}.length", f"the {self.kind}'s ends start at one point: "
@@ -112,6 +127,11 @@ class Constraint:
                 f"{'beyond' if self.unilateral else 'not at'} its length {self.L:.9g} m: "
                 "place them at that distance" + (" or nearer" if self.unilateral else ""),
             )
+
+    def moving(self, rate: float) -> str:
+        """The error for ends that start moving along the gradient at ``rate`` (m/s)."""
+        return (f"the ends of {self.kind} {self.name!r} start moving along it at {rate:.3g} "
+                "m/s: they may only move so that its length stays")  # fmt: skip
 
     def _bind_points(self, d: int, at: str) -> None:
         """Check the fixed points (an anchor, a pulley's point) in ``d`` dimensions."""
@@ -269,6 +289,91 @@ class Pulley(Constraint):
         return _across(a_hat, a, v[self.i]) + _across(b_hat, b, v[self.j])
 
 
+class Surface(Constraint):
+    """A particle held on a surface: a :class:`~vecmech.shapes.Plane`,
+    :class:`~vecmech.shapes.Sphere` or :class:`~vecmech.shapes.Cylinder`.
+
+    ``g = -s d(x)``, ``d`` the shape's signed distance and ``s`` +1 for
+    ``side="outside"`` (the side the normal points to), -1 for ``"inside"``; the
+    multiplier is the normal force (N), positive when the surface pushes the
+    particle to its side. A bilateral surface holds the particle on it (a bead on a
+    wire); a ``unilateral`` one holds it only while it presses on it: the particle
+    leaves where the normal force would turn negative (event ``"leave"``) and lands
+    again where it comes back to the surface (event ``"land"``, the normal
+    velocity taken by the landing: a perfectly inelastic one).
+
+    Parameters
+    ----------
+    particle : str
+    shape : Shape
+    side : {"outside", "inside"}
+    unilateral : bool
+        Default False (held on it both ways).
+    name : str, optional
+        Default ``"surface"``.
+    """
+
+    kind = "surface"
+    transitions = ("leave", "land")
+    force_word = "normal force"
+
+    def __init__(
+        self,
+        particle: str,
+        shape: Shape,
+        *,
+        side: str = "outside",
+        unilateral: bool = False,
+        name: str | None = None,
+    ) -> None:
+        if particle is None:
+            raise ValidationError("particle", "a surface holds one `particle`")
+        if not isinstance(shape, Shape):
+            raise ValidationError(
+                "shape", f"must be a Plane, Sphere or Cylinder, got {type(shape).__name__}"
+            )
+        if side not in ("outside", "inside"):
+            raise ValidationError("side", f"must be 'outside' or 'inside', got {side!r}")
+        if not isinstance(unilateral, bool):
+            raise ValidationError("unilateral", f"must be true or false, got {unilateral!r}")
+        super().__init__([str(particle)], None, name)
+        self.shape, self.side, self.unilateral = shape, side, unilateral
+        self._s = 1.0 if side == "outside" else -1.0
+
+    def _bind_points(self, d: int, at: str) -> None:
+        self.shape.bind(d, f"{at}.shape")
+
+    def _bind_length(self, x: FloatArray, at: str) -> None:
+        self.L = self.shape.scale(x[self.i])
+        g = self.level(x)
+        if abs(g) > 1e-9 * self.L and not (self.unilateral and g < 0):
+            where = "inside" if self._s * g > 0 else "outside"
+            raise ValidationError(
+                f"{at}.particle",
+                f"{self.ends[0]!r} starts {abs(g):.9g} m {where} the {self.shape.kind} "
+                + ("" if self.unilateral else "it is held on ")
+                + f"({self.side} it): place it on it"
+                + (f" or {self.side} it" if self.unilateral else ""),
+            )
+
+    def level(self, x: FloatArray) -> float:
+        return -self._s * self.shape.distance(x[self.i])
+
+    def gradient(self, x: FloatArray) -> tuple[FloatArray, FloatArray | None]:
+        return -self._s * self.shape.normal(x[self.i]), None
+
+    def curvature(self, x: FloatArray, v: FloatArray) -> float:
+        return -self._s * self.shape.bending(x[self.i], v[self.i])
+
+    def moving(self, rate: float) -> str:
+        return (f"{self.ends[0]!r} starts moving across {self.kind} {self.name!r} at "
+                f"{rate:.3g} m/s: it may only move along it")  # fmt: skip
+
+    def __repr__(self) -> str:
+        how = "unilateral" if self.unilateral else "bilateral"
+        return f"Surface({self.name!r}: {self.ends[0]} {self.side} {self.shape!r}, {how})"
+
+
 class ConstraintSet:
     """Every constraint of a problem, bound to its system: the projections and
     the multipliers of :mod:`vecmech.constraints`.
@@ -313,11 +418,7 @@ class ConstraintSet:
             rate = self._rate(c, system.x, system.v)
             speed = math.sqrt(float(np.sum(system.v[self._ends(c)] ** 2)))
             if abs(rate) > 1e-9 * max(speed, 1e-300):
-                raise ValidationError(
-                    f"{field}[{k}]",
-                    f"the ends of {c.kind} {c.name!r} start moving along it at {abs(rate):.3g} "
-                    f"m/s: they may only move so that its length stays",
-                )
+                raise ValidationError(f"{field}[{k}]", c.moving(abs(rate)))
 
     @staticmethod
     def _ends(c: Constraint) -> list[int]:
@@ -481,7 +582,8 @@ def bound_constraints(items: Sequence[Any], system: System) -> ConstraintSet | N
     for k, c in enumerate(items):
         if not isinstance(c, Constraint):
             raise ValidationError(
-                f"constraints[{k}]", f"must be a Rod, String or Pulley, got {type(c).__name__}"
+                f"constraints[{k}]",
+                f"must be a Rod, String, Pulley or Surface, got {type(c).__name__}",
             )
         if c.name in seen:
             raise ValidationError(f"constraints[{k}].name", f"duplicate constraint name {c.name!r}")

@@ -407,16 +407,21 @@ def momentum(result: Result, *, ax: Axes | None = None) -> Axes:
 
 
 def tension(result: Result, *, ax: Axes | None = None) -> Axes:
-    """Each rod's tension over time (positive: it pulls its ends together)."""
+    """Each constraint's force over time: a rod's tension (positive: it pulls its
+    ends together), a surface's normal force (positive: it pushes)."""
     ax = _axes(ax)
+    words = [result.constraint_force(n) for n in range(len(result.constraint_names))]
     for n, name in enumerate(result.constraint_names):
         style = _style(n)
         ax.plot(result.t, result.tension[:, n], style["linestyle"], color=style["color"], lw=1.8,
-                label=f"tension of {name}")  # fmt: skip
+                label=f"{words[n]} of {name}")  # fmt: skip
     ax.axhline(0.0, color="k", lw=0.6)
     ax.set_xlabel("t (s)")
-    ax.set_ylabel("tension (N)")
-    ax.set_title("Rod tension (positive pulls, negative pushes)")
+    named = " and ".join(dict.fromkeys(words))
+    ax.set_ylabel(f"{named} (N)")
+    pushes = "normal force" in words
+    ax.set_title(f"{named[0].upper()}{named[1:]} (a string pulls, a surface pushes)" if pushes
+                 else "Tension (positive pulls, negative pushes)")  # fmt: skip
     legend(ax)
     return ax
 

@@ -403,10 +403,14 @@ class Result:
     engine : {"numpy", "compiled"}
         The executor that ran it (see :func:`vecmech.engine.choose_engine`).
     constraint_names : list of str
-        The rods' names (empty without rods), the columns of ``tension``.
+        The constraints' names (empty without constraints), the columns of ``tension``.
+    constraint_forces : list of str
+        What each column of ``tension`` is: ``"tension"`` (a rod, string or
+        pulley) or ``"normal force"`` (a surface).
     tension : ndarray, shape (k, c)
-        Each rod's tension (N) at the recorded times, positive when it pulls its
-        ends together: exact at each state, under the forces there.
+        Each constraint's multiplier (N) at the recorded times: a rod's tension,
+        positive when it pulls its ends together, or a surface's normal force,
+        positive when it pushes; exact at each state, under the forces there.
     warnings : list of str
         What makes the result untrustworthy, if anything (see
         :mod:`vecmech.engine.trust`); made when first read.
@@ -435,6 +439,7 @@ class Result:
     particle_steps: NDArray[np.integer[Any]] | None = None
     engine: str = "numpy"
     constraint_names: list[str] = field(default_factory=list)
+    constraint_forces: list[str] = field(default_factory=list)
     tension: FloatArray = field(default_factory=lambda: np.zeros((0, 0)))
     _checks: Callable[[Result], list[str]] | None = field(default=None, repr=False)
     _warnings: list[str] | None = field(default=None, repr=False)
@@ -602,7 +607,8 @@ class Result:
         ``boundary`` (and ``collision``, in a run with collisions),
         ``energy_change`` (``E − E0``: physics and error) and ``numerical_error``
         (``ΔKE − Σ work − boundary − collision``: the integrator's error alone), in
-        J (``t`` in s); then ``tension:<rod>`` for each rod (N).
+        J (``t`` in s); then ``tension:<name>`` for each rod, string or pulley and
+        ``normal_force:<name>`` for each surface (N).
         """
         cols: dict[str, FloatArray] = {
             "t": self.t,
@@ -618,8 +624,12 @@ class Result:
         cols["energy_change"] = self.total_energy - self.total_energy[0]
         cols["numerical_error"] = self.energy_error
         for j, nm in enumerate(self.constraint_names):
-            cols[f"tension:{nm}"] = self.tension[:, j]
+            cols[f"{_column_word(self.constraint_force(j))}:{nm}"] = self.tension[:, j]
         return cols
+
+    def constraint_force(self, k: int) -> str:
+        """What constraint ``k``'s column of ``tension`` is (``"tension"`` when not said)."""
+        return self.constraint_forces[k] if k < len(self.constraint_forces) else "tension"
 
     def to_dataframe(self) -> pd.DataFrame:
         """The trajectory as a long pandas DataFrame (one row per time per particle)."""
@@ -709,6 +719,15 @@ def _read_trajectory(d: Path, n: int) -> tuple[FloatArray, FloatArray, FloatArra
     return df["t"].to_numpy()[::n], x, v
 
 
+#: The ledger file's column prefix for each constraint force, and back.
+_COLUMN_WORDS = {"tension": "tension", "normal force": "normal_force"}
+_FORCE_WORDS = {v: k for k, v in _COLUMN_WORDS.items()}
+
+
+def _column_word(force: str) -> str:
+    return _COLUMN_WORDS[force]
+
+
 def load_run(directory: str | Path) -> Result:
     """Read a ``vecmech run --out`` directory back into a :class:`Result`.
 
@@ -728,7 +747,7 @@ def load_run(directory: str | Path) -> Result:
     contacts = summary["contacts"] if isinstance(summary["contacts"], list) else []
     led = pd.read_csv(d / "ledger.csv")
     work_cols = [c for c in led.columns if c.startswith("work:")]
-    tension_cols = [c for c in led.columns if c.startswith("tension:")]
+    tension_cols = [c for c in led.columns if c.split(":")[0] in _COLUMN_WORDS.values()]
     return Result(
         t=np.asarray(t, float),
         x=np.asarray(x, float),
@@ -750,6 +769,7 @@ def load_run(directory: str | Path) -> Result:
         collisions=_read_collisions(summary),
         collision_history=led["collision"].to_numpy() if "collision" in led else np.zeros(0),
         engine=summary.get("engine", "numpy"),
-        constraint_names=[c[8:] for c in tension_cols],
+        constraint_names=[c.split(":", 1)[1] for c in tension_cols],
+        constraint_forces=[_FORCE_WORDS[c.split(":")[0]] for c in tension_cols],
         tension=led[tension_cols].to_numpy() if tension_cols else np.zeros((0, 0)),
     )

@@ -109,13 +109,15 @@ def _summary(result: Result) -> dict[str, Any]:
 
 
 def _tensions(result: Result) -> dict[str, Any]:
-    """Each rod's tension (N): at the start, the end, its least and its most."""
+    """Each constraint's tension or normal force (N, ``force`` says which): at the
+    start, the end, its least and its most."""
     if not result.constraint_names:
         return {}
     T = result.tension
     return {
         "tension": {
             name: {
+                "force": result.constraint_force(k),
                 "initial": _num(T[0, k]),
                 "final": _num(T[-1, k]),
                 "min": _num(np.nanmin(T[:, k])),

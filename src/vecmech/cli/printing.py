@@ -107,7 +107,8 @@ def print_summary(s: dict[str, Any]) -> None:
     collided = f"; collisions {_fmt(s['collision_work'], scale)}" if "collision_work" in s else ""
     w(f"  work (J): {works}; walls {_fmt(s['boundary_work'], scale)}{collided}\n")
     for name, T in s.get("tension", {}).items():
-        w(f"  tension of {name} (N): {_fmt(T['initial'])} -> {_fmt(T['final'])}, "
+        word = T.get("force", "tension")
+        w(f"  {word} of {name} (N): {_fmt(T['initial'])} -> {_fmt(T['final'])}, "
           f"from {_fmt(T['min'])} to {_fmt(T['max'])}\n")  # fmt: skip
     _print_events(s["events"])
     contacts = s["contacts"]

@@ -229,6 +229,7 @@ class Run:
         )
         if p.constraints is not None:
             res.constraint_names = p.constraint_names
+            res.constraint_forces = p.constraint_forces
             res.tension = rec.column("tension")
         res.check_with(partial(warnings_of, p))
         return res

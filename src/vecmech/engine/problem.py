@@ -163,6 +163,11 @@ class Problem:
         return [] if self.constraints is None else list(self.constraints.names)
 
     @property
+    def constraint_forces(self) -> list[str]:
+        """What each constraint's multiplier is: ``"tension"`` or ``"normal force"``."""
+        return [] if self.constraints is None else [c.force_word for c in self.constraints.items]
+
+    @property
     def work_names(self) -> list[str]:
         """The work ledger's columns: each force's name, then each constraint's."""
         return [*self.forces.names, *self.constraint_names]

@@ -113,7 +113,7 @@ def switch(
         work = _kinetic(m, v) - before
     row = hit.row
     event = Event(held.names[k], float(t), particle, tuple(map(float, x[row])),
-                  tuple(map(float, v[row])), "taut" if taut else "slack")  # fmt: skip
+                  tuple(map(float, v[row])), held.items[k].transitions[int(taut)])  # fmt: skip
     return work, event
 
 

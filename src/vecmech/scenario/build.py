@@ -21,12 +21,13 @@ import pydantic
 
 from ..boundaries import Box
 from ..collisions import Collisions
-from ..constraints import Constraint, Pulley, Rod, String
+from ..constraints import Constraint, Pulley, Rod, String, Surface
 from ..engine import Problem, Run, execute
 from ..errors import ValidationError
 from ..events import Plane
 from ..forces import KINDS, Force, SpecReader
 from ..result import Result
+from ..shapes import shape_from
 from ..system import System, components, first_repeat
 from ..units import show, to_si
 from .schema import (
@@ -255,6 +256,11 @@ def _constraints(spec: ScenarioSpec, d: int) -> list[Constraint]:
 
 def _constraint(c: ConstraintSpec, d: int, at: str, name: str) -> Constraint:
     """One ``[[constraints]]`` table's constraint."""
+    if c.kind == "surface":
+        return _surface(c, at, name)
+    for key in ("shape", "side", "unilateral"):
+        if getattr(c, key) is not None:
+            raise ValidationError(key, f"is a surface's key, not a {c.kind}'s")
     if c.kind == "pulley":
         if c.particle is not None or c.anchor is not None:
             raise ValidationError("between", "a pulley joins `between = [a, b]` over its `point`")
@@ -267,6 +273,19 @@ def _constraint(c: ConstraintSpec, d: int, at: str, name: str) -> Constraint:
     anchor = None if c.anchor is None else _vector(c.anchor, d, f"{at}.anchor")
     kind = String if c.kind == "string" else Rod
     return kind(c.particle, anchor, between=c.between, length=c.length, name=name)
+
+
+def _surface(c: ConstraintSpec, at: str, name: str) -> Surface:
+    """A ``kind = "surface"`` table's constraint: ``particle`` on its ``shape``."""
+    for key in ("anchor", "between", "point", "length"):
+        if getattr(c, key) is not None:
+            raise ValidationError(key, "a surface holds one `particle` on its `shape`")
+    if c.particle is None or c.shape is None:
+        missing = "particle" if c.particle is None else "shape"
+        raise ValidationError(missing, "a surface needs `particle` and `shape = {kind = ...}`")
+    shape = shape_from(c.shape.model_dump(exclude_none=True), f"{at}.shape")
+    return Surface(c.particle, shape, side=c.side or "outside",
+                   unilateral=bool(c.unilateral), name=name)  # fmt: skip
 
 
 #: The most shots one ``[[launches]]`` grid may make (each takes 40 bytes or more).

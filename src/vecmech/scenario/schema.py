@@ -269,14 +269,28 @@ class CollisionsSpec(_Strict):
     pairs: list[PairSpec] = []
 
 
+class ShapeSpec(_Strict):
+    """A surface's shape (:mod:`vecmech.shapes`): its keys by kind."""
+
+    kind: Literal["plane", "sphere", "cylinder"]
+    point: list[Length] | None = None
+    normal: list[float] | None = None
+    center: list[Length] | None = None
+    axis: list[float] | None = None
+    radius: Length | None = None
+
+
 class ConstraintSpec(_Strict):
-    kind: Literal["rod", "string", "pulley"]
+    kind: Literal["rod", "string", "pulley", "surface"]
     name: str | None = None
     particle: str | None = None
     anchor: list[Length] | None = None
     between: list[str] | None = None
     point: list[Length] | None = None
     length: Length | None = None
+    shape: ShapeSpec | None = None
+    side: Literal["outside", "inside"] | None = None
+    unilateral: bool | None = None
 
 
 class ScenarioSpec(_Strict):
