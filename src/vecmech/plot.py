@@ -198,6 +198,64 @@ def forces(
     return ax
 
 
+def free_body(
+    result: Result | Any, particle: str | None = None, t: float | None = None,
+    *, ax: Axes | None = None,
+) -> Axes:  # fmt: skip
+    """A particle's free-body diagram: each force on it as an arrow from the
+    particle, to one scale, labelled with its name and magnitude, and the net
+    force (dashed); the title gives ``|ΣF - m a|``, the check that no force is
+    missing. In three dimensions the x-y projection is drawn.
+
+    Parameters
+    ----------
+    result : Result or FreeBody
+        A run (with ``particle`` and ``t``: see :meth:`Result.forces`), or one
+        diagram already made.
+    particle : str, optional
+    t : float, optional
+        A recorded time (s): the nearest is taken.
+    """
+    body = result.forces(t)[str(particle)] if isinstance(result, Result) else result
+    ax = _axes(ax, (6.4, 5.6))
+    entries = [*body.forces.items(), ("net force", body.net)]
+    vectors = [_in_plane(F) for _, F in entries]
+    for n, ((name, F), vec) in enumerate(zip(entries, vectors, strict=True)):
+        net = name == "net force"
+        color = "black" if net else _style(n)["color"]
+        _arrow(ax, [0.0, 0.0], vec, color, 3.0 if net else 2.2, "--" if net else "-")
+        size = float(np.linalg.norm(np.asarray(F, float)))
+        ax.plot([], [], color=color, lw=2.2, linestyle="--" if net else "-",
+                label=f"{name}: {size:.4g} N")  # fmt: skip
+        if size > 0.0:
+            tip = (float(vec[0]), float(vec[1]))
+            ax.annotate(name, tip, color=color, fontsize=10, xytext=(4, 4),
+                        textcoords="offset points")  # fmt: skip
+    ax.plot(0.0, 0.0, "ko", ms=8)
+    points = np.asarray([[0.0, 0.0], *vectors])
+    centre = 0.5 * (points.min(axis=0) + points.max(axis=0))
+    half = 0.65 * max(float(np.max(np.ptp(points, axis=0))), 1e-300)
+    ax.set_xlim(centre[0] - half, centre[0] + half)
+    ax.set_ylim(centre[1] - half, centre[1] + half)
+    ax.set_aspect("equal", adjustable="box")
+    ax.axhline(0, color="k", lw=0.5)
+    ax.axvline(0, color="k", lw=0.5)
+    ax.set_xlabel("$F_x$ (N)")
+    ax.set_ylabel("$F_y$ (N)")
+    check = "" if not np.isfinite(body.residual) else f"; |ΣF − m a| = {body.residual:.2g} N"
+    ax.set_title(f"Forces on {body.particle} at t = {body.t:.6g} s{check}")
+    legend(ax)
+    return ax
+
+
+def _in_plane(F: Sequence[float]) -> FloatArray:
+    """A force's arrow on the page, shape ``(2,)``: along x in one dimension, its
+    x-y projection in three."""
+    out = np.zeros(2)
+    out[: min(len(F), 2)] = np.asarray(F, float)[:2]
+    return out
+
+
 def work_projection(force: ArrayLike, displacement: ArrayLike, *, ax: Axes | None = None) -> Axes:
     """Work as a projection: F, d, the component of F along d, W and the angle (2-D)."""
     from .vectors import angle, component, projection, work

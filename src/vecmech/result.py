@@ -11,6 +11,8 @@ from typing import TYPE_CHECKING, Any, overload
 import numpy as np
 from numpy.typing import NDArray
 
+from .errors import ValidationError
+
 if TYPE_CHECKING:
     import pandas as pd
 
@@ -443,6 +445,49 @@ class Result:
     tension: FloatArray = field(default_factory=lambda: np.zeros((0, 0)))
     _checks: Callable[[Result], list[str]] | None = field(default=None, repr=False)
     _warnings: list[str] | None = field(default=None, repr=False)
+    _free_bodies: Callable[[int], dict[str, Any]] | None = field(default=None, repr=False)
+
+    def set_free_bodies(self, make: Callable[[int], dict[str, Any]]) -> None:
+        """Let ``make(k)`` give the free-body diagrams at recorded row ``k`` (see
+        :meth:`forces`)."""
+        self._free_bodies = make
+
+    def forces(self, t: float | None = None, *, index: int | None = None) -> dict[str, Any]:
+        """Each particle's free-body diagram at a recorded time: every force on it by
+        name, their sum and the check against its acceleration
+        (:class:`vecmech.engine.free_body.FreeBody`, by particle name).
+
+        Parameters
+        ----------
+        t : float, optional
+            A time within the run (s): the recorded time nearest it is taken.
+        index : int, optional
+            Instead of ``t``: a recorded row (negative counts from the end).
+        """
+        if self._free_bodies is None:
+            raise ValidationError(
+                "forces", "this result was read from files: the forces are known to the run "
+                "that made it (run it again, or write them with `vecmech run --forces`)"
+            )  # fmt: skip
+        return self._free_bodies(self._row(t, index))
+
+    def _row(self, t: float | None, index: int | None) -> int:
+        """The recorded row of time ``t`` (the nearest) or of ``index``."""
+        k = self.t.shape[0]
+        if (t is None) == (index is None):
+            raise ValidationError("t", "give a time `t` or an `index`, one of them")
+        if index is not None:
+            if not -k <= index < k:
+                raise ValidationError(
+                    "index", f"must be a recorded row, -{k} to {k - 1}, got {index}"
+                )
+            return int(index % k)
+        assert t is not None
+        t0, t1 = float(self.t[0]), float(self.t[-1])
+        slack = 1e-12 * max(1.0, abs(t0), abs(t1))
+        if not (math.isfinite(t) and t0 - slack <= t <= t1 + slack):
+            raise ValidationError("t", f"must be within the run, {t0:g} to {t1:.9g} s, got {t}")
+        return int(np.argmin(np.abs(self.t - t)))
 
     def check_with(self, checks: Callable[[Result], list[str]]) -> None:
         """Let ``checks(result)`` make :attr:`warnings` (when first read)."""

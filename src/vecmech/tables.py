@@ -9,6 +9,9 @@ rows in well under a second where pandas' ``to_csv`` takes several.
   then ``steps`` and ``work:<force>`` where the run knows them per particle.
 - :func:`event_columns`: ``event, particle, t, x.., vx.., direction``, one row per
   event occurrence, in time order.
+- :func:`force_columns`: ``t, particle, force, Fx.., residual``, one row per
+  force on each particle at each recorded time (the free-body diagrams), then
+  one ``net`` row.
 """
 
 from __future__ import annotations
@@ -27,7 +30,7 @@ from .system import Labels
 if TYPE_CHECKING:
     from .result import Result
 
-__all__ = ["event_columns", "particle_columns", "write_csv", "write_table"]
+__all__ = ["event_columns", "force_columns", "particle_columns", "write_csv", "write_table"]
 
 Columns = Mapping[str, NDArray[Any] | Sequence[Any]]
 
@@ -133,6 +136,29 @@ def write_table(path: Path, columns: Columns, fmt: str = "csv") -> Path:
 
 def _axes(d: int) -> str:
     return "xyz"[:d]
+
+
+def force_columns(result: Result) -> dict[str, NDArray[Any] | Sequence[Any]]:
+    """The free-body diagrams (:meth:`Result.forces`) of every particle at every
+    recorded time, one row per force acting, then a ``net`` row: time (s),
+    particle, force, its components (N) and the diagram's check ``|ΣF - m a|`` (N)."""
+    t, particle, force, F, residual = [], [], [], [], []
+    for k in range(result.t.shape[0]):
+        for body in result.forces(index=k).values():
+            for name, vector in [*body.forces.items(), ("net", body.net)]:
+                t.append(body.t)
+                particle.append(body.particle)
+                force.append(name)
+                F.append(vector)
+                residual.append(body.residual)
+    components = np.asarray(F, dtype=float).reshape(-1, result.d)
+    cols: dict[str, NDArray[Any] | Sequence[Any]] = {
+        "t": np.asarray(t, dtype=float), "particle": particle, "force": force,
+    }  # fmt: skip
+    for j, a in enumerate(_axes(result.d)):
+        cols[f"F{a}"] = components[:, j]
+    cols["residual"] = np.asarray(residual, dtype=float)
+    return cols
 
 
 def particle_columns(result: Result) -> dict[str, NDArray[Any] | Sequence[Any]]:

@@ -80,6 +80,11 @@ def _add_run(sub: Any) -> None:
     r.add_argument(
         "--strict", action="store_true", help="exit 1 when the run has warnings (see the summary)"
     )
+    r.add_argument(
+        "--forces",
+        action="store_true",
+        help="also write the forces table: every force on each particle at each recorded time",
+    )
 
     rs = sub.add_parser("resume", help="finish a checkpointed run in DIR")
     rs.add_argument("dir", help="the run's --out directory")
@@ -126,6 +131,12 @@ def _add_others(sub: Any) -> None:
     """``vecmech plot``, ``demo`` and ``examples``."""
     pl = sub.add_parser("plot", help="draw the standard figures of a `run --out` directory")
     pl.add_argument("dir", help="run directory")
+    pl.add_argument(
+        "--free-body",
+        metavar="PARTICLE",
+        help="draw PARTICLE's free-body diagram instead (the run written with --forces)",
+    )
+    pl.add_argument("--at", type=float, metavar="T", help="the diagram's time (s): the nearest")
 
     dm = sub.add_parser("demo", help="the chapter end to end: figures, animations, a page")
     dm.add_argument(

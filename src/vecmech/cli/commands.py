@@ -46,6 +46,8 @@ def _run(args: argparse.Namespace, caught: list[int]) -> int:
         return fail("--plot needs --out DIR to write the figures into", 2)
     if args.checkpoint_every is not None and out is None:
         return fail("--checkpoint-every needs --out DIR to write checkpoints into", 2)
+    if args.forces and out is None:
+        return fail("--forces needs --out DIR to write the forces table into", 2)
     try:
         every = parse_every(args.checkpoint_every)
         args.file = _scenario_file(args.file)
@@ -59,6 +61,7 @@ def _run(args: argparse.Namespace, caught: list[int]) -> int:
 
     text = Path(args.file).read_text(encoding="utf-8")
     session = Session(out, args.format, text, every, caught)
+    session.forces = args.forces
     if every is None and choose_engine(problem) == "compiled":
         session.stream = False  # one compiled loop: it has no steps to write as it goes
         session.start(problem)
@@ -185,8 +188,27 @@ def cmd_plot(args: argparse.Namespace) -> int:
         result = load_run(args.dir)
     except (OSError, ValueError, KeyError) as exc:
         return fail(f"cannot read run directory {args.dir!r}: {exc}", 2)
+    if args.free_body is not None:
+        return _plot_free_body(Path(args.dir), args.free_body, args.at)
+    if args.at is not None:
+        return fail("--at goes with --free-body PARTICLE", 2)
     plot_run(result, Path(args.dir))
     sys.stdout.write(f"drew {Path(args.dir) / 'figures.png'}\n")
+    return 0
+
+
+def _plot_free_body(out: Path, particle: str, at: float | None) -> int:
+    """``vecmech plot DIR --free-body PARTICLE --at T``: the diagram from the forces table."""
+    from .files import plot_free_body, read_free_body
+
+    if at is None:
+        return fail("--free-body needs --at T, a time of the run (s)", 2)
+    try:
+        body = read_free_body(out, particle, at)
+    except ValidationError as exc:
+        return fail(str(exc), 2)
+    path = plot_free_body(body, out)
+    sys.stdout.write(f"drew {path}\n")
     return 0
 
 

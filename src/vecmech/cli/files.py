@@ -148,14 +148,22 @@ def _write_trajectory(out: Path, result: Any, fmt: str = "csv") -> Path:
     return write_table(out / "trajectory", result.columns(), fmt)
 
 
-def write_tables(out: Path, result: Any, fmt: str, trajectory: bool) -> dict[str, str]:
+def write_tables(
+    out: Path, result: Any, fmt: str, trajectory: bool, forces: bool = False
+) -> dict[str, str]:
     """The trajectory (unless it was streamed), and the ``particles`` and ``events``
-    tables (and ``collisions``, in a run with them) beside it (CSV unless Parquet
-    was asked for), written side by side (pyarrow lets go of the GIL); returns
-    their file names by table."""
+    tables (and ``collisions``, in a run with them; ``forces``, the free-body
+    diagrams, when asked) beside it (CSV unless Parquet was asked for), written
+    side by side (pyarrow lets go of the GIL); returns their file names by table."""
     from concurrent.futures import ThreadPoolExecutor
 
-    from ..tables import collision_columns, event_columns, particle_columns, write_table
+    from ..tables import (
+        collision_columns,
+        event_columns,
+        force_columns,
+        particle_columns,
+        write_table,
+    )
 
     kind = "parquet" if fmt == "parquet" else "csv"
     jobs = {
@@ -165,6 +173,9 @@ def write_tables(out: Path, result: Any, fmt: str, trajectory: bool) -> dict[str
     if result.collision_history.size:
         cols = collision_columns(result)
         jobs["collisions"] = lambda: write_table(out / "collisions", cols, kind)
+    if forces:
+        table = force_columns(result)
+        jobs["forces"] = lambda: write_table(out / "forces", table, kind)
     if trajectory:
         jobs = {"trajectory": lambda: _write_trajectory(out, result, fmt), **jobs}
     with ThreadPoolExecutor(max_workers=len(jobs)) as pool:
@@ -183,3 +194,51 @@ def plot_run(result: Any, out: Path) -> None:
     fig = plot.standard(result)
     fig.savefig(out / "figures.png", dpi=100)
     plt.close(fig)
+
+
+def read_free_body(out: Path, particle: str, at: float) -> Any:
+    """``particle``'s free-body diagram at the recorded time nearest ``at`` from the
+    forces table of the run in ``out`` (a :class:`~vecmech.engine.free_body.FreeBody`
+    whose mass and acceleration, not in the table, are NaN)."""
+    import pandas as pd
+
+    from ..engine.free_body import FreeBody
+
+    summary = json.loads((out / "summary.json").read_text(encoding="utf-8"))
+    name = summary.get("tables", {}).get("forces")
+    if name is None:
+        raise ValidationError("--free-body", f"{out} has no forces table: run it with --forces")
+    path = out / name
+    table = pd.read_parquet(path) if path.suffix == ".parquet" else pd.read_csv(path)
+    rows = table[table["particle"] == particle]
+    if rows.empty:
+        raise ValidationError("--free-body", f"no particle {particle!r} in the run")
+    times = rows["t"].to_numpy()
+    if not (math.isfinite(at) and times.min() - 1e-12 <= at <= times.max() + 1e-12):
+        raise ValidationError(
+            "--at", f"must be within the run, {times.min():g} to {times.max():.9g} s, got {at}"
+        )
+    t = float(times[abs(times - at).argmin()])
+    rows = rows[rows["t"] == t]
+    axes = [c for c in ("Fx", "Fy", "Fz") if c in rows]
+    vectors = {str(r["force"]): tuple(float(r[a]) for a in axes) for _, r in rows.iterrows()}
+    net = vectors.pop("net")
+    nan = (math.nan,) * len(axes)
+    return FreeBody(particle, t, math.nan, vectors, net, nan, float(rows["residual"].iloc[0]))
+
+
+def plot_free_body(body: Any, out: Path) -> Path:
+    """Draw ``body`` into ``out/free-body-<particle>-<t>.png``; returns the path."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from .. import plot
+
+    fig, ax = plt.subplots(figsize=(6.4, 5.6), layout="constrained")
+    plot.free_body(body, ax=ax)
+    path = out / f"free-body-{body.particle}-{body.t:.6g}s.png"
+    fig.savefig(path, dpi=100)
+    plt.close(fig)
+    return path

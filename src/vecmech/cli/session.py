@@ -41,6 +41,8 @@ class Session:
         #: the stop signals caught so far (see :func:`stop_signals`)
         self.caught: list[int] = [] if caught is None else caught
         self.stream = out is not None and fmt == "csv"
+        #: whether to write the free-body diagrams' table (``--forces``)
+        self.forces = False
 
     @property
     def interrupted(self) -> bool:
@@ -141,7 +143,9 @@ class Session:
         if self.stream:
             self.flush(result.names, result.t, result.x, result.v)
             tables["trajectory"] = "trajectory.csv"
-        tables.update(write_tables(self.out, result, self.fmt, trajectory=not self.stream))
+        tables.update(
+            write_tables(self.out, result, self.fmt, trajectory=not self.stream, forces=self.forces)
+        )
         write_csv(self.out / "ledger.csv", result.ledger_columns())
         summary["tables"] = {**tables, "ledger": "ledger.csv"}
         write_atomic(self.out / "summary.json", to_json(summary))

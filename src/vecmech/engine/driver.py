@@ -39,6 +39,7 @@ from ..events import Plane
 from ..integrators import Dynamics, StepResult
 from ..result import Contact, Event, Result
 from ..roots import UNRESOLVED, unresolved
+from . import free_body
 from .ledger import Ledger
 from .locate import TAUT, Hit, event_hits, sort_hits, step_rule_crossings
 from .pairs import PairError, Pairs
@@ -232,6 +233,7 @@ class Run:
             res.constraint_forces = p.constraint_forces
             res.tension = rec.column("tension")
         res.check_with(partial(warnings_of, p))
+        free_body.attach(res, p)
         return res
 
     def stopped_at_start(self, message: str) -> Result:

@@ -21,6 +21,7 @@ import numpy as np
 
 from ..errors import ValidationError
 from ..result import Result
+from . import free_body
 from .driver import Run
 from .problem import Problem
 from .trust import warnings_of
@@ -101,6 +102,7 @@ def execute(
             if progress is not None:
                 progress(1.0)
             res.check_with(partial(warnings_of, problem))
+            free_body.attach(res, problem)
             return res
         if res == "stopped":
             return Run(problem).stopped_at_start(_STOPPED)
