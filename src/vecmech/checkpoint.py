@@ -33,6 +33,7 @@ _ARRAYS = (
     "carry",
     "frozen",
     "taut",
+    "stuck",
     "resting",
     "quad_work",
     "rec_t",

@@ -91,6 +91,14 @@ class Constraint:
     transitions: ClassVar[tuple[str, str]] = ("slack", "taut")
     #: What its multiplier is called (the summary's and the figures' word).
     force_word: ClassVar[str] = "tension"
+    #: Friction's coefficients: none but on a rough surface.
+    mu_s: float = 0.0
+    mu_k: float = 0.0
+
+    @property
+    def rough(self) -> bool:
+        """Whether it has friction (a rough :class:`Surface`)."""
+        return False
 
     def __init__(self, ends: list[str], length: float | None, name: str | None) -> None:
         self.ends = ends
@@ -311,6 +319,17 @@ class Surface(Constraint):
         Default False (held on it both ways).
     name : str, optional
         Default ``"surface"``.
+    mu_s, mu_k : float, optional
+        Coulomb friction: the static and the kinetic coefficient (``0 <= mu_k <=
+        mu_s``; ``mu_k`` defaults to ``mu_s``, both to 0, frictionless). A rough
+        surface's friction is a force of its own, ``"<name> friction"``: while
+        the particle slides, ``mu_k |N|`` against its sliding velocity; while it
+        is at rest, whatever holds it there (it stays put, to the bit) as long as
+        that is at most ``mu_s |N|``. It stops where its sliding speed reaches
+        zero (event ``"stop"``) and then sticks or slides on, by the static test;
+        a particle at rest starts to slide where the static limit is passed (event
+        ``"slip"``). A landing's tangential impulse is at most ``mu_k`` times its
+        normal impulse and never reverses the sliding (point masses have no spin).
     """
 
     kind = "surface"
@@ -325,6 +344,8 @@ class Surface(Constraint):
         side: str = "outside",
         unilateral: bool = False,
         name: str | None = None,
+        mu_s: float = 0.0,
+        mu_k: float | None = None,
     ) -> None:
         if particle is None:
             raise ValidationError("particle", "a surface holds one `particle`")
@@ -339,6 +360,18 @@ class Surface(Constraint):
         super().__init__([str(particle)], None, name)
         self.shape, self.side, self.unilateral = shape, side, unilateral
         self._s = 1.0 if side == "outside" else -1.0
+        self.mu_s = check_positive(mu_s, "mu_s", allow_zero=True)
+        self.mu_k = self.mu_s if mu_k is None else check_positive(mu_k, "mu_k", allow_zero=True)
+        if self.mu_k > self.mu_s:
+            raise ValidationError(
+                "mu_k", f"must be at most mu_s ({self.mu_s:g}): kinetic friction is not "
+                f"above static, got {self.mu_k:g}"
+            )  # fmt: skip
+
+    @property
+    def rough(self) -> bool:
+        """Whether it has friction."""
+        return self.mu_s > 0.0
 
     def _bind_points(self, d: int, at: str) -> None:
         self.shape.bind(d, f"{at}.shape")
@@ -384,6 +417,12 @@ class ConstraintSet:
     names : list of str, length c
     active : ndarray of bool, shape (c,)
         Which hold now (a slack string does not): one run's, see :meth:`for_run`.
+    rough : list of int
+        The constraints with friction (rough surfaces), in order.
+    friction_names : list of str
+        Their friction forces' names, ``"<name> friction"``.
+    stuck : ndarray of bool, shape (c,)
+        Which rough surfaces hold their particle at rest by static friction.
     """
 
     def __init__(self, items: Sequence[Constraint], system: System, field: str) -> None:
@@ -393,13 +432,38 @@ class ConstraintSet:
             c.bind(system, f"{field}[{k}]")
         self._w = 1.0 / system.m
         self.active = np.array([abs(c.level(system.x)) <= 1e-9 * c.L for c in self.items])
+        self.rough = [k for k, c in enumerate(self.items) if c.rough]
+        self.friction_names = [f"{self.items[k].name} friction" for k in self.rough]
+        self.stuck = np.zeros(len(self.items), dtype=bool)
+        self.heading: dict[int, FloatArray] = {}
         self._check_start(system, field)
+        self._check_rough(field)
 
     def for_run(self) -> ConstraintSet:
-        """A copy whose :attr:`active` is a run's own (a problem may run again)."""
+        """A copy whose :attr:`active` and :attr:`stuck` are a run's own (a problem
+        may run again)."""
         out = copy.copy(self)
-        out.active = self.active.copy()
+        out.active, out.stuck, out.heading = self.active.copy(), self.stuck.copy(), {}
         return out
+
+    @property
+    def rows(self) -> int:
+        """The rows of the per-force arrays they add: each one's force, then each
+        rough one's friction."""
+        return len(self.items) + len(self.rough)
+
+    def _check_rough(self, field: str) -> None:
+        """A rough surface's particle may be held by nothing else (its friction
+        would change the other constraints' forces)."""
+        for k in self.rough:
+            i = self.items[k].i
+            for other, c in enumerate(self.items):
+                if other != k and i in self._ends(c):
+                    raise ValidationError(
+                        f"{field}[{k}].mu_s",
+                        f"{self.items[k].ends[0]!r} is also held by {c.kind} {c.name!r}: "
+                        "friction goes with a particle held by its surface alone, for now",
+                    )
 
     @property
     def unilateral(self) -> bool:
@@ -530,14 +594,87 @@ class ConstraintSet:
 
     def forces(self, x: FloatArray, v: FloatArray, F: FloatArray) -> FloatArray:
         """Each constraint's force on each particle at the state ``x, v (n, d)``
-        under the other forces' total ``F (n, d)``: ``-λ G_p``, shape ``(c, n, d)``."""
+        under the other forces' total ``F (n, d)``: ``-λ G_p``; then each rough
+        surface's friction there; shape ``(rows, n, d)``."""
         lam, G = self._multipliers(x, v, F)
-        out = np.zeros((len(self), *x.shape))
+        out = np.zeros((self.rows, *x.shape))
         for (k, c), Gc in zip(self._live(), G, strict=True):
             out[k, c.i] = -lam[k] * Gc[0]
             if c.j >= 0 and Gc[1] is not None:
                 out[k, c.j] = -lam[k] * Gc[1]
+        out[len(self) :] = self.friction(x, v, F, lam)
         return out
+
+    # -- friction --------------------------------------------------------------------
+    def friction(self, x: FloatArray, v: FloatArray, F: FloatArray, lam: FloatArray) -> FloatArray:
+        """Each rough surface's friction at the state ``x, v (n, d)`` under the
+        applied forces' total ``F (n, d)`` and the multipliers ``lam (c,)``, shape
+        ``(f, n, d)``: static (what cancels ``F``'s tangential part) while
+        :attr:`stuck`, else kinetic, ``mu_k |N|`` against the sliding velocity (from
+        rest: against ``F``'s tangential part)."""
+        out = np.zeros((len(self.rough), *x.shape))
+        for j, k in enumerate(self.rough):
+            if not self.active[k]:
+                continue  # (a particle off its surface feels no friction)
+            c = self.items[k]
+            normal = c.gradient(x)[0]
+            push = _tangential(F[c.i], normal)
+            if self.stuck[k]:
+                out[j, c.i] = -push
+                continue
+            slide = _tangential(v[c.i], normal)
+            heading = self.heading.get(k)
+            if heading is not None and float(slide @ heading) <= 0.0:
+                slide = heading  # past its stop, inside a step: see aim()
+            speed = math.sqrt(float(slide @ slide))
+            along = slide if speed > 0.0 else push
+            size = speed if speed > 0.0 else math.sqrt(float(push @ push))
+            if size > 0.0:
+                out[j, c.i] = (-c.mu_k * abs(float(lam[k])) / size) * along
+        return out
+
+    def aim(self, x: FloatArray, v: FloatArray) -> None:
+        """Take the sliding directions at the state ``x, v`` that a step starts from:
+        inside the step, friction keeps pushing against that direction where the
+        velocity has turned past it. The step's path then goes smoothly through
+        the stop (where the velocity along that direction is zero, and the run
+        stops the particle), instead of chattering about it."""
+        self.heading = {}
+        for k in self.rough:
+            slide = self.sliding(k, x, v)
+            speed = math.sqrt(float(slide @ slide))
+            if speed > 0.0:
+                self.heading[k] = slide / speed
+
+    def static_margin(self, k: int, x: FloatArray, v: FloatArray, F: FloatArray) -> float:
+        """``mu_s |N| - |F_t|`` (N) of rough surface ``k`` at a state under the
+        applied forces' total ``F (n, d)``: how far static friction is from its
+        limit (negative: it cannot hold the particle at rest)."""
+        c = self.items[k]
+        N = abs(float(self.tensions(x, v, F)[k]))
+        push = _tangential(F[c.i], c.gradient(x)[0])
+        return c.mu_s * N - math.sqrt(float(push @ push))
+
+    def sliding(self, k: int, x: FloatArray, v: FloatArray) -> FloatArray:
+        """Rough surface ``k``'s particle's velocity along the surface, shape ``(d,)``."""
+        c = self.items[k]
+        return _tangential(v[c.i], c.gradient(x)[0])
+
+    def stuck_rows(self, n: int) -> NDArray[np.bool_]:
+        """The particles static friction holds at rest, shape ``(n,)``."""
+        out = np.zeros(n, dtype=bool)
+        for k in self.rough:
+            if self.stuck[k] and self.active[k]:
+                out[self.items[k].i] = True
+        return out
+
+    def stick_where_still(self, x: FloatArray, v: FloatArray, F: FloatArray) -> None:
+        """Let every rough surface whose particle is at rest at ``x, v`` stick
+        where static friction can hold it (``F (n, d)`` the applied forces)."""
+        for k in self.rough:
+            c = self.items[k]
+            if self.active[k] and not np.any(v[c.i] != 0.0):
+                self.stuck[k] = self.static_margin(k, x, v, F) >= 0.0
 
     def _multipliers(
         self, x: FloatArray, v: FloatArray, F: FloatArray
@@ -557,6 +694,11 @@ class ConstraintSet:
         ])  # fmt: skip
         lam[[k for k, _ in live]] = _solve(self._coupling([c for _, c in live], G), rhs)
         return lam, G
+
+
+def _tangential(u: FloatArray, normal: FloatArray) -> FloatArray:
+    """``u`` less its part along the unit ``normal``, shape ``(d,)``."""
+    return np.asarray(u - float(u @ normal) * normal)
 
 
 def _solve(A: FloatArray, b: FloatArray) -> FloatArray:

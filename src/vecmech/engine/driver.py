@@ -41,11 +41,11 @@ from ..result import Contact, Event, Result
 from ..roots import UNRESOLVED, unresolved
 from . import free_body
 from .ledger import Ledger
-from .locate import TAUT, Hit, event_hits, sort_hits, step_rule_crossings
+from .locate import GRIP, TAUT, Hit, event_hits, sort_hits, step_rule_crossings
 from .pairs import PairError, Pairs
 from .problem import Problem
 from .recorder import Recorder
-from .slack import slacken_at_start, switch, transition_hits
+from .slack import settle_at_start, switch, transition_hits
 from .trust import resolving_step, warnings_of
 from .walls import Walls
 
@@ -159,10 +159,10 @@ class Run:
         self._started = True
         self.x, self.v = self.x.copy(), self.v.copy()
         self.F = self._eval(self.t, self.x, self.v)
-        if self.held is not None and self.held.unilateral:
+        if self.held is not None and self._transitions:
             applied = self.F[: len(self.problem.forces)].sum(axis=0)
-            if slacken_at_start(self.held, self.x, self.v, applied):
-                self.F = self._eval(self.t, self.x, self.v)  # (without the slack strings' pull)
+            if settle_at_start(self.held, self.x, self.v, applied):
+                self.F = self._eval(self.t, self.x, self.v)  # (slack strings', stuck friction)
         self._record()
         self._release(self.F)
         if self.pairs.collisions is not None:  # spheres at rest, pressed together, rest
@@ -257,6 +257,7 @@ class Run:
             "carry": np.zeros(0) if self.carry is None else self.carry,
             "frozen": self.frozen,
             "taut": np.zeros(0, bool) if self.held is None else self.held.active,
+            "stuck": np.zeros(0, bool) if self.held is None else self.held.stuck,
             **self.walls.state(),
             **self.pairs.state(),
             **self.ledger.state(),
@@ -277,6 +278,7 @@ class Run:
         self.frozen = np.array(st["frozen"], dtype=bool)
         if self.held is not None:
             self.held.active = np.array(st.get("taut", self.held.active), dtype=bool)
+            self.held.stuck = np.array(st.get("stuck", self.held.stuck), dtype=bool)
         self.walls.restore(st)
         self.pairs.restore(st)
         self.ledger.restore(st)
@@ -368,6 +370,8 @@ class Run:
     ) -> StepResult:
         """The integrator's step of ``h`` from ``x, v`` (the rows ``rows`` of the
         system, or all of it), with held particles put back where they are held."""
+        if self.held is not None and self.held.rough:
+            self.held.aim(x, v)  # (friction's directions from the step's start)
         try:
             r = self.problem.integrator.step(
                 self.dyn if dyn is None else dyn, t, x, v, h, F, carry=carry
@@ -393,7 +397,8 @@ class Run:
         start; the system's ``rows``, or all of it); True if anything changed."""
         x1, v1 = r.x, r.v
         changed = False
-        frozen = self.frozen if rows is None else self.frozen[rows]
+        pinned = self._pinned()
+        frozen = pinned if rows is None else pinned[rows]
         if frozen.any():
             x1[frozen] = x0[frozen]
             v1[frozen] = v0[frozen]
@@ -404,8 +409,20 @@ class Run:
         r.held += self.pairs.hold(x1, v1, self._inverse_masses(), F.sum(axis=0))
         return True
 
+    @property
+    def _transitions(self) -> bool:
+        """Whether the constraints can change how they hold (strings, rough surfaces)."""
+        return self.held is not None and (self.held.unilateral or bool(self.held.rough))
+
+    def _pinned(self) -> NDArray[np.bool_]:
+        """The particles that keep their state through a step: the frozen ones, and
+        those static friction holds at rest, shape ``(n,)``."""
+        if self.held is None or not self.held.rough:
+            return self.frozen
+        return self.frozen | self.held.stuck_rows(self.frozen.shape[0])
+
     def _held(self) -> NDArray[np.bool_]:
-        out = self.frozen.copy()
+        out = self._pinned().copy()
         if self.walls.box is not None:
             out |= self.walls.held_rows()
         out[self.pairs.resting_rows()] = True
@@ -543,10 +560,13 @@ class Run:
             hits += self._pair_hits(seg, trial, live)
         events = self.problem.events
         hits += event_hits(events, seg.x, seg.v, x1, v1, seg.h, live, seg.first, dense, rows)
-        if self.held is not None and self.held.unilateral:
+        if self.held is not None and self._transitions:
             p = self.problem
             restep = partial(self._restep, seg)
-            hits += transition_hits(self.held, p.forces, p.system.m, seg.t, trial, seg.h, restep)
+            start = (seg.x, seg.v)
+            hits += transition_hits(
+                self.held, p.forces, p.system.m, seg.t, start, trial, seg.h, restep
+            )
         return sort_hits(hits)
 
     def _pair_hits(self, seg: _Segment, trial: StepResult, live: NDArray[np.bool_]) -> list[Hit]:
@@ -681,7 +701,7 @@ class Run:
         xc, vc = re.x, re.v
         on_walls = [hit for hit in contact if hit.kind == 0 and hit.other < 0]
         pairs = [hit for hit in contact if hit.kind == 0 and hit.other >= 0]
-        strings = [hit for hit in contact if hit.kind == TAUT]
+        strings = [hit for hit in contact if hit.kind in (TAUT, GRIP)]
         if on_walls:
             self.walls.place(on_walls, xc)
         Fpre = self._eval(seg.t + tau, xc, vc, seg.dyn)
@@ -701,9 +721,12 @@ class Run:
             self.ledger.add_collisions(change)
         tied, m = self.held, self.problem.system.m
         if strings and tied is not None:  # (a taut string's jerk changes vc)
+            applied = Fpre[: len(self.problem.forces)].sum(axis=0)
             for hit in strings:
-                work, event = switch(tied, hit, seg.t + tau, xc, vc, m, self._names[hit.row])
-                self.ledger.add_constraint(hit.event, work)
+                name = self._names[hit.row]
+                changes, event = switch(tied, hit, seg.t + tau, xc, vc, m, name, applied)
+                for row, work in changes:
+                    self.ledger.add_constraint(row, work)
                 self.event_log.append(event)
         again = seg.dyn.velocity_dependent or bool(strings)
         Fpost = self._eval(seg.t + tau, xc, vc, seg.dyn) if again else Fpre
@@ -834,7 +857,7 @@ class Run:
         ke = float(0.5 * np.sum(p.system.m * np.sum(self.v * self.v, axis=1)))
         U = np.asarray([self._potential(f) for f in p.forces.forces])
         if p.constraints is not None:
-            U = np.concatenate([U, np.zeros(len(p.constraints))])  # (a constraint stores none)
+            U = np.concatenate([U, np.zeros(p.constraints.rows)])  # (a constraint stores none)
         return ke, U, self.ledger.work(U)
 
     def _record(self) -> None:

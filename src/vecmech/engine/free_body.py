@@ -21,6 +21,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
+from ..constraints import Constraint, ConstraintSet
 from ..integrators import Dynamics
 from ..result import Result
 from .problem import Problem
@@ -98,20 +99,40 @@ def _named_forces(
     F = forces.evaluate(t, x, v, problem.system.m)[: len(forces)]
     forces.nfev = count
     out = dict(zip(forces.names, F, strict=True))
-    held = problem.constraints
+    held = _held_at(problem, result, k, t, x, v)
     if held is not None:
         lam = result.tension[k]
         for c, name, lam_c in zip(held.items, held.names, lam, strict=True):
             out[name] = _constraint_force(c, x, float(lam_c))
+        applied = F.sum(axis=0)
+        out.update(zip(held.friction_names, held.friction(x, v, applied, lam), strict=True))
     out.update(_wall_forces(problem, x, v, sum(out.values(), np.zeros_like(x))))
     return out
 
 
-def _constraint_force(c: object, x: FloatArray, lam: float) -> FloatArray:
-    """``-λ G_p`` on each of constraint ``c``'s particles, shape ``(n, d)``."""
-    from ..constraints import Constraint
+def _held_at(
+    problem: Problem, result: Result, k: int, t: float, x: FloatArray, v: FloatArray
+) -> ConstraintSet | None:
+    """The problem's constraints as they held at row ``k``: those with a multiplier
+    and every bilateral one; stuck, each rough surface whose particle is at rest
+    where static friction holds it."""
+    held = problem.constraints
+    if held is None:
+        return None
+    held = held.for_run()
+    lam = result.tension[k]
+    held.active = np.array([lam[j] != 0.0 or not c.unilateral for j, c in enumerate(held.items)])
+    if held.rough:
+        forces = problem.forces
+        count = forces.nfev
+        applied = forces.evaluate(t, x, v, problem.system.m)[: len(forces)].sum(axis=0)
+        forces.nfev = count
+        held.stick_where_still(x, v, applied)
+    return held
 
-    assert isinstance(c, Constraint)
+
+def _constraint_force(c: Constraint, x: FloatArray, lam: float) -> FloatArray:
+    """``-λ G_p`` on each of constraint ``c``'s particles, shape ``(n, d)``."""
     out = np.zeros_like(x)
     if lam == 0.0:
         return out
@@ -154,15 +175,9 @@ def _acceleration(
     problem: Problem, result: Result, k: int, t: float, x: FloatArray, v: FloatArray
 ) -> FloatArray:
     """The run's acceleration at row ``k``, shape ``(n, d)``: its dynamics'
-    (constraints held as at that time: those with a multiplier, and every
-    bilateral one), with no motion into a wall a particle rests on."""
-    held = problem.constraints
-    if held is not None:
-        held = held.for_run()
-        lam = result.tension[k]
-        held.active = np.array(
-            [lam[j] != 0.0 or not c.unilateral for j, c in enumerate(held.items)]
-        )
+    (constraints held as at that time, :func:`_held_at`), with no motion into a
+    wall a particle rests on, and none of a particle static friction holds."""
+    held = _held_at(problem, result, k, t, x, v)
     forces = problem.forces
     count = forces.nfev
     dynamics = Dynamics(forces, problem.system.m, constraints=held)
@@ -170,6 +185,8 @@ def _acceleration(
     forces.nfev = count
     a = dynamics.accel(per)
     a[_resting(problem, x, v, per.sum(axis=0)) >= 0] = 0.0
+    if held is not None:
+        a[held.stuck_rows(x.shape[0])] = 0.0
     return a
 
 

@@ -45,7 +45,10 @@ class Ledger:
         self.quad = problem.quadrature
         #: The forces' rows of :attr:`quad` alone (the constraints' work is their power's).
         self._quad_forces = self.quad.copy()
-        self._tail = slice(len(problem.forces), None)  # (the constraints' rows)
+        k, held = len(problem.forces), problem.constraints
+        # (the constraints' rows; a rough surface's friction, after them, is a force
+        # along the motion, booked as the forces are)
+        self._tail = slice(k, k + (0 if held is None else len(held)))
         self._quad_forces[self._tail] = False
         self.quad_work = np.zeros(len(problem.work_names))  # (forces, then constraints)
         self.boundary_work = 0.0
@@ -67,7 +70,8 @@ class Ledger:
         motion: tuple[FloatArray, FloatArray, float] | None = None,
     ) -> None:
         """Add one (sub)step from ``x0`` to ``x1 (n, d)`` with per-force arrays
-        ``F0, F1 (k, n, d)`` (with constraints, ``(k + c, n, d)``, theirs last).
+        ``F0, F1 (k, n, d)`` (with constraints, ``(k + c + f, n, d)``: theirs
+        after the forces', then the rough surfaces' friction, booked as a force).
 
         ``work (k, n)`` is the integrator's own integral of ``F · v`` over the step
         (``None`` for methods without one); rows ``held`` by a constraint (frozen,

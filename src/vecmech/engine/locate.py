@@ -18,7 +18,7 @@ from numpy.typing import NDArray
 from ..events import Plane, dense_transitions, hermite_coefficients, transitions
 from ..integrators import DenseOutput
 
-__all__ = ["TAUT", "Hit", "event_hits", "sort_hits", "step_rule_crossings"]
+__all__ = ["GRIP", "TAUT", "Hit", "event_hits", "sort_hits", "step_rule_crossings"]
 
 FloatArray = NDArray[np.float64]
 
@@ -28,7 +28,7 @@ class Hit:
     """One crossing inside a step, at fraction ``s`` of it."""
 
     s: float
-    kind: int  # 0 contact (a wall, or a pair with ``other``), 1 event, TAUT a string
+    kind: int  # 0 contact (a wall, or a pair with ``other``), 1 event, TAUT a string, GRIP friction
     row: int
     axis: int = 0
     side: int = 0
@@ -39,6 +39,8 @@ class Hit:
 
 #: The :attr:`Hit.kind` of a string going slack or taut (:mod:`.slack`).
 TAUT = 2
+#: The :attr:`Hit.kind` of a particle on a rough surface stopping or starting to slip.
+GRIP = 3
 
 
 def sort_hits(hits: list[Hit]) -> list[Hit]:

@@ -146,7 +146,7 @@ class Problem:
             max_energy_error=_energy_bound(max_energy_error, max_energy_drift),
             timeout=None if timeout is None else check_positive(timeout, "timeout"),
             potential0=np.concatenate(  # (a rod stores no energy)
-                [_start_potentials(force_set, shared), np.zeros(0 if held is None else len(held))]
+                [_start_potentials(force_set, shared), np.zeros(0 if held is None else held.rows)]
             ),
             constraints=held,
         )
@@ -169,8 +169,10 @@ class Problem:
 
     @property
     def work_names(self) -> list[str]:
-        """The work ledger's columns: each force's name, then each constraint's."""
-        return [*self.forces.names, *self.constraint_names]
+        """The work ledger's columns: each force's name, then each constraint's,
+        then each rough surface's friction's."""
+        friction = [] if self.constraints is None else self.constraints.friction_names
+        return [*self.forces.names, *self.constraint_names, *friction]
 
     @property
     def step_bound(self) -> float:
@@ -212,7 +214,7 @@ class Problem:
         other force's work is a quadrature of ``F · v`` over each step.
         """
         forces = [not (f.conservative and not f.velocity_dependent) for f in self.forces.forces]
-        held = [True] * len(self.constraint_names)
+        held = [True] * (0 if self.constraints is None else self.constraints.rows)
         return np.asarray(forces + held, bool)  # (a constraint's: its power's trapezoid)
 
 

@@ -1,19 +1,24 @@
-"""Where a string goes slack or comes taut: the transitions' times inside a step,
+"""Where a constraint changes how it holds: the transitions' times inside a step,
 the switch at each, and the strings that start slack.
 
-A string (or a pulley) that holds goes slack where its tension would turn
-negative; one that is slack comes taut where its length is reached. Both are
-found on the method's own re-steps from the step's start: the tension at the
-re-stepped state (the string held), or the string's level ``|r| - L`` there (the
-string slack), is a function of the re-step's length whose root scipy's
-``brentq`` brackets to adjacent floats. A sign change inside a step that the
-step's end does not show (a tension that dips below zero and recovers within
-one step, a slack string that reaches its length and falls back) is not seen:
-take a shorter step for such motion.
+A string (or a pulley, or a particle resting on a surface) that holds lets go
+where its multiplier would turn negative; one that is slack holds again where
+its level comes back to zero. On a rough surface, a sliding particle stops where
+its velocity along the surface reverses, and one held at rest by static friction
+starts to slip where the static limit ``mu_s |N|`` is passed. Each is found on
+the method's own re-steps from the step's start: the tension (the string held),
+the level ``|r| - L`` (slack), the sliding velocity along its direction at the
+step's start, or the static margin ``mu_s |N| - |F_t|`` at the re-stepped state
+is a function of the re-step's length whose root scipy's ``brentq`` brackets to
+adjacent floats. A sign change inside a step that the step's end does not show (a
+tension that dips below zero and recovers within one step, a slack string that
+reaches its length and falls back) is not seen: take a shorter step for such
+motion.
 """
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable
 
 import numpy as np
@@ -23,9 +28,9 @@ from ..constraints import ConstraintSet
 from ..forces import ForceSet
 from ..integrators import StepResult
 from ..result import Event
-from .locate import TAUT, Hit
+from .locate import GRIP, TAUT, Hit
 
-__all__ = ["slacken_at_start", "switch", "transition_hits"]
+__all__ = ["settle_at_start", "switch", "transition_hits"]
 
 FloatArray = NDArray[np.float64]
 
@@ -35,18 +40,38 @@ def transition_hits(
     forces: ForceSet,
     m: FloatArray,
     t: float,
+    start: tuple[FloatArray, FloatArray],
     trial: StepResult,
     h: float,
     restep: Callable[[float], StepResult],
 ) -> list[Hit]:
-    """The transitions of ``held``'s strings inside the step of ``h`` from time
-    ``t`` to ``trial``: one :class:`Hit` each (kind :data:`TAUT`, ``event`` the
-    constraint's index, ``direction`` +1 taut and -1 slack), located on
-    ``restep(tau)``, the method's own step of ``tau`` from the step's start."""
+    """The transitions of ``held``'s unilateral and rough constraints inside the
+    step of ``h`` from time ``t`` and state ``start = (x0, v0)`` to ``trial``,
+    located on ``restep(tau)``, the method's own step of ``tau`` from the step's
+    start: one :class:`Hit` each, ``event`` the constraint's index; kind
+    :data:`TAUT` (``direction`` +1 taut, -1 slack) or :data:`GRIP` (+1 slip,
+    -1 stop)."""
+    applied = None if trial.F1 is None else trial.F1[: len(forces)].sum(axis=0)
+    if applied is None and (held.unilateral or held.rough):
+        applied = forces.evaluate(t + h, trial.x, trial.v, m).sum(axis=0)
+    out = _string_hits(held, forces, m, t, trial, h, restep, applied)
+    return out + _grip_hits(held, forces, m, t, start, trial, h, restep, applied)
+
+
+def _string_hits(
+    held: ConstraintSet,
+    forces: ForceSet,
+    m: FloatArray,
+    t: float,
+    trial: StepResult,
+    h: float,
+    restep: Callable[[float], StepResult],
+    applied: FloatArray | None,
+) -> list[Hit]:
+    """The strings' (and resting surfaces') slack and taut transitions."""
     strings = [k for k, c in enumerate(held.items) if c.unilateral]
     if not strings:
         return []
-    applied = None if trial.F1 is None else trial.F1[: len(forces)].sum(axis=0)
     tension = _tension(held, forces, m, t + h, trial.x, trial.v, applied)
     out = []
     for k in strings:
@@ -61,6 +86,48 @@ def transition_hits(
             return -held.items[k].level(re.x)
 
         out.append(Hit(_root(level, h) / h, TAUT, c.i, event=k, direction=-1 if taut else 1))
+    return out
+
+
+def _grip_hits(
+    held: ConstraintSet,
+    forces: ForceSet,
+    m: FloatArray,
+    t: float,
+    start: tuple[FloatArray, FloatArray],
+    trial: StepResult,
+    h: float,
+    restep: Callable[[float], StepResult],
+    applied: FloatArray | None,
+) -> list[Hit]:
+    """The rough surfaces' stops (the sliding velocity reverses) and slips (the
+    static margin turns negative)."""
+    out = []
+    for k in held.rough:
+        if not held.active[k]:
+            continue
+        row = held.items[k].i
+        if held.stuck[k]:
+            assert applied is not None
+            if held.static_margin(k, trial.x, trial.v, applied) >= 0.0:
+                continue
+
+            def margin(tau: float, k: int = k) -> float:
+                re = restep(tau)
+                F = forces.evaluate(t + tau, re.x, re.v, m).sum(axis=0)
+                return held.static_margin(k, re.x, re.v, F)
+
+            out.append(Hit(_root(margin, h) / h, GRIP, row, event=k, direction=1))
+            continue
+        d0 = held.sliding(k, *start)
+        if not np.any(d0 != 0.0) or float(held.sliding(k, trial.x, trial.v) @ d0) > 0.0:
+            continue  # (from rest, or still sliding the same way)
+
+        def along(tau: float, k: int = k, d0: FloatArray = d0) -> float:
+            re = restep(tau)
+            return float(held.sliding(k, re.x, re.v) @ d0)
+
+        out.append(Hit(_root(along, h) / h, GRIP, row, event=k, direction=-1))
     return out
 
 
@@ -99,32 +166,100 @@ def switch(
     v: FloatArray,
     m: FloatArray,
     particle: str,
-) -> tuple[float, Event]:
-    """Turn ``hit``'s string slack or taut at time ``t``, state ``x, v (n, d)`` of
-    particles of masses ``m (n,)``; ``v`` is changed in place by a taut string's
-    jerk, which takes the ends' velocity along it. Returns the kinetic energy the
-    jerk gave (J: the string's work) and the event to log for ``particle``."""
-    k, taut = hit.event, hit.direction > 0
-    held.active[k] = taut
-    work = 0.0
-    if taut:
-        before = _kinetic(m, v)
-        v[:] = held.rattle(x, v)
-        work = _kinetic(m, v) - before
-    row = hit.row
+    applied: FloatArray,
+) -> tuple[list[tuple[int, float]], Event]:
+    """Make ``hit``'s transition at time ``t``, state ``x, v (n, d)`` of particles
+    of masses ``m (n,)`` under the applied forces' total ``applied (n, d)``; ``v``
+    is changed in place (a taut string's jerk takes the ends' velocity along it, a
+    landing's friction some of the sliding, a stop the rest). Returns the kinetic
+    energy each changed (J) by its row among the constraints' per-force rows
+    (:attr:`ConstraintSet.rows`: the string's work, the friction's), and the event
+    to log for ``particle``."""
+    k, row = hit.event, hit.row
+    changes: list[tuple[int, float]] = []
+    if hit.kind == GRIP:
+        word = _grip(held, k, x, v, m, applied, changes)
+    else:
+        taut = hit.direction > 0
+        held.active[k] = taut
+        word = held.items[k].transitions[int(taut)]
+        if taut:
+            before = _kinetic(m, v)
+            v[:] = held.rattle(x, v)
+            changes.append((k, _kinetic(m, v) - before))
+            if k in held.rough:
+                _landing_friction(held, k, x, v, m, before - _kinetic(m, v), applied, changes)
     event = Event(held.names[k], float(t), particle, tuple(map(float, x[row])),
-                  tuple(map(float, v[row])), held.items[k].transitions[int(taut)])  # fmt: skip
-    return work, event
+                  tuple(map(float, v[row])), word)  # fmt: skip
+    return changes, event
+
+
+def _friction_row(held: ConstraintSet, k: int) -> int:
+    """Rough constraint ``k``'s friction's row among the constraints' rows."""
+    return len(held) + held.rough.index(k)
+
+
+def _grip(
+    held: ConstraintSet,
+    k: int,
+    x: FloatArray,
+    v: FloatArray,
+    m: FloatArray,
+    applied: FloatArray,
+    changes: list[tuple[int, float]],
+) -> str:
+    """A stop (the particle put at rest, then stuck where static friction holds
+    it) or a slip (let go); the event's word."""
+    if held.stuck[k]:
+        held.stuck[k] = False
+        return "slip"
+    i = held.items[k].i
+    before = _kinetic(m, v)
+    v[i] = 0.0  # (its sliding speed is zero to rounding here)
+    held.heading.pop(k, None)
+    changes.append((_friction_row(held, k), _kinetic(m, v) - before))
+    held.stuck[k] = held.static_margin(k, x, v, applied) >= 0.0
+    return "stop"
+
+
+def _landing_friction(
+    held: ConstraintSet,
+    k: int,
+    x: FloatArray,
+    v: FloatArray,
+    m: FloatArray,
+    taken: float,
+    applied: FloatArray,
+    changes: list[tuple[int, float]],
+) -> None:
+    """A landing's friction on rough surface ``k``: the tangential impulse ``mu_k``
+    times the normal one (``taken`` the kinetic energy the normal one took, J),
+    at most the sliding momentum; a particle it stops sticks where static friction
+    holds it."""
+    c = held.items[k]
+    slide = held.sliding(k, x, v)
+    speed = math.sqrt(float(slide @ slide))
+    if speed == 0.0:
+        return
+    normal_speed = math.sqrt(max(2.0 * taken / m[c.i], 0.0))
+    cut = min(c.mu_k * normal_speed, speed)
+    before = _kinetic(m, v)
+    v[c.i] = v[c.i] - (cut / speed) * slide if cut < speed else 0.0
+    changes.append((_friction_row(held, k), _kinetic(m, v) - before))
+    if cut == speed:
+        held.stuck[k] = held.static_margin(k, x, v, applied) >= 0.0
 
 
 def _kinetic(m: FloatArray, v: FloatArray) -> float:
     return float(0.5 * np.sum(m * np.sum(v * v, axis=1)))
 
 
-def slacken_at_start(held: ConstraintSet, x: FloatArray, v: FloatArray, F: FloatArray) -> bool:
+def settle_at_start(held: ConstraintSet, x: FloatArray, v: FloatArray, F: FloatArray) -> bool:
     """Let the strings that start taut but would push (``F (n, d)`` the forces'
     total at the start) start slack instead, one at a time, as those that remain
-    change the tensions; True when any did (no event: the run starts so)."""
+    change the tensions; then let the particles at rest on rough surfaces stick
+    where static friction holds them. True when anything changed (no event: the
+    run starts so)."""
     changed = False
     while True:
         T = held.tensions(x, v, F)
@@ -132,6 +267,8 @@ def slacken_at_start(held: ConstraintSet, x: FloatArray, v: FloatArray, F: Float
             k for k, c in enumerate(held.items) if c.unilateral and held.active[k] and T[k] < 0
         ]
         if not pushing:
-            return changed
+            break
         held.active[pushing[0]] = False
         changed = True
+    held.stick_where_still(x, v, F)
+    return changed or bool(held.stuck.any())

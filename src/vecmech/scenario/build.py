@@ -258,7 +258,7 @@ def _constraint(c: ConstraintSpec, d: int, at: str, name: str) -> Constraint:
     """One ``[[constraints]]`` table's constraint."""
     if c.kind == "surface":
         return _surface(c, at, name)
-    for key in ("shape", "side", "unilateral"):
+    for key in ("shape", "side", "unilateral", "mu_s", "mu_k"):
         if getattr(c, key) is not None:
             raise ValidationError(key, f"is a surface's key, not a {c.kind}'s")
     if c.kind == "pulley":
@@ -284,8 +284,8 @@ def _surface(c: ConstraintSpec, at: str, name: str) -> Surface:
         missing = "particle" if c.particle is None else "shape"
         raise ValidationError(missing, "a surface needs `particle` and `shape = {kind = ...}`")
     shape = shape_from(c.shape.model_dump(exclude_none=True), f"{at}.shape")
-    return Surface(c.particle, shape, side=c.side or "outside",
-                   unilateral=bool(c.unilateral), name=name)  # fmt: skip
+    return Surface(c.particle, shape, side=c.side or "outside", unilateral=bool(c.unilateral),
+                   name=name, mu_s=c.mu_s or 0.0, mu_k=c.mu_k)  # fmt: skip
 
 
 #: The most shots one ``[[launches]]`` grid may make (each takes 40 bytes or more).

@@ -291,6 +291,8 @@ class ConstraintSpec(_Strict):
     shape: ShapeSpec | None = None
     side: Literal["outside", "inside"] | None = None
     unilateral: bool | None = None
+    mu_s: float | None = None
+    mu_k: float | None = None
 
 
 class ScenarioSpec(_Strict):
