@@ -345,3 +345,16 @@ def test_two_rods_that_repeat_each_other_fail_the_run_with_a_message():
     twins = [vm.Rod(between=["a", "b"], name="one"), vm.Rod(between=["a", "b"], name="two")]
     with pytest.raises(vm.SimulationError, match="not independent"):
         vm.simulate(s, [], dt=0.01, max_steps=5, constraints=twins)
+
+
+def test_a_pendulum_far_from_the_origin_is_held_as_one_at_it():
+    # (its level's rounding is of its coordinates, 1e4 m: SHAKE's tolerance follows them)
+    far = np.array([1e4, -5e3])
+    s = vm.System(2)
+    s.add_particle("bob", 1.0, list(far + np.array([L, 0.0])), [0.0, 0.0])
+    rod = vm.Rod("bob", far, name="rod")
+    r = vm.simulate(s, [vm.UniformGravity([0.0, -G])], method="verlet", dt=1e-3, t_end=2.0,
+                    constraints=[rod])  # fmt: skip
+    assert r.status == "completed"
+    near = _pendulum(90, 1e-3, method="verlet", t_end=2.0)
+    np.testing.assert_allclose(r.x[:, 0] - far, near.x[:, 0], atol=1e-9)

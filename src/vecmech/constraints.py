@@ -68,7 +68,8 @@ __all__ = [
 
 FloatArray = NDArray[np.float64]
 
-#: SHAKE holds a constraint when ``|g| <= HOLD_TOLERANCE · L``.
+#: SHAKE holds a constraint when ``|g| <= HOLD_TOLERANCE · s``, ``s`` its length or
+#: its particles' distance from the origin, the larger (:meth:`Constraint.scale_at`).
 HOLD_TOLERANCE = 1e-14
 #: Sweeps of the constraints, at most, before a step whose constraints cannot all hold fails.
 MAX_SWEEPS = 500
@@ -143,6 +144,13 @@ class Constraint:
 
     def _bind_points(self, d: int, at: str) -> None:
         """Check the fixed points (an anchor, a pulley's point) in ``d`` dimensions."""
+
+    def scale_at(self, x: FloatArray) -> float:
+        """The length its level's rounding is measured against at ``x`` (m): its
+        length, or its particles' distance from the origin where that is more
+        (the rounding of their coordinates)."""
+        ends = [self.i] if self.j < 0 else [self.i, self.j]
+        return max(self.L, float(np.max(np.abs(x[ends]))))
 
     def span(self, x: FloatArray) -> float:
         """The length the constraint holds at ``L``, measured at ``x`` (m)."""
@@ -507,7 +515,7 @@ class ConstraintSet:
         for _ in range(MAX_SWEEPS):
             worst = 0.0
             for c, G0 in zip(live, start, strict=True):
-                worst = max(worst, abs(c.level(x1)) / c.L)
+                worst = max(worst, abs(c.level(x1)) / c.scale_at(x1))
                 self._hold(c, G0, x1, v, h)
             if worst <= HOLD_TOLERANCE:
                 return x1, v
@@ -525,7 +533,7 @@ class ConstraintSet:
         """Newton's method for ``μ`` with ``g(x1 + μ w G0) = 0``, ``x1`` and ``v`` moved."""
         for _ in range(NEWTON_STEPS):
             g = c.level(x1)
-            if abs(g) <= HOLD_TOLERANCE * c.L:
+            if abs(g) <= HOLD_TOLERANCE * c.scale_at(x1):
                 return
             G1 = c.gradient(x1)
             slope = self._w[c.i] * float(G1[0] @ G0[0])
