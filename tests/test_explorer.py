@@ -81,6 +81,26 @@ def test_run_sends_only_the_fields_asked_for(server):
     )
 
 
+def test_run_sends_the_free_body_forces_on_request_for_runs_of_a_few_points(server):
+    ramp = Path(example_path("ramp")).read_text(encoding="utf-8")
+    status, reply = post(server, "/api/run", {"scenario": ramp, "fields": ["t", "forces"]})
+    assert status == 200
+    result = Scenario.from_string(ramp).run()
+    forces = reply["trajectory"]["forces"]
+    assert set(forces) == {"gravity", "ramp", "ramp friction", "net"}
+    k = len(result.t) // 2
+    body = result.forces(index=k)["block"]
+    assert forces["ramp friction"][k][0] == list(body.forces["ramp friction"])
+    assert forces["net"][k][0] == list(body.net)
+    from vecmech.explorer.api import handle_run
+
+    long = ramp.replace("record_every = 10", "record_every = 1").replace("terminal = true", "")
+    long = long.replace('"2 s"', '"30 s"')
+    status, reply = handle_run({"scenario": long, "fields": ["forces"]}, Limits(steps=40_000))
+    assert status == 422 and reply["error"]["field"] == "fields"
+    assert "at most 20,000 recorded points" in reply["error"]["message"]
+
+
 def test_a_bad_scenario_is_a_422_naming_the_field_as_the_command_line_does(server):
     bad = PROJECTILE.replace("mass = ", "mas = ")
     with pytest.raises(vm.ValidationError) as cli:

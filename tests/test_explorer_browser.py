@@ -115,6 +115,7 @@ def test_every_page_loads_without_console_errors(page, tmp_path):
         ("/bounce", "bounce"),
         ("/orbits", "orbits"),
         ("/pendulum", "pendulum"),
+        ("/ramp", "ramp"),
         ("/vectors", "vectors"),
     )
     for path, name in (*pages, ("/scenario", "scenario")):
@@ -413,4 +414,38 @@ def test_a_pendulum_on_a_string_released_past_90_degrees_falls_until_its_string_
     (taut, *_) = [e for e in events if e.name == "string"]
     assert taut.direction == "taut" and taut.t == pytest.approx(math.sqrt(2 / 9.81), abs=1e-12)
     assert page.text_content("#transitions").startswith(f"taut at {taut.t:.4f}")
+    assert page.problems == []
+
+
+def _page_value(page, element, previous=""):
+    page.wait_for_function(
+        "([id, p]) => { const v = document.getElementById(id).dataset.value;"
+        " return v && v !== p; }",
+        arg=[element, previous],
+    )
+    return page.eval_on_selector(f"#{element}", "e => e.dataset.value")
+
+
+def test_the_ramps_block_stops_where_the_closed_form_says_and_its_forces_are_the_runs(page):
+    page.goto(page.base + "/ramp")
+    measured = float(_page_value(page, "stop"))
+    exact = float(page.eval_on_selector("#stop-exact", "e => e.dataset.value"))
+    alpha = math.radians(30)
+    assert exact == pytest.approx(5 / (9.81 * (math.sin(alpha) + 0.2 * math.cos(alpha))), rel=1e-14)
+    assert measured == pytest.approx(exact, rel=1e-9)
+    # the readouts are the library's numbers for the page's own scenario
+    toml = page.text_content("#toml")
+    result = Scenario.from_string(toml).run()
+    (stop, *_) = [e for e in result.events if e.direction == "stop"]
+    assert measured == stop.t
+    heat = float(page.eval_on_selector("#heat", "e => e.dataset.value"))
+    assert heat == -result.work["ramp friction"] and heat > 0
+    assert page.text_content("#transitions").startswith(f"stop at {stop.t:.5f}"[:14])
+    # held at rest where static friction can: no motion, no heat, no events
+    set_control(page, "#speed", 0)
+    set_control(page, "#mu_s", 0.7)
+    page.wait_for_function("document.getElementById('transitions').textContent === 'none'")
+    page.wait_for_function("!document.body.classList.contains('busy')")
+    assert page.text_content("#heat") == "0"
+    assert "velocity = [0, 0]" in page.text_content("#toml")
     assert page.problems == []

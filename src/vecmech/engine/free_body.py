@@ -26,7 +26,7 @@ from ..integrators import Dynamics
 from ..result import Result
 from .problem import Problem
 
-__all__ = ["FreeBody", "attach", "free_bodies"]
+__all__ = ["FreeBody", "attach", "force_history", "free_bodies"]
 
 FloatArray = NDArray[np.float64]
 
@@ -87,6 +87,18 @@ def free_bodies(problem: Problem, result: Result, k: int) -> dict[str, FreeBody]
         residual = math.nan if name in stopped else float(np.linalg.norm(net - m[i] * a[i]))
         out[name] = FreeBody(name, t, float(m[i]), acting, tuple(map(float, net)),
                              tuple(map(float, a[i])), residual)  # fmt: skip
+    return out
+
+
+def force_history(result: Result) -> dict[str, FloatArray]:
+    """Every force of ``result``'s free-body diagrams at every recorded time, by
+    name, shape ``(k, n, d)`` each (zero where it does not act), and ``"net"``."""
+    k, n, d = result.x.shape
+    out: dict[str, FloatArray] = {}
+    for row in range(k):
+        for i, body in enumerate(result.forces(index=row).values()):
+            for name, vector in [*body.forces.items(), ("net", body.net)]:
+                out.setdefault(name, np.zeros((k, n, d)))[row, i] = vector
     return out
 
 

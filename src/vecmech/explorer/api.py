@@ -169,15 +169,19 @@ TRAJECTORY_FIELDS = (
     "boundary_work",
     "momentum",
     "tension",
+    "forces",
 )
+#: The recorded points times particles past which a run's free-body forces
+#: (``"forces"``) are not sent (each is made again from the state).
+MAX_FORCE_POINTS = 20_000
 
 
 def _fields(body: dict[str, Any]) -> tuple[str, ...]:
     """The trajectory arrays a run request asks for (``"fields": [...]``; all of
-    them when it does not say)."""
+    them but ``forces``, made again from each state, when it does not say)."""
     asked = body.get("fields")
     if asked is None:
-        return TRAJECTORY_FIELDS
+        return tuple(f for f in TRAJECTORY_FIELDS if f != "forces")
     if not isinstance(asked, list) or not all(isinstance(f, str) for f in asked):
         raise ValidationError("fields", "must be a list of the trajectory's array names")
     for f in asked:
@@ -192,7 +196,8 @@ def _trajectory(result: Result, fields: tuple[str, ...] = TRAJECTORY_FIELDS) -> 
     """The recorded trajectory: the particles' names and the ``fields`` (arrays) of
     ``t (k,)``, ``x, v (k, n, d)``, the energies ``(k,)``, each force's work
     ``(k,)`` and the walls', the total momentum ``(k, d)``, each rod's tension
-    ``(k, c)``. (Writing floats as
+    ``(k, c)``, the free-body forces by name ``(k, n, d)`` each (``forces``, for
+    runs of at most :data:`MAX_FORCE_POINTS` points times particles). (Writing floats as
     JSON text costs about a microsecond each: a page asks for what it draws.)"""
     attribute = {"boundary_work": "boundary_history"}
     out: dict[str, Any] = {"names": list(result.names)}
@@ -204,9 +209,24 @@ def _trajectory(result: Result, fields: tuple[str, ...] = TRAJECTORY_FIELDS) -> 
             out[f] = result.momentum()
         elif f == "tension":
             out[f] = result.tension if result.constraint_names else np.zeros((len(result.t), 0))
+        elif f == "forces":
+            out[f] = _forces(result)
         else:
             out[f] = np.asarray(getattr(result, attribute.get(f, f)), dtype=float)
     return out
+
+
+def _forces(result: Result) -> dict[str, Any]:
+    """The free-body forces by name, ``(k, n, d)`` each (see :meth:`Result.forces`)."""
+    points = result.x.shape[0] * result.x.shape[1]
+    if points > MAX_FORCE_POINTS:
+        raise ValidationError(
+            "fields", f"`forces` is sent for at most {MAX_FORCE_POINTS:,} recorded points "
+            f"times particles, this run has {points:,}: record fewer (record_every)"
+        )  # fmt: skip
+    from ..engine.free_body import force_history
+
+    return force_history(result)
 
 
 def handle_validate(body: Any, limits: Limits = LIMITS) -> Reply:
@@ -254,7 +274,11 @@ def handle_run(
         return _error(422, exc.field, exc.reason)
     if result.status == "interrupted" and stop.reason:
         result.message = f"stopped at {stop.reason}: {result.message}"
-    return 200, {"summary": summarize(result), "trajectory": _trajectory(result, fields)}
+    try:
+        trajectory = _trajectory(result, fields)
+    except ValidationError as exc:
+        return _error(422, exc.field, exc.reason)
+    return 200, {"summary": summarize(result), "trajectory": trajectory}
 
 
 def handle_sweep(body: Any, limits: Limits = LIMITS, engine: Engine = "auto") -> Reply:

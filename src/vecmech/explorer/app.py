@@ -58,6 +58,7 @@ PAGES = {
     "/bounce": "bounce.html",
     "/orbits": "orbits.html",
     "/pendulum": "pendulum.html",
+    "/ramp": "ramp.html",
     "/vectors": "vectors.html",
     "/scenario": "scenario.html",
 }

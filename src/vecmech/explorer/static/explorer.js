@@ -4,7 +4,7 @@
 // The pages, in the bar's order (the server's routes: vecmech/explorer/app.py).
 const PAGES = [
   ["/", "vecmech explorer"], ["/projectile", "Projectile"], ["/launch", "Launch angle"],
-  ["/bounce", "Bouncing ball"], ["/orbits", "Orbits"], ["/pendulum", "Pendulum"], ["/vectors", "Vectors"], ["/scenario", "Scenario"],
+  ["/bounce", "Bouncing ball"], ["/orbits", "Orbits"], ["/pendulum", "Pendulum"], ["/ramp", "Ramp"], ["/vectors", "Vectors"], ["/scenario", "Scenario"],
 ];
 const bar = document.getElementById("nav");
 if (bar) {
@@ -115,12 +115,14 @@ export function fmt(x, digits = 4, scale = 0) {
   return exponent === undefined ? trimmed : `${trimmed}e${exponent}`;
 }
 
-// Energy bars in the element `el`: kinetic `ke`, potential `pe` (above its least)
-// and their total (J), each as a share of `top`.
-export function energyBars(el, ke, pe, top) {
+// Energy bars in the element `el`: kinetic `ke`, potential `pe` (above its least),
+// the `heat` friction made where given, and their total (J), each as a share of `top`.
+export function energyBars(el, ke, pe, top, heat = null) {
   const bar = (label, value, colour) =>
     `<div style="width:${Math.max(0, (100 * value) / top)}%;background:${colour}">${label} ${fmt(value, 4)} J</div>`;
-  el.innerHTML = bar("kinetic", ke, "#c33") + bar("potential", pe, "#36c") + bar("total", ke + pe, "#555");
+  const made = heat === null ? "" : bar("heat", heat, "#c80");
+  el.innerHTML = bar("kinetic", ke, "#c33") + bar("potential", pe, "#36c") + made +
+    bar("total", ke + pe + (heat ?? 0), "#555");
 }
 
 export function errorText(error) {
