@@ -73,6 +73,14 @@ def test_the_atwood_machine_s_string_pulls_both_masses_up_by_13_08_newtons():
     np.testing.assert_allclose(bodies["heavy"].acceleration, [0.0, -G / 3], rtol=1e-12)
 
 
+def test_a_result_pickled_to_another_process_still_draws_its_diagrams():
+    import pickle
+
+    r = Scenario.from_file(example_path("ramp")).run()
+    back = pickle.loads(pickle.dumps(r))
+    assert back.forces(index=5) == r.forces(index=5)
+
+
 def test_a_forces_time_or_row_outside_the_run_is_an_error_naming_it():
     r = Scenario.from_file(example_path("projectile")).run()
     with pytest.raises(vm.ValidationError) as info:

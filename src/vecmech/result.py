@@ -445,11 +445,11 @@ class Result:
     tension: FloatArray = field(default_factory=lambda: np.zeros((0, 0)))
     _checks: Callable[[Result], list[str]] | None = field(default=None, repr=False)
     _warnings: list[str] | None = field(default=None, repr=False)
-    _free_bodies: Callable[[int], dict[str, Any]] | None = field(default=None, repr=False)
+    _free_bodies: Callable[[Result, int], dict[str, Any]] | None = field(default=None, repr=False)
 
-    def set_free_bodies(self, make: Callable[[int], dict[str, Any]]) -> None:
-        """Let ``make(k)`` give the free-body diagrams at recorded row ``k`` (see
-        :meth:`forces`)."""
+    def set_free_bodies(self, make: Callable[[Result, int], dict[str, Any]]) -> None:
+        """Let ``make(result, k)`` give the free-body diagrams at recorded row ``k``
+        (see :meth:`forces`)."""
         self._free_bodies = make
 
     def forces(self, t: float | None = None, *, index: int | None = None) -> dict[str, Any]:
@@ -469,7 +469,7 @@ class Result:
                 "forces", "this result was read from files: the forces are known to the run "
                 "that made it (run it again, or write them with `vecmech run --forces`)"
             )  # fmt: skip
-        return self._free_bodies(self._row(t, index))
+        return self._free_bodies(self, self._row(t, index))
 
     def _row(self, t: float | None, index: int | None) -> int:
         """The recorded row of time ``t`` (the nearest) or of ``index``."""

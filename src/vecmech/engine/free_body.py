@@ -17,6 +17,7 @@ from __future__ import annotations
 import math
 from collections.abc import Callable
 from dataclasses import dataclass
+from functools import partial
 
 import numpy as np
 from numpy.typing import NDArray
@@ -70,8 +71,9 @@ class FreeBody:
 
 
 def attach(result: Result, problem: Problem) -> None:
-    """Let ``result`` draw its free-body diagrams (:meth:`Result.forces`) from ``problem``."""
-    result.set_free_bodies(lambda k: free_bodies(problem, result, k))
+    """Let ``result`` draw its free-body diagrams (:meth:`Result.forces`) from
+    ``problem`` (a partial, not a closure: a result is pickled to and from workers)."""
+    result.set_free_bodies(partial(free_bodies, problem))
 
 
 def free_bodies(problem: Problem, result: Result, k: int) -> dict[str, FreeBody]:
@@ -208,5 +210,5 @@ def _stopped(problem: Problem, result: Result, t: float) -> set[str]:
     return {e.particle for e in result.events if e.name in freezing and e.t <= t}
 
 
-#: What :meth:`Result.forces` calls for a recorded row.
-FreeBodies = Callable[[int], dict[str, FreeBody]]
+#: What :meth:`Result.forces` calls with itself and a recorded row.
+FreeBodies = Callable[[Result, int], dict[str, FreeBody]]
