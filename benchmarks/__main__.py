@@ -234,7 +234,7 @@ def bench_gravity(
     Each run takes about ``budget`` pair evaluations."""
     import numba
 
-    from vecmech.kernels.gravity import gravity_forces
+    from vecmech.compiled.gravity import gravity_forces
 
     try:
         import rebound
@@ -602,7 +602,7 @@ def bench_scaling(
 def _tree_times(repeats: int, quick: bool) -> list[tuple[int, float]]:
     """The median time of one tree force evaluation of a Plummer sphere of N bodies."""
     from vecmech.clusters import plummer
-    from vecmech.kernels.tree import tree_forces
+    from vecmech.compiled.tree import tree_forces
 
     out = []
     for n in (4000, 16000, 64000) if quick else (4000, 16000, 64000, 256000, 1_000_000):
@@ -847,8 +847,8 @@ def bench_tree(repeats: int, quick: bool) -> None:
     with each one's RMS relative force error on 1,000 bodies against the direct
     sum; and the crossover against our direct sum."""
     from vecmech.clusters import plummer
-    from vecmech.kernels.gravity import gravity_forces
-    from vecmech.kernels.tree import tree_forces
+    from vecmech.compiled.gravity import gravity_forces
+    from vecmech.compiled.tree import tree_forces
 
     try:
         from pytreegrav import Accel
@@ -1039,7 +1039,7 @@ def bench_pair_search(repeats: int) -> None:
     100 calls), and what loading the sweep costs a fresh process."""
     from vecmech import spheres
     from vecmech.collisions import SMALL
-    from vecmech.kernels.pairs import overlapping_boxes as sweep
+    from vecmech.compiled.pair_search import overlapping_boxes as sweep
 
     def all_pairs(lo: np.ndarray, hi: np.ndarray) -> None:
         a, b = np.triu_indices(lo.shape[0], 1)
@@ -1055,7 +1055,7 @@ def bench_pair_search(repeats: int) -> None:
         row(f"13c. pair search, {m} spheres, 100 calls", "numpy all pairs", ta,
             "compiled sweep", tb, note=f"numpy below {SMALL + 1} spheres today")  # fmt: skip
     code = ("import numpy as np, time; t = time.perf_counter(); "
-            "from vecmech.kernels.pairs import overlapping_boxes as s; "
+            "from vecmech.compiled.pair_search import overlapping_boxes as s; "
             "s(np.zeros((200, 2)), np.ones((200, 2))); print(time.perf_counter() - t)")  # fmt: skip
     loads = [float(subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
                                   check=True).stdout) for _ in range(repeats)]  # fmt: skip

@@ -135,7 +135,7 @@ def test_bodies_meeting_fail_as_on_the_driver():
 
 
 def test_the_bodies_limit_is_where_the_drivers_gravity_turns_parallel():
-    from vecmech.kernels.gravity import PARALLEL_MIN_BODIES
+    from vecmech.compiled.gravity import PARALLEL_MIN_BODIES
 
     assert bodies.MAX_BODIES == PARALLEL_MIN_BODIES - 1
 

@@ -63,3 +63,29 @@ def test_warm_lists_the_demo_sections_and_the_explorer_parts():
     assert demo == [f"demo: {label}" for key, label, _ in SECTIONS if key not in READS_EARLIER]
     assert len(tasks("explorer")) == PARTS
     assert len(tasks()) == len(demo) + PARTS
+
+
+def test_the_numba_attributes_the_kernels_rely_on_are_there():
+    # (vecmech.compiled.numba_cache is the one module that reads them: a numba
+    # release that renames one fails here, not in a run)
+    import numpy as np
+    from numba import njit
+
+    from vecmech.compiled import numba_cache
+    from vecmech.compiled.pair_search import overlapping_boxes
+
+    assert numba_cache.cache_folder(overlapping_boxes) is not None
+    assert numba_cache.cache_folder(len) is None
+
+    @njit(**numba_cache.BARE)
+    def twice(a):  # (compiled without reference counting)
+        return 2.0 * a[0]
+
+    @njit(**numba_cache.COUNTED)
+    def made(n):
+        return np.zeros(n)
+
+    assert twice(np.ones(1)) == 2.0 and made(3).shape == (3,)
+    entry = numba_cache.entry_point(twice, lambda signature: True)
+    assert entry is not None and entry(np.full(1, 4.0)) == 8.0
+    assert numba_cache.entry_point(twice, lambda signature: False) is None

@@ -8,7 +8,7 @@ import pytest
 
 import vecmech as vm
 from vecmech import cpu
-from vecmech.kernels import gravity as kernels
+from vecmech.compiled import gravity as kernels
 
 
 def pretend_load(monkeypatch, others):

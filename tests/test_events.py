@@ -162,7 +162,7 @@ def _poly(c, s):
 
 
 def test_bracket_refinement_finds_the_crossing_to_rounding_and_the_kernel_agrees():
-    from vecmech.kernels import roots as compiled
+    from vecmech.compiled import roots as compiled
     from vecmech.roots import refine
 
     c, f0, f1 = _monotone_brackets()
@@ -186,7 +186,7 @@ def test_bracket_refinement_finds_the_crossing_to_rounding_and_the_kernel_agrees
 def test_the_crossing_search_is_one_definition_for_both_executors():
     """The compiled search finds the same crossings as the interpreted one, on
     cubics with two turning points in the step, for events and for walls."""
-    from vecmech.kernels import roots as compiled
+    from vecmech.compiled import roots as compiled
     from vecmech.roots import first_crossing
 
     rng = np.random.default_rng(4)

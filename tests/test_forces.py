@@ -8,8 +8,8 @@ import numpy as np
 import pytest
 
 import vecmech as vm
+from vecmech.compiled.gravity import gravity_forces
 from vecmech.forces.gravity import gravity_numpy as _gravity_numpy
-from vecmech.kernels.gravity import gravity_forces
 
 G = 9.81
 
@@ -157,7 +157,7 @@ def test_bodies_meeting_without_softening_is_a_simulation_error():
 @pytest.mark.parametrize("n", [5, 40, 300])  # pairwise, serial rows, parallel rows
 @pytest.mark.parametrize("d", [1, 2, 3])
 def test_every_gravity_kernel_reports_two_bodies_at_one_point(n, d):
-    from vecmech.kernels import gravity as kernels
+    from vecmech.compiled import gravity as kernels
 
     assert 5 < kernels.ROWS_MIN_BODIES <= 40 < kernels.PARALLEL_MIN_BODIES <= 300
     s = random_cluster(n, d, seed=n)
@@ -228,7 +228,7 @@ def test_custom_force_with_potential():
 
 @pytest.mark.parametrize("d", [2, 3])
 def test_parallel_row_kernel_agrees_with_pairwise_and_numpy(d):
-    from vecmech.kernels.gravity import PARALLEL_MIN_BODIES, _gravity_pairs
+    from vecmech.compiled.gravity import PARALLEL_MIN_BODIES, _gravity_pairs
 
     s = random_cluster(PARALLEL_MIN_BODIES + 10, d, seed=7)
     eps2 = 1e-3**2

@@ -13,9 +13,9 @@ from vecmech.clusters import (
     plummer,
     plummer_crossing_time,
 )
+from vecmech.compiled.gravity import gravity_forces, gravity_potential
+from vecmech.compiled.tree import tree_forces, tree_potential
 from vecmech.forces.gravity import TREE_MIN_BODIES
-from vecmech.kernels.gravity import gravity_forces, gravity_potential
-from vecmech.kernels.tree import tree_forces, tree_potential
 from vecmech.scenario import Scenario
 
 

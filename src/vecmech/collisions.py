@@ -226,10 +226,10 @@ def close_pairs(
 def overlapping_boxes(lo: FloatArray, hi: FloatArray) -> tuple[NDArray[np.intp], NDArray[np.intp]]:
     """The pairs of axis-aligned boxes ``lo, hi (m, d)`` that overlap, ``first <
     second`` (in no set order): over all pairs with numpy up to :data:`SMALL`
-    boxes, by the compiled sweep and prune (:mod:`vecmech.kernels.pairs`) above."""
+    boxes, by the compiled sweep and prune (:mod:`vecmech.compiled.pair_search`) above."""
     m = lo.shape[0]
     if m > SMALL:
-        from .kernels.pairs import overlapping_boxes as sweep
+        from .compiled.pair_search import overlapping_boxes as sweep
 
         a, b = sweep(lo, hi)
         return a.astype(np.intp), b.astype(np.intp)

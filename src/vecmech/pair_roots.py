@@ -19,7 +19,7 @@ point past the root is returned: a touch to within rounding, never an overlap of
 more than that.
 
 Plain scalar functions on small arrays, valid Python and valid numba alike: the
-numpy driver's compiled pair loop (:mod:`vecmech.kernels.pairs`) and the
+numpy driver's compiled pair loop (:mod:`vecmech.compiled.pair_search`) and the
 compiled gas (:mod:`vecmech.kernels.gas`) call :func:`touch` on each candidate
 pair; both compile these same functions.
 """

@@ -3,7 +3,7 @@
 Plain scalar functions of floats, valid Python and valid numba alike: the numpy
 driver runs them in the interpreter for the rows that may cross in a step
 (:func:`vecmech.events.transitions`), and the compiled lanes compile the same
-functions (:mod:`vecmech.kernels.roots`, through
+functions (:mod:`vecmech.compiled.roots`, through
 :func:`numba.extending.register_jitable`). Divisions are guarded, so a zero
 denominator gives what the compiled arithmetic gives (a point outside the
 bracket) instead of an exception.

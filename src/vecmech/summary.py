@@ -11,7 +11,7 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from .result import CollisionTable, ContactTable, Event, EventTable, _num, _vec
+from .records import CollisionTable, ContactTable, Event, EventTable, _num, _vec
 
 if TYPE_CHECKING:
     from .result import Result

@@ -184,7 +184,7 @@ def particle_columns(result: Result) -> dict[str, NDArray[Any] | Sequence[Any]]:
 def collision_columns(result: Result) -> dict[str, NDArray[Any] | Sequence[Any]]:
     """One row per contact between spheres: time (s), the two particles, the normal
     impulse (N s) and the unit normal from the first to the second."""
-    from .result import CollisionTable
+    from .records import CollisionTable
 
     d = result.d
     col = result.collisions
@@ -209,7 +209,7 @@ def collision_columns(result: Result) -> dict[str, NDArray[Any] | Sequence[Any]]
 def event_columns(result: Result) -> dict[str, NDArray[Any] | Sequence[Any]]:
     """One row per event occurrence: event name, particle, time (s), position (m),
     velocity (m/s), direction (``up``/``down``)."""
-    from .result import EventTable
+    from .records import EventTable
 
     d = result.d
     events = result.events

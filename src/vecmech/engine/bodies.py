@@ -44,7 +44,7 @@ __all__ = ["MAX_BODIES", "eligible", "run_bodies", "worthwhile"]
 
 FloatArray = NDArray[np.float64]
 
-#: The most bodies this executor takes: from ``kernels.gravity.PARALLEL_MIN_BODIES``
+#: The most bodies this executor takes: from ``compiled.gravity.PARALLEL_MIN_BODIES``
 #: the driver's gravity is parallel (written out here: importing the kernels
 #: imports numba, which choosing an engine must not wait for).
 MAX_BODIES = 127

@@ -190,10 +190,16 @@ def _launch(parallel: bool, lits: tuple[int, ...], nchunks: int, args: tuple[Any
         fn(*lits, nchunks, args)
         return
     kernel(*lits, nchunks, args)
-    for sig, cres in kernel.overloads.items():
-        if all(getattr(t, "literal_value", None) == v for t, v in zip(sig[:6], lits, strict=False)):
-            _ENTRY[key] = cres.entry_point
-            break
+    from ..compiled.numba_cache import entry_point
+
+    def literal(sig: Any) -> bool:
+        return all(
+            getattr(t, "literal_value", None) == v for t, v in zip(sig[:6], lits, strict=False)
+        )
+
+    found = entry_point(kernel, literal)
+    if found is not None:
+        _ENTRY[key] = found
 
 
 #: Flag values of the kernel's ``full`` word: the record buffers overflowed (the run

@@ -3,7 +3,7 @@
 :meth:`Pairs.hits` finds the pairs that touch within a step at the first touch of
 their cubics: a swept-box search (sweep and prune over the boxes each particle's
 interpolant stays in, :func:`vecmech.roots.reach`) narrows the pairs, and the
-compiled first-touch search (:mod:`vecmech.kernels.pairs`) runs on those.
+compiled first-touch search (:mod:`vecmech.compiled.pair_search`) runs on those.
 :meth:`Pairs.resolve` applies the impulses at a contact instant, sweep after
 sweep over the touching pairs that approach, and books the kinetic energy they
 took (the driver books it in the ledger's ``collision_work``).
@@ -28,7 +28,7 @@ from ..collisions import (
 )
 from ..events import hermite_coefficients
 from ..pair_roots import NO_TOUCH, SINKS, scratch, touch
-from ..result import Collision
+from ..records import Collision
 from ..roots import reach
 from ..system import System
 from .locate import Hit
@@ -288,9 +288,9 @@ def _touches(
 ) -> FloatArray:
     """:func:`vecmech.pair_roots.touch` of each pair ``(i, j)`` on the step's cubics,
     shape ``(m,)``: in the interpreter for up to :data:`SMALL` / 4 pairs, by the
-    compiled loop (:func:`vecmech.kernels.pairs.touches`) for more."""
+    compiled loop (:func:`vecmech.compiled.pair_search.touches`) for more."""
     if i.size > SMALL // 4:
-        from ..kernels.pairs import touches
+        from ..compiled.pair_search import touches
 
         return np.asarray(touches(i, j, reach, x0, v0, x1, v1, h))
     c = hermite_coefficients(x0[j] - x0[i], v0[j] - v0[i], x1[j] - x1[i], v1[j] - v1[i], h)

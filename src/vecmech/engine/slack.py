@@ -27,7 +27,7 @@ from numpy.typing import NDArray
 from ..constraints import ConstraintSet
 from ..forces import ForceSet
 from ..integrators import StepResult
-from ..result import Event
+from ..records import Event
 from .locate import GRIP, TAUT, Hit
 
 __all__ = ["settle_at_start", "switch", "transition_hits"]

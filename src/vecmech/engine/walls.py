@@ -20,7 +20,7 @@ from numpy.typing import NDArray
 from ..boundaries import Box, pulls_off, reflected, settles
 from ..events import dense_transitions, hermite_coefficients, transitions
 from ..integrators import DenseOutput
-from ..result import Contact
+from ..records import Contact
 from ..roots import reach
 from .locate import Hit
 

@@ -1,6 +1,6 @@
 """Pairwise Newtonian gravity with Plummer softening: direct summation (the
-compiled kernels of :mod:`vecmech.kernels.gravity`, or a whole-array numpy
-reference), or a Barnes-Hut tree (:mod:`vecmech.kernels.tree`) for many bodies."""
+compiled kernels of :mod:`vecmech.compiled.gravity`, or a whole-array numpy
+reference), or a Barnes-Hut tree (:mod:`vecmech.compiled.tree`) for many bodies."""
 
 from __future__ import annotations
 
@@ -151,13 +151,13 @@ class NewtonianGravity(Force):
     def _evaluate(self, t: float, x: FloatArray, v: FloatArray, m: FloatArray) -> FloatArray:
         x = np.ascontiguousarray(x)
         if self.uses_tree(x.shape[0]):
-            from ..kernels import tree
+            from ..compiled import tree
 
             out, met = tree.tree_forces(x, m, self.G, self.softening**2, self.theta, self.order)
         elif self.backend == "numpy":
             out, met = gravity_numpy(x, m, self.G, self.softening**2)
         else:
-            from ..kernels import gravity as kernels
+            from ..compiled import gravity as kernels
 
             out, met = kernels.gravity_forces(x, m, self.G, self.softening**2)
         if met:
@@ -170,12 +170,12 @@ class NewtonianGravity(Force):
 
     def _potential(self, x: FloatArray, m: FloatArray) -> float:
         if self.uses_tree(x.shape[0]):
-            from ..kernels import tree
+            from ..compiled import tree
 
             eps2 = self.softening**2
             return tree.tree_potential(x, m, self.G, eps2, self.theta, self.order)
         if self.backend != "numpy":
-            from ..kernels import gravity as kernels
+            from ..compiled import gravity as kernels
 
             return kernels.gravity_potential(x, m, self.G, self.softening**2)
         n = x.shape[0]

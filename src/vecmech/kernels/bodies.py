@@ -40,8 +40,13 @@ from numba import njit
 from numpy.typing import NDArray
 
 from ..boundaries import reflected
+from ..compiled.gravity import (
+    ROWS_MIN_BODIES,
+    _gravity_energy_serial,
+    _gravity_pairs,
+    _gravity_rows_serial,
+)
 from .cache import BARE
-from .gravity import ROWS_MIN_BODIES, _gravity_energy_serial, _gravity_pairs, _gravity_rows_serial
 from .walls import MAX_SEGMENTS  # noqa: F401  (importing it makes the contact rules compilable)
 
 __all__ = [
@@ -61,7 +66,7 @@ FloatArray = NDArray[np.float64]
 
 #: The modules (beside this one) whose code is compiled into this one's kernels,
 #: for :func:`.cache.drop_stale_cache`: the gravity kernels and the contact rules.
-COMPILED_FROM = ("gravity.py", "../boundaries.py")
+COMPILED_FROM = ("../compiled/gravity.py", "../boundaries.py")
 #: Scheme kinds.
 SPLIT, RK = 0, 1
 #: Force kinds: a constant force per particle, or pairwise gravity.

@@ -47,15 +47,20 @@ from numba.extending import register_jitable
 
 from ..boundaries import reflected
 from ..collisions import speed_changes
+from ..compiled.pair_search import _touch
 from ..pair_roots import NO_TOUCH, scratch
 from .cache import BARE, drop_stale_cache
-from .pairs import _touch
 from .walls import MAX_SEGMENTS  # noqa: F401  (importing it makes the contact rules compilable)
 
 __all__ = ["COMPILED_FROM", "DONE", "FULL", "MORE", "advance", "axes"]
 
 #: The sources compiled into these kernels besides this file.
-COMPILED_FROM = ("pairs.py", "../pair_roots.py", "../collisions.py", "../boundaries.py")
+COMPILED_FROM = (
+    "../compiled/pair_search.py",
+    "../pair_roots.py",
+    "../collisions.py",
+    "../boundaries.py",
+)
 
 register_jitable(error_model="numpy")(speed_changes)
 

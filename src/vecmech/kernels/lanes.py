@@ -47,11 +47,11 @@ from numba import literally, njit, prange  # type: ignore[attr-defined]
 from numba.extending import overload
 from numpy.typing import NDArray
 
+from ..compiled.gravity import SUM_FASTMATH
+from ..compiled.roots import first_crossing, hermite, reach, unresolved
 from ..roots import UNRESOLVED
 from . import BOX_RULE
-from .gravity import SUM_FASTMATH
 from .laws import literal_code
-from .roots import first_crossing, hermite, reach, unresolved
 from .steppers import evaluations, forces, step, trapezoid, uses_trapezoid
 from .walls import LOG_FULL, RUNAWAY, release, wall_step
 

@@ -26,13 +26,13 @@ __all__ = ["AFTER", "FAMILIES", "announcing", "compiling", "counting_compiles"]
 AFTER = 1.0
 #: What each kernel module compiles, as a user reads it.
 FAMILIES = {
-    "lanes": "the per-particle kernels",
-    "bodies": "the whole-system kernels",
-    "radau": "the IAS15 kernels",
-    "gravity": "the pairwise gravity kernels",
-    "tree": "the tree gravity kernels",
-    "gas": "the hard-sphere gas kernels",
-    "pairs": "the contact search",
+    "vecmech.kernels.lanes": "the per-particle kernels",
+    "vecmech.kernels.bodies": "the whole-system kernels",
+    "vecmech.kernels.radau": "the IAS15 kernels",
+    "vecmech.kernels.gas": "the hard-sphere gas kernels",
+    "vecmech.compiled.gravity": "the pairwise gravity kernels",
+    "vecmech.compiled.tree": "the tree gravity kernels",
+    "vecmech.compiled.pair_search": "the contact search",
 }
 
 
@@ -77,8 +77,7 @@ def _family(ev: Any) -> str | None:
     """The family of the kernel an event compiles, or None (not one of vecmech's)."""
     dispatcher = ev.data.get("dispatcher") if isinstance(ev.data, dict) else None
     module = getattr(getattr(dispatcher, "py_func", None), "__module__", "") or ""
-    prefix = "vecmech.kernels."
-    return FAMILIES.get(module[len(prefix) :]) if module.startswith(prefix) else None
+    return FAMILIES.get(module)
 
 
 @contextmanager

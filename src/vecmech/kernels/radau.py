@@ -34,7 +34,7 @@ __all__ = ["COMPILED_FROM", "DONE", "FAILED", "MET", "MORE", "NONFINITE", "advan
 
 #: The modules (beside this one) compiled into :func:`advance`, for
 #: :func:`.cache.drop_stale_cache`.
-COMPILED_FROM = ("bodies.py", "gravity.py", "../integrators/gauss_radau.py")
+COMPILED_FROM = ("bodies.py", "../compiled/gravity.py", "../integrators/gauss_radau.py")
 #: What :func:`advance` returns when the step size collapsed (the driver then says so).
 FAILED = 4
 

@@ -26,8 +26,8 @@ from numba import literally, njit  # type: ignore[attr-defined]
 from numba.extending import register_jitable
 
 from ..boundaries import pulls_off, reflected, settles
+from ..compiled.roots import first_crossing, hermite, reach
 from .laws import field_reads_velocity
-from .roots import first_crossing, hermite, reach
 from .steppers import accel, evaluations, forces, step, trapezoid, uses_trapezoid
 
 __all__ = ["MAX_SEGMENTS", "release", "wall_step"]

@@ -7,14 +7,13 @@ on disk, with ``error_model="numpy"`` so divisions are not guarded one by one.
 
 from __future__ import annotations
 
-from typing import Any
-
 import numba
 import numpy as np
 from numba import njit, prange
 from numpy.typing import NDArray
 
 from ..cpu import threads_now
+from .numba_cache import COUNTED
 
 FloatArray = NDArray[np.float64]
 
@@ -93,9 +92,8 @@ def _rows(xt: FloatArray, m: FloatArray, G: float, eps2: float, out: FloatArray)
 
 
 #: Reference counting on, said explicitly: the serial row kernel allocates and is
-#: called from functions compiled without it (``kernels.cache.BARE``), whose
-#: setting numba would otherwise pass on to it.
-_COUNTED: dict[str, Any] = {"_nrt": True}
+#: called from functions compiled without it (``numba_cache.BARE``).
+_COUNTED = COUNTED
 
 
 # The serial and the parallel kernel are two functions (one body, inlined into each):

@@ -4,10 +4,12 @@ The functions there are plain Python; :func:`numba.extending.register_jitable`
 makes each callable from compiled code as it is, so the numpy driver's pair
 search runs the one definition at compiled speed. On import, the disk cache of
 this module is dropped if it was built from other definitions than today's
-(:data:`COMPILED_FROM`, see :mod:`.cache`).
+(:data:`COMPILED_FROM`, see :mod:`.numba_cache`).
 """
 
 from __future__ import annotations
+
+from pathlib import Path
 
 import numpy as np
 from numba import njit
@@ -15,7 +17,7 @@ from numba.extending import register_jitable
 
 from .. import pair_roots
 from ..pair_roots import SINKS
-from .cache import drop_stale_cache
+from .numba_cache import drop_stale, files_stamp
 from .roots import hermite as _hermite
 
 __all__ = ["COMPILED_FROM", "SINKS", "overlapping_boxes", "touches"]
@@ -121,4 +123,4 @@ def overlapping_boxes(lo, hi):  # type: ignore[no-untyped-def]
     return first[:k], second[:k]
 
 
-drop_stale_cache(touches, overlapping_boxes, modules=COMPILED_FROM)
+drop_stale(files_stamp(Path(__file__).parent, COMPILED_FROM), touches, overlapping_boxes)
