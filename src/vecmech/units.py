@@ -31,6 +31,7 @@ DIMENSIONS: dict[str, tuple[str, str]] = {
     "stiffness": ("[mass] / [time] ** 2", "N/m"),
     "gravitational_constant": ("[length] ** 3 / [mass] / [time] ** 2", "m^3/(kg s^2)"),
     "charge": ("[current] * [time]", "C"),
+    "coulomb_constant": ("[mass] * [length] ** 3 / [current] ** 2 / [time] ** 4", "N m^2/C^2"),
     "electric_field": ("[mass] * [length] / [current] / [time] ** 3", "V/m"),
     "magnetic_field": ("[mass] / [current] / [time] ** 2", "T"),
     "angle": ("", "rad"),

@@ -9,6 +9,7 @@ sweeps read the registry.
 from __future__ import annotations
 
 from .base import FieldForce, Force, ForceSet, Key, SpecReader
+from .coulomb import Coulomb
 from .custom import Custom
 from .drag import LinearDrag, QuadraticDrag
 from .fields import Constant, UniformGravity
@@ -19,6 +20,7 @@ from .springs import Spring
 __all__ = [
     "KINDS",
     "Constant",
+    "Coulomb",
     "Custom",
     "FieldForce",
     "Force",
@@ -32,9 +34,11 @@ __all__ = [
     "Spring",
     "UniformGravity",
     "constant",
+    "coulomb",
     "custom",
     "field_code",
     "linear_drag",
+    "lorentz",
     "newtonian_gravity",
     "quadratic_drag",
     "spring",
@@ -52,6 +56,7 @@ KINDS: dict[str, type[Force]] = {
         Spring,
         NewtonianGravity,
         Lorentz,
+        Coulomb,
     )
 }
 
@@ -78,4 +83,6 @@ linear_drag = LinearDrag
 quadratic_drag = QuadraticDrag
 spring = Spring
 newtonian_gravity = NewtonianGravity
+coulomb = Coulomb
+lorentz = Lorentz
 custom = Custom
