@@ -19,7 +19,7 @@ def ball(y0=0.0, vy=10.0, vx=1.0):
     return s
 
 
-def test_starting_on_the_plane_fires_nothing_at_t0():
+def test_starting_on_the_plane_moving_up_fires_nothing_at_t0():
     r = vm.simulate(
         ball(),
         [vm.UniformGravity([0, -G])],
@@ -345,3 +345,22 @@ def test_every_engine_refuses_the_unresolved_crossing_alike():
     assert (a.engine, b.engine) == ("compiled", "numpy")
     np.testing.assert_array_equal(a.x, b.x)
     assert len(a.events) == len(b.events) == 300
+
+
+@pytest.mark.parametrize("engine", ["numpy", "compiled"])
+@pytest.mark.parametrize("velocity", [[5.0, -3.0], [0.0, 0.0]])
+def test_a_ball_that_starts_on_the_ground_moving_into_it_lands_at_t_0(engine, velocity):
+    # (thrown down, or dropped from rest under gravity: the ground is crossed at once)
+    s = vm.System(2)
+    s.add_particle("ball", 1.0, [0.0, 0.0], velocity)
+    ground = vm.Plane("ground", "y", 0.0, "down", terminal=True)
+    r = vm.simulate(s, [vm.UniformGravity([0.0, -9.81])], method="verlet", dt=0.01, t_end=3.0,
+                    events=[ground], engine=engine)  # fmt: skip
+    assert r.engine == engine and r.status == "terminated"
+    (landing,) = r.events
+    assert (landing.t, landing.position, landing.velocity) == (0.0, (0.0, 0.0), tuple(velocity))
+    # the chapter's rule stops at the first step's end past the plane
+    step_rule = vm.Plane("ground", "y", 0.0, "down", terminal=True, locate="step")
+    r = vm.simulate(s, [vm.UniformGravity([0.0, -9.81])], method="verlet", dt=0.01, t_end=3.0,
+                    events=[step_rule], engine=engine)  # fmt: skip
+    assert r.steps == 1 and r.events[0].t == 0.01 and r.events[0].position[1] < 0.0

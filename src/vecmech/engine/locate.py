@@ -75,15 +75,18 @@ def event_hits(
             continue
         g0, g1 = ev.level(x0[rows]), ev.level(x1[rows])
         down, up = ev.wants
+        leaving = np.zeros(rows.shape)  # (+1, -1: on the plane at the start, moving up, down)
         if dense is not None:
-            crossings = _dense_crossings(ev, rows, dense, g0, g1, first, down, up)
+            crossings, leaving = _dense_crossings(ev, rows, dense, g0, g1, first, down, up)
         else:
             c = hermite_coefficients(g0, ev.rate(v0[rows]), g1, ev.rate(v1[rows]), h)
             if first:
-                g0 = _start_side(g0, c)
+                g0, leaving = _start_side(g0, c)
             crossings = transitions(c, g0, g1, zero_above=False, want_down=down, want_up=up)
         for r, s, dirn in crossings:
-            hits.append(Hit(s, 1, int(rows[r]), ev.axis_index, event=j, direction=dirn))
+            at_start = dirn == leaving[r]  # (its crossing of the plane it starts on: at t = 0)
+            hits.append(Hit(0.0 if at_start else s, 1, int(rows[r]), ev.axis_index, event=j,
+                            direction=dirn))  # fmt: skip
     return hits
 
 
@@ -96,17 +99,21 @@ def _dense_crossings(
     first: bool,
     down: bool,
     up: bool,
-) -> list[tuple[int, float, int]]:
+) -> tuple[list[tuple[int, float, int]], FloatArray]:
     """An event's crossings on the step's dense output (a particle starting on the
-    plane counts as on the side it moves into, as on the cubic)."""
+    plane counts as just above it, as on the cubic: :func:`_start_side`), and
+    where each particle crosses at the start (-1: down; 0: not)."""
 
     def level(s: float) -> FloatArray:
         return np.asarray(ev.level(dense.position(s)[rows]))
 
+    leaving = np.zeros(g0.shape)
     if first and np.any(g0 == 0.0):
-        ahead = level(2.0**-20)
-        g0 = np.where(g0 == 0.0, np.sign(ahead) * np.finfo(float).tiny, g0)
-    return dense_transitions(level, g0, g1, zero_above=False, want_down=down, want_up=up)
+        ahead = np.sign(level(2.0**-20))
+        leaving = np.where(g0 == 0.0, np.minimum(ahead, 0.0), 0.0)
+        g0 = np.where(g0 == 0.0, np.abs(ahead) * np.finfo(float).tiny, g0)
+    crossings = dense_transitions(level, g0, g1, zero_above=False, want_down=down, want_up=up)
+    return crossings, leaving
 
 
 def step_rule_crossings(
@@ -122,17 +129,24 @@ def step_rule_crossings(
         fired |= (g0 > 0) & (g1 <= 0)
     if up:
         fired |= (g0 <= 0) & (g1 > 0)
-    if first:
-        fired &= g0 != 0
+    if first:  # a start on the plane is just above it (see _start_side)
+        fired = np.where(g0 == 0, down & (g1 < 0), fired)
     return rows[fired], g1[fired] > 0
 
 
-def _start_side(g0: FloatArray, c: FloatArray) -> FloatArray:
-    """At the very start, a particle exactly on an event plane counts as on the side
-    it moves into, so nothing fires at t = 0."""
+def _start_side(g0: FloatArray, c: FloatArray) -> tuple[FloatArray, FloatArray]:
+    """At the very start, a particle exactly on an event plane that moves (its
+    path's leading term) counts as just above it, on the side its normal points
+    to: moving down from it is a downward crossing at t = 0 (a ball thrown down
+    from the ground, or dropped on it, lands at once); moving up from it crosses
+    nothing (a ball thrown up from the ground lands where it comes down). Returns
+    the levels so placed and where each particle crosses at the start (-1: down;
+    0: not)."""
     out = g0.copy()
+    leaving = np.zeros(g0.shape)
     on = g0 == 0.0
     if on.any():
         lead = np.where(c[:, 1] != 0, c[:, 1], np.where(c[:, 2] != 0, c[:, 2], c[:, 3]))
-        out[on] = np.sign(lead[on]) * np.finfo(float).tiny
-    return out
+        leaving[on] = np.minimum(np.sign(lead[on]), 0.0)
+        out[on] = np.abs(np.sign(lead[on])) * np.finfo(float).tiny
+    return out, leaving

@@ -216,7 +216,9 @@ def _sub(METHOD, K1, K2, K3, EV, q, st):  # type: ignore[no-untyped-def]
         g1 = xb - ev_value
         if EV == 2 or EV == 4:
             # the step rule looks at the step's ends only
+            # (a step from on the plane too: the scalar pass has the first step's rule)
             c = (ev_down & (g0 > 0.0) & (g1 <= 0.0)) | (ev_up & (g0 <= 0.0) & (g1 > 0.0))
+            c = c | (ev_down & (g0 == 0.0))
         else:
             # Could the particle have crossed inside this step? A branch-free bound:
             # the step's cubic Hermite interpolant lies within e = reach(..) of
@@ -461,8 +463,8 @@ def _event(METHOD, K1, K2, K3, EV, ln, i, T, S, run, h, ts, ev_t, ev_dir):  # ty
     g1 = _row_along(EV, ev_axis, ev_n, T, _X1, ln) - ev_value
     if EV == 2 or EV == 4:
         fired = (ev_down and g0 > 0 and g1 <= 0) or (ev_up and g0 <= 0 and g1 > 0)
-        if s1 == 1.0 and g0 == 0.0:
-            fired = False
+        if s1 == 1.0 and g0 == 0.0:  # (a start on the plane: locate.step_rule_crossings)
+            fired = ev_down and g1 < 0
         if fired:
             ev_t[i] = min(s1 * dt, t_end)  # the step's end
             ev_dir[i] = 1 if g1 > 0 else -1
@@ -471,9 +473,11 @@ def _event(METHOD, K1, K2, K3, EV, ln, i, T, S, run, h, ts, ev_t, ev_dir):  # ty
     vb = _row_along(EV, ev_axis, ev_n, T, _V1, ln)
     q0, q1, q2, q3 = hermite(g0, va, g1, vb, h)
     gs = g0
+    leaving = 0  # (on the plane at the start: just above it, as locate._start_side)
     if s1 == 1.0 and g0 == 0.0:
         lead = q1 if q1 != 0 else (q2 if q2 != 0 else q3)
-        gs = math.copysign(2.2250738585072014e-308, lead) if lead != 0 else 0.0
+        gs = 2.2250738585072014e-308 if lead != 0 else 0.0
+        leaving = -1 if lead < 0 else 0
     if (gs > 0.0) == (g1 > 0.0) and va * vb > 0.0:
         # no sign change at the ends: a crossing needs a turning point of the
         # cubic inside the step, below the plane
@@ -485,6 +489,8 @@ def _event(METHOD, K1, K2, K3, EV, ln, i, T, S, run, h, ts, ev_t, ev_dir):  # ty
     sstar, dirn, _ = first_crossing(q0, q1, q2, q3, gs, g1, False, ev_down, ev_up, 0)
     if dirn == 0:
         return False
+    if dirn == leaving:
+        sstar = 0.0  # (its crossing of the plane it starts on: at t = 0)
     # re-step to the event with the method itself
     fc, im, P1, P2, P3 = _lane(T, ln, S)
     tau = sstar * h
