@@ -101,7 +101,41 @@ class Plane(Shape):
         return f"Plane(point={self.point!r}, normal={self.normal_in!r})"
 
 
-class Sphere(Shape):
+class _Round(Shape):
+    """A shape at a distance ``radius`` from a centre (a point, or an axis):
+    ``d = |r| - radius`` for ``r`` the point's offset from the centre across what
+    the shape leaves free (:meth:`_across`: nothing for a sphere, the axis for a
+    cylinder); its normal ``r̂`` and bending ``(|u|² - (r̂ · u)²) / |r|`` for the
+    velocity's part ``u`` across it."""
+
+    _r = math.nan
+
+    def _origin(self) -> FloatArray:
+        raise NotImplementedError
+
+    def _across(self, u: FloatArray) -> FloatArray:
+        return u
+
+    def _offset(self, x: FloatArray) -> tuple[FloatArray, float]:
+        return _off_axis(self._across(np.asarray(x - self._origin())))
+
+    def distance(self, x: FloatArray) -> float:
+        return self._offset(x)[1] - self._r
+
+    def normal(self, x: FloatArray) -> FloatArray:
+        return self._offset(x)[0]
+
+    def bending(self, x: FloatArray, v: FloatArray) -> float:
+        n, size = self._offset(x)
+        u = self._across(v)
+        along = float(n @ u)
+        return (float(u @ u) - along * along) / size
+
+    def scale(self, x: FloatArray) -> float:
+        return max(self._r, float(np.max(np.abs(self._origin()))))
+
+
+class Sphere(_Round):
     """The sphere of ``radius`` about ``center`` (a circle in two dimensions):
     ``d = |x - center| - radius``.
 
@@ -119,34 +153,19 @@ class Sphere(Shape):
     def __init__(self, center: ArrayLike, radius: float) -> None:
         self.center, self.radius = center, radius
         self._c = np.zeros(0)
-        self._r = math.nan
 
     def bind(self, d: int, at: str) -> None:
         self._c = check_vector(self.center, d, f"{at}.center")
         self._r = check_positive(self.radius, f"{at}.radius")
 
-    def _offset(self, x: FloatArray) -> tuple[FloatArray, float]:
-        return _off_axis(np.asarray(x - self._c))
-
-    def distance(self, x: FloatArray) -> float:
-        return self._offset(x)[1] - self._r
-
-    def normal(self, x: FloatArray) -> FloatArray:
-        return self._offset(x)[0]
-
-    def bending(self, x: FloatArray, v: FloatArray) -> float:
-        n, size = self._offset(x)
-        along = float(n @ v)
-        return (float(v @ v) - along * along) / size
-
-    def scale(self, x: FloatArray) -> float:
-        return max(self._r, float(np.max(np.abs(self._c))))
+    def _origin(self) -> FloatArray:
+        return self._c
 
     def __repr__(self) -> str:
         return f"Sphere(center={self.center!r}, radius={self.radius!r})"
 
 
-class Cylinder(Shape):
+class Cylinder(_Round):
     """The infinite circular cylinder of ``radius`` about the line through ``point``
     along ``axis`` (three dimensions only): ``d = |r⊥| - radius``, ``r⊥`` the part
     of ``x - point`` across the axis.
@@ -167,7 +186,6 @@ class Cylinder(Shape):
     def __init__(self, point: ArrayLike, axis: ArrayLike, radius: float) -> None:
         self.point, self.axis, self.radius = point, axis, radius
         self._p = self._a = np.zeros(0)
-        self._r = math.nan
 
     def bind(self, d: int, at: str) -> None:
         if d != 3:
@@ -182,26 +200,11 @@ class Cylinder(Shape):
         self._a = a / size
         self._r = check_positive(self.radius, f"{at}.radius")
 
+    def _origin(self) -> FloatArray:
+        return self._p
+
     def _across(self, u: FloatArray) -> FloatArray:
         return np.asarray(u - (self._a @ u) * self._a)
-
-    def _offset(self, x: FloatArray) -> tuple[FloatArray, float]:
-        return _off_axis(self._across(np.asarray(x - self._p)))
-
-    def distance(self, x: FloatArray) -> float:
-        return self._offset(x)[1] - self._r
-
-    def normal(self, x: FloatArray) -> FloatArray:
-        return self._offset(x)[0]
-
-    def bending(self, x: FloatArray, v: FloatArray) -> float:
-        n, size = self._offset(x)
-        u = self._across(v)
-        along = float(n @ u)
-        return (float(u @ u) - along * along) / size
-
-    def scale(self, x: FloatArray) -> float:
-        return max(self._r, float(np.max(np.abs(self._p))))
 
     def __repr__(self) -> str:
         return f"Cylinder(point={self.point!r}, axis={self.axis!r}, radius={self.radius!r})"

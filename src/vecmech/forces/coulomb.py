@@ -5,12 +5,12 @@ charges repel)."""
 from __future__ import annotations
 
 from collections.abc import Sequence
-from typing import ClassVar, Literal, cast
+from typing import ClassVar, Literal
 
 import numpy as np
 
 from ..system import System, check_positive
-from .base import FloatArray, Key, SpecReader
+from .base import FloatArray, Key
 from .pairs import InverseSquare
 
 __all__ = ["COULOMB_K", "Coulomb"]
@@ -39,6 +39,7 @@ class Coulomb(InverseSquare):
 
     kind = "coulomb"
     what = "the Coulomb force"
+    constant_key = "k_e"
     keys: ClassVar[dict[str, Key]] = {
         "k_e": Key("coulomb_constant", default=COULOMB_K),  # (`k` is a spring's)
         "softening": Key("length", default=0.0),
@@ -46,20 +47,6 @@ class Coulomb(InverseSquare):
         "theta": Key("dimensionless", default=0.5),
         "order": Key("dimensionless", default=2.0),
     }
-
-    @classmethod
-    def from_spec(cls, spec: SpecReader, name: str | None, particles: list[str] | None) -> Coulomb:
-        method = spec.get("method") or "direct"  # (checked by the constructor)
-        return cls(
-            spec.number("k_e", zero_ok=False),
-            spec.number("softening"),
-            name,
-            particles,
-            method=cast(Literal["direct", "tree", "auto"], method),
-            theta=spec.number("theta"),
-            order=spec.number("order"),
-            field=spec.field,
-        )
 
     def __init__(
         self,

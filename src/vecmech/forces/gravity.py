@@ -4,12 +4,12 @@ of :mod:`.pairs` with the masses as weights and ``G`` as the coupling."""
 from __future__ import annotations
 
 from collections.abc import Sequence
-from typing import ClassVar, Literal, cast
+from typing import ClassVar, Literal
 
 import numpy as np
 
 from ..system import check_positive
-from .base import FloatArray, Key, SpecReader
+from .base import FloatArray, Key
 from .pairs import TREE_MIN_BODIES, TREE_TERMS, InverseSquare, pair_sum_numpy
 
 __all__ = ["TREE_MIN_BODIES", "TREE_TERMS", "NewtonianGravity", "gravity_numpy"]
@@ -34,6 +34,7 @@ class NewtonianGravity(InverseSquare):
 
     kind = "newtonian_gravity"
     what = "gravity"
+    constant_key = "G"
     keys: ClassVar[dict[str, Key]] = {
         "G": Key("gravitational_constant", default=6.6743e-11),
         "softening": Key("length", default=0.0),
@@ -41,22 +42,6 @@ class NewtonianGravity(InverseSquare):
         "theta": Key("dimensionless", default=0.5),
         "order": Key("dimensionless", default=2.0),
     }
-
-    @classmethod
-    def from_spec(
-        cls, spec: SpecReader, name: str | None, particles: list[str] | None
-    ) -> NewtonianGravity:
-        method = spec.get("method") or "direct"  # (checked by the constructor)
-        return cls(
-            spec.number("G", zero_ok=False),
-            spec.number("softening"),
-            name,
-            particles,
-            method=cast(Literal["direct", "tree", "auto"], method),
-            theta=spec.number("theta"),
-            order=spec.number("order"),
-            field=spec.field,
-        )
 
     def __init__(
         self,

@@ -13,13 +13,13 @@ the Barnes-Hut tree of :mod:`vecmech.compiled.tree` (weights of one sign), and
 from __future__ import annotations
 
 import math
-from typing import Literal
+from typing import Any, ClassVar, Literal, cast
 
 import numpy as np
 
 from ..errors import SimulationError, ValidationError
 from ..system import System, check_positive
-from .base import FloatArray, Force
+from .base import FloatArray, Force, SpecReader
 
 __all__ = ["TREE_MIN_BODIES", "TREE_TERMS", "InverseSquare", "pair_sum_numpy"]
 
@@ -63,6 +63,25 @@ class InverseSquare(Force):
     conservative = True
     #: The law's name in messages ("gravity").
     what = "the pair law"
+    #: The scenario key of its constant (the constructor's first parameter).
+    constant_key: ClassVar[str] = ""
+
+    @classmethod
+    def from_spec(
+        cls, spec: SpecReader, name: str | None, particles: list[str] | None
+    ) -> InverseSquare:
+        method = spec.get("method") or "direct"  # (checked by the constructor)
+        law: Any = cls  # (a law's constructor takes its constant first)
+        return law(  # type: ignore[no-any-return]
+            spec.number(cls.constant_key, zero_ok=False),
+            spec.number("softening"),
+            name,
+            particles,
+            method=cast(Literal["direct", "tree", "auto"], method),
+            theta=spec.number("theta"),
+            order=spec.number("order"),
+            field=spec.field,
+        )
 
     def __init__(
         self,
