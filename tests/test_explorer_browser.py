@@ -14,6 +14,7 @@ import os
 import shutil
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 from vecmech.explorer.server import start
@@ -116,6 +117,7 @@ def test_every_page_loads_without_console_errors(page, tmp_path):
         ("/orbits", "orbits"),
         ("/pendulum", "pendulum"),
         ("/ramp", "ramp"),
+        ("/charges", "charges"),
         ("/vectors", "vectors"),
     )
     for path, name in (*pages, ("/scenario", "scenario")):
@@ -448,4 +450,43 @@ def test_the_ramps_block_stops_where_the_closed_form_says_and_its_forces_are_the
     page.wait_for_function("!document.body.classList.contains('busy')")
     assert page.text_content("#heat") == "0"
     assert "velocity = [0, 0]" in page.text_content("#toml")
+    assert page.problems == []
+
+
+def test_the_charges_page_shows_the_coulomb_force_of_its_own_scenario_and_moves_a_dragged_one(
+    page,
+):
+    page.goto(page.base + "/charges")
+    page.select_option("#count", "2")
+    measured = float(_page_value(page, "force-ab"))
+    exact = float(page.eval_on_selector("#force-ab-exact", "e => e.dataset.value"))
+    # 2 uC and -2 uC 0.6 m apart, softened by 2 cm: k q² r / (r² + ε²)^(3/2)
+    k, q, r, eps = 8.9875517923e9, 2e-6, 0.6, 0.02
+    assert exact == pytest.approx(k * q * q * r / (r * r + eps * eps) ** 1.5, rel=1e-14)
+    assert measured == pytest.approx(exact, rel=1e-12)
+    result = Scenario.from_string(page.text_content("#toml")).run()
+    assert measured == float(np.linalg.norm(result.forces(index=0)["A"].forces["coulomb"]))
+    # drag A from (-0.3, 0) to (-0.5, 0.2): the scenario starts it there
+    where = page.evaluate(
+        """([x, y]) => { const c = document.getElementById('canvas'), b = c.getBoundingClientRect();
+             const s = Math.min((c.width - 60) / 2, (c.height - 60) / 1.4);
+             const px = 30 + (x + 1) * s, py = c.height - 30 - (y + 0.7) * s;
+             return [b.left + px * b.width / c.width, b.top + py * b.height / c.height]; }""",
+        [-0.3, 0.0],
+    )
+    to = page.evaluate(
+        """([x, y]) => { const c = document.getElementById('canvas'), b = c.getBoundingClientRect();
+             const s = Math.min((c.width - 60) / 2, (c.height - 60) / 1.4);
+             const px = 30 + (x + 1) * s, py = c.height - 30 - (y + 0.7) * s;
+             return [b.left + px * b.width / c.width, b.top + py * b.height / c.height]; }""",
+        [-0.5, 0.2],
+    )
+    page.mouse.move(*where)
+    page.mouse.down()
+    page.mouse.move(*to, steps=5)
+    page.mouse.up()
+    page.wait_for_function("document.getElementById('toml').textContent.includes('position = [-0.5')")
+    toml = page.text_content("#toml")
+    (a,) = [p for p in Scenario.from_string(toml).build().problem.system.x[:1]]
+    assert a == pytest.approx([-0.5, 0.2], abs=0.005)
     assert page.problems == []

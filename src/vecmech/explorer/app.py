@@ -59,6 +59,7 @@ PAGES = {
     "/orbits": "orbits.html",
     "/pendulum": "pendulum.html",
     "/ramp": "ramp.html",
+    "/charges": "charges.html",
     "/vectors": "vectors.html",
     "/scenario": "scenario.html",
 }
