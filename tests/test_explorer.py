@@ -95,8 +95,9 @@ def test_run_sends_the_free_body_forces_on_request_for_runs_of_a_few_points(serv
     from vecmech.explorer.api import handle_run
 
     long = ramp.replace("record_every = 10", "record_every = 1").replace("terminal = true", "")
-    long = long.replace('"2 s"', '"30 s"')
-    status, reply = handle_run({"scenario": long, "fields": ["forces"]}, Limits(steps=40_000))
+    long = long.replace('"2 s"', '"21 s"')  # (21,001 points: past the 20,000)
+    limits = Limits(steps=40_000, seconds=600)
+    status, reply = handle_run({"scenario": long, "fields": ["forces"]}, limits)
     assert status == 422 and reply["error"]["field"] == "fields"
     assert "at most 20,000 recorded points" in reply["error"]["message"]
 

@@ -136,3 +136,32 @@ def test_light_requests_find_a_thread_while_the_runs_take_theirs(monkeypatch):
     (status, _), running, runs = anyio.run(scenario)
     assert status == 200 and running == 0  # answered while every run still ran or waited
     assert len(runs) == 4 and all(r[1]["summary"]["status"] == "interrupted" for r in runs)
+
+
+def test_a_sweep_past_its_time_stops_and_says_why():
+    from vecmech.explorer.api import handle_sweep
+
+    body = {"scenario": LONG, "parameters": {"particles.bob.mass": "1:2:4"}}
+    status, reply = handle_sweep(body, Limits(seconds=0.3, runs=10), engine="numpy")
+    assert status == 503 and reply["error"]["field"] == "limits.seconds"
+    assert reply["error"]["message"] == (
+        "the sweep stopped at the limit of 0.3 s a request (limits.seconds)"
+    )
+
+
+def test_a_sweep_whose_page_goes_away_stops():
+    app = explorer_app.create_app()
+    body = {"scenario": LONG, "parameters": {"particles.bob.mass": "1:2:4"}}
+
+    async def scenario():
+        gone = anyio.Event()
+        replies = []
+        async with anyio.create_task_group() as group:
+            group.start_soon(_post, app, "/api/sweep", body, gone, replies)
+            await anyio.sleep(0.5)
+            gone.set()
+        return replies[0]
+
+    status, reply = anyio.run(scenario)
+    assert status == 503
+    assert reply["error"]["message"] == "the sweep stopped at the page that asked for it went away"

@@ -7,7 +7,9 @@ import copy
 import difflib
 import math
 import re
-from collections.abc import Callable, Mapping, Sequence
+from collections.abc import Callable, Iterator, Mapping, Sequence
+from contextlib import contextmanager
+from contextvars import ContextVar
 from typing import Any, Literal
 
 import numpy as np
@@ -142,9 +144,44 @@ def _row(
     return row
 
 
+class Stopped(Exception):
+    """A sweep stopped on request before its end (see :func:`stopping`)."""
+
+
+#: The stop request of the sweep running in this context (its thread), if any.
+_STOP: ContextVar[Callable[[], bool] | None] = ContextVar("vecmech_sweep_stop", default=None)
+
+
+@contextmanager
+def stopping(stop: Callable[[], bool] | None) -> Iterator[None]:
+    """While the block runs, the runs of a sweep made in this thread poll ``stop``
+    (between runs, and inside each run as ``execute``'s ``stop_requested``) and
+    raise :class:`Stopped` once it says so."""
+    token = _STOP.set(stop)
+    try:
+        yield
+    finally:
+        _STOP.reset(token)
+
+
+def _execute(problem: Problem, engine: Literal["auto", "compiled", "numpy"] = "auto") -> Result:
+    """``execute(problem)``, stopped (:class:`Stopped`) when the sweep is asked to stop."""
+    from ..engine import execute
+
+    stop = _STOP.get()
+    if stop is not None and stop():
+        raise Stopped
+    if stop is None:
+        return execute(problem, engine=engine)
+    result = execute(problem, engine=engine, stop_requested=stop, step_hook=lambda _run: stop())
+    if result.status == "interrupted" and stop():
+        raise Stopped
+    return result
+
+
 def run_one(data: dict[str, Any], extra: Mapping[str, Metric]) -> dict[str, Any]:
     try:
-        result = Scenario.from_dict(data).run()
+        result = _execute(Scenario.from_dict(data).build().problem)
     except (ValidationError, SimulationError) as exc:
         return {"status": "failed", "error": str(exc)}
     return _metrics(result, extra)
@@ -214,10 +251,8 @@ def run_batch(
     for ev in data.get("events", []):
         if ev.get("terminal"):  # one particle: ending the run is freezing it
             ev["terminal"], ev["freeze"] = False, True
-    from ..engine import execute
-
     setup = Scenario.from_dict(data).build()
-    result = execute(setup.problem, engine=engine)
+    result = _execute(setup.problem, engine=engine)
     m = setup.system.m
     forces = setup.forces
     first_event: dict[str, Any] = {}

@@ -49,7 +49,7 @@ from ..errors import ValidationError
 from ..scenario import Scenario
 from .grid import apply_values, base_dict, locate, make_grid, parse_spec
 from .optimise import optimise_metric
-from .runs import Metric, Metrics, batchable, run_batch, run_chunk, user_metrics
+from .runs import Metric, Metrics, batchable, run_batch, run_chunk, stopping, user_metrics
 from .store import claim, finish, frame, make_manifest, previous_mode, write_chunk
 
 
@@ -160,6 +160,7 @@ def sweep(
     progress: Callable[[int, int], None] | None = None,
     force: bool = False,
     engine: Literal["auto", "numpy"] = "auto",
+    stop: Callable[[], bool] | None = None,
 ) -> Any:
     """Run a scenario over a grid of parameters; one row per run (a pandas DataFrame).
 
@@ -204,75 +205,79 @@ def sweep(
     engine : {"auto", "numpy"}
         Where a batch runs: ``"auto"`` compiled, ``"numpy"`` on the numpy driver
         (the same results, without waiting for a kernel to compile).
+    stop : callable, optional
+        Polled between runs and inside each (in this process): once it returns
+        True the sweep ends with :class:`vecmech.experiments.runs.Stopped`.
 
     The frame's ``attrs`` say ``mode`` (``batch``, ``serial`` or ``dask``),
     ``computed`` (runs done by this call) and ``skipped`` (runs reused from ``out``).
     """
 
-    base = base_dict(scenario)
-    spec = {k: (parse_spec(v) if isinstance(v, str) else list(v)) for k, v in params.items()}
-    if not spec:
-        raise ValidationError("params", "give at least one parameter to sweep")
-    paths = list(spec)
-    for p in paths:
-        locate(base, p)  # every path must exist before anything runs
-    grid = make_grid(spec, zipped)
-    first = Scenario.from_dict(
-        apply_values(base, paths, grid[0])
-    ).build()  # the scenario must be valid
-    problem = first.problem
-    extra = user_metrics(metrics, problem.forces.names, [e.name for e in problem.events])
-    target = maximize or minimize
-    if maximize and minimize:
-        raise ValidationError("maximize", "give maximize or minimize, not both")
-    outdir = Path(out) if out is not None else None
-    done_rows: list[dict[str, Any]] = []
-    if outdir is not None:
-        manifest = make_manifest(base, spec, zipped, extra, len(grid))
-        done_rows = claim(outdir, manifest, force)
-    done_idx = {int(r["run"]) for r in done_rows}
-    todo = [i for i in range(len(grid)) if i not in done_idx]
-    started = time.perf_counter()
-    mode = "serial" if client == "serial" else "dask"
-    if not todo:  # (a finished sweep, read back: it ran as it said then)
-        mode = previous_mode(outdir) or mode
-    rows = list(done_rows)
-    if todo and batch and not extra and batchable(base, paths, first.problem):
-        mode = "batch"
-        new = run_batch(
-            base, paths, [grid[i] for i in todo], "numpy" if engine == "numpy" else "compiled"
-        )
-        for r, i in zip(new, todo, strict=True):
-            r["run"] = i
-        write_chunk(outdir, new)
-        rows += new
-        if progress:
-            progress(len(grid), len(grid))
-    elif todo:
-        job = _Job(base, paths, grid, extra, outdir, rows, progress)
-        if client == "serial" or _small_for_a_cluster(job, todo, client, scheduler):
-            mode = "serial"
-            _serially(job, [i for i in todo if i not in job.done])
-        else:
-            _on_dask(job, [i for i in todo if i not in job.done], client, scheduler, chunk_size)
-    elapsed = time.perf_counter() - started
-    df = frame(rows, paths, grid)
-    df.attrs["mode"] = mode
-    df.attrs["elapsed_s"] = elapsed
-    df.attrs["skipped"] = len(done_idx)
-    df.attrs["computed"] = len(todo)
-    optimum = None
-    if target is not None:
-        if target not in df.columns:
-            close = difflib.get_close_matches(target, list(df.columns), n=1)
-            hint = f"; did you mean {close[0]!r}?" if close else ""
-            raise ValidationError(
-                "maximize" if maximize else "minimize", f"no metric named {target!r}{hint}"
+    with stopping(stop):  # (the runs poll it: see runs.stopping)
+        base = base_dict(scenario)
+        spec = {k: (parse_spec(v) if isinstance(v, str) else list(v)) for k, v in params.items()}
+        if not spec:
+            raise ValidationError("params", "give at least one parameter to sweep")
+        paths = list(spec)
+        for p in paths:
+            locate(base, p)  # every path must exist before anything runs
+        grid = make_grid(spec, zipped)
+        first = Scenario.from_dict(
+            apply_values(base, paths, grid[0])
+        ).build()  # the scenario must be valid
+        problem = first.problem
+        extra = user_metrics(metrics, problem.forces.names, [e.name for e in problem.events])
+        target = maximize or minimize
+        if maximize and minimize:
+            raise ValidationError("maximize", "give maximize or minimize, not both")
+        outdir = Path(out) if out is not None else None
+        done_rows: list[dict[str, Any]] = []
+        if outdir is not None:
+            manifest = make_manifest(base, spec, zipped, extra, len(grid))
+            done_rows = claim(outdir, manifest, force)
+        done_idx = {int(r["run"]) for r in done_rows}
+        todo = [i for i in range(len(grid)) if i not in done_idx]
+        started = time.perf_counter()
+        mode = "serial" if client == "serial" else "dask"
+        if not todo:  # (a finished sweep, read back: it ran as it said then)
+            mode = previous_mode(outdir) or mode
+        rows = list(done_rows)
+        if todo and batch and not extra and batchable(base, paths, first.problem):
+            mode = "batch"
+            new = run_batch(
+                base, paths, [grid[i] for i in todo], "numpy" if engine == "numpy" else "compiled"
             )
-        optimum = optimise_metric(
-            base, paths, spec, df, target, sign=-1.0 if maximize else 1.0, extra=extra
-        )
-        df.attrs["optimum"] = optimum
-    if outdir is not None:
-        finish(outdir, df, paths, spec, optimum, mode, elapsed, zipped, target, len(done_idx))
-    return df
+            for r, i in zip(new, todo, strict=True):
+                r["run"] = i
+            write_chunk(outdir, new)
+            rows += new
+            if progress:
+                progress(len(grid), len(grid))
+        elif todo:
+            job = _Job(base, paths, grid, extra, outdir, rows, progress)
+            if client == "serial" or _small_for_a_cluster(job, todo, client, scheduler):
+                mode = "serial"
+                _serially(job, [i for i in todo if i not in job.done])
+            else:
+                _on_dask(job, [i for i in todo if i not in job.done], client, scheduler, chunk_size)
+        elapsed = time.perf_counter() - started
+        df = frame(rows, paths, grid)
+        df.attrs["mode"] = mode
+        df.attrs["elapsed_s"] = elapsed
+        df.attrs["skipped"] = len(done_idx)
+        df.attrs["computed"] = len(todo)
+        optimum = None
+        if target is not None:
+            if target not in df.columns:
+                close = difflib.get_close_matches(target, list(df.columns), n=1)
+                hint = f"; did you mean {close[0]!r}?" if close else ""
+                raise ValidationError(
+                    "maximize" if maximize else "minimize", f"no metric named {target!r}{hint}"
+                )
+            optimum = optimise_metric(
+                base, paths, spec, df, target, sign=-1.0 if maximize else 1.0, extra=extra
+            )
+            df.attrs["optimum"] = optimum
+        if outdir is not None:
+            finish(outdir, df, paths, spec, optimum, mode, elapsed, zipped, target, len(done_idx))
+        return df

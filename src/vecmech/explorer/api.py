@@ -281,15 +281,20 @@ def handle_run(
     return 200, {"summary": summarize(result), "trajectory": trajectory}
 
 
-def handle_sweep(body: Any, limits: Limits = LIMITS, engine: Engine = "auto") -> Reply:
+def handle_sweep(
+    body: Any, limits: Limits = LIMITS, engine: Engine = "auto", stop: Stop | None = None
+) -> Reply:
     """``POST /api/sweep``: ``{"scenario": TOML, "parameters": {path: spec}}``
     (the command line's ``--param path=spec``) and optionally ``"maximize"`` or
     ``"minimize"``: a metric, refined past the grid as ``vecmech sweep`` does;
     run in this process (a batch on the numpy driver with ``engine="numpy"``).
     200 ``{"columns": [...], "rows": [[...], ...], "optimum": {...} or null}``,
-    one row per run."""
+    one row per run. ``stop`` (by default at :attr:`Limits.seconds`) ends it: 503
+    naming ``limits.seconds``, or the page that went away."""
+    from ..experiments.runs import Stopped
     from ..sweep import parse_spec, sweep
 
+    stop = stop or Stop(limits.seconds)
     try:
         scenario = _scenario(body)
         params = body.get("parameters")
@@ -312,10 +317,12 @@ def handle_sweep(body: Any, limits: Limits = LIMITS, engine: Engine = "auto") ->
                 raise ValidationError(k, "must be the name of a metric, like range")
         df = sweep(
             scenario, params, client="serial", engine="numpy" if engine == "numpy" else "auto",
-            **goal,
+            stop=stop, **goal,
         )  # fmt: skip
     except ValidationError as exc:
         return _error(422, exc.field, exc.reason)
+    except Stopped:
+        return _error(503, "limits.seconds", f"the sweep stopped at {stop.reason}")
     columns = [str(c) for c in df.columns]
     rows = [[_cell(v) for v in row] for row in df.itertuples(index=False)]
     return 200, {"columns": columns, "rows": rows, "optimum": _plain(df.attrs.get("optimum"))}

@@ -272,7 +272,11 @@ def create_app(
             _endpoint(handle_run, limits, runs, engine, stoppable=True),
             methods=["POST"],
         ),
-        Route("/api/sweep", _endpoint(handle_sweep, limits, runs, engine), methods=["POST"]),
+        Route(
+            "/api/sweep",
+            _endpoint(handle_sweep, limits, runs, engine, stoppable=True),
+            methods=["POST"],
+        ),
         Route("/api/vectors", _endpoint(handle_vectors, limits, light), methods=["POST"]),
     ]
     allowed = tuple(dict.fromkeys([*LOCAL_HOSTS, *hosts]))
