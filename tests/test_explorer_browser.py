@@ -485,8 +485,8 @@ def test_the_charges_page_shows_the_coulomb_force_of_its_own_scenario_and_moves_
     page.mouse.down()
     page.mouse.move(*to, steps=5)
     page.mouse.up()
-    page.wait_for_function("document.getElementById('toml').textContent.includes('position = [-0.5')")
-    toml = page.text_content("#toml")
-    (a,) = [p for p in Scenario.from_string(toml).build().problem.system.x[:1]]
+    moved = "document.getElementById('toml').textContent.includes('position = [-0.5')"
+    page.wait_for_function(moved)
+    a = Scenario.from_string(page.text_content("#toml")).build().problem.system.x[0]
     assert a == pytest.approx([-0.5, 0.2], abs=0.005)
     assert page.problems == []
