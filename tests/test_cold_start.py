@@ -24,10 +24,17 @@ def test_a_kernel_that_compiles_says_so_and_a_cached_one_does_not(tmp_path, exam
     first = run(["run", fan], cache)
     assert first.returncode == 0, first.stderr
     lines = first.stderr.splitlines()
-    assert lines[0] == "vecmech: compiling the per-particle kernels, once for this machine ..."
-    assert lines[1].startswith("vecmech: compiled in ") and lines[1].endswith(" s")
-    warned = lines[2:]  # (the chapter's Euler-Cromer at dt = 20 ms: a 1.7 % energy error)
-    assert warned and all(w.startswith("vecmech: warning: ") for w in warned)
+    # (the chapter's Euler-Cromer at dt = 20 ms: a 1.7 % energy error)
+    warned = [w for w in lines if w.startswith("vecmech: warning: ")]
+    notes = [n for n in lines if n not in warned]
+    assert warned and notes[0] == (
+        "vecmech: compiling the per-particle kernels, once for this machine ..."
+    )
+    # each compile that lasts past a second is told, then its end (on a busy machine
+    # the lanes' smaller functions can take that long too)
+    assert len(notes) % 2 == 0
+    assert all(n.startswith("vecmech: compiling ") for n in notes[::2])
+    assert all(n.startswith("vecmech: compiled in ") and n.endswith(" s") for n in notes[1::2])
     again = run(["run", fan], cache)
     assert again.returncode == 0 and again.stderr.splitlines() == warned
     assert again.stdout == first.stdout  # the same run, loaded from the cache
