@@ -79,8 +79,9 @@ def attach(result: Result, problem: Problem) -> None:
 def free_bodies(problem: Problem, result: Result, k: int) -> dict[str, FreeBody]:
     """Every particle's :class:`FreeBody` at ``result``'s recorded row ``k``."""
     t, x, v, m = float(result.t[k]), result.x[k], result.v[k], problem.system.m
-    named = _named_forces(problem, result, k, t, x, v)
-    a = _acceleration(problem, result, k, t, x, v)
+    held = _held_at(problem, result, k, t, x, v)
+    named = _named_forces(problem, result, k, t, x, v, held)
+    a = _acceleration(problem, t, x, v, held)
     stopped = _stopped(problem, result, t)
     out = {}
     for i, name in enumerate(result.names):
@@ -105,15 +106,21 @@ def force_history(result: Result) -> dict[str, FloatArray]:
 
 
 def _named_forces(
-    problem: Problem, result: Result, k: int, t: float, x: FloatArray, v: FloatArray
+    problem: Problem,
+    result: Result,
+    k: int,
+    t: float,
+    x: FloatArray,
+    v: FloatArray,
+    held: ConstraintSet | None,
 ) -> dict[str, FloatArray]:
-    """Each force's ``(n, d)`` on every particle at row ``k``, by name."""
+    """Each force's ``(n, d)`` on every particle at row ``k``, by name (``held``:
+    the constraints as they held then, :func:`_held_at`)."""
     forces = problem.forces
     count = forces.nfev  # (a diagram is not an evaluation of the run)
     F = forces.evaluate(t, x, v, problem.system.m)[: len(forces)]
     forces.nfev = count
     out = dict(zip(forces.names, F, strict=True))
-    held = _held_at(problem, result, k, t, x, v)
     if held is not None:
         lam = result.tension[k]
         for c, name, lam_c in zip(held.items, held.names, lam, strict=True):
@@ -186,12 +193,11 @@ def _wall_forces(
 
 
 def _acceleration(
-    problem: Problem, result: Result, k: int, t: float, x: FloatArray, v: FloatArray
+    problem: Problem, t: float, x: FloatArray, v: FloatArray, held: ConstraintSet | None
 ) -> FloatArray:
-    """The run's acceleration at row ``k``, shape ``(n, d)``: its dynamics'
-    (constraints held as at that time, :func:`_held_at`), with no motion into a
-    wall a particle rests on, and none of a particle static friction holds."""
-    held = _held_at(problem, result, k, t, x, v)
+    """The run's acceleration at a recorded state, shape ``(n, d)``: its dynamics'
+    (the constraints ``held`` as they held then, :func:`_held_at`), with no motion
+    into a wall a particle rests on, and none of a particle static friction holds."""
     forces = problem.forces
     count = forces.nfev
     dynamics = Dynamics(forces, problem.system.m, constraints=held)
