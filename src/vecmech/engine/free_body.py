@@ -15,7 +15,6 @@ and the recorded multipliers are the state's.
 from __future__ import annotations
 
 import math
-from collections.abc import Callable
 from dataclasses import dataclass
 from functools import partial
 
@@ -214,7 +213,3 @@ def _stopped(problem: Problem, result: Result, t: float) -> set[str]:
     """The particles a freezing event has stopped by time ``t``."""
     freezing = {e.name for e in problem.events if getattr(e, "freeze", False)}
     return {e.particle for e in result.events if e.name in freezing and e.t <= t}
-
-
-#: What :meth:`Result.forces` calls with itself and a recorded row.
-FreeBodies = Callable[[Result, int], dict[str, FreeBody]]
