@@ -50,12 +50,15 @@ class Key:
     required : bool
     default : float or None
         The value of an omitted number (None: absent).
+    doc : str
+        What it means, in a few words (the scenario reference is made from it).
     """
 
     quantity: str
     vector: bool = False
     required: bool = False
     default: float | None = None
+    doc: str = ""
 
 
 def padded(vec: ArrayLike) -> tuple[float, float, float]:

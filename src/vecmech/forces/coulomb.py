@@ -41,11 +41,13 @@ class Coulomb(InverseSquare):
     what = "the Coulomb force"
     constant_key = "k_e"
     keys: ClassVar[dict[str, Key]] = {
-        "k_e": Key("coulomb_constant", default=COULOMB_K),  # (`k` is a spring's)
-        "softening": Key("length", default=0.0),
-        "method": Key("choice"),
-        "theta": Key("dimensionless", default=0.5),
-        "order": Key("dimensionless", default=2.0),
+        "k_e": Key(
+            "coulomb_constant", default=COULOMB_K, doc="the Coulomb constant"
+        ),  # (`k` is a spring's)
+        "softening": Key("length", default=0.0, doc="the softening length"),
+        "method": Key("choice", doc="direct, tree or auto"),
+        "theta": Key("dimensionless", default=0.5, doc="the tree's opening angle"),
+        "order": Key("dimensionless", default=2.0, doc="the tree's multipole order, 0 or 2"),
     }
 
     def __init__(

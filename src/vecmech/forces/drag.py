@@ -100,8 +100,8 @@ class LinearDrag(_Drag):
     timescale = "m / b"
     b: float
     keys: ClassVar[dict[str, Key]] = {
-        "b": Key("linear_drag", required=True),
-        "wind": Key("velocity", vector=True),
+        "b": Key("linear_drag", required=True, doc="the drag coefficient b in F = -b (v - wind)"),
+        "wind": Key("velocity", vector=True, doc="the air's velocity (default still air)"),
     }
 
     def __init__(
@@ -134,8 +134,12 @@ class QuadraticDrag(_Drag):
     timescale = "m / (c |v|) at the fastest"
     c: float
     keys: ClassVar[dict[str, Key]] = {
-        "c": Key("quadratic_drag", required=True),
-        "wind": Key("velocity", vector=True),
+        "c": Key(
+            "quadratic_drag",
+            required=True,
+            doc="the drag coefficient c in F = -c |u| u, u = v - wind",
+        ),
+        "wind": Key("velocity", vector=True, doc="the air's velocity (default still air)"),
     }
 
     def __init__(

@@ -27,7 +27,9 @@ class UniformGravity(Force):
     kind = "uniform_gravity"
     conservative = True
     per_particle = True
-    keys: ClassVar[dict[str, Key]] = {"g": Key("acceleration", vector=True, required=True)}
+    keys: ClassVar[dict[str, Key]] = {
+        "g": Key("acceleration", vector=True, required=True, doc="the acceleration of gravity")
+    }
 
     @classmethod
     def from_spec(
@@ -92,7 +94,9 @@ class Constant(FieldForce):
     kind = "constant"
     law = constant_law
     reads_velocity = False
-    keys: ClassVar[dict[str, Key]] = {"force": Key("force", vector=True, required=True)}
+    keys: ClassVar[dict[str, Key]] = {
+        "force": Key("force", vector=True, required=True, doc="the force on each particle")
+    }
 
     @classmethod
     def from_spec(cls, spec: SpecReader, name: str | None, particles: list[str] | None) -> Constant:

@@ -36,11 +36,11 @@ class NewtonianGravity(InverseSquare):
     what = "gravity"
     constant_key = "G"
     keys: ClassVar[dict[str, Key]] = {
-        "G": Key("gravitational_constant", default=6.6743e-11),
-        "softening": Key("length", default=0.0),
-        "method": Key("choice"),
-        "theta": Key("dimensionless", default=0.5),
-        "order": Key("dimensionless", default=2.0),
+        "G": Key("gravitational_constant", default=6.6743e-11, doc="the constant of gravitation"),
+        "softening": Key("length", default=0.0, doc="the softening length"),
+        "method": Key("choice", doc="direct, tree or auto"),
+        "theta": Key("dimensionless", default=0.5, doc="the tree's opening angle"),
+        "order": Key("dimensionless", default=2.0, doc="the tree's multipole order, 0 or 2"),
     }
 
     def __init__(

@@ -46,8 +46,10 @@ class Lorentz(FieldForce):
     kind = "lorentz"
     law = lorentz_law
     keys: ClassVar[dict[str, Key]] = {
-        "E": Key("electric_field", vector=True),
-        "B": Key("magnetic_field", vector=True),
+        "E": Key("electric_field", vector=True, doc="the electric field (default none)"),
+        "B": Key(
+            "magnetic_field", vector=True, doc="the magnetic field: 3 components in 3-D, 1 in 2-D"
+        ),
     }
 
     @classmethod

@@ -44,12 +44,12 @@ class Spring(Force):
     conservative = True
     selectable = False
     keys: ClassVar[dict[str, Key]] = {
-        "k": Key("stiffness", required=True),
-        "between": Key("names"),
-        "particle": Key("name"),
-        "anchor": Key("length", vector=True),
-        "rest_length": Key("length", default=0.0),
-        "damping": Key("linear_drag", default=0.0),
+        "k": Key("stiffness", required=True, doc="the spring constant"),
+        "between": Key("names", doc="the two particles it joins"),
+        "particle": Key("name", doc="or the one particle it ties to anchor"),
+        "anchor": Key("length", vector=True, doc="the fixed end"),
+        "rest_length": Key("length", default=0.0, doc="its rest length"),
+        "damping": Key("linear_drag", default=0.0, doc="its damping coefficient"),
     }
 
     @classmethod

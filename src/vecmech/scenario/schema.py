@@ -30,11 +30,19 @@ from ..integrators import integrator_names
 from ..units import show, to_si
 
 
-def _conv(kind: str) -> Callable[[Any], float]:
-    def convert(value: Any) -> float:
-        return to_si(value, kind)
+class _Quantity:
+    """The validator of a number of one unit kind (a key of
+    :data:`vecmech.units.DIMENSIONS`): a plain SI number or a quantity string."""
 
-    return convert
+    def __init__(self, kind: str) -> None:
+        self.kind = kind
+
+    def __call__(self, value: Any) -> float:
+        return to_si(value, self.kind)
+
+
+def _conv(kind: str) -> Callable[[Any], float]:
+    return _Quantity(kind)
 
 
 Mass = Annotated[float, BeforeValidator(_conv("mass"))]
@@ -84,19 +92,30 @@ class _Strict(BaseModel):
 
 
 class SimulationSpec(_Strict):
-    dimensions: Literal[1, 2, 3] = 2
-    method: str = "verlet"
-    dt: Time
-    t_end: Time | None = None
-    max_steps: int | None = Field(default=None, ge=0)
-    rtol: Number = 1e-6
-    atol: Number = 1e-9
-    epsilon: Number = 1e-9
-    record_every: int = Field(default=1, ge=1)
-    record: Literal["steps", "ends"] = "steps"
-    max_energy_error: Number | None = None
-    max_energy_drift: Number | None = None  # the older name of max_energy_error
-    timeout: Time | None = None
+    """``[simulation]``: the space, the method, the step and the end."""
+
+    dimensions: Literal[1, 2, 3] = Field(2, description="the dimension of space")
+    method: str = Field(
+        "verlet",
+        description="the integrator: euler, euler-cromer, verlet, forest-ruth, rk4, rk45 or ias15",
+    )
+    dt: Time = Field(description="the step (the first step of an adaptive method)")
+    t_end: Time | None = Field(None, description="the end time; give it, max_steps or both")
+    max_steps: int | None = Field(default=None, ge=0, description="the most steps to take")
+    rtol: Number = Field(1e-6, description="rk45's relative tolerance")
+    atol: Number = Field(1e-9, description="rk45's absolute tolerance")
+    epsilon: Number = Field(1e-9, description="ias15's step-size parameter")
+    record_every: int = Field(
+        default=1, ge=1, description="record every n-th step (the first and last always)"
+    )
+    record: Literal["steps", "ends"] = Field(
+        "steps", description="'ends' keeps only the initial and final states"
+    )
+    max_energy_error: Number | None = Field(
+        None, description="stop when the numerical energy error passes this fraction of the scale"
+    )
+    max_energy_drift: Number | None = Field(None, description="the older name of max_energy_error")
+    timeout: Time | None = Field(None, description="stop after this much wall-clock time")
 
     @model_validator(mode="after")
     def _check(self) -> SimulationSpec:
@@ -126,20 +145,26 @@ class SimulationSpec(_Strict):
 
 
 class ParticleSpec(_Strict):
-    name: str | None = None
-    mass: Mass
-    charge: Annotated[float, BeforeValidator(_conv("charge"))] = 0.0
-    radius: Length = 0.0
-    position: list[Length] | None = None
-    velocity: list[Velocity] | None = None
-    speed: Velocity | None = None
-    angle: Angle | None = None
+    """``[[particles]]``: one point mass."""
+
+    name: str | None = Field(None, description="its name (default: p0, p1, ...)")
+    mass: Mass = Field(description="its mass, positive")
+    charge: Annotated[float, BeforeValidator(_conv("charge"))] = Field(
+        0.0, description="its charge, read by the lorentz and coulomb forces"
+    )
+    radius: Length = Field(0.0, description="a sphere's radius for [collisions] (0: a point)")
+    position: list[Length] | None = Field(None, description="its position (default: the origin)")
+    velocity: list[Velocity] | None = Field(None, description="its velocity (or speed and angle)")
+    speed: Velocity | None = Field(None, description="its speed, with angle (2-D)")
+    angle: Angle | None = Field(None, description="its direction from the x axis, with speed")
 
 
 class RangeSpec(_Strict):
-    from_: Any = Field(alias="from")
-    to: Any
-    count: int = Field(ge=1)
+    """A range of values, ``{from, to, count}`` (inclusive, evenly spaced)."""
+
+    from_: Any = Field(alias="from", description="the first value (a number of the key's unit)")
+    to: Any = Field(description="the last value (a number of the key's unit)")
+    count: int = Field(ge=1, description="how many values")
 
 
 def _one_or_range(value: Any) -> str:
@@ -156,21 +181,29 @@ def _or_range(kind: Any) -> Any:
 
 
 class LaunchSpec(_Strict):
-    name: str = "shot"
-    mass: Mass
-    radius: Length = 0.0
-    position: list[Length] | None = None
-    speed: _or_range(Velocity)  # type: ignore[valid-type]
-    angle: _or_range(Angle)  # type: ignore[valid-type]
+    """``[[launches]]``: a fan of independent projectiles, ``name[0]``, ``name[1]``, ..."""
+
+    name: str = Field("shot", description="the stem of the shots' names")
+    mass: Mass = Field(description="each shot's mass")
+    radius: Length = Field(0.0, description="each shot's radius")
+    position: list[Length] | None = Field(None, description="the launch point")
+    speed: _or_range(Velocity) = Field(  # type: ignore[valid-type]
+        description="a speed, or a range {from, to, count}"
+    )
+    angle: _or_range(Angle) = Field(  # type: ignore[valid-type]
+        description="an angle, or a range {from, to, count}"
+    )
 
 
 class GasSpec(_Strict):
-    name: str = "disk"
-    count: int = Field(ge=1, le=10**7)
-    packing: Number
-    mass: Mass
-    speed: Velocity
-    seed: int = Field(default=0, ge=0)
+    """``[[gas]]``: disks on a grid filling the ``[boundary]`` box (2-D)."""
+
+    name: str = Field("disk", description="the stem of the disks' names")
+    count: int = Field(ge=1, le=10**7, description="how many disks")
+    packing: Number = Field(description="the disks' area over the box's")
+    mass: Mass = Field(description="each disk's mass")
+    speed: Velocity = Field(description="each disk's speed, in a random direction")
+    seed: int = Field(default=0, ge=0, description="the seed of the directions")
 
 
 class _ForceTable(_Strict):
@@ -236,75 +269,105 @@ else:
 
 
 class EventSpec(_Strict):
-    name: str
-    kind: Literal["plane"] = "plane"
-    axis: Literal["x", "y", "z"] | None = None
-    normal: list[Number] | None = None
-    value: Length = 0.0
-    direction: Literal["down", "up", "both"] = "down"
-    terminal: bool = False
-    freeze: bool = False
-    locate: Literal["exact", "step"] = "exact"
-    particles: list[str] | None = None
+    """``[[events]]``: a plane whose crossings are events."""
+
+    name: str = Field(description="its name in the events")
+    kind: Literal["plane"] = Field("plane", description="the kind of event")
+    axis: Literal["x", "y", "z"] | None = Field(None, description="the plane's normal axis")
+    normal: list[Number] | None = Field(None, description="or its normal, of any direction")
+    value: Length = Field(0.0, description="where the plane lies along the axis or normal")
+    direction: Literal["down", "up", "both"] = Field("down", description="which crossings count")
+    terminal: bool = Field(False, description="the first crossing ends the run")
+    freeze: bool = Field(False, description="a crossing stops that particle only")
+    locate: Literal["exact", "step"] = Field(
+        "exact", description="exact: inside the step; step: the chapter's rule"
+    )
+    particles: list[str] | None = Field(None, description="only these particles (default: all)")
 
 
 class BoundarySpec(_Strict):
-    kind: Literal["box"] = "box"
-    min: list[Length]
-    max: list[Length]
-    restitution: Number = 1.0
-    resolve: Literal["exact", "clamp"] = "exact"
+    """``[boundary]``: an axis-aligned box that the particles bounce inside."""
+
+    kind: Literal["box"] = Field("box", description="the kind of boundary")
+    min: list[Length] = Field(description="the lower corner")
+    max: list[Length] = Field(description="the upper corner")
+    restitution: Number = Field(1.0, description="the walls' restitution, in [0, 1]")
+    resolve: Literal["exact", "clamp"] = Field(
+        "exact", description="exact contacts, or the chapter's clamp rule"
+    )
 
 
 class PairSpec(_Strict):
-    groups: list[str] = Field(min_length=2, max_length=2)
-    restitution: Number
+    """``[[collisions.pairs]]``: the restitution between two groups."""
+
+    groups: list[str] = Field(min_length=2, max_length=2, description="two group names")
+    restitution: Number = Field(description="their restitution, in [0, 1]")
 
 
 class CollisionsSpec(_Strict):
-    restitution: Number = 1.0
-    particles: list[str] | None = None
-    rest_fraction: Number = 1e-6
-    groups: dict[str, list[str]] | None = None
-    pairs: list[PairSpec] = []
+    """``[collisions]``: contacts between the particles that have a radius."""
+
+    restitution: Number = Field(1.0, description="the normal restitution, in [0, 1]")
+    particles: list[str] | None = Field(
+        None, description="only these collide (a [[gas]] name: its disks)"
+    )
+    rest_fraction: Number = Field(
+        1e-6, description="a bounce shorter than this fraction of dt ends at rest"
+    )
+    groups: dict[str, list[str]] | None = Field(
+        None, description="named groups of particles, for [[collisions.pairs]]"
+    )
+    pairs: list[PairSpec] = Field([], description="the restitution of pairs of groups")
 
 
 class ShapeSpec(_Strict):
     """A surface's shape (:mod:`vecmech.shapes`): its keys by kind."""
 
-    kind: Literal["plane", "sphere", "cylinder"]
-    point: list[Length] | None = None
-    normal: list[float] | None = None
-    center: list[Length] | None = None
-    axis: list[float] | None = None
-    radius: Length | None = None
+    kind: Literal["plane", "sphere", "cylinder"] = Field(description="the kind of shape")
+    point: list[Length] | None = Field(None, description="a plane's point, a cylinder's")
+    normal: list[float] | None = Field(None, description="a plane's outward normal")
+    center: list[Length] | None = Field(None, description="a sphere's centre")
+    axis: list[float] | None = Field(None, description="a cylinder's axis")
+    radius: Length | None = Field(None, description="a sphere's or cylinder's radius")
 
 
 class ConstraintSpec(_Strict):
-    kind: Literal["rod", "string", "pulley", "surface"]
-    name: str | None = None
-    particle: str | None = None
-    anchor: list[Length] | None = None
-    between: list[str] | None = None
-    point: list[Length] | None = None
-    length: Length | None = None
-    shape: ShapeSpec | None = None
-    side: Literal["outside", "inside"] | None = None
-    unilateral: bool | None = None
-    mu_s: float | None = None
-    mu_k: float | None = None
+    """``[[constraints]]``: a rod, string, pulley or surface."""
+
+    kind: Literal["rod", "string", "pulley", "surface"] = Field(
+        description="the kind of constraint"
+    )
+    name: str | None = Field(None, description="its name in the ledger and the tensions")
+    particle: str | None = Field(None, description="the particle it holds (with anchor)")
+    anchor: list[Length] | None = Field(None, description="a rod's or string's fixed end")
+    between: list[str] | None = Field(None, description="or the two particles it joins")
+    point: list[Length] | None = Field(None, description="a pulley's fixed point")
+    length: Length | None = Field(None, description="its length (default: the starting one)")
+    shape: ShapeSpec | None = Field(None, description="a surface's shape")
+    side: Literal["outside", "inside"] | None = Field(
+        None, description="the side of the surface the particle is on (default outside)"
+    )
+    unilateral: bool | None = Field(
+        None, description="the particle may leave the surface (default false)"
+    )
+    mu_s: float | None = Field(None, description="a surface's static friction coefficient")
+    mu_k: float | None = Field(
+        None, description="its kinetic coefficient, at most mu_s (default mu_s)"
+    )
 
 
 class ScenarioSpec(_Strict):
-    simulation: SimulationSpec
-    particles: list[ParticleSpec] = []
-    launches: list[LaunchSpec] = []
-    gas: list[GasSpec] = []
-    forces: list[ForceSpec] = []
-    events: list[EventSpec] = []
-    boundary: BoundarySpec | None = None
-    collisions: CollisionsSpec | None = None
-    constraints: list[ConstraintSpec] = []
+    """A whole scenario file."""
+
+    simulation: SimulationSpec = Field(description="the space, the method, the step and the end")
+    particles: list[ParticleSpec] = Field([], description="point masses")
+    launches: list[LaunchSpec] = Field([], description="fans of independent projectiles")
+    gas: list[GasSpec] = Field([], description="gases of hard disks")
+    forces: list[ForceSpec] = Field([], description="the forces, by kind")
+    events: list[EventSpec] = Field([], description="planes whose crossings are events")
+    boundary: BoundarySpec | None = Field(None, description="a box of walls")
+    collisions: CollisionsSpec | None = Field(None, description="contacts between spheres")
+    constraints: list[ConstraintSpec] = Field([], description="rods, strings, pulleys, surfaces")
 
 
 def _loc(loc: tuple[int | str, ...]) -> str:
