@@ -117,7 +117,7 @@ _LAZY = {
     "work": "vectors",
 }
 
-__version__ = "0.1.0"
+__version__ = "0.2.0"
 
 __all__ = [
     "IAS15",
