@@ -101,10 +101,11 @@ class Result:
     work_history : ndarray, shape (k, nforces)
         Cumulative work (J) of each force at the recorded times, along the path
         the integrator took: ``-ΔU`` for conservative velocity-independent forces
-        (exact, by path independence); for the others, step by step, the
-        trapezoid ``Δx · (F_start + F_end) / 2`` with the end correction
-        ``h (F_end - F_start) · (v_end - v_start) / 12`` (exact for constant
-        forces, fourth order for smooth ones).
+        (exact, by path independence); for the others, step by step, by the
+        method's own quadrature of the power ``F · v``: ``F_start · Δx`` for the
+        Euler methods, the trapezoid ``Δx · (F_start + F_end) / 2`` for Verlet and
+        Forest-Ruth, the stage weights for rk4 and rk45, the Gauss-Radau weights
+        for ias15 (exact for a constant force, of the method's order otherwise).
     work_names : list of str
         The columns of ``work_history``: the forces' names, then the rods'
         (:mod:`vecmech.constraints`); ``work`` is its last row.

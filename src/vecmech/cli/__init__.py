@@ -30,7 +30,7 @@ from .commands import (
 from .files import release
 from .printing import fail
 
-__all__ = ["entry", "main"]
+__all__ = ["build_parser", "entry", "main"]
 
 #: Whether :func:`main` caught a Ctrl-C that came as a KeyboardInterrupt (before a
 #: run had its own handlers: while loading, or while the demo draws).
@@ -43,7 +43,9 @@ class _Parser(argparse.ArgumentParser):
         raise SystemExit(2)
 
 
-def _parser() -> argparse.ArgumentParser:
+def build_parser() -> argparse.ArgumentParser:
+    """The command line's parser: every command, its arguments and their help (the
+    documentation's command-line reference is made from it)."""
     p = _Parser(prog="vecmech", description="Vector mechanics of point masses.")
     p.add_argument("--version", action="version", version=f"vecmech {__version__}")
     sub = p.add_subparsers(dest="command", required=True, parser_class=_Parser)
@@ -174,7 +176,7 @@ def _add_others(sub: Any) -> None:
 
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of the ``vecmech`` command; returns the exit status."""
-    args = _parser().parse_args(argv)
+    args = build_parser().parse_args(argv)
     try:
         commands = {
             "run": cmd_run,
