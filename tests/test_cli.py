@@ -1,16 +1,26 @@
-"""The `vecmech` command: output contract, exit status, files."""
+"""The `vecmech` command: output contract, exit status, files, one writer per run
+directory, and bad input that writes nothing."""
 
 from __future__ import annotations
 
 import csv
 import json
+import os
+import stat
 import subprocess
 import sys
 
+import matplotlib
 import numpy as np
 import pytest
 
 from vecmech.cli import main
+
+matplotlib.use("Agg")
+import fcntl
+
+from helpers import cli
+from vecmech.examples import example_text
 
 
 def run_cli(*args):
@@ -216,3 +226,135 @@ def test_rounding_is_printed_as_zero_and_counts_agree_with_their_nouns(capsys):
     assert "4 collisions, last at" in out
     assert main(["run", "bouncing-ball", "--quiet"]) == 0
     assert " wall contacts, last at" in capsys.readouterr().out
+
+
+def strict(text):
+    def refuse(token):
+        raise ValueError(f"not JSON: {token}")
+
+    return json.loads(text, parse_constant=refuse)
+
+
+BOX_1D = """
+[simulation]
+dimensions = 1
+method = "verlet"
+dt = 0.01
+t_end = 10
+{extra}
+[[particles]]
+name = "ball"
+mass = 1
+position = [1.0]
+velocity = [{v}]
+{forces}
+[boundary]
+min = [0.0]
+max = [2.0]
+"""
+
+
+BAD_CLI = {
+    "negative mass": ('mass = "1 kg"', "mass = -1"),
+    "nan velocity": ("velocity = [8.0, 12.0]", "velocity = [nan, 12.0]"),
+    "dt zero": ('dt = "0.05 s"', "dt = 0"),
+    "unknown key": ('mass = "1 kg"', 'mass = "1 kg"\ncolour = "red"'),
+    "wrong unit": ('mass = "1 kg"', 'mass = "1 m"'),
+    "bad wind": ("force = [0.5, 0.0]", "force = [0.5]"),
+}
+
+
+def test_summary_json_has_the_mode_of_every_other_output(tmp_path, example):
+    out = tmp_path / "o"
+    old = os.umask(0o022)
+    try:
+        assert main(["run", str(example("projectile")), "--out", str(out), "--quiet"]) == 0
+    finally:
+        os.umask(old)
+    modes = {p.name: stat.S_IMODE(p.stat().st_mode) for p in out.iterdir() if p.is_file()}
+    assert modes["summary.json"] == 0o644
+    assert set(modes.values()) == {0o644}, modes
+
+
+def test_run_accepts_a_built_in_example_name(capsys):
+    assert main(["run", "projectile", "--json"]) == 0
+    assert json.loads(capsys.readouterr().out)["recorded_points"] == 49
+    assert main(["run", "projectil"]) == 2
+    assert "vecmech examples" in capsys.readouterr().err
+
+
+def test_an_out_that_cannot_be_a_directory_is_one_line(tmp_path):
+    (tmp_path / "file").write_text("x")
+    r = cli("run", "projectile", "--out", tmp_path / "file")
+    assert r.returncode == 2 and "not a directory" in r.stderr and r.stderr.count("\n") == 1
+    r = cli("run", "projectile", "--out", "/dev/null/o")  # an I/O fault: exit 1
+    assert r.returncode == 1 and "Traceback" not in r.stderr and r.stderr.count("\n") == 1
+
+
+def test_json_is_strict_when_a_run_fails_with_huge_numbers(tmp_path):
+    f = tmp_path / "s.toml"
+    f.write_text(example_text("projectile").replace('dt = "0.05 s"', "dt = 1e308"))
+    r = cli("run", f, "--json", "--out", tmp_path / "o")
+    summary = strict((tmp_path / "o" / "summary.json").read_text())
+    assert summary["status"] in ("failed", "terminated", "completed")
+    if r.returncode == 0:
+        strict(r.stdout)
+        assert summary["energy"]["total"]["final"] is not None
+    else:
+        assert r.returncode == 1 and r.stderr.count("\n") == 1
+        assert summary["status"] == "failed"
+
+
+def test_one_writer_per_run_directory(tmp_path):
+    out = tmp_path / "o"
+    out.mkdir()
+    with open(out / ".vecmech.lock", "w") as fh:
+        fcntl.flock(fh, fcntl.LOCK_EX)
+        fh.write("4242\n")
+        fh.flush()
+        r = cli("run", "projectile", "--out", out, "--force")
+    assert r.returncode == 2 and "another vecmech (pid 4242)" in r.stderr
+    assert sorted(p.name for p in out.iterdir()) == [".vecmech.lock"]
+
+
+def test_the_lock_file_goes_when_the_run_ends(tmp_path):
+    out = tmp_path / "o"
+    assert main(["run", "projectile", "--out", str(out), "--quiet"]) == 0
+    assert (out / "summary.json").exists() and not (out / ".vecmech.lock").exists()
+    assert main(["run", "projectile", "--out", str(out), "--quiet"]) == 2  # still refused
+    assert main(["run", "projectile", "--out", str(out), "--quiet", "--force"]) == 0
+    assert not (out / ".vecmech.lock").exists()
+
+
+def test_a_failing_run_prints_one_line_and_no_warnings(tmp_path):
+    f = tmp_path / "s.toml"
+    forces = '[[forces]]\nkind = "quadratic_drag"\nc = 1e300'
+    f.write_text(BOX_1D.format(extra="", v=3.0, forces=forces).replace("[boundary]", "[x]"))
+    f.write_text(f.read_text().split("[x]")[0])
+    r = cli("run", f)
+    assert r.returncode == 1
+    assert r.stderr.count("\n") == 1 and "Warning" not in r.stderr, r.stderr
+
+
+def test_same_scenario_gives_byte_identical_output(tmp_path, example):
+    for k in (1, 2):
+        assert (
+            main(
+                ["run", str(example("bouncing-ball")), "--out", str(tmp_path / f"r{k}"), "--quiet"]
+            )
+            == 0
+        )
+    for name in ("summary.json", "trajectory.csv", "ledger.csv"):
+        assert (tmp_path / "r1" / name).read_bytes() == (tmp_path / "r2" / name).read_bytes()
+
+
+@pytest.mark.parametrize("case", list(BAD_CLI))
+def test_bad_input_writes_nothing(tmp_path, example, case):
+    old, new = BAD_CLI[case]
+    text = example("projectile").read_text()
+    assert old in text
+    f = tmp_path / "bad.toml"
+    f.write_text(text.replace(old, new))
+    r = cli("run", f, "--out", tmp_path / "o", "--checkpoint-every", "10")
+    assert r.returncode == 2 and r.stdout == "" and r.stderr.count("\n") == 1
+    assert not (tmp_path / "o").exists()

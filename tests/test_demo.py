@@ -12,9 +12,13 @@ import subprocess
 import sys
 import time
 
+import matplotlib
 import numpy as np
 import pytest
 from PIL import Image
+
+matplotlib.use("Agg")
+from vecmech.cli import main
 
 G = 9.81
 
@@ -194,3 +198,13 @@ def test_ctrl_c_ends_the_demo_and_its_workers(tmp_path):
     else:
         os.killpg(p.pid, signal.SIGKILL)
         pytest.fail("a worker outlived the demo")
+
+
+def test_demo_refuses_an_existing_directory_without_force(tmp_path, capsys):
+    out = tmp_path / "demo"
+    out.mkdir()
+    (out / "keep.txt").write_text("mine")
+    assert main(["demo", "--out", str(out)]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "--force" in err
+    assert [p.name for p in out.iterdir()] == ["keep.txt"]

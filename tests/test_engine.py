@@ -1,13 +1,23 @@
 """The engine's public pieces: a Problem is validated once and can be run again;
-a Run steps by hand exactly as it runs to the end; the executor choice."""
+a Run steps by hand exactly as it runs to the end; the executor choice; misuse of
+the API refused by name; the recording cadence never changes a path."""
 
 from __future__ import annotations
 
+import matplotlib
 import numpy as np
 import pytest
 
 import vecmech as vm
 from vecmech.engine import Problem, Run, choose_engine, execute
+
+matplotlib.use("Agg")
+import math
+
+from helpers import one
+from texts import LONG
+from vecmech.examples import example_path
+from vecmech.scenario import Scenario
 
 
 def bouncing(record_every=3, **kw):
@@ -178,3 +188,48 @@ def test_finished_says_what_step_will_say():
     while not run.step():
         assert not run.finished
     assert run.finished and run.message.startswith("t_end = 3 s reached")
+
+
+def test_result_repr_is_short():
+    from vecmech.scenario import Scenario
+
+    r = Scenario.from_file(example_path("launch-fan")).run()
+    text = repr(r)
+    assert len(text) < 300 and "\n" not in text
+    assert text.startswith("<Result completed") and "80 particles" in text
+    assert "80 events" in text and f"{r.steps} steps" in text
+
+
+@pytest.mark.parametrize(
+    ("call", "field"),
+    [
+        (lambda: vm.System(2).add_particle("a", mass="1 kg"), "a.mass"),
+        (lambda: vm.System(2).add_particle("a", mass=[1, 2]), "a.mass"),
+        (lambda: vm.System(2).add_particle("a", 1.0, position=["x", "y"]), "a.position"),
+        (lambda: vm.System.from_arrays(np.zeros((3, 2)), np.zeros((3, 2)), np.ones(2)), "mass"),
+        (lambda: vm.UniformGravity("down"), "g"),
+        (lambda: vm.simulate(one(), dt=0.1, t_end=1, boundary=vm.Box([-1, -1], [9, 9], "x")),
+         "boundary.restitution"),
+        (lambda: vm.simulate(one(), dt=0.1, max_steps=math.nan), "max_steps"),
+        (lambda: vm.simulate(one(), dt=0.1, t_end=1, record_every=math.nan), "record_every"),
+        (lambda: vm.simulate(one(), dt=0.1, max_steps=math.inf), "max_steps"),
+        (lambda: vm.simulate(one(), dt=5e-324, t_end=1), "dt"),
+        (lambda: vm.simulate(one(), None, dt=0.1, t_end=1), "forces"),
+        (lambda: vm.simulate(one(), [lambda t, x, v, m: x], dt=0.1, t_end=1), "forces[0]"),
+        (lambda: vm.simulate(one(), dt=0.1, t_end=1, boundary={"min": [0, 0]}), "boundary"),
+    ],
+)  # fmt: skip
+def test_api_misuse_is_a_validation_error(call, field):
+    with pytest.raises(vm.ValidationError) as err:
+        call()
+    assert err.value.field == field
+
+
+def test_recording_cadence_never_changes_the_trajectory():
+    base = LONG.format(method="verlet", t_end=5.0)
+    a = Scenario.from_string(base.replace("record_every = 3", "record_every = 1")).run()
+    b = Scenario.from_string(base.replace("record_every = 3", "record_every = 7")).run()
+    assert a.steps == b.steps == 500 and len(b.t) == 73
+    np.testing.assert_array_equal(a.x[:-1:7], b.x[:-1])
+    np.testing.assert_array_equal(a.x[-1], b.x[-1])
+    assert a.work == b.work

@@ -9,6 +9,8 @@ import numpy as np
 import pytest
 
 import vecmech as vm
+from vecmech.examples import example_text
+from vecmech.scenario import Scenario
 
 G = 9.81
 
@@ -364,3 +366,10 @@ def test_a_ball_that_starts_on_the_ground_moving_into_it_lands_at_t_0(engine, ve
     r = vm.simulate(s, [vm.UniformGravity([0.0, -9.81])], method="verlet", dt=0.01, t_end=3.0,
                     events=[step_rule], engine=engine)  # fmt: skip
     assert r.steps == 1 and r.events[0].t == 0.01 and r.events[0].position[1] < 0.0
+
+
+def test_duplicate_event_names_are_refused():
+    text = example_text("projectile")
+    ev = text[text.index("[[events]]") :]
+    with pytest.raises(vm.ValidationError, match=r"events\[1\]\.name: duplicate event"):
+        Scenario.from_string(text + "\n" + ev)

@@ -6,8 +6,11 @@ import math
 
 import numpy as np
 import pytest
+from hypothesis import HealthCheck, assume, given, settings
+from hypothesis import strategies as st
 
 import vecmech as vm
+from helpers import one
 from vecmech.compiled.gravity import gravity_forces
 from vecmech.forces.gravity import gravity_numpy as _gravity_numpy
 
@@ -322,3 +325,39 @@ def test_per_particle_must_be_a_bool_and_coupling_forces_have_no_rows():
     spring.bind(s)
     with pytest.raises(TypeError, match="couples particles"):
         spring.force_rows(0.0, s.x[:1], s.v[:1], s.m[:1], np.array([0]))
+
+
+coords = st.floats(-5, 5, allow_nan=False)
+
+
+def test_a_custom_potential_that_is_not_a_number_is_refused():
+    nan = vm.Custom(lambda t, x, v, m: 0 * x, potential=lambda x, m: math.nan, name="u")
+    with pytest.raises(vm.ValidationError, match="potential energy of 'u'"):
+        vm.simulate(one(), [nan], dt=0.1, t_end=1)
+
+    def later(x, m):
+        return math.nan if x[0, 0] > 0.35 else 0.0
+
+    with pytest.raises(vm.SimulationError, match="no longer finite") as err:
+        vm.simulate(one(), [vm.Custom(lambda t, x, v, m: 0 * x, potential=later)], dt=0.1, t_end=1)
+    assert err.value.result.status == "failed"
+
+
+@settings(max_examples=25, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(
+    st.lists(st.tuples(coords, coords, coords, st.floats(0.1, 10)), min_size=2, max_size=6),
+    st.sampled_from(["verlet", "rk4", "euler-cromer"]),
+)
+def test_pairwise_forces_keep_total_momentum(bodies, method):
+    x = np.array([b[:3] for b in bodies])
+    m = np.array([b[3] for b in bodies])
+    assume(np.linalg.norm(x[0] - x[1]) > 0.1)  # the spring needs a direction
+    s = vm.System.from_arrays(x, np.zeros_like(x), m)
+    forces = [
+        vm.NewtonianGravity(1.0, softening=0.5),
+        vm.Spring(2.0, [s.names[0], s.names[1]], rest_length=1.0, damping=0.1),
+    ]
+    r = vm.simulate(s, forces, method=method, dt=1e-3, max_steps=200, record_every=50)
+    p = r.momentum()
+    scale = float(np.sum(m)) * max(1.0, float(np.abs(r.v).max()))
+    assert np.abs(p - p[0]).max() <= 1e-12 * scale

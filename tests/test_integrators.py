@@ -6,6 +6,8 @@ import math
 
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 import vecmech as vm
 
@@ -170,3 +172,22 @@ def test_verlet_with_drag_is_second_order():
         errs.append(abs(r.v[-1, 0, 0] - exact))
     slope = np.polyfit(np.log(dts), np.log(errs), 1)[0]
     assert slope == pytest.approx(2.0, abs=0.15)
+
+
+@settings(max_examples=8, deadline=None)
+@given(st.floats(0.0, 0.6), st.floats(0.5, 2.0), st.sampled_from(["verlet", "euler-cromer"]))
+def test_symplectic_energy_error_stays_bounded_on_random_kepler_orbits(e, a, method):
+    rp = a * (1 - e)
+    vp = math.sqrt((1 + e) / rp)
+    P = 2 * math.pi * a**1.5
+    s = vm.System(2)
+    s.add_particle("sun", 1.0)
+    s.add_particle("p", 1e-9, [rp, 0.0], [0.0, vp])
+    dt = P / (300 if method == "verlet" else 1500) * (1 - e) ** 1.5
+    r = vm.simulate(
+        s, [vm.NewtonianGravity(1.0)], method=method, dt=dt, t_end=10 * P, record_every=25
+    )
+    rel = np.abs(r.total_energy - r.total_energy[0]) / abs(r.total_energy[0])
+    k = len(rel) // 4
+    assert rel[-k:].max() <= 2.0 * rel[:k].max() + 1e-12  # no secular growth
+    assert rel.max() < 0.2

@@ -6,6 +6,7 @@ import matplotlib
 
 matplotlib.use("Agg")
 
+
 import matplotlib.pyplot as plt
 import numpy as np
 import pytest
@@ -15,11 +16,7 @@ from vecmech import plot
 from vecmech.examples import example_path
 from vecmech.scenario import Scenario
 
-
-@pytest.fixture(autouse=True)
-def _close():
-    yield
-    plt.close("all")
+matplotlib.use("Agg")
 
 
 @pytest.fixture
@@ -195,3 +192,30 @@ def test_a_run_with_rods_draws_their_tension():
     np.testing.assert_array_equal(line.get_ydata(), r.tension[:, 0])
     ledger = plot.work_ledger(r)
     assert "work by rod" in [ln.get_label() for ln in ledger.get_lines()]
+
+
+def test_trajectory_draws_every_particle_of_a_fan():
+    from vecmech.scenario import Scenario
+
+    r = Scenario.from_file(example_path("launch-fan")).run()
+    assert len(r.names) == 80
+    ax = plot.trajectory(r)
+    (paths,) = ax.collections[:1]
+    assert len(paths.get_segments()) == 80
+    np.testing.assert_array_equal(paths.get_segments()[79], r.x[:, 79, :2])
+
+
+def test_velocity_arrows_share_one_scale_with_a_key():
+    from vecmech.scenario import Scenario
+
+    r = Scenario.from_file(example_path("kepler")).run()
+    ax = plot.trajectory(r)
+    (q,) = [c for c in ax.collections if isinstance(c, matplotlib.quiver.Quiver)]
+    speeds = np.hypot(q.U, q.V)
+    sun = r.names.index("sun")
+    # one scale: arrow length in data units is speed / scale for every arrow
+    assert q.scale_units == "xy" and q.scale > 0
+    n = len(r.names)
+    assert speeds.reshape(-1, n)[:, sun].max() < 1e-6 * speeds.max()
+    keys = [a for a in ax.get_children() if isinstance(a, matplotlib.quiver.QuiverKey)]
+    assert len(keys) == 1 and "m/s" in keys[0].text.get_text()

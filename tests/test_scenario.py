@@ -1,13 +1,20 @@
-"""Scenario files: units, validation that names the field, parity with the Python API."""
+"""Scenario files: units, validation that names the field (fuzzed files too),
+parity with the Python API."""
 
 from __future__ import annotations
 
+import copy
+import json
 import math
+import tomllib
 
 import numpy as np
 import pytest
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
 
 import vecmech as vm
+from helpers import cli
 from vecmech.examples import example_names, example_text
 from vecmech.scenario import Scenario
 from vecmech.units import to_si
@@ -176,3 +183,210 @@ def test_at_least_the_promised_examples_exist():
         "hard-disk-gas",
     }
     assert want <= set(example_names())
+
+
+ROOTS = {
+    "simulation",
+    "particles",
+    "launches",
+    "gas",
+    "forces",
+    "events",
+    "boundary",
+    "collisions",
+    "constraints",
+}
+
+
+WEIRD = [
+    10**400, -(10**400), 1e308, -1e308, 5e-324, 0, -1, 2**63, True, None, 3.5,
+    "nan", "inf", "5 kg**1000", "(((", "1e999 m", "", "x", "45 deg", "1 m/s", "1e-300 s",
+    [], {}, [[[[1]]]], [1e308, 1e308], ["nan", 1], [1, 2, 3, 4],
+    {"from": "5 deg", "to": "nan deg", "count": 3}, {"from": 1, "count": 0},
+    {"from": 1, "to": 2, "count": 10**12}, {"x": 1},
+]  # fmt: skip
+
+
+def leaves(node, path=()):
+    if isinstance(node, dict):
+        for k, v in node.items():
+            yield from leaves(v, (*path, k))
+    elif isinstance(node, list) and node and isinstance(node[0], dict):
+        for i, v in enumerate(node):
+            yield from leaves(v, (*path, i))
+    else:
+        yield path
+
+
+def mutate(data, path, how, value):
+    node = data
+    for p in path[:-1]:
+        node = node[p]
+    if how == "set":
+        node[path[-1]] = copy.deepcopy(value)
+    elif how == "delete":
+        del node[path[-1]]
+    else:
+        node["bogus_key"] = 1
+
+
+def cheap(sc: Scenario) -> bool:
+    """Whether a scenario runs in well under a second (the fuzz test runs those)."""
+    sim = sc.spec.simulation
+    steps = sim.max_steps if sim.max_steps is not None else (sim.t_end or 0) / sim.dt
+    n = len(sc.spec.particles) + sum(1 for _ in sc.spec.launches) * 100
+    return steps * max(n, 1) < 2e4
+
+
+PIECES = [
+    "[simulation]\n",
+    "dimensions = 2\n",
+    'method = "verlet"\n',
+    "dt = 0.1\n",
+    "t_end = 1\n",
+    "[[particles]]\n",
+    'name = "a"\n',
+    "mass = 1\n",
+    "position = [0, 0]\n",
+    "velocity = [1, 2]\n",
+    "[[forces]]\n",
+    'kind = "uniform_gravity"\n',
+    "g = [0, -9.81]\n",
+    '[[events]]\nname = "e"\n',
+    "[boundary]\nmin = [-1, -1]\nmax = [1, 1]\n",
+    'speed = "3 m/s"\n',
+    'angle = "x deg"\n',
+    "mass = -1\n",
+    "= 3\n",
+    "[[launches]]\n",
+    'kind = "spring"\n',
+    "k = 1\n",
+    'between = ["a", "a"]\n',
+    "restitution = 2\n",
+    "dt = nan\n",
+    "dimensions = 7\n",
+    'axis = "q"\n',
+    "\x00",
+    "[simulation]]\n",
+]
+
+
+@settings(
+    max_examples=150, deadline=None, suppress_health_check=[HealthCheck.too_slow], derandomize=True
+)
+@given(
+    st.sampled_from(example_names()),
+    st.lists(
+        st.tuples(
+            st.integers(0, 10**6), st.sampled_from(["set", "set", "set", "delete", "add"]),
+            st.sampled_from(WEIRD),
+        ),
+        min_size=1,
+        max_size=3,
+    ),
+)  # fmt: skip
+def test_a_mutated_example_gives_a_result_or_an_error_naming_a_real_field(name, edits):
+    data = tomllib.loads(example_text(name))
+    for pick, how, value in edits:
+        paths = list(leaves(data))
+        if not paths:
+            break
+        mutate(data, paths[pick % len(paths)], how, value)
+    try:
+        sc = Scenario.from_dict(data)
+    except vm.ValidationError as err:
+        root = err.field.split(".")[0].split("[")[0]
+        assert root in ROOTS, err
+        assert "\n" not in str(err) and len(str(err)) < 600
+        return
+    if cheap(sc):
+        try:
+            r = sc.run()
+        except vm.SimulationError as err:
+            assert err.result is not None
+            return
+        assert r.status in ("completed", "terminated")
+        json.dumps(r.summary(), allow_nan=False)
+
+
+def test_a_step_count_nobody_could_wait_for_is_refused_up_front(tmp_path):
+    f = tmp_path / "s.toml"
+    f.write_text(example_text("bouncing-ball").replace('dt = "0.03 s"', "dt = 1e-300"))
+    r = cli("run", f)
+    assert r.returncode == 2 and r.stdout == ""
+    assert r.stderr.count("\n") == 1 and "1.8e+301 steps" in r.stderr and "max_steps" in r.stderr
+
+
+@pytest.mark.parametrize(
+    ("old", "new", "field"),
+    [
+        ('mass = "1 kg"', "mass = 1" + "0" * 400, "particles[0].mass"),
+        ('mass = "1 kg"', 'mass = "5 kg**1000"', "particles[0].mass"),
+        ('mass = "1 kg"', 'mass = "((("', "particles[0].mass"),
+        ('kind = "uniform_gravity"', "kind = []", "forces[0].kind"),
+        ("[[forces]]", "deep = " + "[" * 3000 + "]" * 3000 + "\n[[forces]]", ""),
+    ],
+)
+def test_malformed_numbers_and_documents_are_one_line_exit_2(tmp_path, old, new, field):
+    text = example_text("projectile")
+    assert old in text
+    f = tmp_path / "s.toml"
+    f.write_text(text.replace(old, new, 1))
+    r = cli("run", f, "--out", tmp_path / "o")
+    assert r.returncode == 2 and r.stdout == "" and "Traceback" not in r.stderr
+    assert r.stderr.count("\n") == 1 and len(r.stderr) < 600
+    assert r.stderr.startswith(f"vecmech: error: {field}"), r.stderr
+    assert not (tmp_path / "o").exists()
+
+
+def test_a_launch_grid_far_too_large_is_refused():
+    text = example_text("launch-fan").replace("count = 80", "count = 1000000000000")
+    with pytest.raises(vm.ValidationError, match=r"launches\[0\]\.speed: .*shots"):
+        Scenario.from_string(text)
+
+
+def test_a_byte_order_mark_is_not_a_statement():
+    sc = Scenario.from_string("\ufeff" + example_text("projectile"))
+    assert sc.build().system.names == ["ball"]
+
+
+def test_a_spring_missing_its_anchor_is_named_so():
+    text = """
+[simulation]
+dt = 0.01
+t_end = 1
+[[particles]]
+name = "a"
+mass = 1
+[[forces]]
+kind = "spring"
+k = 1
+particle = "a"
+"""
+    with pytest.raises(vm.ValidationError) as err:
+        Scenario.from_string(text)
+    assert err.value.field == "forces[0].anchor"
+
+
+def test_range_table_errors_name_the_range_key():
+    text = example_text("launch-fan")
+    for bad, field in (
+        ("count = 80", "count = 0"),
+        ("count = 80", "count = 2.5"),
+    ):
+        with pytest.raises(vm.ValidationError) as err:
+            Scenario.from_string(text.replace(bad, field))
+        assert err.value.field == "launches[0].angle.count", err.value
+    with pytest.raises(vm.ValidationError) as err:
+        Scenario.from_string(text.replace('to = "85 deg", ', ""))
+    assert err.value.field == "launches[0].angle.to"
+
+
+@settings(max_examples=300, deadline=None)
+@given(st.lists(st.sampled_from(PIECES), max_size=20), st.text(max_size=30))
+def test_loader_raises_only_its_own_validation_error(pieces, noise):
+    text = "".join(pieces) + noise
+    try:
+        Scenario.from_string(text)
+    except vm.ValidationError:
+        pass

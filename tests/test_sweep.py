@@ -9,12 +9,16 @@ import subprocess
 import sys
 import time
 
+import matplotlib
 import numpy as np
 import pandas as pd
 import pytest
 
 import vecmech as vm
+from vecmech.cli import main
 from vecmech.sweep import parse_spec, sweep
+
+matplotlib.use("Agg")
 
 G = 9.81
 
@@ -362,3 +366,63 @@ def test_the_library_names_its_parameters_and_the_command_line_its_flags(capsys)
     args = ["sweep", "launch", "--param", "particles.ball.angle=1:2", "--quiet"]
     assert main(args) == 2
     assert "--param: a range is start:stop:count" in capsys.readouterr().err
+
+
+def test_a_sweep_resumes_only_into_its_own_directory(tmp_path, capsys):
+    out = tmp_path / "s"
+    first = sweep(LAUNCH, {"particles.ball.angle": "5deg:85deg:9"}, client="serial", out=out)
+    assert first.attrs["computed"] == 9 and first.attrs["skipped"] == 0
+    again = sweep(LAUNCH, {"particles.ball.angle": "5deg:85deg:9"}, client="serial", out=out)
+    assert again.attrs["computed"] == 0 and again.attrs["skipped"] == 9
+    pd.testing.assert_frame_equal(first, again)
+    # other values, another count, another scenario: each refused, nothing touched
+    for params, base in (
+        ({"particles.ball.angle": "20deg:60deg:9"}, LAUNCH),
+        ({"particles.ball.angle": "10deg:80deg:8"}, LAUNCH),
+        (
+            {"particles.ball.angle": "5deg:85deg:9"},
+            {**LAUNCH, "simulation": {**LAUNCH["simulation"], "dt": 0.01}},
+        ),
+    ):
+        with pytest.raises(vm.ValidationError, match=r"^out: .*different sweep.*force=True"):
+            sweep(base, params, client="serial", out=out)  # (the library's own names)
+    # force=True starts the new sweep afresh, with the right labels and optimum
+    fresh = sweep(
+        LAUNCH, {"particles.ball.angle": "20deg:60deg:9"}, client="serial", out=out, force=True
+    )
+    assert fresh.attrs["computed"] == 9 and fresh.attrs["skipped"] == 0
+    alone = sweep(LAUNCH, {"particles.ball.angle": "20deg:60deg:9"}, client="serial")
+    pd.testing.assert_frame_equal(fresh, alone)
+
+
+def test_cli_sweep_refuses_another_sweep_and_counts_what_it_reused(tmp_path, capsys):
+    f = tmp_path / "l.toml"
+    f.write_text(
+        "[simulation]\ndimensions = 2\nmethod = 'verlet'\ndt = 0.02\nmax_steps = 10000\n"
+        "[[particles]]\nname = 'ball'\nmass = 1.0\nspeed = '15 m/s'\nangle = '45 deg'\n"
+        "[[forces]]\nkind = 'uniform_gravity'\ng = [0.0, -9.81]\n"
+        "[[events]]\nname = 'ground'\naxis = 'y'\nterminal = true\n"
+    )
+    out = str(tmp_path / "o")
+    args = ["sweep", str(f), "--out", out, "--quiet", "--maximize", "range"]
+    assert main([*args, "--param", "particles.ball.angle=5deg:85deg:9"]) == 0
+    assert "9 runs: 9 computed" in capsys.readouterr().out
+    assert main([*args, "--param", "particles.ball.angle=5deg:85deg:9"]) == 0
+    assert "0 computed" in (text := capsys.readouterr().out) and "9 reused" in text
+    assert main([*args, "--param", "particles.ball.angle=20deg:60deg:9"]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "different sweep" in err and "--force" in err
+    assert main([*args, "--param", "particles.ball.angle=10deg:80deg:8"]) == 2
+    capsys.readouterr()
+    assert main([*args, "--param", "particles.ball.angle=20deg:60deg:41", "--force"]) == 0
+    opt = json.loads((tmp_path / "o" / "sweep.json").read_text())["optimum"]
+    assert opt["params"]["particles.ball.angle"] == pytest.approx(45.0, abs=1e-4)
+
+
+def test_a_sweep_will_not_take_over_a_directory_that_holds_something_else(tmp_path):
+    out = tmp_path / "run"
+    out.mkdir()
+    (out / "summary.json").write_text("{}")
+    with pytest.raises(vm.ValidationError, match="not empty"):
+        sweep(LAUNCH, {"particles.ball.angle": ["30 deg", "60 deg"]}, client="serial", out=out)
+    assert sorted(p.name for p in out.iterdir()) == ["summary.json"]
