@@ -185,6 +185,23 @@ def test_at_least_the_promised_examples_exist():
     assert want <= set(example_names())
 
 
+def test_every_force_kind_constraint_and_shape_has_an_example():
+    import tomllib
+
+    from vecmech.forces import KINDS
+    from vecmech.shapes import SHAPES
+
+    forces, constraints, shapes = set(), set(), set()
+    for name in example_names():
+        data = tomllib.loads(example_text(name))
+        forces |= {f["kind"] for f in data.get("forces", [])}
+        constraints |= {c["kind"] for c in data.get("constraints", [])}
+        shapes |= {c["shape"]["kind"] for c in data.get("constraints", []) if "shape" in c}
+    assert forces == set(KINDS)
+    assert constraints == {"rod", "string", "pulley", "surface"}
+    assert shapes == set(SHAPES)
+
+
 ROOTS = {
     "simulation",
     "particles",
