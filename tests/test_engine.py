@@ -4,18 +4,15 @@ the API refused by name; the recording cadence never changes a path."""
 
 from __future__ import annotations
 
-import matplotlib
+import math
+
 import numpy as np
 import pytest
 
 import vecmech as vm
-from vecmech.engine import Problem, Run, choose_engine, execute
-
-matplotlib.use("Agg")
-import math
-
 from helpers import one
 from texts import LONG
+from vecmech.engine import Problem, Run, choose_engine, execute
 from vecmech.examples import example_path
 from vecmech.scenario import Scenario
 
@@ -233,3 +230,18 @@ def test_recording_cadence_never_changes_the_trajectory():
     np.testing.assert_array_equal(a.x[:-1:7], b.x[:-1])
     np.testing.assert_array_equal(a.x[-1], b.x[-1])
     assert a.work == b.work
+
+
+def test_simulate_problem_build_and_scenario_files_share_one_parameter_set():
+    from vecmech.engine.problem import RunOptions
+    from vecmech.scenario.schema import SimulationSpec
+
+    assert set(SimulationSpec.model_fields) - {"dimensions"} <= set(RunOptions.__annotations__)
+    with pytest.raises(TypeError, match="'t_ned'; did you mean 't_end'"):
+        vm.simulate(one(), dt=0.1, t_ned=1.0)
+    with pytest.raises(TypeError, match="'dt'"):
+        vm.Problem.build(one(), t_end=1.0)
+    options = dict(method="rk4", dt=0.1, t_end=1.0, record_every=2)
+    a = vm.simulate(one(), [vm.UniformGravity([0, -9.81])], **options)
+    b = execute(vm.Problem.build(one(), [vm.UniformGravity([0, -9.81])], **options))
+    np.testing.assert_array_equal(a.x, b.x)

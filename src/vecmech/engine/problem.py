@@ -8,10 +8,11 @@ guards. Executors read a Problem; none of them changes it.
 
 from __future__ import annotations
 
+import difflib
 import math
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
-from typing import Literal
+from typing import Any, Literal, Required, TypedDict, Unpack
 
 import numpy as np
 from numpy.typing import NDArray
@@ -26,11 +27,47 @@ from ..integrators import IAS15, Integrator, get_integrator
 from ..integrators.splitting import Splitting
 from ..system import System, check_count, check_positive
 
-__all__ = ["MAX_IMPLIED_STEPS", "Problem"]
+__all__ = ["MAX_IMPLIED_STEPS", "Problem", "RunOptions"]
 
 FloatArray = NDArray[np.float64]
 #: Steps that ``t_end / dt`` may imply without an explicit ``max_steps``.
 MAX_IMPLIED_STEPS = 10**9
+
+
+class RunOptions(TypedDict, total=False):
+    """A run's parameters beyond its system and forces: the one definition that
+    :func:`vecmech.simulate`, :meth:`Problem.build` and the scenario builder share
+    (a ``[simulation]`` table's keys are these names). Each is described under
+    :func:`vecmech.simulate`; :meth:`Problem.build` checks them all, once."""
+
+    method: str | Integrator
+    dt: Required[float]
+    t_end: float | None
+    max_steps: int | None
+    events: Sequence[Plane]
+    boundary: Box | None
+    collisions: Collisions | None
+    constraints: Sequence[Constraint]
+    record_every: int
+    record: Literal["steps", "ends"]
+    rtol: float
+    atol: float
+    epsilon: float
+    max_energy_error: float | None
+    max_energy_drift: float | None
+    timeout: float | None
+
+
+def _check_option_names(options: Mapping[str, Any]) -> None:
+    """An unknown or missing parameter, as Python would say it, with a suggestion."""
+    known = list(RunOptions.__annotations__)
+    for name in options:
+        if name not in known:
+            close = difflib.get_close_matches(name, known, n=1)
+            hint = f"; did you mean {close[0]!r}?" if close else ""
+            raise TypeError(f"unexpected keyword argument {name!r}{hint}")
+    if "dt" not in options:
+        raise TypeError("missing the keyword argument 'dt' (the step, s)")
 
 
 @dataclass(frozen=True, eq=False)
@@ -86,34 +123,28 @@ class Problem:
 
     @classmethod
     def build(
-        cls,
-        system: System,
-        forces: Sequence[Force] = (),
-        *,
-        method: str | Integrator = "verlet",
-        dt: float,
-        t_end: float | None = None,
-        max_steps: int | None = None,
-        events: Sequence[Plane] = (),
-        boundary: Box | None = None,
-        collisions: Collisions | None = None,
-        record_every: int = 1,
-        rtol: float = 1e-6,
-        atol: float = 1e-9,
-        epsilon: float = 1e-9,
-        record: Literal["steps", "ends"] = "steps",
-        max_energy_error: float | None = None,
-        timeout: float | None = None,
-        max_energy_drift: float | None = None,
-        constraints: Sequence[Constraint] = (),
+        cls, system: System, forces: Sequence[Force] = (), **options: Unpack[RunOptions]
     ) -> Problem:
-        """Check and bind a run's inputs (the parameters of :func:`vecmech.simulate`).
+        """Check and bind a run's inputs (the parameters of :func:`vecmech.simulate`,
+        :class:`RunOptions`).
 
         Raises
         ------
         ValidationError
             The first thing wrong, named by its field.
+        TypeError
+            A parameter that does not exist, or no ``dt``.
         """
+        _check_option_names(options)
+        method = options.get("method", "verlet")
+        dt = options["dt"]
+        events = options.get("events", ())
+        boundary = options.get("boundary")
+        collisions = options.get("collisions")
+        record = options.get("record", "steps")
+        max_energy_error = options.get("max_energy_error")
+        timeout = options.get("timeout")
+        constraints = options.get("constraints", ())
         if not isinstance(system, System):
             raise ValidationError("system", f"must be a System, got {type(system).__name__}")
         if system.n == 0:
@@ -121,9 +152,14 @@ class Problem:
         if record not in ("steps", "ends"):
             raise ValidationError("record", f"must be 'steps' or 'ends', got {record!r}")
         dt = check_positive(dt, "dt")
-        integrator = get_integrator(method, rtol=rtol, atol=atol, epsilon=epsilon)
-        t_stop, steps = _ends(t_end, max_steps, dt, integrator)
-        every = check_count(record_every, "record_every", 1)
+        integrator = get_integrator(
+            method,
+            rtol=options.get("rtol", 1e-6),
+            atol=options.get("atol", 1e-9),
+            epsilon=options.get("epsilon", 1e-9),
+        )
+        t_stop, steps = _ends(options.get("t_end"), options.get("max_steps"), dt, integrator)
+        every = check_count(options.get("record_every", 1), "record_every", 1)
         # the caller's arrays until an executor starts (the numpy driver takes copies)
         shared = system._share()
         force_set = ForceSet(forces, shared)
@@ -143,7 +179,7 @@ class Problem:
             collisions=_bound_collisions(collisions, shared, integrator),
             record_every=every,
             record=record,
-            max_energy_error=_energy_bound(max_energy_error, max_energy_drift),
+            max_energy_error=_energy_bound(max_energy_error, options.get("max_energy_drift")),
             timeout=None if timeout is None else check_positive(timeout, "timeout"),
             potential0=np.concatenate(  # (a rod stores no energy)
                 [_start_potentials(force_set, shared), np.zeros(0 if held is None else held.rows)]

@@ -3,18 +3,13 @@
 from __future__ import annotations
 
 from collections.abc import Callable, Sequence
-from typing import Literal
+from typing import Unpack
 
-from ..boundaries import Box
-from ..collisions import Collisions
-from ..constraints import Constraint
-from ..events import Plane
 from ..forces import Force
-from ..integrators import Integrator
 from ..result import Result
 from ..system import System
 from .executors import Engine, choose_engine, execute
-from .problem import Problem
+from .problem import Problem, RunOptions
 
 __all__ = ["simulate"]
 
@@ -23,26 +18,15 @@ def simulate(
     system: System,
     forces: Sequence[Force] = (),
     *,
-    method: str | Integrator = "verlet",
-    dt: float,
-    t_end: float | None = None,
-    max_steps: int | None = None,
-    events: Sequence[Plane] = (),
-    boundary: Box | None = None,
-    collisions: Collisions | None = None,
-    record_every: int = 1,
-    rtol: float = 1e-6,
-    atol: float = 1e-9,
-    epsilon: float = 1e-9,
-    progress: Callable[[float], None] | None = None,
-    record: Literal["steps", "ends"] = "steps",
     engine: Engine = "auto",
-    max_energy_error: float | None = None,
-    timeout: float | None = None,
-    max_energy_drift: float | None = None,
-    constraints: Sequence[Constraint] = (),
+    progress: Callable[[float], None] | None = None,
+    **options: Unpack[RunOptions],
 ) -> Result:
     """Integrate a system of point masses.
+
+    The parameters after ``forces`` are keywords; those but ``engine`` and
+    ``progress`` are :class:`~vecmech.engine.problem.RunOptions`, the one set that
+    :meth:`~vecmech.Problem.build` and scenario files share.
 
     Parameters
     ----------
@@ -63,10 +47,10 @@ def simulate(
     boundary : Box, optional
     collisions : Collisions, optional
         Contacts between the particles that have a radius (the numpy driver).
-    constraints : sequence of Rod
-        Rods holding particles at fixed distances (the numpy driver, with a
-        splitting method: see :mod:`vecmech.constraints`); each rod's tension is
-        in ``Result.tension`` and its work in the ledger under its name.
+    constraints : sequence of Constraint
+        Rods, strings, pulleys and surfaces (the numpy driver, with a splitting
+        method: see :mod:`vecmech.constraints`); each one's tension or normal
+        force is in ``Result.tension`` and its work in the ledger under its name.
     record_every : int
         Record every n-th step; the initial and final states are always recorded.
     rtol, atol : float
@@ -110,25 +94,6 @@ def simulate(
         A non-finite state or a step size collapse; ``err.result`` holds what was
         recorded up to the last good state.
     """
-    problem = Problem.build(
-        system,
-        forces,
-        method=method,
-        dt=dt,
-        t_end=t_end,
-        max_steps=max_steps,
-        events=events,
-        boundary=boundary,
-        collisions=collisions,
-        record_every=record_every,
-        rtol=rtol,
-        atol=atol,
-        epsilon=epsilon,
-        record=record,
-        max_energy_error=max_energy_error,
-        timeout=timeout,
-        max_energy_drift=max_energy_drift,
-        constraints=constraints,
-    )
+    problem = Problem.build(system, forces, **options)
     choose_engine(problem, engine)  # an unknown engine fails before any step
     return execute(problem, engine, progress=progress)

@@ -38,6 +38,7 @@ from .schema import (
     ParticleSpec,
     RangeSpec,
     ScenarioSpec,
+    SimulationSpec,
     _ForceTable,
     _from_pydantic,
 )
@@ -215,21 +216,12 @@ class Scenario:
         if spec.collisions is not None:
             c = spec.collisions
             collisions = _collisions(c, spec)
+        # [simulation]'s keys are the run's options by the same names (but the
+        # dimension of space, which the system has)
         options: dict[str, Any] = {
-            "constraints": _constraints(spec, d),
-            "method": sim.method,
-            "dt": sim.dt,
-            "t_end": sim.t_end,
-            "max_steps": sim.max_steps,
-            "record_every": sim.record_every,
-            "record": sim.record,
-            "max_energy_error": sim.max_energy_error,
-            "max_energy_drift": sim.max_energy_drift,
-            "timeout": sim.timeout,
-            "rtol": sim.rtol,
-            "atol": sim.atol,
-            "epsilon": sim.epsilon,
+            key: getattr(sim, key) for key in SimulationSpec.model_fields if key != "dimensions"
         }
+        options["constraints"] = _constraints(spec, d)
         # Bind everything now so that every error surfaces before a run.
         problem = Problem.build(
             system, forces, events=events, boundary=box, collisions=collisions, **options
