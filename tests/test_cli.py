@@ -4,22 +4,18 @@ directory, and bad input that writes nothing."""
 from __future__ import annotations
 
 import csv
+import fcntl
 import json
 import os
 import stat
 import subprocess
 import sys
 
-import matplotlib
 import numpy as np
 import pytest
 
-from vecmech.cli import main
-
-matplotlib.use("Agg")
-import fcntl
-
 from helpers import cli
+from vecmech.cli import main
 from vecmech.examples import example_text
 
 

@@ -12,12 +12,10 @@ import subprocess
 import sys
 import time
 
-import matplotlib
 import numpy as np
 import pytest
 from PIL import Image
 
-matplotlib.use("Agg")
 from vecmech.cli import main
 
 G = 9.81

@@ -16,8 +16,6 @@ from vecmech import plot
 from vecmech.examples import example_path
 from vecmech.scenario import Scenario
 
-matplotlib.use("Agg")
-
 
 @pytest.fixture
 def ball():

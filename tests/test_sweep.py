@@ -9,7 +9,6 @@ import subprocess
 import sys
 import time
 
-import matplotlib
 import numpy as np
 import pandas as pd
 import pytest
@@ -17,8 +16,6 @@ import pytest
 import vecmech as vm
 from vecmech.cli import main
 from vecmech.sweep import parse_spec, sweep
-
-matplotlib.use("Agg")
 
 G = 9.81
 
