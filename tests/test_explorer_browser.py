@@ -118,6 +118,7 @@ def test_every_page_loads_without_console_errors(page, tmp_path):
         ("/pendulum", "pendulum"),
         ("/ramp", "ramp"),
         ("/charges", "charges"),
+        ("/collisions", "collisions"),
         ("/vectors", "vectors"),
     )
     for path, name in (*pages, ("/scenario", "scenario")):
@@ -489,4 +490,28 @@ def test_the_charges_page_shows_the_coulomb_force_of_its_own_scenario_and_moves_
     page.wait_for_function(moved)
     a = Scenario.from_string(page.text_content("#toml")).build().problem.system.x[0]
     assert a == pytest.approx([-0.5, 0.2], abs=0.005)
+    assert page.problems == []
+
+
+def test_the_collision_lab_shows_its_own_run_s_contacts_momentum_and_energy(page):
+    page.goto(page.base + "/collisions")
+    # the default glancing shot: equal masses, elastic, so the energy is kept
+    glancing = float(_page_value(page, "ke-after"))
+    assert glancing == pytest.approx(0.5, rel=1e-12)
+    # head-on on a line, perfectly inelastic: A (1 kg, 1 m/s) and B at rest move on
+    # together at 0.5 m/s, and half the kinetic energy goes, at t = (1 - 0.2) / 1 s
+    page.select_option("#dims", "1")
+    set_control(page, "#e", 0)
+    page.wait_for_function(
+        "document.getElementById('toml').textContent.includes('restitution = 0\\n')"
+    )
+    lost = float(_page_value(page, "ke-lost"))
+    result = Scenario.from_string(page.text_content("#toml")).run()
+    assert float(page.eval_on_selector("#ke-after", "e => e.dataset.value")) == result.kinetic[-1]
+    assert lost == -result.collision_work
+    assert lost == pytest.approx(0.25, rel=1e-12)
+    t = float(page.eval_on_selector("#contacts li", "e => e.dataset.t"))
+    assert t == result.collisions[0].t == pytest.approx(0.8, rel=1e-12)
+    speeds = page.eval_on_selector_all("#after tr[data-vx]", "rows => rows.map(r => r.dataset.vx)")
+    assert [float(v) for v in speeds] == pytest.approx([0.5, 0.5], rel=1e-12)
     assert page.problems == []

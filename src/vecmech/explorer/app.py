@@ -60,6 +60,7 @@ PAGES = {
     "/pendulum": "pendulum.html",
     "/ramp": "ramp.html",
     "/charges": "charges.html",
+    "/collisions": "collisions.html",
     "/vectors": "vectors.html",
     "/scenario": "scenario.html",
 }

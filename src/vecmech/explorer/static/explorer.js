@@ -4,7 +4,7 @@
 // The pages, in the bar's order (the server's routes: vecmech/explorer/app.py).
 const PAGES = [
   ["/", "vecmech explorer"], ["/projectile", "Projectile"], ["/launch", "Launch angle"],
-  ["/bounce", "Bouncing ball"], ["/orbits", "Orbits"], ["/pendulum", "Pendulum"], ["/ramp", "Ramp"], ["/charges", "Charges"], ["/vectors", "Vectors"], ["/scenario", "Scenario"],
+  ["/bounce", "Bouncing ball"], ["/orbits", "Orbits"], ["/pendulum", "Pendulum"], ["/ramp", "Ramp"], ["/charges", "Charges"], ["/collisions", "Collision lab"], ["/vectors", "Vectors"], ["/scenario", "Scenario"],
 ];
 const bar = document.getElementById("nav");
 if (bar) {
