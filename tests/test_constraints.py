@@ -120,6 +120,32 @@ def test_a_chain_of_rods_holds_every_link():
     assert r.tension.shape == (len(r.t), 4) and np.all(r.tension[-1] != 0)
 
 
+def _hanging_chain(n, link):
+    """``n`` particles of 1 kg in a straight horizontal chain of rods ``link`` long,
+    its first rod pinned at the origin: the worst start for one-at-a-time SHAKE
+    (every gradient parallel)."""
+    s = vm.System(2)
+    for i in range(n):
+        s.add_particle(f"p{i}", 1.0, [link * (i + 1), 0.0], [0.0, 0.0])
+    rods = [vm.Rod("p0", [0.0, 0.0], name="pin")]
+    rods += [vm.Rod(between=[f"p{i}", f"p{i + 1}"], name=f"link{i}") for i in range(n - 1)]
+    return s, rods
+
+
+@pytest.mark.parametrize(("n", "steps"), [(10, 2000), (100, 100), (1000, 5)])
+def test_a_long_straight_chain_falls_with_every_link_held(n, steps):
+    # 10 rods failed here once, SHAKE's sweeps converging by 3 % a sweep; the
+    # constraints are now solved together by Newton's method (sparse above 64)
+    s, rods = _hanging_chain(n, 0.1)
+    r = vm.simulate(s, [vm.UniformGravity([0.0, -G])], method="verlet", dt=1e-3,
+                    max_steps=steps, constraints=rods)  # fmt: skip
+    ends = np.concatenate([np.zeros((len(r.t), 1, 2)), r.x], axis=1)
+    links = np.linalg.norm(np.diff(ends, axis=1), axis=2)
+    assert np.max(np.abs(links - 0.1)) < 1e-12 * max(1.0, 0.1 * n)
+    assert r.x[-1, :, 1].mean() < r.x[0, :, 1].mean()  # it swings down
+    assert r.max_relative_energy_error < 1e-3
+
+
 def test_every_engine_gives_the_numpy_drivers_bits():
     a, b = (_pendulum(45, 1e-2, engine=engine) for engine in ("auto", "compiled"))
     assert a.engine == b.engine == "numpy"

@@ -25,8 +25,8 @@ one, so Forest-Ruth keeps its order:
 
 - after each drift ``x1 = x0 + c h v``, the positions are moved back onto every
   constraint along its gradient at the drift's start, ``x1 += μ w G(x0)`` with
-  ``w = 1/m`` (each ``μ`` by Newton's method; constraints that share a particle
-  are swept in turn until every one holds), and the velocities take the same
+  ``w = 1/m`` (all the ``μ`` together by Newton's method on the whole system,
+  whose matrix is sparse above 64 constraints), and the velocities take the same
   change over ``c h``;
 - at the end of the step, the velocities lose what moves along the gradients
   (``ġ = Σ G_p · v_p = 0``), by the impulses that solve the constraints' linear
@@ -45,6 +45,7 @@ from __future__ import annotations
 
 import copy
 import math
+import warnings
 from collections.abc import Sequence
 from typing import Any, ClassVar, cast
 
@@ -71,10 +72,10 @@ FloatArray = NDArray[np.float64]
 #: SHAKE holds a constraint when ``|g| <= HOLD_TOLERANCE · s``, ``s`` its length or
 #: its particles' distance from the origin, the larger (:meth:`Constraint.scale_at`).
 HOLD_TOLERANCE = 1e-14
-#: Sweeps of the constraints, at most, before a step whose constraints cannot all hold fails.
-MAX_SWEEPS = 500
-#: Newton iterations of one constraint's SHAKE, at most, in one sweep.
-NEWTON_STEPS = 8
+#: Newton iterations of SHAKE, at most, before a step whose constraints cannot all hold fails.
+NEWTON_STEPS = 20
+#: Constraints coupled in a dense matrix, at most (more: a sparse one, solved by SuperLU).
+DENSE_COUPLING = 64
 
 
 class Constraint:
@@ -507,42 +508,31 @@ class ConstraintSet:
     ) -> tuple[FloatArray, FloatArray]:
         """Move the drift's end ``x1 (n, d)`` (from ``x0``, over ``h`` seconds) back
         onto every constraint along its gradient at ``x0``, and the velocities
-        ``v`` by the same change over ``h``; returns the new ``x1`` and ``v``."""
+        ``v`` by the same change over ``h``; returns the new ``x1`` and ``v``.
+
+        The multipliers ``μ (c,)`` with ``g(x1 + Σ μ_m w G0_m) = 0`` for every
+        constraint are found together by Newton's method, each iteration solving
+        ``J Δμ = -g`` with ``J_km = Σ_p w_p G1_kp · G0_mp`` (Barth, Kuczera,
+        Leimkuhler & Skeel 1995: a chain, whose gradients start nearly parallel,
+        converges in a few iterations where sweeping one constraint at a time takes
+        thousands)."""
         x1, v = x1.copy(), v.copy()
         live = [c for _, c in self._live()]
+        if not live:
+            return x1, v
         start = [c.gradient(x0) for c in live]
         worst = math.inf
-        for _ in range(MAX_SWEEPS):
-            worst = 0.0
-            for c, G0 in zip(live, start, strict=True):
-                worst = max(worst, abs(c.level(x1)) / c.scale_at(x1))
-                self._hold(c, G0, x1, v, h)
+        for _ in range(NEWTON_STEPS):
+            g = np.array([c.level(x1) for c in live])
+            worst = max(abs(gk) / c.scale_at(x1) for gk, c in zip(g, live, strict=True))
             if worst <= HOLD_TOLERANCE:
                 return x1, v
+            now = [c.gradient(x1) for c in live]
+            mu = _solve(self._coupling(live, now, start), -g)
+            for c, G0, m in zip(live, start, mu, strict=True):
+                self._move(c, G0, float(m), x1, v, h)
         raise _failed(f"the constraints cannot all hold (|g| still {worst:.2g} of a length "
-                      f"after {MAX_SWEEPS} sweeps): take a shorter step")  # fmt: skip
-
-    def _hold(
-        self,
-        c: Constraint,
-        G0: tuple[FloatArray, FloatArray | None],
-        x1: FloatArray,
-        v: FloatArray,
-        h: float,
-    ) -> None:
-        """Newton's method for ``μ`` with ``g(x1 + μ w G0) = 0``, ``x1`` and ``v`` moved."""
-        for _ in range(NEWTON_STEPS):
-            g = c.level(x1)
-            if abs(g) <= HOLD_TOLERANCE * c.scale_at(x1):
-                return
-            G1 = c.gradient(x1)
-            slope = self._w[c.i] * float(G1[0] @ G0[0])
-            if c.j >= 0 and G0[1] is not None and G1[1] is not None:
-                slope += self._w[c.j] * float(G1[1] @ G0[1])
-            if not slope > 0.0:
-                raise _failed(f"{c.kind} {c.name!r} cannot be held: the step turned it too "
-                              "far (take a shorter step)")  # fmt: skip
-            self._move(c, G0, -g / slope, x1, v, h)
+                      f"after {NEWTON_STEPS} iterations): take a shorter step")  # fmt: skip
 
     def _move(
         self,
@@ -579,19 +569,38 @@ class ConstraintSet:
         return v
 
     def _coupling(
-        self, live: list[Constraint], G: list[tuple[FloatArray, FloatArray | None]]
-    ) -> FloatArray:
-        """``A_kl = Σ_p w_p G_kp · G_lp`` over the particles ``p`` two of the
-        ``live`` constraints share, shape ``(c, c)``."""
-        c = len(live)
-        A = np.zeros((c, c))
+        self,
+        live: list[Constraint],
+        G: list[tuple[FloatArray, FloatArray | None]],
+        H: list[tuple[FloatArray, FloatArray | None]] | None = None,
+    ) -> Any:
+        """``A_km = Σ_p w_p G_kp · H_mp`` over the particles ``p`` two of the
+        ``live`` constraints share (``H`` is ``G`` where not given), shape
+        ``(c, c)``: dense up to :data:`DENSE_COUPLING` constraints, sparse above
+        (a chain's is tridiagonal). Each entry is summed over ``k``'s ends in order."""
+        H = G if H is None else H
+        touching: dict[int, list[tuple[int, FloatArray]]] = {}
+        for m, (cm, Hm) in enumerate(zip(live, H, strict=True)):
+            for q, Hmq in ((cm.i, Hm[0]), (cm.j, Hm[1])):
+                if q >= 0 and Hmq is not None:
+                    touching.setdefault(q, []).append((m, Hmq))
+        rows, cols, vals = [], [], []
         for k, (ck, Gk) in enumerate(zip(live, G, strict=True)):
-            for m, (cm, Gm) in enumerate(zip(live, G, strict=True)):
-                for p, Gkp in ((ck.i, Gk[0]), (ck.j, Gk[1])):
-                    for q, Gmq in ((cm.i, Gm[0]), (cm.j, Gm[1])):
-                        if p >= 0 and p == q and Gkp is not None and Gmq is not None:
-                            A[k, m] += self._w[p] * float(Gkp @ Gmq)
-        return A
+            for p, Gkp in ((ck.i, Gk[0]), (ck.j, Gk[1])):
+                if p >= 0 and Gkp is not None:
+                    for m, Hmp in touching.get(p, ()):
+                        rows.append(k)
+                        cols.append(m)
+                        vals.append(self._w[p] * float(Gkp @ Hmp))
+        c = len(live)
+        if c <= DENSE_COUPLING:
+            A = np.zeros((c, c))
+            for k, m, val in zip(rows, cols, vals, strict=True):
+                A[k, m] += val
+            return A
+        from scipy import sparse  # (imported only for many constraints)
+
+        return sparse.csr_matrix((vals, (rows, cols)), shape=(c, c))  # (duplicates summed)
 
     # -- the forces ------------------------------------------------------------------
     def tensions(self, x: FloatArray, v: FloatArray, F: FloatArray) -> FloatArray:
@@ -709,14 +718,28 @@ def _tangential(u: FloatArray, normal: FloatArray) -> FloatArray:
     return np.asarray(u - float(u @ normal) * normal)
 
 
-def _solve(A: FloatArray, b: FloatArray) -> FloatArray:
-    """``A⁻¹ b`` for the constraints' coupling ``A``; a singular one (constraints
-    that repeat each other, as two rods between the same particles) fails the run."""
-    try:
-        return np.asarray(np.linalg.solve(A, b))
-    except np.linalg.LinAlgError:
-        raise _failed("the constraints are not independent (two of them hold the same "
-                      "motion): remove the repeated one") from None  # fmt: skip
+def _solve(A: Any, b: FloatArray) -> FloatArray:
+    """``A⁻¹ b`` for the constraints' coupling ``A`` (dense or sparse); a singular
+    one (constraints that repeat each other, as two rods between the same
+    particles) fails the run."""
+    if not isinstance(A, np.ndarray):  # a sparse coupling
+        from scipy.sparse.linalg import MatrixRankWarning, spsolve
+
+        with warnings.catch_warnings():
+            warnings.simplefilter("error", MatrixRankWarning)
+            try:
+                out = np.asarray(spsolve(A.tocsc(), b))
+            except (RuntimeError, MatrixRankWarning):
+                out = np.full(b.shape, np.nan)
+        if np.all(np.isfinite(out)):
+            return out
+    else:
+        try:
+            return np.asarray(np.linalg.solve(A, b))
+        except np.linalg.LinAlgError:
+            pass
+    raise _failed("the constraints are not independent (two of them hold the same "
+                  "motion): remove the repeated one")  # fmt: skip
 
 
 def _failed(message: str) -> SimulationError:
