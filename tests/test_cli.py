@@ -15,6 +15,7 @@ import numpy as np
 import pytest
 
 from helpers import cli
+from texts import BOX_1D
 from vecmech.cli import main
 from vecmech.examples import example_text
 
@@ -229,25 +230,6 @@ def strict(text):
         raise ValueError(f"not JSON: {token}")
 
     return json.loads(text, parse_constant=refuse)
-
-
-BOX_1D = """
-[simulation]
-dimensions = 1
-method = "verlet"
-dt = 0.01
-t_end = 10
-{extra}
-[[particles]]
-name = "ball"
-mass = 1
-position = [1.0]
-velocity = [{v}]
-{forces}
-[boundary]
-min = [0.0]
-max = [2.0]
-"""
 
 
 BAD_CLI = {

@@ -11,25 +11,8 @@ import pytest
 
 import vecmech as vm
 from helpers import cli, one
+from texts import BOX_1D
 from vecmech.examples import example_text
-
-BOX_1D = """
-[simulation]
-dimensions = 1
-method = "verlet"
-dt = 0.01
-t_end = 10
-{extra}
-[[particles]]
-name = "ball"
-mass = 1
-position = [1.0]
-velocity = [{v}]
-{forces}
-[boundary]
-min = [0.0]
-max = [2.0]
-"""
 
 
 def test_the_timeout_bounds_a_contact_cascade_inside_one_step(tmp_path):

@@ -51,3 +51,23 @@ velocity = ["-5 m/s"]
 [collisions]
 restitution = 0.5
 """
+
+#: A ball between two walls in 1-D, with room for more settings (`extra`), its
+#: speed (`v`) and forces (`forces`).
+BOX_1D = """
+[simulation]
+dimensions = 1
+method = "verlet"
+dt = 0.01
+t_end = 10
+{extra}
+[[particles]]
+name = "ball"
+mass = 1
+position = [1.0]
+velocity = [{v}]
+{forces}
+[boundary]
+min = [0.0]
+max = [2.0]
+"""
