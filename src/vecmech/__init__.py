@@ -11,52 +11,60 @@ import importlib
 from typing import TYPE_CHECKING, Any
 
 if TYPE_CHECKING:
-    from .boundaries import Box
-    from .collisions import Collisions
-    from .constraints import Pulley, Rod, String, Surface
-    from .engine import Problem, Run, simulate
-    from .errors import SimulationError, ValidationError
-    from .events import Plane
-    from .forces import (
-        Constant,
-        Coulomb,
-        Custom,
-        Force,
-        ForceSet,
-        LinearDrag,
-        Lorentz,
-        NewtonianGravity,
-        QuadraticDrag,
-        Spring,
-        UniformGravity,
-        constant,
-        coulomb,
-        custom,
-        linear_drag,
-        lorentz,
-        newtonian_gravity,
-        quadratic_drag,
-        spring,
-        uniform_gravity,
-    )
-    from .integrators import IAS15, get_integrator, integrator_names
-    from .result import Collision, Contact, Event, Result
-    from .system import ParticleView, System
-    from .vectors import (
-        acceleration,
-        angle,
-        component,
-        kinetic_energy,
-        magnitude,
-        momentum,
-        net_force,
-        path_work,
-        power,
-        projection,
-        torque,
-        unit,
-        work,
-    )
+    from .boundaries import Box as Box
+    from .collisions import Collisions as Collisions
+    from .constraints import Pulley as Pulley
+    from .constraints import Rod as Rod
+    from .constraints import String as String
+    from .constraints import Surface as Surface
+    from .engine import Problem as Problem
+    from .engine import Run as Run
+    from .engine import simulate as simulate
+    from .errors import SimulationError as SimulationError
+    from .errors import ValidationError as ValidationError
+    from .events import Plane as Plane
+    from .forces import Constant as Constant
+    from .forces import Coulomb as Coulomb
+    from .forces import Custom as Custom
+    from .forces import Force as Force
+    from .forces import ForceSet as ForceSet
+    from .forces import LinearDrag as LinearDrag
+    from .forces import Lorentz as Lorentz
+    from .forces import NewtonianGravity as NewtonianGravity
+    from .forces import QuadraticDrag as QuadraticDrag
+    from .forces import Spring as Spring
+    from .forces import UniformGravity as UniformGravity
+    from .forces import constant as constant
+    from .forces import coulomb as coulomb
+    from .forces import custom as custom
+    from .forces import linear_drag as linear_drag
+    from .forces import lorentz as lorentz
+    from .forces import newtonian_gravity as newtonian_gravity
+    from .forces import quadratic_drag as quadratic_drag
+    from .forces import spring as spring
+    from .forces import uniform_gravity as uniform_gravity
+    from .integrators import IAS15 as IAS15
+    from .integrators import get_integrator as get_integrator
+    from .integrators import integrator_names as integrator_names
+    from .result import Collision as Collision
+    from .result import Contact as Contact
+    from .result import Event as Event
+    from .result import Result as Result
+    from .system import ParticleView as ParticleView
+    from .system import System as System
+    from .vectors import acceleration as acceleration
+    from .vectors import angle as angle
+    from .vectors import component as component
+    from .vectors import kinetic_energy as kinetic_energy
+    from .vectors import magnitude as magnitude
+    from .vectors import momentum as momentum
+    from .vectors import net_force as net_force
+    from .vectors import path_work as path_work
+    from .vectors import power as power
+    from .vectors import projection as projection
+    from .vectors import torque as torque
+    from .vectors import unit as unit
+    from .vectors import work as work
 
 # The public names, imported on first use (PEP 562): `import vecmech` and a plain
 # `vecmech` command cost only what they use (numba alone takes 0.3 s to import).
@@ -119,63 +127,10 @@ _LAZY = {
 
 __version__ = "0.2.0"
 
-__all__ = [
-    "IAS15",
-    "Box",
-    "Collision",
-    "Collisions",
-    "Constant",
-    "Contact",
-    "Coulomb",
-    "Custom",
-    "Event",
-    "Force",
-    "ForceSet",
-    "LinearDrag",
-    "Lorentz",
-    "NewtonianGravity",
-    "ParticleView",
-    "Plane",
-    "Problem",
-    "Pulley",
-    "QuadraticDrag",
-    "Result",
-    "Rod",
-    "Run",
-    "SimulationError",
-    "Spring",
-    "String",
-    "Surface",
-    "System",
-    "UniformGravity",
-    "ValidationError",
-    "__version__",
-    "acceleration",
-    "angle",
-    "component",
-    "constant",
-    "coulomb",
-    "custom",
-    "get_integrator",
-    "integrator_names",
-    "kinetic_energy",
-    "linear_drag",
-    "lorentz",
-    "magnitude",
-    "momentum",
-    "net_force",
-    "newtonian_gravity",
-    "path_work",
-    "power",
-    "projection",
-    "quadratic_drag",
-    "simulate",
-    "spring",
-    "torque",
-    "uniform_gravity",
-    "unit",
-    "work",
-]
+# The one export list: the lazy names and the version. (The imports above name
+# them again for type checkers, which cannot read a mapping; a test holds the two
+# equal.)
+__all__ = sorted([*_LAZY, "__version__"])
 
 
 def __getattr__(name: str) -> Any:
