@@ -1085,6 +1085,104 @@ def _rms(a: np.ndarray, ref: np.ndarray) -> float:
     return float(np.sqrt(np.mean(rel**2)))
 
 
+def _chain_start(n: int, link: float) -> tuple[np.ndarray, np.ndarray]:
+    """A chain hanging straight down from the origin, turning about it as one rigid
+    body with its lowest particle at 1 m/s: positions and velocities ``(n, 2)``
+    (on every rod, so it starts on the constraints)."""
+    depth = link * np.arange(1, n + 1)
+    x = np.column_stack([np.zeros(n), -depth])
+    v = np.column_stack([depth / depth[-1], np.zeros(n)])
+    return x, v
+
+
+def _chain_system(n: int, link: float) -> tuple[vm.System, list[vm.Rod]]:
+    s = vm.System(2)
+    x, v = _chain_start(n, link)
+    for i in range(n):
+        s.add_particle(f"p{i}", 1.0, x[i], v[i])
+    rods = [vm.Rod("p0", [0.0, 0.0], name="pin")]
+    rods += [vm.Rod(between=[f"p{i}", f"p{i + 1}"], name=f"link{i}") for i in range(n - 1)]
+    return s, rods
+
+
+def _pymunk_chain(n: int, link: float) -> tuple[Any, list[Any]]:
+    import pymunk
+
+    space = pymunk.Space()
+    space.gravity = (0.0, -G)
+    bodies, prev = [], space.static_body
+    x, v = _chain_start(n, link)
+    for i in range(n):
+        body = pymunk.Body(1.0, float("inf"))  # a point mass: it does not turn
+        body.position = (float(x[i, 0]), float(x[i, 1]))
+        body.velocity = (float(v[i, 0]), float(v[i, 1]))
+        joint = pymunk.PinJoint(prev, body, (0.0, 0.0), (0.0, 0.0))
+        space.add(body, joint)
+        bodies.append(body)
+        prev = body
+    return space, bodies
+
+
+def _chain_energy(x: np.ndarray, v: np.ndarray) -> float:
+    return 0.5 * float(np.sum(v * v)) + G * float(np.sum(x[:, 1]))
+
+
+def _chain_errors(x: np.ndarray, v: np.ndarray, link: float, e0: float) -> tuple[float, float]:
+    """The largest link-length error (m) and the energy change (J) from ``e0`` of a
+    chain's state ``x, v (n, 2)`` (1 kg each, pinned at the origin)."""
+    ends = np.vstack([np.zeros((1, 2)), x])
+    lengths = np.linalg.norm(np.diff(ends, axis=0), axis=1)
+    return float(np.max(np.abs(lengths - link))), _chain_energy(x, v) - e0
+
+
+def bench_chain(repeats: int, quick: bool) -> None:
+    """Row 15: a hanging chain of rods (point masses of 1 kg, 0.1 m links, pinned at
+    the top, swinging from hanging straight with its lowest particle at 1 m/s)
+    against pymunk's PinJoints at the same dt: time per step, then the largest
+    length error and the energy change after 10,000 steps (2,000 with --quick),
+    each run once."""
+    try:
+        import pymunk
+    except ImportError:
+        print("15. chain of rods                           (skipped: pip install pymunk)")
+        return
+    dt, link = 1e-3, 0.1
+    timing, long = (200, 2000) if quick else (1000, 10_000)
+    for n in (30,) if quick else (100,):
+        system, rods = _chain_system(n, link)
+        gravity = [vm.UniformGravity([0.0, -G])]
+
+        def ours(steps: int = timing) -> vm.Result:
+            return vm.simulate(system, gravity, method="verlet", dt=dt, max_steps=steps,
+                               constraints=rods, record="ends")  # fmt: skip
+
+        def theirs(steps: int = timing) -> list[Any]:
+            space, bodies = _pymunk_chain(n, link)
+            for _ in range(steps):
+                space.step(dt)
+            return bodies
+
+        ta, tb = pair(ours, theirs, repeats)
+        e0 = _chain_energy(*_chain_start(n, link))
+        r = ours(long)
+        our_err = _chain_errors(r.x[-1], r.v[-1], link, e0)
+        bodies = theirs(long)
+        xs = np.array([tuple(b.position) for b in bodies])
+        vs = np.array([tuple(b.velocity) for b in bodies])
+        their_err = _chain_errors(xs, vs, link, e0)
+        per_step = [t / timing for t in ta], [t / timing for t in tb]
+        row(
+            f"15. chain of {n} rods, verlet dt {dt}, per step",
+            "vecmech",
+            per_step[0],
+            f"pymunk {pymunk.version} PinJoints",
+            per_step[1],
+            note=f"after {long} steps: largest length error {our_err[0]:.1e} m ours, "
+            f"{their_err[0]:.1e} m theirs; energy change {our_err[1]:.2e} J ours, "
+            f"{their_err[1]:.2e} J theirs",
+        )
+
+
 def cpu_model() -> str:
     try:
         for line in Path("/proc/cpuinfo").read_text().splitlines():
@@ -1100,7 +1198,7 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--quick", action="store_true", help="smaller problems")
     p.add_argument("--repeats", type=int, default=3)
     p.add_argument("--json", metavar="FILE")
-    p.add_argument("--only", nargs="*", help="run only these comparisons (0 to 14)")
+    p.add_argument("--only", nargs="*", help="run only these comparisons (0 to 15)")
     p.add_argument("--out", metavar="DIR", help="where figures go (default benchmarks/out)")
     a = p.parse_args(argv)
     global OUT
@@ -1126,12 +1224,13 @@ def main(argv: list[str] | None = None) -> int:
         machine["rebound"] = rebound.__version__
     except ImportError:
         pass
-    try:
-        machine["pytreegrav"] = version("pytreegrav")
-    except PackageNotFoundError:
-        pass
+    for name in ("pytreegrav", "pymunk"):
+        try:
+            machine[name] = version(name)
+        except PackageNotFoundError:
+            pass
     print("machine:", json.dumps(machine))
-    only = set(a.only or [str(k) for k in range(15)])
+    only = set(a.only or [str(k) for k in range(16)])
     r = a.repeats
     if "0" in only:
         bench_latency(r)
@@ -1167,6 +1266,8 @@ def main(argv: list[str] | None = None) -> int:
         bench_gas(r, a.quick)
     if "14" in only:
         bench_first_impression(r)
+    if "15" in only:
+        bench_chain(r, a.quick)
     if a.json:
         Path(a.json).write_text(json.dumps({"machine": machine, "rows": ROWS}, indent=2))
     return 0
