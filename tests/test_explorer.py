@@ -257,7 +257,11 @@ def test_while_the_kernels_compile_runs_take_the_numpy_engine_with_the_same_answ
     the warm-up compiles, the numpy engine answers, to the bit the same."""
     fan = Path(example_path("launch-fan")).read_text(encoding="utf-8")
     fan = fan.replace("count = 80", "count = 300")
-    served = start(limits=Limits(particles=300, points=10**6), warm=warming)
+    # (the stand-in warm-up compiles nothing: the compiled run below may compile its
+    # kernel itself, which on a busy machine with an empty cache took past the
+    # default 30 s limit, and a stopped run is the numpy driver's)
+    limits = Limits(particles=300, points=10**6, seconds=600.0)
+    served = start(limits=limits, warm=warming)
     try:
         assert json.loads(call(served, "/api/status")[2])["compiling"] is True
         status, during = post(served, "/api/run", {"scenario": fan, "fields": ["x"]})
