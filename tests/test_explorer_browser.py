@@ -515,3 +515,22 @@ def test_the_collision_lab_shows_its_own_run_s_contacts_momentum_and_energy(page
     speeds = page.eval_on_selector_all("#after tr[data-vx]", "rows => rows.map(r => r.dataset.vx)")
     assert [float(v) for v in speeds] == pytest.approx([0.5, 0.5], rel=1e-12)
     assert page.problems == []
+
+
+def test_an_animation_pauses_steps_one_point_restarts_and_plays_on(page):
+    page.goto(page.base + "/bounce")
+    page.wait_for_function("Number(document.getElementById('canvas').dataset.k) > 0")
+    bar = ".playback"
+    page.click(f"{bar} [data-do=play]")
+    k = int(page.eval_on_selector("#canvas", "e => e.dataset.k"))
+    page.wait_for_timeout(300)
+    assert int(page.eval_on_selector("#canvas", "e => e.dataset.k")) == k  # paused
+    page.click(f"{bar} [data-do=step]")
+    assert int(page.eval_on_selector("#canvas", "e => e.dataset.k")) == k + 1
+    page.click(f"{bar} [data-do=restart]")
+    assert page.eval_on_selector("#canvas", "e => e.dataset.k") == "0"
+    page.select_option(f"{bar} [data-do=rate]", "0.25")
+    page.click(f"{bar} [data-do=play]")
+    page.wait_for_function("Number(document.getElementById('canvas').dataset.k) > 0")
+    assert page.text_content(f"{bar} [data-do=play]") == "pause"
+    assert page.problems == []

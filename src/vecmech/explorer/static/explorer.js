@@ -191,16 +191,44 @@ export function scenarioLink(toml) {
 // Animate markers along paths (world points, one list a body) in time with the
 // trajectory's times `t` (seconds, played at `speed` x real time), drawing
 // `background()` under them and `overlay(k)` (k the record shown) over them each
-// frame; a new call replaces the last animation.
+// frame; a new call replaces the last animation. Under the canvas a playback bar
+// (made once a canvas) plays and pauses, steps one recorded point at a time, goes
+// back to the start, and slows the motion down; the canvas's `data-k` is the
+// record shown.
 let frame = null;
+const playback = { playing: true, rate: 1, draw: null, replay: null };
+
+function playbackBar(canvas) {
+  let bar = canvas.parentElement.querySelector(".playback");
+  if (bar) return bar;
+  bar = document.createElement("div");
+  bar.className = "playback";
+  bar.innerHTML = '<button type="button" data-do="restart">start</button>' +
+    '<button type="button" data-do="play">pause</button>' +
+    '<button type="button" data-do="step">step</button>' +
+    '<label>speed <select data-do="rate"><option value="1">1x</option><option value="0.5">0.5x</option>' +
+    '<option value="0.25">0.25x</option><option value="0.1">0.1x</option></select></label>';
+  canvas.insertAdjacentElement("afterend", bar);
+  const play = bar.querySelector('[data-do="play"]');
+  const show = () => { play.textContent = playback.playing ? "pause" : "play"; };
+  play.addEventListener("click", () => { playback.playing = !playback.playing; show(); if (playback.replay) playback.replay(); });
+  bar.querySelector('[data-do="step"]').addEventListener("click", () => {
+    playback.playing = false; show();
+    if (playback.draw) playback.draw(1);
+  });
+  bar.querySelector('[data-do="restart"]').addEventListener("click", () => { if (playback.draw) playback.draw(-Infinity); });
+  bar.querySelector('[data-do="rate"]').addEventListener("change", (event) => { playback.rate = Number(event.target.value); });
+  return bar;
+}
+
 export function animate(canvas, v, t, paths, background, colours = ["#000"], speed = 1, overlay = null) {
   if (frame !== null) cancelAnimationFrame(frame);
+  frame = null;
+  playbackBar(canvas);
   const ctx = canvas.getContext("2d");
   const end = t[t.length - 1] || 0;
-  const start = performance.now();
-  const step = (now) => {
-    const s = Math.min(((now - start) / 1000) * speed, end);
-    let k = 0;
+  let s = 0, k = 0, last = null;
+  const show = () => {
     while (k + 1 < t.length && t[k + 1] <= s) k++;
     background();
     paths.forEach((p, i) => {
@@ -209,9 +237,28 @@ export function animate(canvas, v, t, paths, background, colours = ["#000"], spe
       ctx.beginPath(); ctx.arc(v.px(x), v.py(y), 6, 0, 2 * Math.PI); ctx.fill();
     });
     if (overlay) overlay(k);
-    frame = s < end ? requestAnimationFrame(step) : null;
+    canvas.dataset.k = String(k);
   };
-  frame = requestAnimationFrame(step);
+  const step = (now) => {
+    if (last !== null) s = Math.min(s + ((now - last) / 1000) * speed * playback.rate, end);
+    last = now;
+    show();
+    frame = playback.playing && s < end ? requestAnimationFrame(step) : null;
+    if (frame === null) last = null;
+  };
+  // one recorded point on (by = 1), or back to the start (by = -Infinity)
+  playback.draw = (by) => {
+    if (by < 0) { s = 0; k = 0; } else if (k + 1 < t.length) { k += 1; s = t[k]; }
+    show();
+  };
+  playback.replay = () => {
+    if (frame === null && playback.playing) {
+      if (s >= end) { s = 0; k = 0; }
+      frame = requestAnimationFrame(step);
+    }
+  };
+  if (playback.playing) frame = requestAnimationFrame(step);
+  else show();
 }
 
 // The forces on a thrown ball as scenario tables: gravity `g` (m/s²), a
