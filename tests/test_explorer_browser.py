@@ -9,6 +9,7 @@ Screenshots of each page go to the test's directory, or to
 
 from __future__ import annotations
 
+import json
 import math
 import os
 import shutil
@@ -533,4 +534,17 @@ def test_an_animation_pauses_steps_one_point_restarts_and_plays_on(page):
     page.click(f"{bar} [data-do=play]")
     page.wait_for_function("Number(document.getElementById('canvas').dataset.k) > 0")
     assert page.text_content(f"{bar} [data-do=play]") == "pause"
+    assert page.problems == []
+
+
+@pytest.mark.parametrize(
+    "path", ["/projectile", "/bounce", "/orbits", "/pendulum", "/ramp", "/charges", "/collisions"]
+)
+def test_every_picture_has_axes_with_values_in_metres(page, path):
+    page.goto(page.base + path)
+    page.wait_for_function("document.getElementById('canvas').dataset.axes")
+    axes = json.loads(page.eval_on_selector("#canvas", "e => e.dataset.axes"))
+    assert axes["unit"] == "m" and len(axes["x"]) >= 2 and len(axes["y"]) >= 2
+    steps = {round(b - a, 12) for a, b in zip(axes["x"], axes["x"][1:], strict=False)}
+    assert len(steps) == 1 and steps.pop() > 0  # evenly spaced, increasing
     assert page.problems == []

@@ -1,6 +1,6 @@
 // The bouncing-ball page: the same ball with contacts at their exact times and
 // with the chapter's clamp rule, side by side; the total energy against time.
-import { coalesced, animate, api, errorText, fmt, paths, polyline, scenarioLink, view } from "/static/explorer.js";
+import { animate, api, axes, coalesced, errorText, fmt, paths, polyline, scenarioLink, view } from "/static/explorer.js";
 
 const $ = (id) => document.getElementById(id);
 const ids = ["e", "width", "height", "vx", "vy", "dt", "t_end"];
@@ -75,6 +75,7 @@ function draw(s, exact, clamp) {
   const v = view(canvas, -s.width / 2, s.width / 2, 0, s.height);
   const background = () => {
     ctx.clearRect(0, 0, canvas.width, canvas.height);
+    axes(ctx, v, canvas);
     ctx.strokeStyle = "#222"; ctx.lineWidth = 2;
     ctx.strokeRect(v.px(-s.width / 2), v.py(s.height), s.width * v.s, s.height * v.s);
     polyline(ctx, v, paths(clamp.trajectory)[0], "rgba(50,100,200,0.7)", 1.2);

@@ -2,7 +2,7 @@
 // vecmech pair law with the charges as weights), placed by dragging; their paths,
 // the force on each from the run's own free-body forces, and the momentum and
 // energy the run keeps.
-import { animate, api, arrow, coalesced, errorText, fmt, polyline, scenarioLink, view } from "/static/explorer.js";
+import { animate, api, arrow, axes, coalesced, errorText, fmt, polyline, scenarioLink, view } from "/static/explorer.js";
 
 const $ = (id) => document.getElementById(id);
 const ids = ["qA", "qB", "qC", "qD", "mass", "soft", "duration", "dt"];
@@ -99,6 +99,7 @@ function play(s, tr) {
   const colour = (i) => (s[`q${NAMES[i]}`] >= 0 ? "#cc3333" : "#3366cc");
   const background = () => {
     ctx.clearRect(0, 0, canvas.width, canvas.height);
+    axes(ctx, v, canvas);
     for (let i = 0; i < n; i++) polyline(ctx, v, paths[i], colour(i) + "88", 1.5);
   };
   const overlay = (k) => {

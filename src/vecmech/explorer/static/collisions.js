@@ -2,7 +2,7 @@
 // colliding with restitution e (down to 0, perfectly inelastic) at the exact times
 // vecmech finds. Momentum vectors and their sum at the centre of mass; momentum
 // and kinetic energy before and after; the contacts.
-import { animate, api, arrow, bounds, coalesced, errorText, fmt, polyline, scenarioLink, view } from "/static/explorer.js";
+import { animate, api, arrow, axes, bounds, coalesced, errorText, fmt, polyline, scenarioLink, view } from "/static/explorer.js";
 
 const $ = (id) => document.getElementById(id);
 const NAMES = ["A", "B", "C", "D", "E"];
@@ -128,6 +128,7 @@ function play(s, tr) {
   const scale = (0.5 * v.s) / pScale; // the largest starting momentum: half a metre
   const background = () => {
     ctx.clearRect(0, 0, canvas.width, canvas.height);
+    axes(ctx, v, canvas);
     for (let i = 0; i < n; i++) polyline(ctx, v, paths[i], COLOURS[i] + "55", 1.5);
   };
   const overlay = (k) => {

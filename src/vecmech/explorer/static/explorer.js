@@ -142,6 +142,38 @@ export function view(canvas, x0, x1, y0, y1, pad = 30) {
   };
 }
 
+// A step between ticks for a span of `span`: 1, 2 or 5 times a power of ten, about
+// `count` ticks across.
+function tickStep(span, count = 6) {
+  const raw = span / count, power = 10 ** Math.floor(Math.log10(raw));
+  return [1, 2, 5, 10].map((m) => m * power).find((s) => s >= raw);
+}
+
+// Light grid lines and labelled ticks (values in `unit`) along the canvas's left and
+// bottom edges for the world view `v`; the canvas's `data-axes` lists them.
+export function axes(ctx, v, canvas, unit = "m") {
+  const x0 = v.wx(0), x1 = v.wx(canvas.width), y0 = v.wy(canvas.height), y1 = v.wy(0);
+  const ticks = (lo, hi) => {
+    const s = tickStep(hi - lo), out = [];
+    for (let k = Math.ceil(lo / s); k * s <= hi; k++) out.push(Number((k * s).toPrecision(12)));
+    return out;
+  };
+  const xs = ticks(x0, x1), ys = ticks(y0, y1);
+  ctx.save();
+  ctx.strokeStyle = "#00000012"; ctx.lineWidth = 1;
+  ctx.fillStyle = "#777"; ctx.font = "11px sans-serif";
+  for (const x of xs) {
+    ctx.beginPath(); ctx.moveTo(v.px(x), 0); ctx.lineTo(v.px(x), canvas.height); ctx.stroke();
+    ctx.fillText(`${x} ${unit}`, v.px(x) + 2, canvas.height - 4);
+  }
+  for (const y of ys) {
+    ctx.beginPath(); ctx.moveTo(0, v.py(y)); ctx.lineTo(canvas.width, v.py(y)); ctx.stroke();
+    ctx.fillText(`${y} ${unit}`, 3, v.py(y) - 2);
+  }
+  ctx.restore();
+  canvas.dataset.axes = JSON.stringify({ x: xs, y: ys, unit });
+}
+
 export function bounds(paths, floor = 0) {
   let x0 = 0, x1 = 1, y0 = floor, y1 = 1;
   for (const p of paths) for (const [x, y] of p) {

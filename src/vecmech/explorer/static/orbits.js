@@ -1,6 +1,6 @@
 // The orbits page: two or three bodies under their mutual gravity; the energy
 // and momentum drift of the chosen method, drawn as they come from the server.
-import { coalesced, animate, api, bounds, errorText, fmt, paths, polyline, scenarioLink, view } from "/static/explorer.js";
+import { animate, api, axes, bounds, coalesced, errorText, fmt, paths, polyline, scenarioLink, view } from "/static/explorer.js";
 
 const $ = (id) => document.getElementById(id);
 const ids = ["m1", "m2", "m3", "f", "G", "dt", "steps"];
@@ -67,6 +67,7 @@ async function update() {
   const v = view(canvas, x0, x1, y0, y1);
   const background = () => {
     ctx.clearRect(0, 0, canvas.width, canvas.height);
+    axes(ctx, v, canvas);
     ps.forEach((p, i) => polyline(ctx, v, p, colours[i % colours.length], 1.5));
   };
   background();

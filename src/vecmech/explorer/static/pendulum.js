@@ -1,7 +1,7 @@
 // The pendulum page: a bob on a rigid rod (a vecmech rod, held by SHAKE and
 // RATTLE); its period measured by the events of its crossings of the vertical,
 // beside the small-angle and the exact period; the rod's tension drawn on the bob.
-import { animate, coalesced, energyBars, api, arrow, errorText, fmt, scenarioLink, view } from "/static/explorer.js";
+import { animate, api, arrow, axes, coalesced, energyBars, errorText, fmt, scenarioLink, view } from "/static/explorer.js";
 
 const $ = (id) => document.getElementById(id);
 const ids = ["amplitude", "length", "mass", "g", "dt", "periods"];
@@ -112,6 +112,7 @@ function play(s, tr) {
   const Emin = Math.min(...tr.potential), top = Math.max(...tr.kinetic) + 1e-12;
   const background = () => {
     ctx.clearRect(0, 0, canvas.width, canvas.height);
+    axes(ctx, v, canvas);
     ctx.strokeStyle = "#bbb"; ctx.lineWidth = 1; ctx.beginPath();
     ctx.arc(v.px(0), v.py(0), L * v.s, 0, 2 * Math.PI); ctx.stroke();
   };

@@ -2,7 +2,7 @@
 // canvas draws it (the last ten paths kept for comparison).
 import {
   coalesced, energyBars,
-  animate, api, arrow, bounds, errorText, flightForces, fmt, groundEvent, paths, polyline, scenarioLink, view,
+  animate, api, arrow, axes, bounds, errorText, flightForces, fmt, groundEvent, paths, polyline, scenarioLink, view,
 } from "/static/explorer.js";
 
 const $ = (id) => document.getElementById(id);
@@ -102,6 +102,7 @@ function draw(probe = null) {
   const all = kept.map((r) => paths(r.trajectory)[0]);
   const [x0, x1, y0, y1] = bounds(all);
   const v = view(canvas, x0, x1, Math.min(y0, 0), y1);
+  axes(ctx, v, canvas);
   ctx.strokeStyle = "#888"; ctx.beginPath(); ctx.moveTo(0, v.py(0)); ctx.lineTo(canvas.width, v.py(0)); ctx.stroke();
   all.forEach((p, i) => polyline(ctx, v, p, i === all.length - 1 ? "#c33" : "rgba(60,60,160,0.35)", i === all.length - 1 ? 2.5 : 1.5));
   if (!latest) return;

@@ -2,7 +2,7 @@
 // friction), launched up or down it or released at rest; it sticks, slides, stops
 // and slips at the run's exact event times, with its free-body diagram drawn from
 // the run's own forces and the heat friction makes in the energy bars.
-import { animate, api, arrow, coalesced, energyBars, errorText, fmt, scenarioLink, view } from "/static/explorer.js";
+import { animate, api, arrow, axes, coalesced, energyBars, errorText, fmt, scenarioLink, view } from "/static/explorer.js";
 
 const $ = (id) => document.getElementById(id);
 const ids = ["angle", "mu_s", "mu_k", "speed", "mass", "g", "dt", "duration"];
@@ -118,6 +118,7 @@ function play(s, tr) {
   const top = Math.max(...tr.kinetic.map((ke, k) => ke + tr.potential[k] - Emin + heat(k))) + 1e-12;
   const background = () => {
     ctx.clearRect(0, 0, canvas.width, canvas.height);
+    axes(ctx, v, canvas);
     ctx.strokeStyle = "#765"; ctx.lineWidth = 4; ctx.beginPath();
     ctx.moveTo(v.px(xs[0]), v.py(ys[0])); ctx.lineTo(v.px(xs[1]), v.py(ys[1])); ctx.stroke();
   };

@@ -1,6 +1,6 @@
 // The scenario page: any scenario file, validated as you type (the field-named
 // error of `vecmech run`), run, drawn and downloadable.
-import { animate, api, bounds, download, errorText, paths, polyline, view } from "/static/explorer.js";
+import { animate, api, axes, bounds, download, errorText, paths, polyline, view } from "/static/explorer.js";
 
 const $ = (id) => document.getElementById(id);
 const colours = ["#c33", "#36c", "#393", "#c90", "#939", "#099"];
@@ -74,6 +74,7 @@ async function run() {
   const v = view(canvas, x0, x1, y0, y1);
   const background = () => {
     ctx.clearRect(0, 0, canvas.width, canvas.height);
+    axes(ctx, v, canvas);
     ps.forEach((p, i) => polyline(ctx, v, p, colours[i % colours.length]));
   };
   background();
