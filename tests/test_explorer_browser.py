@@ -548,3 +548,31 @@ def test_every_picture_has_axes_with_values_in_metres(page, path):
     steps = {round(b - a, 12) for a, b in zip(axes["x"], axes["x"][1:], strict=False)}
     assert len(steps) == 1 and steps.pop() > 0  # evenly spaced, increasing
     assert page.problems == []
+
+
+def test_a_shot_fired_at_the_target_says_whether_it_hit_and_the_other_method_lands_apart(
+    page, tmp_path
+):
+    page.goto(page.base + "/projectile")
+    first = landing(page)
+    # drag-free from the ground at 15 m/s and 45 deg: the range is v²/g = 22.936 m
+    set_control(page, "#target", 23)
+    page.click("#fire")
+    hit = page.text_content("#hit")
+    miss = float(page.eval_on_selector("#hit", "e => e.dataset.miss"))
+    assert miss == pytest.approx(15.0**2 / 9.81 - 23.0, abs=1e-9) and hit.startswith("Hit!")
+    set_control(page, "#target", 30)
+    page.click("#fire")
+    assert page.text_content("#hit").startswith("Short by 7.06")
+    # the other method on demand: the chapter's Euler-Cromer with its stop rule
+    page.check("#compare")
+    page.wait_for_function("document.getElementById('other-x').dataset.value")
+    other = float(page.eval_on_selector("#other-x", "e => e.dataset.value"))
+    chapter = Scenario.from_string(
+        page.text_content("#toml")
+        .replace('"verlet"', '"euler-cromer"')
+        .replace('locate = "exact"', 'locate = "step"')
+    ).run()
+    assert other == chapter.events[0].position[0] and other != float(first)
+    shot(page, tmp_path, "projectile-target")
+    assert page.problems == []

@@ -1,14 +1,17 @@
 // The projectile page: the controls make a scenario, the server runs it, the
-// canvas draws it (the last ten paths kept for comparison).
+// canvas draws it. A shot fired at the target stays drawn (the last ten), with
+// whether it hit; the other method (the chapter's Euler-Cromer beside the exact
+// landing) can be drawn beside it.
 import {
   coalesced, energyBars,
   animate, api, arrow, axes, bounds, errorText, flightForces, fmt, groundEvent, paths, polyline, scenarioLink, view,
 } from "/static/explorer.js";
 
 const $ = (id) => document.getElementById(id);
-const ids = ["speed", "angle", "height", "mass", "wind", "coef", "g", "dt"];
-const kept = [];
-let latest = null;
+const ids = ["speed", "angle", "height", "mass", "wind", "coef", "g", "dt", "target"];
+const kept = []; // the fired shots
+let latest = null, other = null;
+const TARGET_WIDTH = 1.0; // m
 
 function settings() {
   const s = Object.fromEntries(ids.map((k) => [k, Number($(k).value)]));
@@ -59,15 +62,45 @@ async function update() {
   }
   $("error").textContent = "";
   latest = { toml, summary: data.summary, trajectory: data.trajectory, settings: asked };
-  kept.push(latest);
-  if (kept.length > 10) kept.shift();
+  other = $("compare").checked ? await otherMethod(asked) : null;
   readouts();
   draw();
   // the ball flies along its path in real time
   animate($("canvas"), latest.view, latest.trajectory.t, [paths(latest.trajectory)[0]], () => draw(), ["#c33"]);
 }
 
+// The same shot by the other method (the chapter's Euler-Cromer with its stop rule,
+// or Verlet with the exact landing).
+async function otherMethod(asked) {
+  const s = { ...asked, method: asked.method === "exact" ? "chapter" : "exact" };
+  const { status, data } = await api("/api/run", { scenario: scenarioText(s), fields: ["t", "x"] });
+  return status === 200 ? { summary: data.summary, trajectory: data.trajectory } : null;
+}
+
+const landingOf = (run) => (run && Array.isArray(run.summary.events) && run.summary.events.length
+  ? run.summary.events[0] : null);
+
+// Fire: the shot stays drawn, and the page says whether it hit the target.
+function fire() {
+  if (!latest) return;
+  kept.push(latest);
+  if (kept.length > 10) kept.shift();
+  const landing = landingOf(latest), hit = $("hit");
+  if (!landing) { hit.textContent = "no landing: the shot never comes down"; return; }
+  const miss = landing.position[0] - Number($("target").value);
+  hit.dataset.miss = String(miss);
+  hit.textContent = Math.abs(miss) <= TARGET_WIDTH / 2
+    ? `Hit! ${fmt(Math.abs(miss), 3)} m from the centre`
+    : `${miss < 0 ? "Short" : "Long"} by ${fmt(Math.abs(miss), 3)} m`;
+  hit.className = Math.abs(miss) <= TARGET_WIDTH / 2 ? "readout hit" : "readout";
+  draw();
+}
+
 function readouts() {
+  const o = landingOf(other);
+  $("other").hidden = other === null;
+  $("other-x").textContent = o ? fmt(o.position[0], 6) : "–";
+  $("other-x").dataset.value = o ? String(o.position[0]) : "";
   const s = latest.summary;
   const landing = Array.isArray(s.events) && s.events.length ? s.events[0] : null;
   const lx = $("landing-x");
@@ -99,12 +132,25 @@ function draw(probe = null) {
   const canvas = $("canvas");
   const ctx = canvas.getContext("2d");
   ctx.clearRect(0, 0, canvas.width, canvas.height);
-  const all = kept.map((r) => paths(r.trajectory)[0]);
-  const [x0, x1, y0, y1] = bounds(all);
+  const fired = kept.map((r) => paths(r.trajectory)[0]);
+  const now = latest ? paths(latest.trajectory)[0] : [];
+  const beside = other ? paths(other.trajectory)[0] : [];
+  const target = Number($("target").value);
+  const [x0, x1, y0, y1] = bounds([...fired, now, beside, [[target + TARGET_WIDTH, 0]]]);
   const v = view(canvas, x0, x1, Math.min(y0, 0), y1);
   axes(ctx, v, canvas);
   ctx.strokeStyle = "#888"; ctx.beginPath(); ctx.moveTo(0, v.py(0)); ctx.lineTo(canvas.width, v.py(0)); ctx.stroke();
-  all.forEach((p, i) => polyline(ctx, v, p, i === all.length - 1 ? "#c33" : "rgba(60,60,160,0.35)", i === all.length - 1 ? 2.5 : 1.5));
+  // the target: a 1 m board on the ground, striped
+  for (let k = 0; k < 4; k++) {
+    ctx.fillStyle = k % 2 ? "#fff" : "#d22";
+    const a = target - TARGET_WIDTH / 2 + (k * TARGET_WIDTH) / 4;
+    ctx.fillRect(v.px(a), v.py(0) - 4, (TARGET_WIDTH / 4) * v.s, 8);
+  }
+  fired.forEach((p) => polyline(ctx, v, p, "rgba(60,60,160,0.35)", 1.5));
+  if (beside.length) {
+    ctx.save(); ctx.setLineDash([6, 4]); polyline(ctx, v, beside, "#2a2", 2); ctx.restore();
+  }
+  polyline(ctx, v, now, "#c33", 2.5);
   if (!latest) return;
   const tr = latest.trajectory;
   const j = probe === null ? 0 : probe;
@@ -146,8 +192,11 @@ function probeAt(event) {
 }
 
 const refresh = coalesced(update);
-for (const k of [...ids, "drag", "method"]) $(k).addEventListener("input", refresh);
-$("clear").addEventListener("click", () => { kept.length = 0; if (latest) kept.push(latest); draw(); });
+for (const k of [...ids.filter((k) => k !== "target"), "drag", "method"]) $(k).addEventListener("input", refresh);
+$("target").addEventListener("input", () => { showOutputs(); draw(); }); // (no new run)
+for (const k of ["compare"]) $(k).addEventListener("input", refresh);
+$("fire").addEventListener("click", fire);
+$("clear").addEventListener("click", () => { kept.length = 0; draw(); });
 $("as-scenario").addEventListener("click", () => { window.location.href = scenarioLink(scenarioText(settings())); });
 $("canvas").addEventListener("mousemove", probeAt);
 refresh();
