@@ -11,7 +11,7 @@ import pytest
 from scipy.special import ellipk
 
 import vecmech as vm
-from vecmech.examples import example_path
+from vecmech.examples import example_path, example_text
 from vecmech.scenario import Scenario
 
 G, L = 9.81, 1.0
@@ -384,3 +384,52 @@ def test_a_pendulum_far_from_the_origin_is_held_as_one_at_it():
     assert r.status == "completed"
     near = _pendulum(90, 1e-3, method="verlet", t_end=2.0)
     np.testing.assert_allclose(r.x[:, 0] - far, near.x[:, 0], atol=1e-9)
+
+
+def _dropped_on_a_string(restitution, t_end=3.0):
+    """A 1 kg ball released 0.2 m below the anchor of a 1 m string: it falls 0.8 m
+    free, then the string jerks it."""
+    s = vm.System(2)
+    s.add_particle("ball", 1.0, [0.0, -0.2], [0.0, 0.0])
+    string = vm.String("ball", [0.0, 0.0], length=1.0, restitution=restitution, name="string")
+    return vm.simulate(s, [vm.UniformGravity([0.0, -G])], method="verlet", dt=1e-3,
+                       t_end=t_end, constraints=[string])  # fmt: skip
+
+
+def test_a_string_with_restitution_throws_the_ball_back_and_its_bounces_end():
+    e = 0.5
+    r = _dropped_on_a_string(e)
+    t1, v1 = math.sqrt(2 * 0.8 / G), math.sqrt(2 * G * 0.8)
+    taut = [ev for ev in r.events if ev.direction == "taut"]
+    # each rebound flies e times as fast, so 2 e^k v1 / g until the next jerk
+    want = [t1, t1 + 2 * e * v1 / G, t1 + 2 * e * v1 / G + 2 * e * e * v1 / G]
+    assert [ev.t for ev in taut[:3]] == pytest.approx(want, rel=1e-12)
+    assert taut[0].velocity == pytest.approx((0.0, e * v1), rel=1e-12)
+    # the rebounds' flights shrink to the Zeno limit, where the ball comes to hang
+    limit = t1 + 2 * e * v1 / G / (1 - e)
+    assert taut[-1].t == pytest.approx(limit, rel=1e-8) and len(taut) > 10
+    assert np.all(np.diff([ev.t for ev in taut]) > 0.0)
+    assert r.x[-1, 0] == pytest.approx([0.0, -1.0], abs=1e-12) and np.all(r.v[-1] == 0.0)
+    # the string took all the kinetic energy the fall gave (its work, the ledger's)
+    assert r.work["string"] == pytest.approx(-0.5 * v1 * v1, rel=1e-12)
+    assert abs(r.work_residual) < 1e-12 * r.energy_scale
+
+
+def test_an_elastic_string_keeps_the_energy_through_its_jerks():
+    r = _dropped_on_a_string(1.0, t_end=2.0)
+    taut = [ev for ev in r.events if ev.direction == "taut"]
+    period = 2 * math.sqrt(2 * G * 0.8) / G
+    assert np.diff([ev.t for ev in taut]) == pytest.approx([period] * (len(taut) - 1), rel=1e-12)
+    assert abs(r.work["string"]) < 1e-12 * r.energy_scale
+
+
+def test_restitution_is_a_string_s_or_pulley_s_and_between_0_and_1():
+    with pytest.raises(vm.ValidationError, match="restitution"):
+        vm.String("ball", [0.0, 0.0], restitution=1.5)
+    base = example_text("pendulum")
+    with pytest.raises(vm.ValidationError, match=r"constraints\[0\]\.restitution: is a string"):
+        Scenario.from_string(base.replace('length = "1 m"', 'length = "1 m"\nrestitution = 0.5'))
+    text = example_text("whirled-string").replace(
+        'length = "1 m"', 'length = "1 m"\nrestitution = 0.3'
+    )
+    assert Scenario.from_string(text).build().problem.constraints.items[0].restitution == 0.3

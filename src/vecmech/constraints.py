@@ -54,7 +54,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from .errors import SimulationError, ValidationError
 from .shapes import Shape
-from .system import System, check_positive, check_vector, link_ends
+from .system import System, check_positive, check_restitution, check_vector, link_ends
 
 __all__ = [
     "HOLD_TOLERANCE",
@@ -96,6 +96,9 @@ class Constraint:
     #: Friction's coefficients: none but on a rough surface.
     mu_s: float = 0.0
     mu_k: float = 0.0
+    #: The rate ``ġ`` a string or pulley keeps when it comes taut, reversed: 0 (the
+    #: default) takes all of it (a perfectly inelastic jerk), 1 none.
+    restitution: float = 0.0
 
     @property
     def rough(self) -> bool:
@@ -246,14 +249,30 @@ class Rod(Constraint):
 class String(Rod):
     """A massless inextensible string: a :class:`Rod` that only pulls. It holds
     ``|r| <= length``: it goes slack when its tension would turn negative, and when
-    it comes taut again the jerk takes the ends' relative velocity along it (a
-    perfectly inelastic jerk; the kinetic energy it takes is the string's work).
-    The parameters are a rod's; a string may start slack (its ends nearer than
-    ``length``). Each transition is an event under its name, ``direction``
-    ``"slack"`` or ``"taut"``."""
+    it comes taut again the jerk takes the ends' relative velocity along it, or,
+    with ``restitution`` ``e > 0``, reverses ``e`` of it, so that the ends rebound
+    and the string is slack again (the kinetic energy the jerk takes is the
+    string's work). A rebound too short to matter (its flight under the other
+    forces below ``1e-6`` of a step) is taken as inelastic, so that the bounces of
+    ``e < 1`` end. The other parameters are a rod's; a string may start slack (its
+    ends nearer than ``length``). Each transition is an event under its name,
+    ``direction`` ``"slack"`` or ``"taut"``."""
 
     kind = "string"
     unilateral = True
+
+    def __init__(
+        self,
+        particle: str | None = None,
+        anchor: ArrayLike | None = None,
+        *,
+        between: Sequence[str] | None = None,
+        length: float | None = None,
+        restitution: float = 0.0,
+        name: str | None = None,
+    ) -> None:
+        super().__init__(particle, anchor, between=between, length=length, name=name)
+        self.restitution = check_restitution(restitution, "restitution")
 
 
 class Pulley(Constraint):
@@ -269,6 +288,8 @@ class Pulley(Constraint):
         The pulley (m).
     length : float, optional
         The string's length (m); default: the two distances' sum at the start.
+    restitution : float
+        As a :class:`String`'s: 0 (default) for a perfectly inelastic jerk.
     name : str, optional
         Default ``"pulley"``.
     """
@@ -282,11 +303,13 @@ class Pulley(Constraint):
         point: ArrayLike,
         *,
         length: float | None = None,
+        restitution: float = 0.0,
         name: str | None = None,
     ) -> None:
         if point is None:
             raise ValidationError("point", "a pulley needs its `point`")
         super().__init__(link_ends(between, None, None, "pulley"), length, name)
+        self.restitution = check_restitution(restitution, "restitution")
         self.point = point
         self._point = np.zeros(0)
 
@@ -488,7 +511,7 @@ class ConstraintSet:
     def _check_start(self, system: System, field: str) -> None:
         """The particles may not start moving along a constraint's gradient."""
         for k, c in self._live():
-            rate = self._rate(c, system.x, system.v)
+            rate = self.rate(c, system.x, system.v)
             speed = math.sqrt(float(np.sum(system.v[self._ends(c)] ** 2)))
             if abs(rate) > 1e-9 * max(speed, 1e-300):
                 raise ValidationError(f"{field}[{k}]", c.moving(abs(rate)))
@@ -497,10 +520,17 @@ class ConstraintSet:
     def _ends(c: Constraint) -> list[int]:
         return [c.i] if c.j < 0 else [c.i, c.j]
 
-    def _rate(self, c: Constraint, x: FloatArray, v: FloatArray) -> float:
-        """``ġ = Σ G_p · v_p`` (m/s)."""
+    def rate(self, c: Constraint, x: FloatArray, v: FloatArray) -> float:
+        """``ġ = Σ G_p · v_p`` (m/s) of ``c`` at ``x, v (n, d)``."""
         gi, gj = c.gradient(x)
         return float(gi @ v[c.i]) + (float(gj @ v[c.j]) if gj is not None else 0.0)
+
+    def pull(self, c: Constraint, x: FloatArray, v: FloatArray, a: FloatArray) -> float:
+        """``g''`` (m/s²) of ``c`` at ``x, v (n, d)`` under the accelerations
+        ``a (n, d)`` alone (no multiplier of its own): positive draws it taut."""
+        gi, gj = c.gradient(x)
+        along = float(gi @ a[c.i]) + (float(gj @ a[c.j]) if gj is not None else 0.0)
+        return along + c.curvature(x, v)
 
     # -- the projections -------------------------------------------------------------
     def shake(
@@ -563,7 +593,7 @@ class ConstraintSet:
         G = [c.gradient(x) for c in live]
         A = self._coupling(live, G)
         for _ in range(2):
-            rate = np.array([self._rate(c, x, v) for c in live])
+            rate = np.array([self.rate(c, x, v) for c in live])
             for c, Gc, nu in zip(live, G, _solve(A, rate), strict=True):
                 self._move(c, Gc, -float(nu), None, v, 1.0)
         return v

@@ -724,7 +724,9 @@ class Run:
             applied = Fpre[: len(self.problem.forces)].sum(axis=0)
             for hit in strings:
                 name = self._names[hit.row]
-                changes, event = switch(tied, hit, seg.t + tau, xc, vc, m, name, applied)
+                changes, event = switch(
+                    tied, hit, seg.t + tau, xc, vc, m, name, applied, self.problem.dt
+                )
                 for row, work in changes:
                     self.ledger.add_constraint(row, work)
                 self.event_log.append(event)

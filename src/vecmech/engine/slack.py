@@ -85,8 +85,22 @@ def _string_hits(
                 return float(_tension(held, forces, m, t + tau, re.x, re.v)[k])
             return -held.items[k].level(re.x)
 
-        out.append(Hit(_root(level, h) / h, TAUT, c.i, event=k, direction=-1 if taut else 1))
+        lo = 0.0 if taut else _inside(level, h)
+        out.append(Hit(_root(level, h, lo) / h, TAUT, c.i, event=k, direction=-1 if taut else 1))
     return out
+
+
+def _inside(level: Callable[[float], float], h: float) -> float:
+    """Where in ``[0, h]`` a slack string that starts at its length (it has just
+    rebounded, ``level`` not positive at 0) is deepest inside it: the taut crossing
+    is searched for after that (0 for one that starts inside)."""
+    if level(0.0) > 0.0:
+        return 0.0
+    from scipy.optimize import minimize_scalar
+
+    deepest = minimize_scalar(lambda tau: -level(tau), bounds=(0.0, h), method="bounded",
+                              options={"xatol": 1e-12 * h})  # fmt: skip
+    return float(deepest.x) if level(float(deepest.x)) > 0.0 else 0.0
 
 
 def _grip_hits(
@@ -147,14 +161,14 @@ def _tension(
     return held.tensions(x, v, applied)
 
 
-def _root(f: Callable[[float], float], h: float) -> float:
-    """The ``tau`` in ``[0, h]`` where ``f`` (negative at ``h``) turns negative,
-    on the negative side; 0 where it is not positive at 0."""
+def _root(f: Callable[[float], float], h: float, lo: float = 0.0) -> float:
+    """The ``tau`` in ``[lo, h]`` where ``f`` (negative at ``h``) turns negative,
+    on the negative side; ``lo`` where it is not positive there."""
     from scipy.optimize import brentq
 
-    if not f(0.0) > 0.0:
-        return 0.0
-    tau = float(brentq(f, 0.0, h, xtol=1e-15 * h, rtol=8.9e-16))
+    if not f(lo) > 0.0:
+        return lo
+    tau = float(brentq(f, lo, h, xtol=1e-15 * h, rtol=8.9e-16))
     return tau if f(tau) <= 0.0 else float(np.nextafter(tau, h))
 
 
@@ -167,6 +181,7 @@ def switch(
     m: FloatArray,
     particle: str,
     applied: FloatArray,
+    dt: float,
 ) -> tuple[list[tuple[int, float]], Event]:
     """Make ``hit``'s transition at time ``t``, state ``x, v (n, d)`` of particles
     of masses ``m (n,)`` under the applied forces' total ``applied (n, d)``; ``v``
@@ -174,7 +189,7 @@ def switch(
     landing's friction some of the sliding, a stop the rest). Returns the kinetic
     energy each changed (J) by its row among the constraints' per-force rows
     (:attr:`ConstraintSet.rows`: the string's work, the friction's), and the event
-    to log for ``particle``."""
+    to log for ``particle``; ``dt`` is the run's step (a rebound's scale)."""
     k, row = hit.event, hit.row
     changes: list[tuple[int, float]] = []
     if hit.kind == GRIP:
@@ -185,13 +200,46 @@ def switch(
         word = held.items[k].transitions[int(taut)]
         if taut:
             before = _kinetic(m, v)
-            v[:] = held.rattle(x, v)
+            _jerk(held, k, x, v, m, applied, dt)
             changes.append((k, _kinetic(m, v) - before))
             if k in held.rough:
                 _landing_friction(held, k, x, v, m, before - _kinetic(m, v), applied, changes)
     event = Event(held.names[k], float(t), particle, tuple(map(float, x[row])),
                   tuple(map(float, v[row])), word)  # fmt: skip
     return changes, event
+
+
+#: A string's rebound whose flight back to taut would last at most this fraction of
+#: a step is taken as inelastic (the walls' rule for the Zeno cascade of ``e < 1``).
+REBOUND_FRACTION = 1e-6
+
+
+def _jerk(
+    held: ConstraintSet,
+    k: int,
+    x: FloatArray,
+    v: FloatArray,
+    m: FloatArray,
+    applied: FloatArray,
+    dt: float,
+) -> None:
+    """Constraint ``k`` comes taut at ``x``: ``v (n, d)`` loses its rate along the
+    constraints (RATTLE's projection) or, with restitution ``e``, has ``e`` of
+    ``k``'s rate reversed, ``v + (1 + e) Δv`` (the projection is linear, so the
+    other constraints keep ``ġ = 0``), and ``k`` goes slack again; unless the
+    rebound's flight under the ``applied`` forces would be shorter than
+    :data:`REBOUND_FRACTION` of ``dt``."""
+    c = held.items[k]
+    held_v = held.rattle(x, v)
+    e = c.restitution
+    if e > 0.0:
+        rate = e * held.rate(c, x, v)  # the rebound's rate, reversed (m/s)
+        pull = held.pull(c, x, held_v, applied / m[:, None])  # g'' while slack (m/s²)
+        if not (pull > 0.0 and 2.0 * rate <= pull * REBOUND_FRACTION * dt):
+            v += (1.0 + e) * (held_v - v)
+            held.active[k] = False
+            return
+    v[:] = held_v
 
 
 def _friction_row(held: ConstraintSet, k: int) -> int:

@@ -259,17 +259,24 @@ def _constraint(c: ConstraintSpec, d: int, at: str, name: str) -> Constraint:
         if c.between is None or c.point is None:
             missing = "between" if c.between is None else "point"
             raise ValidationError(missing, "a pulley needs `between = [a, b]` and `point`")
-        return Pulley(c.between, _vector(c.point, d, f"{at}.point"), length=c.length, name=name)
+        e = c.restitution or 0.0
+        point = _vector(c.point, d, f"{at}.point")
+        return Pulley(c.between, point, length=c.length, restitution=e, name=name)
     if c.point is not None:
         raise ValidationError("point", f"a {c.kind} has an `anchor` (or `between`), not a `point`")
     anchor = None if c.anchor is None else _vector(c.anchor, d, f"{at}.anchor")
-    kind = String if c.kind == "string" else Rod
-    return kind(c.particle, anchor, between=c.between, length=c.length, name=name)
+    if c.kind == "string":
+        e = c.restitution or 0.0
+        return String(c.particle, anchor, between=c.between, length=c.length, restitution=e,
+                      name=name)  # fmt: skip
+    if c.restitution is not None:
+        raise ValidationError("restitution", "is a string's or a pulley's key, not a rod's")
+    return Rod(c.particle, anchor, between=c.between, length=c.length, name=name)
 
 
 def _surface(c: ConstraintSpec, at: str, name: str) -> Surface:
     """A ``kind = "surface"`` table's constraint: ``particle`` on its ``shape``."""
-    for key in ("anchor", "between", "point", "length"):
+    for key in ("anchor", "between", "point", "length", "restitution"):
         if getattr(c, key) is not None:
             raise ValidationError(key, "a surface holds one `particle` on its `shape`")
     if c.particle is None or c.shape is None:

@@ -343,6 +343,9 @@ class ConstraintSpec(_Strict):
     between: list[str] | None = Field(None, description="or the two particles it joins")
     point: list[Length] | None = Field(None, description="a pulley's fixed point")
     length: Length | None = Field(None, description="its length (default: the starting one)")
+    restitution: Number | None = Field(
+        None, description="a string's or pulley's jerk: 0 inelastic (default) to 1"
+    )
     shape: ShapeSpec | None = Field(None, description="a surface's shape")
     side: Literal["outside", "inside"] | None = Field(
         None, description="the side of the surface the particle is on (default outside)"
