@@ -364,13 +364,23 @@ def test_a_run_resumed_while_its_string_is_slack_gives_the_same_bits():
     assert [e.t for e in rest.events] == [e.t for e in whole.events]
 
 
-def test_two_rods_that_repeat_each_other_fail_the_run_with_a_message():
+def test_constraints_that_repeat_each_other_are_refused_naming_the_second():
     s = vm.System(2)
     s.add_particle("a", 1.0, [0.0, 0.0], [0.0, 1.0])
     s.add_particle("b", 1.0, [1.0, 0.0], [0.0, 0.0])
     twins = [vm.Rod(between=["a", "b"], name="one"), vm.Rod(between=["a", "b"], name="two")]
-    with pytest.raises(vm.SimulationError, match="not independent"):
+    with pytest.raises(vm.ValidationError, match=r"constraints\[1\]: rod 'two' holds a motion"):
         vm.simulate(s, [], dt=0.01, max_steps=5, constraints=twins)
+    # two planes through the same line hold one motion too
+    floor = vm.shapes.Plane([0.0, 0.0], [0.0, 1.0])
+    same = [vm.Surface("b", floor, name="f"), vm.Surface("b", floor, name="g")]
+    with pytest.raises(vm.ValidationError, match=r"constraints\[1\]: surface 'g'"):
+        vm.simulate(s, [], dt=0.01, max_steps=5, constraints=same)
+    # (a coupling that turns singular during a run still fails it with a message)
+    from vecmech.constraints import _solve
+
+    with pytest.raises(vm.SimulationError, match="not independent"):
+        _solve(np.ones((2, 2)), np.ones(2))
 
 
 def test_a_pendulum_far_from_the_origin_is_held_as_one_at_it():

@@ -469,6 +469,7 @@ class ConstraintSet:
         self.stuck = np.zeros(len(self.items), dtype=bool)
         self.heading: dict[int, FloatArray] = {}
         self._check_start(system, field)
+        self._check_independent(system, field)
         self._check_rough(field)
 
     def for_run(self) -> ConstraintSet:
@@ -483,6 +484,22 @@ class ConstraintSet:
         """The rows of the per-force arrays they add: each one's force, then each
         rough one's friction."""
         return len(self.items) + len(self.rough)
+
+    def _check_independent(self, system: System, field: str) -> None:
+        """No constraint may hold a motion the ones before it hold already (their
+        coupling would be singular): the first that does is named. Checked at the
+        start for up to :data:`DENSE_COUPLING` constraints."""
+        live = self._live()
+        if not 1 < len(live) <= DENSE_COUPLING:
+            return
+        G = [c.gradient(system.x) for _, c in live]
+        A = self._coupling([c for _, c in live], G)
+        for n in range(2, len(live) + 1):
+            if np.linalg.matrix_rank(A[:n, :n]) < n:
+                k = live[n - 1][0]
+                raise ValidationError(f"{field}[{k}]", f"{self.items[k].kind} "
+                                      f"{self.items[k].name!r} holds a motion the constraints "
+                                      "before it hold already: remove it")  # fmt: skip
 
     def _check_rough(self, field: str) -> None:
         """A rough surface's particle may be held by nothing else (its friction
