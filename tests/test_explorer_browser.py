@@ -576,3 +576,27 @@ def test_a_shot_fired_at_the_target_says_whether_it_hit_and_the_other_method_lan
     assert other == chapter.events[0].position[0] and other != float(first)
     shot(page, tmp_path, "projectile-target")
     assert page.problems == []
+
+
+def test_the_measuring_tape_reads_lengths_in_the_picture_s_metres(page):
+    page.goto(page.base + "/bounce")
+    page.wait_for_function("document.getElementById('canvas').dataset.axes")
+    page.click(".tape-button")
+    # from the box's lower left corner (-5, 0) to (3, 6): 10 m, to a pixel or so
+    ends = page.evaluate(
+        """() => { const c = document.getElementById('canvas'), v = c.vecmechView;
+                   const b = c.nextElementSibling.getBoundingClientRect();
+                   const at = ([x, y]) => [b.left + v.px(x) * b.width / c.width,
+                                           b.top + v.py(y) * b.height / c.height];
+                   return [at([-5, 0]), at([3, 6])]; }"""
+    )
+    page.mouse.move(*ends[0])
+    page.mouse.down()
+    page.mouse.move(*ends[1], steps=4)
+    page.mouse.up()
+    length = float(page.eval_on_selector("canvas.tape", "e => e.dataset.tape"))
+    scale = page.evaluate("document.getElementById('canvas').vecmechView.s")
+    assert length == pytest.approx(10.0, abs=2.0 / scale)
+    page.click(".tape-button")  # off: the page's own dragging is back
+    assert page.eval_on_selector("canvas.tape", "e => e.style.pointerEvents") == "none"
+    assert page.problems == []

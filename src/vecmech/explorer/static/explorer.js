@@ -130,16 +130,62 @@ export function errorText(error) {
 }
 
 // A view of world rectangle [x0, x1] x [y0, y1] on the canvas, same scale both ways.
+// The canvas keeps its latest view, which its measuring tape reads.
 export function view(canvas, x0, x1, y0, y1, pad = 30) {
   const w = canvas.width, h = canvas.height;
   const s = Math.min((w - 2 * pad) / Math.max(x1 - x0, 1e-9), (h - 2 * pad) / Math.max(y1 - y0, 1e-9));
-  return {
+  const v = {
     s,
     px: (x) => pad + (x - x0) * s,
     py: (y) => h - pad - (y - y0) * s,
     wx: (px) => x0 + (px - pad) / s,
     wy: (py) => y0 + (h - pad - py) / s,
   };
+  canvas.vecmechView = v;
+  measuringTape(canvas);
+  return v;
+}
+
+// A measuring tape over a canvas in metres: its "tape" button turns it on, and a
+// drag then draws a line with its length (in the canvas's latest view) on a layer
+// of its own, so the page's picture is left as it is; `data-tape` is the length.
+function measuringTape(canvas) {
+  if (canvas.tape || "noTape" in canvas.dataset) return;
+  const layer = document.createElement("canvas");
+  layer.width = canvas.width; layer.height = canvas.height;
+  layer.className = "tape";
+  const holder = document.createElement("div");
+  holder.className = "tape-holder";
+  canvas.replaceWith(holder);
+  holder.append(canvas, layer);
+  const button = document.createElement("button");
+  button.type = "button"; button.className = "tape-button"; button.textContent = "tape";
+  holder.append(button);
+  canvas.tape = { layer, on: false, from: null };
+  const tape = canvas.tape, ctx = layer.getContext("2d");
+  button.addEventListener("click", () => {
+    tape.on = !tape.on;
+    layer.style.pointerEvents = tape.on ? "auto" : "none";
+    button.classList.toggle("on", tape.on);
+    if (!tape.on) ctx.clearRect(0, 0, layer.width, layer.height);
+  });
+  const at = (event) => {
+    const box = layer.getBoundingClientRect();
+    return [((event.clientX - box.left) * layer.width) / box.width, ((event.clientY - box.top) * layer.height) / box.height];
+  };
+  layer.addEventListener("pointerdown", (event) => { tape.from = at(event); });
+  layer.addEventListener("pointermove", (event) => {
+    if (!tape.from || !canvas.vecmechView) return;
+    const v = canvas.vecmechView, [ax, ay] = tape.from, [bx, by] = at(event);
+    const length = Math.hypot(v.wx(bx) - v.wx(ax), v.wy(by) - v.wy(ay));
+    ctx.clearRect(0, 0, layer.width, layer.height);
+    ctx.strokeStyle = "#b60"; ctx.fillStyle = "#b60"; ctx.lineWidth = 2; ctx.setLineDash([8, 4]);
+    ctx.beginPath(); ctx.moveTo(ax, ay); ctx.lineTo(bx, by); ctx.stroke(); ctx.setLineDash([]);
+    ctx.font = "bold 13px sans-serif";
+    ctx.fillText(`${fmt(length, 4)} m`, (ax + bx) / 2 + 6, (ay + by) / 2 - 6);
+    layer.dataset.tape = String(length);
+  });
+  window.addEventListener("pointerup", () => { tape.from = null; });
 }
 
 // A step between ticks for a span of `span`: 1, 2 or 5 times a power of ten, about
@@ -231,7 +277,8 @@ let frame = null;
 const playback = { playing: true, rate: 1, draw: null, replay: null };
 
 function playbackBar(canvas) {
-  let bar = canvas.parentElement.querySelector(".playback");
+  const holder = canvas.parentElement.classList.contains("tape-holder") ? canvas.parentElement : canvas;
+  let bar = holder.parentElement.querySelector(".playback");
   if (bar) return bar;
   bar = document.createElement("div");
   bar.className = "playback";
@@ -240,7 +287,7 @@ function playbackBar(canvas) {
     '<button type="button" data-do="step">step</button>' +
     '<label>speed <select data-do="rate"><option value="1">1x</option><option value="0.5">0.5x</option>' +
     '<option value="0.25">0.25x</option><option value="0.1">0.1x</option></select></label>';
-  canvas.insertAdjacentElement("afterend", bar);
+  holder.insertAdjacentElement("afterend", bar);
   const play = bar.querySelector('[data-do="play"]');
   const show = () => { play.textContent = playback.playing ? "pause" : "play"; };
   play.addEventListener("click", () => { playback.playing = !playback.playing; show(); if (playback.replay) playback.replay(); });
