@@ -9,6 +9,7 @@ Screenshots of each page go to the test's directory, or to
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import math
 import os
@@ -18,6 +19,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from vecmech.explorer.api import LIMITS
 from vecmech.explorer.server import start
 from vecmech.scenario import Scenario
 
@@ -38,7 +40,10 @@ FLAGS = [
 
 @pytest.fixture(scope="module")
 def server():
-    served = start()
+    # (the pages' first requests in a fresh checkout compile their kernels: on a busy
+    # machine one took past the default 30 s a request, and a stopped sweep shows
+    # no new answer; the limit itself has tests of its own)
+    served = start(limits=dataclasses.replace(LIMITS, seconds=600.0))
     yield served
     served.stop()
 
