@@ -5,14 +5,12 @@ from __future__ import annotations
 
 import json
 import signal
-import subprocess
-import sys
 import time
 
 import numpy as np
 import pytest
 
-from helpers import cli, start, wait_for
+from helpers import cli, popen, start, wait_for
 from texts import LONG
 from vecmech.cli import main
 from vecmech.scenario import Scenario
@@ -85,26 +83,11 @@ def test_sigkill_leaves_readable_chunks_and_resume_matches(tmp_path):
     ref = tmp_path / "ref"
     assert cli("run", scen, "--out", ref, "--checkpoint-every", 200, "--quiet").returncode == 0
     out = tmp_path / "killed"
-    p = subprocess.Popen(
-        [
-            sys.executable,
-            "-m",
-            "vecmech",
-            "run",
-            str(scen),
-            "--out",
-            str(out),
-            "--checkpoint-every",
-            "200",
-            "--quiet",
-        ],
-        stdout=subprocess.DEVNULL,
-        stderr=subprocess.DEVNULL,
-    )
+    p = popen(["run", scen, "--out", out, "--checkpoint-every", 200, "--quiet"])
     assert wait_for("checkpoints/ckpt-*.sha256", out)
     time.sleep(0.3)
     p.send_signal(signal.SIGKILL)
-    p.wait()
+    p.communicate()
     assert not (out / "summary.json").exists()  # it really died mid-way
     lines = (out / "trajectory.csv").read_text().splitlines()
     assert len(lines) > 100

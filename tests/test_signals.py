@@ -6,8 +6,6 @@ from __future__ import annotations
 import json
 import os
 import signal
-import subprocess
-import sys
 import time
 
 import pytest
@@ -98,23 +96,7 @@ def test_sigint_stops_cleanly_with_status_130(tmp_path):
     scen = tmp_path / "long.toml"
     scen.write_text(LONG.format(method="rk45", t_end=1e6))
     out = tmp_path / "o"
-    p = subprocess.Popen(
-        [
-            sys.executable,
-            "-m",
-            "vecmech",
-            "run",
-            str(scen),
-            "--out",
-            str(out),
-            "--checkpoint-every",
-            "500",
-            "--quiet",
-        ],
-        stdout=subprocess.PIPE,
-        stderr=subprocess.PIPE,
-        text=True,
-    )
+    p = popen(["run", scen, "--out", out, "--checkpoint-every", 500, "--quiet"])
     assert wait_for("checkpoints/ckpt-*.sha256", out)
     p.send_signal(signal.SIGINT)
     _, err = p.communicate(timeout=60)
