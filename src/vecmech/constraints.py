@@ -493,7 +493,7 @@ class ConstraintSet:
         if not 1 < len(live) <= DENSE_COUPLING:
             return
         G = [c.gradient(system.x) for _, c in live]
-        A = self._coupling([c for _, c in live], G)
+        A = _coupling([c for _, c in live], self._w, G)
         for n in range(2, len(live) + 1):
             if np.linalg.matrix_rank(A[:n, :n]) < n:
                 k = live[n - 1][0]
@@ -575,7 +575,7 @@ class ConstraintSet:
             if worst <= HOLD_TOLERANCE:
                 return x1, v
             now = [c.gradient(x1) for c in live]
-            mu = _solve(self._coupling(live, now, start), -g)
+            mu = _solve(_coupling(live, self._w, now, start), -g)
             for c, G0, m in zip(live, start, mu, strict=True):
                 self._move(c, G0, float(m), x1, v, h)
         raise _failed(f"the constraints cannot all hold (|g| still {worst:.2g} of a length "
@@ -608,46 +608,12 @@ class ConstraintSet:
         if not live:
             return v
         G = [c.gradient(x) for c in live]
-        A = self._coupling(live, G)
+        A = _coupling(live, self._w, G)
         for _ in range(2):
             rate = np.array([self.rate(c, x, v) for c in live])
             for c, Gc, nu in zip(live, G, _solve(A, rate), strict=True):
                 self._move(c, Gc, -float(nu), None, v, 1.0)
         return v
-
-    def _coupling(
-        self,
-        live: list[Constraint],
-        G: list[tuple[FloatArray, FloatArray | None]],
-        H: list[tuple[FloatArray, FloatArray | None]] | None = None,
-    ) -> Any:
-        """``A_km = Σ_p w_p G_kp · H_mp`` over the particles ``p`` two of the
-        ``live`` constraints share (``H`` is ``G`` where not given), shape
-        ``(c, c)``: dense up to :data:`DENSE_COUPLING` constraints, sparse above
-        (a chain's is tridiagonal). Each entry is summed over ``k``'s ends in order."""
-        H = G if H is None else H
-        touching: dict[int, list[tuple[int, FloatArray]]] = {}
-        for m, (cm, Hm) in enumerate(zip(live, H, strict=True)):
-            for q, Hmq in ((cm.i, Hm[0]), (cm.j, Hm[1])):
-                if q >= 0 and Hmq is not None:
-                    touching.setdefault(q, []).append((m, Hmq))
-        rows, cols, vals = [], [], []
-        for k, (ck, Gk) in enumerate(zip(live, G, strict=True)):
-            for p, Gkp in ((ck.i, Gk[0]), (ck.j, Gk[1])):
-                if p >= 0 and Gkp is not None:
-                    for m, Hmp in touching.get(p, ()):
-                        rows.append(k)
-                        cols.append(m)
-                        vals.append(self._w[p] * float(Gkp @ Hmp))
-        c = len(live)
-        if c <= DENSE_COUPLING:
-            A = np.zeros((c, c))
-            for k, m, val in zip(rows, cols, vals, strict=True):
-                A[k, m] += val
-            return A
-        from scipy import sparse  # (imported only for many constraints)
-
-        return sparse.csr_matrix((vals, (rows, cols)), shape=(c, c))  # (duplicates summed)
 
     # -- the forces ------------------------------------------------------------------
     def tensions(self, x: FloatArray, v: FloatArray, F: FloatArray) -> FloatArray:
@@ -756,13 +722,49 @@ class ConstraintSet:
             + c.curvature(x, v)
             for (_, c), Gc in zip(live, G, strict=True)
         ])  # fmt: skip
-        lam[[k for k, _ in live]] = _solve(self._coupling([c for _, c in live], G), rhs)
+        lam[[k for k, _ in live]] = _solve(_coupling([c for _, c in live], self._w, G), rhs)
         return lam, G
 
 
 def _tangential(u: FloatArray, normal: FloatArray) -> FloatArray:
     """``u`` less its part along the unit ``normal``, shape ``(d,)``."""
     return np.asarray(u - float(u @ normal) * normal)
+
+
+def _coupling(
+    live: list[Constraint],
+    w: FloatArray,
+    G: list[tuple[FloatArray, FloatArray | None]],
+    H: list[tuple[FloatArray, FloatArray | None]] | None = None,
+) -> Any:
+    """``A_km = Σ_p w_p G_kp · H_mp`` over the particles ``p`` two of the
+    ``live`` constraints share (``w (n,)`` the inverse masses, ``H`` is ``G``
+    where not given), shape ``(c, c)``: dense up to :data:`DENSE_COUPLING`
+    constraints, sparse above (a chain's is tridiagonal). Each entry is summed over
+    ``k``'s ends in order."""
+    H = G if H is None else H
+    touching: dict[int, list[tuple[int, FloatArray]]] = {}
+    for m, (cm, Hm) in enumerate(zip(live, H, strict=True)):
+        for q, Hmq in ((cm.i, Hm[0]), (cm.j, Hm[1])):
+            if q >= 0 and Hmq is not None:
+                touching.setdefault(q, []).append((m, Hmq))
+    rows, cols, vals = [], [], []
+    for k, (ck, Gk) in enumerate(zip(live, G, strict=True)):
+        for p, Gkp in ((ck.i, Gk[0]), (ck.j, Gk[1])):
+            if p >= 0 and Gkp is not None:
+                for m, Hmp in touching.get(p, ()):
+                    rows.append(k)
+                    cols.append(m)
+                    vals.append(w[p] * float(Gkp @ Hmp))
+    c = len(live)
+    if c <= DENSE_COUPLING:
+        A = np.zeros((c, c))
+        for k, m, val in zip(rows, cols, vals, strict=True):
+            A[k, m] += val
+        return A
+    from scipy import sparse  # (imported only for many constraints)
+
+    return sparse.csr_matrix((vals, (rows, cols)), shape=(c, c))  # (duplicates summed)
 
 
 def _solve(A: Any, b: FloatArray) -> FloatArray:
