@@ -2,7 +2,7 @@
 // vecmech pair law with the charges as weights), placed by dragging; their paths,
 // the force on each from the run's own free-body forces, and the momentum and
 // energy the run keeps.
-import { animate, api, arrow, axes, coalesced, errorText, fmt, polyline, scenarioLink, view } from "/static/explorer.js";
+import { animate, arrow, axes, coalesced, fmt, polyline, runPage, scenarioLink, view } from "/static/explorer.js";
 
 const $ = (id) => document.getElementById(id);
 const ids = ["qA", "qB", "qC", "qD", "mass", "soft", "duration", "dt"];
@@ -65,10 +65,8 @@ async function update() {
   }
   const s = settings();
   const toml = scenarioText(s);
-  const { status, data } = await api("/api/run", { scenario: toml, fields: drawn });
-  if (status !== 200) { $("error").textContent = errorText(data.error); return; }
-  $("error").textContent = data.summary.status === "failed" ? data.summary.message : "";
-  $("toml").textContent = toml;
+  const data = await runPage(toml, drawn);
+  if (data === null) return;
   readouts(s, data);
   last = { s, tr: data.trajectory };
   play(s, data.trajectory);

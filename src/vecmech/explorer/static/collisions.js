@@ -2,7 +2,7 @@
 // colliding with restitution e (down to 0, perfectly inelastic) at the exact times
 // vecmech finds. Momentum vectors and their sum at the centre of mass; momentum
 // and kinetic energy before and after; the contacts.
-import { animate, api, arrow, axes, bounds, coalesced, errorText, fmt, polyline, scenarioLink, view } from "/static/explorer.js";
+import { animate, arrow, axes, bounds, coalesced, fmt, polyline, runPage, scenarioLink, view } from "/static/explorer.js";
 
 const $ = (id) => document.getElementById(id);
 const NAMES = ["A", "B", "C", "D", "E"];
@@ -73,10 +73,8 @@ async function update() {
     for (let i = 0; i < 5; i++) $(`${f}${i}`).disabled = s.dims === 1;
   }
   const toml = scenarioText(s);
-  const { status, data } = await api("/api/run", { scenario: toml, fields: drawn });
-  if (status !== 200) { $("error").textContent = errorText(data.error); return; }
-  $("error").textContent = data.summary.status === "failed" ? data.summary.message : "";
-  $("toml").textContent = toml;
+  const data = await runPage(toml, drawn);
+  if (data === null) return;
   readouts(s, data);
   play(s, data.trajectory);
 }

@@ -85,6 +85,19 @@ export async function api(path, body) {
   }
 }
 
+// A page's run of its scenario `toml` (asking for the arrays `fields`): the answer,
+// or null where the server refused it. The page's #error line says why, or a failed
+// run's message; its #toml (where it has one) shows the file.
+export async function runPage(toml, fields) {
+  const { status, data } = await api("/api/run", { scenario: toml, fields });
+  const error = document.getElementById("error");
+  if (status !== 200) { error.textContent = errorText(data.error); return null; }
+  error.textContent = data.summary.status === "failed" ? data.summary.message : "";
+  const shown = document.getElementById("toml");
+  if (shown) shown.textContent = toml;
+  return data;
+}
+
 // Below this fraction of its scale a value is rounding, and is shown as 0.
 export const ROUNDING = 1e-12;
 

@@ -1,6 +1,6 @@
 // The orbits page: two or three bodies under their mutual gravity; the energy
 // and momentum drift of the chosen method, drawn as they come from the server.
-import { animate, api, axes, bounds, coalesced, errorText, fmt, paths, polyline, scenarioLink, view } from "/static/explorer.js";
+import { animate, axes, bounds, coalesced, fmt, paths, polyline, runPage, scenarioLink, view } from "/static/explorer.js";
 
 const $ = (id) => document.getElementById(id);
 const ids = ["m1", "m2", "m3", "f", "G", "dt", "steps"];
@@ -49,9 +49,8 @@ const drawn = ["t", "x", "kinetic", "potential", "momentum"];
 async function update() {
   for (const k of ids) $(k).nextElementSibling.textContent = $(k).value;
   const s = settings();
-  const { status, data } = await api("/api/run", { scenario: scenarioText(s), fields: drawn });
-  if (status !== 200) { $("error").textContent = errorText(data.error); return; }
-  $("error").textContent = data.summary.status === "failed" ? data.summary.message : "";
+  const data = await runPage(scenarioText(s), drawn);
+  if (data === null) return;
   const tr = data.trajectory;
   const E = tr.kinetic.map((k, i) => k + tr.potential[i]);
   const drift = E.map((e) => (e - E[0]) / Math.abs(E[0]));

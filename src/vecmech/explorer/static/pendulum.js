@@ -1,7 +1,7 @@
 // The pendulum page: a bob on a rigid rod (a vecmech rod, held by SHAKE and
 // RATTLE); its period measured by the events of its crossings of the vertical,
 // beside the small-angle and the exact period; the rod's tension drawn on the bob.
-import { animate, api, arrow, axes, coalesced, energyBars, errorText, fmt, scenarioLink, view } from "/static/explorer.js";
+import { animate, arrow, axes, coalesced, energyBars, fmt, runPage, scenarioLink, view } from "/static/explorer.js";
 
 const $ = (id) => document.getElementById(id);
 const ids = ["amplitude", "length", "mass", "g", "dt", "periods"];
@@ -72,10 +72,8 @@ async function update() {
   for (const k of ids) $(k).nextElementSibling.textContent = $(k).value;
   const s = settings();
   const toml = scenarioText(s);
-  const { status, data } = await api("/api/run", { scenario: toml, fields: drawn });
-  if (status !== 200) { $("error").textContent = errorText(data.error); return; }
-  $("error").textContent = data.summary.status === "failed" ? data.summary.message : "";
-  $("toml").textContent = toml;
+  const data = await runPage(toml, drawn);
+  if (data === null) return;
   readouts(s, data.summary);
   play(s, data.trajectory);
 }

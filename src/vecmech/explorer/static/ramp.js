@@ -2,7 +2,7 @@
 // friction), launched up or down it or released at rest; it sticks, slides, stops
 // and slips at the run's exact event times, with its free-body diagram drawn from
 // the run's own forces and the heat friction makes in the energy bars.
-import { animate, api, arrow, axes, coalesced, energyBars, errorText, fmt, scenarioLink, view } from "/static/explorer.js";
+import { animate, arrow, axes, coalesced, energyBars, fmt, runPage, scenarioLink, view } from "/static/explorer.js";
 
 const $ = (id) => document.getElementById(id);
 const ids = ["angle", "mu_s", "mu_k", "speed", "mass", "g", "dt", "duration"];
@@ -72,10 +72,8 @@ async function update() {
   const s = settings();
   $("mu_k").nextElementSibling.textContent = String(s.mu_k);
   const toml = scenarioText(s);
-  const { status, data } = await api("/api/run", { scenario: toml, fields: drawn });
-  if (status !== 200) { $("error").textContent = errorText(data.error); return; }
-  $("error").textContent = data.summary.status === "failed" ? data.summary.message : "";
-  $("toml").textContent = toml;
+  const data = await runPage(toml, drawn);
+  if (data === null) return;
   readouts(s, data.summary);
   play(s, data.trajectory);
 }
