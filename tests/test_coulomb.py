@@ -125,3 +125,32 @@ def test_charges_that_start_at_one_point_are_refused_naming_the_softening():
     with pytest.raises(vm.ValidationError, match="the Coulomb force with zero softening") as info:
         vm.simulate(s, [vm.Coulomb()], dt=1e-3, t_end=0.1)
     assert info.value.field == "forces[0].softening"
+
+
+def test_the_field_is_the_force_on_a_unit_charge_and_points_away_from_a_positive_one():
+    s = vm.System(2)
+    s.add_particle("a", 1.0, [0.0, 0.0], [0.0, 0.0], charge=2e-6)
+    s.add_particle("b", 1.0, [1.0, 0.0], [0.0, 0.0], charge=-1e-6)
+    law = vm.Coulomb(softening=0.0)
+    vm.Problem.build(s, [law], dt=0.1, t_end=0.1)  # (binds the law to the charges)
+    points = np.array([[0.0, 2.0], [0.5, 0.0], [1.0, 0.0]])
+    E = law.field(s.x, s.m, points)
+    k = 8.9875517923e9  # N m²/C² (CODATA 2018)
+
+    def closed(p):  # k q (p - x) / |p - x|³, summed over both charges
+        out = np.zeros(2)
+        for x, q in (([0.0, 0.0], 2e-6), ([1.0, 0.0], -1e-6)):
+            r = p - np.array(x)
+            out += k * q * r / np.linalg.norm(r) ** 3
+        return out
+
+    assert E[0] == pytest.approx(closed(points[0]), rel=1e-14)
+    assert E[1] == pytest.approx(closed(points[1]), rel=1e-14)
+    assert E[1][0] > 0  # from a toward b: away from +, toward -
+    assert np.all(np.isnan(E[2]))  # on b itself, unsoftened
+    # the same law as the force: a 1 C test charge added feels q_test E
+    s.add_particle("test", 1.0, list(points[0]), [0.0, 0.0], charge=1e-12)
+    probe = vm.Coulomb(softening=0.0)
+    vm.Problem.build(s, [probe], dt=0.1, t_end=0.1)
+    F = probe.force(0.0, s.x, s.v, s.m)[2]
+    assert F == pytest.approx(1e-12 * E[0], rel=1e-9)

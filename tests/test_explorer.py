@@ -9,6 +9,7 @@ import urllib.error
 import urllib.request
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 import vecmech as vm
@@ -349,3 +350,70 @@ def test_host_names_are_case_insensitive(server):
     assert status == 200
     status, _, _ = call(server, "/api/limits", host=f"evil.example:{port}")
     assert status == 400
+
+
+TWO_CHARGES = """
+[simulation]
+dimensions = 2
+dt = "1 ms"
+t_end = "0.1 s"
+
+[[particles]]
+name = "A"
+mass = "10 g"
+charge = "2 uC"
+position = [-0.3, 0.0]
+velocity = [0.0, 0.0]
+
+[[particles]]
+name = "B"
+mass = "10 g"
+charge = "-2 uC"
+position = [0.3, 0.0]
+velocity = [0.0, 0.0]
+
+[[forces]]
+kind = "coulomb"
+name = "coulomb"
+softening = "2 cm"
+"""
+
+
+def test_run_sends_the_coulomb_field_at_the_points_asked_for(server):
+    points = [[0.0, 0.0], [0.0, 0.5], [0.3, 0.0]]
+    field = {"points": points, "records": 5}
+    body = {"scenario": TWO_CHARGES, "fields": ["t", "x"], "field": field}
+    status, reply = post(server, "/api/run", body)
+    assert status == 200
+    field = reply["trajectory"]["field"]
+    assert field["index"] == [0, 25, 50, 75, 100]
+    values = field["values"]["coulomb"]  # (records, points, 2)
+    # at the midpoint between +2 and -2 uC, 0.3 m from each: 2 k q r / (r² + ε²)^{3/2}, toward B
+    k, q, r, eps = 8.9875517923e9, 2e-6, 0.3, 0.02
+    midpoint = 2 * k * q * r / (r * r + eps * eps) ** 1.5
+    assert values[0][0] == pytest.approx([midpoint, 0.0], rel=1e-13)
+    # at every record it is the field of the charges where they then are
+    x = reply["trajectory"]["x"]
+    for row, at in zip(values, field["index"], strict=True):
+        a, b = (np.array(p) for p in x[int(at)])
+        for p, E in zip(points, row, strict=True):
+            u, w = np.array(p) - a, np.array(p) - b  # (A has +q, B -q)
+            want = k * q * (u / (u @ u + eps * eps) ** 1.5 - w / (w @ w + eps * eps) ** 1.5)
+            assert E == pytest.approx(want, rel=1e-12, abs=1e-6)
+
+
+@pytest.mark.parametrize(
+    ("field", "where"),
+    [
+        ({"points": [[0.0, 0.0, 0.0]]}, "field.points"),
+        ({"points": []}, "field.points"),
+        ({"points": [["x", 1.0]]}, "field.points"),
+        ({"points": [[0.0, 0.0]], "records": 0}, "field.records"),
+        ({"points": [[0.0, 0.0]], "records": 1.5}, "field.records"),
+        ({"points": [[0.0, 0.0]], "where": 1}, "field"),
+        ([1, 2], "field"),
+    ],
+)
+def test_a_bad_field_request_is_a_422_naming_it(server, field, where):
+    status, reply = post(server, "/api/run", {"scenario": TWO_CHARGES, "field": field})
+    assert status == 422 and reply["error"]["field"] == where

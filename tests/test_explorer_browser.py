@@ -605,3 +605,95 @@ def test_the_measuring_tape_reads_lengths_in_the_picture_s_metres(page):
     page.click(".tape-button")  # off: the page's own dragging is back
     assert page.eval_on_selector("canvas.tape", "e => e.style.pointerEvents") == "none"
     assert page.problems == []
+
+
+def _arrows(page):
+    """The arrows of the canvas's latest picture: {(label, part): (dx, dy)}."""
+    drawn = page.eval_on_selector("#canvas", "e => e.drawnArrows")
+    return {(a["label"], a["part"]): (a["dx"], a["dy"]) for a in drawn}
+
+
+def test_the_projectile_s_arrows_are_its_velocity_and_the_run_s_forces_with_components(page):
+    page.goto(page.base + "/projectile")
+    landing(page)
+    page.click(".playback [data-do=play]")  # pause, then back to the launch
+    page.click(".playback [data-do=restart]")
+    arrows = _arrows(page)
+    speed = 15.0 / math.sqrt(2.0)  # 15 m/s at 45 degrees, a 1 kg ball, no drag
+    assert arrows[("v", "")] == pytest.approx((speed, speed), rel=1e-12)
+    assert arrows[("gravity", "")] == pytest.approx((0.0, -9.81), rel=1e-12)
+    assert arrows[("net", "")] == arrows[("gravity", "")]
+    assert ("v", "x") not in arrows  # components only on demand
+    page.click(".components-button")
+    arrows = _arrows(page)
+    assert arrows[("v", "x")] == pytest.approx((speed, 0.0))
+    assert arrows[("v", "y")] == pytest.approx((0.0, speed))
+    # with linear drag b = 0.05 kg/s: the drag -b v is drawn, and the net force is the sum
+    previous = page.eval_on_selector("#landing-x", "e => e.dataset.value")
+    page.select_option("#drag", "linear")
+    landing(page, previous)
+    page.click(".playback [data-do=restart]")
+    arrows = _arrows(page)
+    assert arrows[("drag", "")] == pytest.approx((-0.05 * speed, -0.05 * speed), rel=1e-12)
+    assert arrows[("net", "")] == pytest.approx((-0.05 * speed, -9.81 - 0.05 * speed), rel=1e-12)
+    assert page.problems == []
+
+
+def test_zooming_magnifies_about_the_pointer_and_fit_goes_back(page):
+    page.goto(page.base + "/bounce")
+    page.wait_for_function("document.getElementById('canvas').dataset.axes")
+    page.click(".playback [data-do=play]")  # paused: each zoom redraws the record shown
+    span = lambda: (lambda a: a["x"][-1] - a["x"][0])(  # noqa: E731
+        json.loads(page.eval_on_selector("#canvas", "e => e.dataset.axes"))
+    )
+    scale = lambda: page.evaluate("document.getElementById('canvas').vecmechView.s")  # noqa: E731
+    before, s0 = span(), scale()
+    page.click(".zoom-in")
+    assert page.eval_on_selector("#canvas", "e => e.dataset.zoom") == "2"
+    assert scale() == pytest.approx(2 * s0) and span() < 0.75 * before
+    # the wheel about a point: the world point under the pointer stays under it
+    where = page.evaluate(
+        """() => { const c = document.getElementById('canvas'), v = c.vecmechView;
+                   const b = c.getBoundingClientRect();
+                   return [b.left + v.px(1) * b.width / c.width,
+                           b.top + v.py(3) * b.height / c.height]; }"""
+    )
+    page.mouse.move(*where)
+    page.mouse.wheel(0, -100)
+    page.wait_for_function("document.getElementById('canvas').dataset.zoom === '2.5'")
+    at = page.evaluate(
+        """() => { const c = document.getElementById('canvas'), b = c.getBoundingClientRect();
+                   return [c.vecmechView.px(1) * b.width / c.width + b.left,
+                           c.vecmechView.py(3) * b.height / c.height + b.top]; }"""
+    )
+    # (to a pixel: the pointer's events come in whole pixels)
+    assert at == pytest.approx(where, abs=1.0)
+    page.click(".zoom-fit")
+    assert page.eval_on_selector("#canvas", "e => e.dataset.zoom") == "1"
+    assert scale() == s0 and span() == before
+    assert page.problems == []
+
+
+def test_the_charges_page_draws_the_field_of_its_charges_where_they_are(page):
+    page.goto(page.base + "/charges")  # three charges
+    page.wait_for_function("document.getElementById('canvas').dataset.fieldRecord !== undefined")
+    page.click(".playback [data-do=play]")  # paused, at the start
+    page.click(".playback [data-do=restart]")
+    assert page.eval_on_selector("#canvas", "e => e.dataset.fieldRecord") == "0"
+    shown = page.eval_on_selector("#canvas", "e => e.shown.field")
+    problem = Scenario.from_string(page.text_content("#toml")).build().problem
+    law = problem.forces.forces[0]
+    points = page.evaluate(
+        "(() => { const g = []; for (let x = -0.9375; x < 1; x += 0.125)"
+        " for (let y = -0.625; y < 0.7; y += 0.125) g.push([x, y]); return g; })()"
+    )
+    E = law.field(problem.system.x, problem.system.m, points)
+    assert np.array(shown["values"]["coulomb"][0]) == pytest.approx(E, rel=1e-12)
+    # later records: the field of the charges where they have moved to
+    last = int(shown["index"][-1])
+    result = Scenario.from_string(page.text_content("#toml")).run()
+    later = law.field(result.x[last], problem.system.m, points)
+    assert np.array(shown["values"]["coulomb"][-1]) == pytest.approx(later, rel=1e-9)
+    assert not np.allclose(later, E, rtol=1e-3)
+    page.uncheck("#show-field")  # off: the picture is drawn again without it
+    assert page.problems == []

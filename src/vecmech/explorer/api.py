@@ -229,6 +229,53 @@ def _forces(result: Result) -> dict[str, Any]:
     return force_history(result)
 
 
+#: The points and the recorded times at most at which a run's pair laws' field is sent.
+MAX_FIELD_POINTS = 2000
+MAX_FIELD_RECORDS = 200
+
+
+def _field_points(body: dict[str, Any], problem: Problem) -> tuple[np.ndarray, int] | None:
+    """The points ``(p, d)`` and the number of recorded times of ``"field":
+    {"points": [[x, y], ...], "records": r}`` (r 40 when not given), or None."""
+    asked = body.get("field")
+    if asked is None:
+        return None
+    if not isinstance(asked, dict) or set(asked) - {"points", "records"}:
+        raise ValidationError("field", 'must be {"points": [[x, y], ...], "records": r}')
+    d = problem.system.d
+    try:
+        points = np.array(asked.get("points"), dtype=float)
+    except (TypeError, ValueError):
+        points = np.zeros((0, 0))
+    if points.ndim != 2 or points.shape[1] != d or not 1 <= len(points) <= MAX_FIELD_POINTS:
+        raise ValidationError(
+            "field.points", f"must be 1 to {MAX_FIELD_POINTS} points of {d} numbers each"
+        )
+    if not np.all(np.isfinite(points)):
+        raise ValidationError("field.points", "must be finite numbers")
+    records = asked.get("records", 40)
+    if isinstance(records, bool) or not isinstance(records, int):
+        raise ValidationError("field.records", "must be a whole number")
+    if not 1 <= records <= MAX_FIELD_RECORDS:
+        raise ValidationError("field.records", f"must be 1 to {MAX_FIELD_RECORDS}")
+    return points, records
+
+
+def _field(problem: Problem, result: Result, points: np.ndarray, records: int) -> dict[str, Any]:
+    """Each pair law's field at ``points`` (:meth:`InverseSquare.field`) at
+    ``records`` recorded times spread over the run: ``{"index": (r,), "values":
+    {name: (r, p, d)}}``, ``index`` the recorded rows."""
+    from ..forces.pairs import InverseSquare
+
+    k = len(result.t)
+    rows = np.unique(np.linspace(0, k - 1, min(records, k)).round().astype(int))
+    laws = [(n, f) for n, f in zip(problem.forces.names, problem.forces.forces, strict=False)
+            if isinstance(f, InverseSquare)]  # fmt: skip
+    m = problem.system.m
+    values = {n: np.array([f.field(result.x[r], m, points) for r in rows]) for n, f in laws}
+    return {"index": np.asarray(rows, dtype=float), "values": values}
+
+
 def handle_validate(body: Any, limits: Limits = LIMITS) -> Reply:
     """``POST /api/validate``: 200 ``{"ok": true, "particles": n, "dimensions": d}``,
     or 422 with the field-named error."""
@@ -259,6 +306,7 @@ def handle_run(
     try:
         setup = _scenario(body).build()  # (built once: checked, then run)
         fields = _fields(body)
+        field_points = _field_points(body, setup.problem)
         refused = _check_size(setup.problem, limits)
         if refused is not None:
             return refused
@@ -278,6 +326,8 @@ def handle_run(
         trajectory = _trajectory(result, fields)
     except ValidationError as exc:
         return _error(422, exc.field, exc.reason)
+    if field_points is not None:
+        trajectory["field"] = _field(setup.problem, result, *field_points)
     return 200, {"summary": summarize(result), "trajectory": trajectory}
 
 

@@ -16,12 +16,13 @@ import math
 from typing import Any, ClassVar, Literal, cast
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from ..errors import SimulationError, ValidationError
 from ..system import System, check_positive
 from .base import FloatArray, Force, SpecReader
 
-__all__ = ["TREE_MIN_BODIES", "TREE_TERMS", "InverseSquare", "pair_sum_numpy"]
+__all__ = ["TREE_MIN_BODIES", "TREE_TERMS", "InverseSquare", "field_numpy", "pair_sum_numpy"]
 
 #: The terms a body sums in the tree, per factor of two in the bodies' number
 #: (a cost estimate, see :meth:`InverseSquare.terms`).
@@ -193,6 +194,18 @@ class InverseSquare(Force):
             )
         return out
 
+    def field(self, x: FloatArray, m: FloatArray, points: ArrayLike) -> FloatArray:
+        """The law's field at ``points (p, d)``: the force on a unit weight placed
+        there (N/C for the Coulomb force, N/kg for gravity), from the particles it
+        acts on at ``x (n, d)`` (masses ``m (n,)``), by the direct sum; NaN at a
+        point where a particle sits and the softening is zero. The force is bound
+        to its system (a run's, or :class:`vecmech.engine.Problem`'s)."""
+        at = np.asarray(points, dtype=float)
+        if at.ndim != 2 or at.shape[1] != x.shape[1] or not np.all(np.isfinite(at)):
+            raise ValidationError("points", f"must be finite points of shape (p, {x.shape[1]})")
+        rows = slice(None) if self._idx is None else self._idx
+        return field_numpy(x[rows], self.weights(m[rows]), self.coupling, self.softening**2, at)
+
     def _potential(self, x: FloatArray, m: FloatArray) -> float:
         eps2 = self.softening**2
         if self.uses_tree(x.shape[0]):
@@ -225,9 +238,29 @@ def pair_sum_numpy(x: FloatArray, w: FloatArray, C: float, eps2: float) -> tuple
     r2 = np.sum(d * d, axis=1) + eps2
     if r2.min() == 0.0:
         return np.zeros_like(x), True
-    inv3 = C / (r2 * np.sqrt(r2))
-    pair = d * (w[iu] * w[ju] * inv3)[:, None]
+    pair = _pair_forces(d, r2, w[iu] * w[ju], C)
     out = np.zeros_like(x)
     for k in range(x.shape[1]):
         out[:, k] = np.bincount(iu, pair[:, k], n) - np.bincount(ju, pair[:, k], n)
     return out, False
+
+
+def _pair_forces(d: FloatArray, r2: FloatArray, ww: FloatArray, C: float) -> FloatArray:
+    """The law for pairs ``(p,)``: the force ``(p, d)`` on the first of each pair,
+    ``C w_i w_j d / r³``, from the displacements ``d`` to the second, their softened
+    squared distances ``r2`` and the weights' products ``ww``."""
+    return d * (ww * (C / (r2 * np.sqrt(r2))))[:, None]
+
+
+def field_numpy(
+    x: FloatArray, w: FloatArray, C: float, eps2: float, points: FloatArray
+) -> FloatArray:
+    """The force ``(p, d)`` on a unit weight at each of ``points (p, d)`` from weights
+    ``w (n,)`` at ``x (n, d)``: NaN at a point where a weight sits unsoftened."""
+    d = x[None, :, :] - points[:, None, :]  # (p, n, d), from the point to each weight
+    r2 = np.sum(d * d, axis=2) + eps2
+    with np.errstate(divide="ignore", invalid="ignore"):
+        F = _pair_forces(d.reshape(-1, x.shape[1]), r2.ravel(), np.tile(w, len(points)), C)
+    out: FloatArray = F.reshape(d.shape).sum(axis=1)
+    out[np.any(r2 == 0.0, axis=1)] = np.nan
+    return out

@@ -1,6 +1,6 @@
 // The bouncing-ball page: the same ball with contacts at their exact times and
 // with the chapter's clamp rule, side by side; the total energy against time.
-import { animate, api, axes, coalesced, errorText, fmt, paths, polyline, scenarioLink, view } from "/static/explorer.js";
+import { animate, api, arrow, axes, coalesced, errorText, fmt, paths, polyline, scenarioLink, view } from "/static/explorer.js";
 
 const $ = (id) => document.getElementById(id);
 const ids = ["e", "width", "height", "vx", "vy", "dt", "t_end"];
@@ -42,7 +42,7 @@ resolve = "${resolve}"
 }
 
 // The trajectory arrays this page draws (the server sends only these).
-const drawn = ["t", "x", "kinetic", "potential"];
+const drawn = ["t", "x", "v", "kinetic", "potential"];
 
 async function update() {
   for (const k of ids) $(k).nextElementSibling.textContent = $(k).value;
@@ -84,7 +84,10 @@ function draw(s, exact, clamp) {
   background();
   // both balls bounce in real time (the exact run's recorded times)
   const both = [paths(exact.trajectory)[0], paths(clamp.trajectory)[0]];
-  animate(canvas, v, exact.trajectory.t, both, background, ["#c33", "#36c"]);
+  // the exact ball's velocity, its fastest 60 px long
+  const tr = exact.trajectory, vmax = Math.max(...tr.v.map((row) => Math.hypot(...row[0])), 1e-300);
+  const velocity = (k) => arrow(ctx, v, ...tr.x[k][0], ...tr.v[k][0], "#c33", 60 / vmax, "v");
+  animate(canvas, v, tr.t, both, background, ["#c33", "#36c"], 1, velocity);
   const e = $("energy"), ex = e.getContext("2d");
   ex.clearRect(0, 0, e.width, e.height);
   const total = (tr) => tr.t.map((t, k) => [t, tr.kinetic[k] + tr.potential[k]]);

@@ -1,7 +1,8 @@
 // The charges page: two to four point charges under their Coulomb force (the
 // vecmech pair law with the charges as weights), placed by dragging; their paths,
-// the force on each from the run's own free-body forces, and the momentum and
-// energy the run keeps.
+// the force on each from the run's own free-body forces, the field of the charges
+// as arrows (the pair law's own, from the server), and the momentum and energy the
+// run keeps.
 import { animate, arrow, axes, coalesced, fmt, polyline, runPage, scenarioLink, view } from "/static/explorer.js";
 
 const $ = (id) => document.getElementById(id);
@@ -56,6 +57,10 @@ export function startForce(s) {
 }
 
 const drawn = ["t", "x", "momentum", "forces"];
+// The points of the field's arrows: a grid over the picture (m), every 0.125 m.
+const GRID = [];
+for (let x = -0.9375; x < 1; x += 0.125) for (let y = -0.625; y < 0.7; y += 0.125) GRID.push([x, y]);
+const FIELD_RECORDS = 40; // the recorded times at which the server sends the field
 let last = null;
 
 async function update() {
@@ -65,10 +70,11 @@ async function update() {
   }
   const s = settings();
   const toml = scenarioText(s);
-  const data = await runPage(toml, drawn);
+  const data = await runPage(toml, drawn, { points: GRID, records: FIELD_RECORDS });
   if (data === null) return;
   readouts(s, data);
   last = { s, tr: data.trajectory };
+  canvas.shown = data.trajectory; // (what the picture draws, for a test to read)
   play(s, data.trajectory);
 }
 
@@ -101,18 +107,44 @@ function play(s, tr) {
     for (let i = 0; i < n; i++) polyline(ctx, v, paths[i], colour(i) + "88", 1.5);
   };
   const overlay = (k) => {
+    if ($("show-field").checked) field(ctx, v, tr.field, k);
     for (let i = 0; i < n; i++) {
       const [x, y] = tr.x[k][i];
       const [fx, fy] = F[k][i];
       // to the start's scale, an arrow at most 0.3 m long (a close pass is far stronger)
       const size = Math.hypot(fx, fy), scale = (0.25 * v.s) / Fmax;
-      if (size > 0) arrow(ctx, v, x, y, fx, fy, "#2a2", Math.min(scale, (0.3 * v.s) / size));
+      if (size > 0) arrow(ctx, v, x, y, fx, fy, "#2a2", Math.min(scale, (0.3 * v.s) / size), "F");
       ctx.fillStyle = colour(i); ctx.beginPath(); ctx.arc(v.px(x), v.py(y), 9, 0, 2 * Math.PI); ctx.fill();
       ctx.fillStyle = "#fff"; ctx.font = "bold 11px sans-serif"; ctx.fillText(NAMES[i], v.px(x) - 4, v.py(y) + 4);
     }
     ctx.fillStyle = "#444"; ctx.font = "14px sans-serif"; ctx.fillText(`t = ${fmt(tr.t[k], 4)} s`, 10, 20);
   };
   animate(canvas, v, tr.t, [], background, [], 1, overlay);
+}
+
+// The electric field of the charges where they are at record k (the server's, at
+// the nearest of its recorded times at or before k): at each grid point an arrow
+// of one length along E, darker where |E| is stronger (a decade a shade).
+function field(ctx, v, f, k) {
+  let r = 0;
+  while (r + 1 < f.index.length && f.index[r + 1] <= k) r++;
+  const E = f.values.coulomb[r];
+  const logs = E.map((e) => (e[0] === null ? -Infinity : Math.log10(Math.hypot(...e) + 1e-300)));
+  const top = Math.max(...logs);
+  ctx.save(); ctx.strokeStyle = "#000"; ctx.lineWidth = 1.2;
+  GRID.forEach(([x, y], j) => {
+    if (!Number.isFinite(logs[j])) return;
+    const size = Math.hypot(...E[j]), ux = E[j][0] / size, uy = E[j][1] / size, half = 0.045;
+    ctx.globalAlpha = Math.max(0.08, 1 - 0.25 * (top - logs[j]));
+    const ax = v.px(x - half * ux), ay = v.py(y - half * uy), bx = v.px(x + half * ux), by = v.py(y + half * uy);
+    ctx.beginPath(); ctx.moveTo(ax, ay); ctx.lineTo(bx, by);
+    const a = Math.atan2(by - ay, bx - ax);
+    ctx.lineTo(bx - 5 * Math.cos(a - 0.5), by - 5 * Math.sin(a - 0.5));
+    ctx.moveTo(bx, by); ctx.lineTo(bx - 5 * Math.cos(a + 0.5), by - 5 * Math.sin(a + 0.5));
+    ctx.stroke();
+  });
+  ctx.restore();
+  ctx.canvas.dataset.fieldRecord = String(f.index[r]);
 }
 
 // Dragging a charge moves where it starts (the run is asked again on release).
@@ -145,5 +177,6 @@ window.addEventListener("pointerup", () => {
 
 const refresh = coalesced(update);
 for (const k of [...ids, "count", "method"]) $(k).addEventListener("input", refresh);
+$("show-field").addEventListener("input", () => { if (canvas.redraw) canvas.redraw(); });
 $("as-scenario").addEventListener("click", () => { window.location.href = scenarioLink(scenarioText(settings())); });
 refresh();

@@ -136,11 +136,11 @@ function play(s, tr) {
       cx += (b.m * x) / M; cy += (b.m * y) / M;
       ctx.fillStyle = COLOURS[i] + "cc";
       ctx.beginPath(); ctx.arc(v.px(x), v.py(y), b.r * v.s, 0, 2 * Math.PI); ctx.fill();
-      if (Math.hypot(vx, vy) > 0) arrow(ctx, v, x, y, b.m * vx, b.m * vy, "#2a2", scale);
+      if (Math.hypot(vx, vy) > 0) arrow(ctx, v, x, y, b.m * vx, b.m * vy, "#2a2", scale, "p");
       ctx.fillStyle = "#fff"; ctx.font = "bold 12px sans-serif"; ctx.fillText(NAMES[i], v.px(x) - 4, v.py(y) + 4);
     }
     const [px, py] = tr.momentum[k];
-    if (Math.hypot(px, py) > 0) arrow(ctx, v, cx, cy, px, py, "#000", scale);
+    if (Math.hypot(px, py) > 0) arrow(ctx, v, cx, cy, px, py, "#000", scale, "Σp");
     ctx.strokeStyle = "#000"; ctx.lineWidth = 2;
     const X = v.px(cx), Y = v.py(cy);
     ctx.beginPath(); ctx.moveTo(X - 6, Y - 6); ctx.lineTo(X + 6, Y + 6); ctx.moveTo(X - 6, Y + 6); ctx.lineTo(X + 6, Y - 6); ctx.stroke();

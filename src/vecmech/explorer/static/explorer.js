@@ -85,11 +85,12 @@ export async function api(path, body) {
   }
 }
 
-// A page's run of its scenario `toml` (asking for the arrays `fields`): the answer,
-// or null where the server refused it. The page's #error line says why, or a failed
-// run's message; its #toml (where it has one) shows the file.
-export async function runPage(toml, fields) {
-  const { status, data } = await api("/api/run", { scenario: toml, fields });
+// A page's run of its scenario `toml` (asking for the arrays `fields`, and the pair
+// laws' `field` where given: {points, records}): the answer, or null where the
+// server refused it. The page's #error line says why, or a failed run's message;
+// its #toml (where it has one) shows the file.
+export async function runPage(toml, fields, field = undefined) {
+  const { status, data } = await api("/api/run", { scenario: toml, fields, field });
   const error = document.getElementById("error");
   if (status !== 200) { error.textContent = errorText(data.error); return null; }
   error.textContent = data.summary.status === "failed" ? data.summary.message : "";
@@ -142,27 +143,51 @@ export function errorText(error) {
   return error.field ? `${error.field}: ${error.message}` : error.message;
 }
 
-// A view of world rectangle [x0, x1] x [y0, y1] on the canvas, same scale both ways.
-// The canvas keeps its latest view, which its measuring tape reads.
+// A view of world rectangle [x0, x1] x [y0, y1] on the canvas, same scale both ways,
+// magnified by the canvas's zoom (its tools' + and − buttons, or the mouse wheel
+// about the pointer; "fit" goes back). The canvas keeps its latest view, which its
+// measuring tape and its zoom read, and `data-zoom` is the magnification.
 export function view(canvas, x0, x1, y0, y1, pad = 30) {
   const w = canvas.width, h = canvas.height;
-  const s = Math.min((w - 2 * pad) / Math.max(x1 - x0, 1e-9), (h - 2 * pad) / Math.max(y1 - y0, 1e-9));
+  const fit = Math.min((w - 2 * pad) / Math.max(x1 - x0, 1e-9), (h - 2 * pad) / Math.max(y1 - y0, 1e-9));
+  // the world point at the canvas's centre when it is not zoomed
+  const cx0 = x0 + (w / 2 - pad) / fit, cy0 = y0 + (h / 2 - pad) / fit;
+  const z = () => canvas.zoom || null;
   const v = {
-    s,
-    px: (x) => pad + (x - x0) * s,
-    py: (y) => h - pad - (y - y0) * s,
-    wx: (px) => x0 + (px - pad) / s,
-    wy: (py) => y0 + (h - pad - py) / s,
+    get s() { const Z = z(); return Z ? fit * Z.f : fit; },
+    centre: () => { const Z = z(); return Z ? [Z.cx, Z.cy] : [cx0, cy0]; },
+    px: (x) => { const Z = z(); return Z ? w / 2 + (x - Z.cx) * fit * Z.f : pad + (x - x0) * fit; },
+    py: (y) => { const Z = z(); return Z ? h / 2 - (y - Z.cy) * fit * Z.f : h - pad - (y - y0) * fit; },
+    wx: (px) => { const Z = z(); return Z ? Z.cx + (px - w / 2) / (fit * Z.f) : x0 + (px - pad) / fit; },
+    wy: (py) => { const Z = z(); return Z ? Z.cy - (py - h / 2) / (fit * Z.f) : y0 + (h - pad - py) / fit; },
   };
   canvas.vecmechView = v;
-  measuringTape(canvas);
+  tools(canvas);
   return v;
 }
 
-// A measuring tape over a canvas in metres: its "tape" button turns it on, and a
-// drag then draws a line with its length (in the canvas's latest view) on a layer
-// of its own, so the page's picture is left as it is; `data-tape` is the length.
-function measuringTape(canvas) {
+// Magnify the canvas's picture `by` times about the world point `at` (the centre
+// when not given), which stays where it is on the canvas; by = 0 fits it again.
+function zoom(canvas, by, at = null) {
+  const v = canvas.vecmechView;
+  if (!v) return;
+  if (by === 0) canvas.zoom = null;
+  else {
+    const [cx, cy] = v.centre(), [px, py] = at || [cx, cy];
+    const f = Math.min(Math.max((canvas.zoom ? canvas.zoom.f : 1) * by, 0.05), 1e4);
+    const k = f / (canvas.zoom ? canvas.zoom.f : 1);
+    canvas.zoom = { f, cx: px - (px - cx) / k, cy: py - (py - cy) / k };
+  }
+  canvas.dataset.zoom = String(canvas.zoom ? canvas.zoom.f : 1);
+  if (canvas.redraw) canvas.redraw();
+}
+
+// The tools over a canvas in metres, in its corner: a measuring tape, the vectors'
+// components, and the zoom. The tape's button turns it on, and a drag then draws a
+// line with its length (in the canvas's latest view) on a layer of its own, so the
+// page's picture is left as it is; `data-tape` is the length. The components'
+// button has each arrow drawn with its x and y components (`data-components`).
+function tools(canvas) {
   if (canvas.tape || "noTape" in canvas.dataset) return;
   const layer = document.createElement("canvas");
   layer.width = canvas.width; layer.height = canvas.height;
@@ -170,26 +195,48 @@ function measuringTape(canvas) {
   const holder = document.createElement("div");
   holder.className = "tape-holder";
   canvas.replaceWith(holder);
-  holder.append(canvas, layer);
-  const button = document.createElement("button");
-  button.type = "button"; button.className = "tape-button"; button.textContent = "tape";
-  holder.append(button);
-  canvas.tape = { layer, on: false, from: null };
-  const tape = canvas.tape, ctx = layer.getContext("2d");
-  button.addEventListener("click", () => {
-    tape.on = !tape.on;
-    layer.style.pointerEvents = tape.on ? "auto" : "none";
-    button.classList.toggle("on", tape.on);
-    if (!tape.on) ctx.clearRect(0, 0, layer.width, layer.height);
-  });
-  const at = (event) => {
+  const bar = document.createElement("div");
+  bar.className = "tools";
+  const button = (label, cls, title) => {
+    const b = document.createElement("button");
+    b.type = "button"; b.className = cls; b.textContent = label; b.title = title;
+    bar.append(b);
+    return b;
+  };
+  const tapeButton = button("tape", "tape-button", "measure a length: drag across the picture");
+  const parts = button("components", "components-button", "draw each vector's x and y components");
+  button("+", "zoom-in", "zoom in").addEventListener("click", () => zoom(canvas, 2));
+  button("−", "zoom-out", "zoom out").addEventListener("click", () => zoom(canvas, 0.5));
+  button("fit", "zoom-fit", "the whole picture").addEventListener("click", () => zoom(canvas, 0));
+  holder.append(canvas, layer, bar);
+  canvas.dataset.zoom = "1";
+  const onLayer = (event) => {
     const box = layer.getBoundingClientRect();
     return [((event.clientX - box.left) * layer.width) / box.width, ((event.clientY - box.top) * layer.height) / box.height];
   };
-  layer.addEventListener("pointerdown", (event) => { tape.from = at(event); });
+  holder.addEventListener("wheel", (event) => {
+    event.preventDefault();
+    const v = canvas.vecmechView, [px, py] = onLayer(event);
+    zoom(canvas, event.deltaY < 0 ? 1.25 : 0.8, [v.wx(px), v.wy(py)]);
+  }, { passive: false });
+  parts.addEventListener("click", () => {
+    const on = canvas.dataset.components !== "on";
+    canvas.dataset.components = on ? "on" : "off";
+    parts.classList.toggle("on", on);
+    if (canvas.redraw) canvas.redraw();
+  });
+  canvas.tape = { layer, on: false, from: null };
+  const tape = canvas.tape, ctx = layer.getContext("2d");
+  tapeButton.addEventListener("click", () => {
+    tape.on = !tape.on;
+    layer.style.pointerEvents = tape.on ? "auto" : "none";
+    tapeButton.classList.toggle("on", tape.on);
+    if (!tape.on) ctx.clearRect(0, 0, layer.width, layer.height);
+  });
+  layer.addEventListener("pointerdown", (event) => { tape.from = onLayer(event); });
   layer.addEventListener("pointermove", (event) => {
     if (!tape.from || !canvas.vecmechView) return;
-    const v = canvas.vecmechView, [ax, ay] = tape.from, [bx, by] = at(event);
+    const v = canvas.vecmechView, [ax, ay] = tape.from, [bx, by] = onLayer(event);
     const length = Math.hypot(v.wx(bx) - v.wx(ax), v.wy(by) - v.wy(ay));
     ctx.clearRect(0, 0, layer.width, layer.height);
     ctx.strokeStyle = "#b60"; ctx.fillStyle = "#b60"; ctx.lineWidth = 2; ctx.setLineDash([8, 4]);
@@ -209,8 +256,10 @@ function tickStep(span, count = 6) {
 }
 
 // Light grid lines and labelled ticks (values in `unit`) along the canvas's left and
-// bottom edges for the world view `v`; the canvas's `data-axes` lists them.
+// bottom edges for the world view `v`; the canvas's `data-axes` lists them. A
+// picture starts with its axes: the list of arrows drawn on it starts again.
 export function axes(ctx, v, canvas, unit = "m") {
+  canvas.drawnArrows = [];
   const x0 = v.wx(0), x1 = v.wx(canvas.width), y0 = v.wy(canvas.height), y1 = v.wy(0);
   const ticks = (lo, hi) => {
     const s = tickStep(hi - lo), out = [];
@@ -247,15 +296,36 @@ export function polyline(ctx, v, points, style, width = 2) {
   ctx.stroke();
 }
 
-export function arrow(ctx, v, x, y, dx, dy, style, scale) {
+// An arrow from world point (x, y) along (dx, dy) (in the vector's own unit),
+// `scale` pixels a unit, with its `label` at the head; with the canvas's components
+// on, its x and y components too (dashed, thinner). Each arrow drawn since the
+// picture's axes is listed in the canvas's `drawnArrows` ({label, dx, dy, part}).
+export function arrow(ctx, v, x, y, dx, dy, style, scale, label = "") {
+  const canvas = ctx.canvas;
+  if (canvas.dataset.components === "on" && dx !== 0 && dy !== 0) {
+    ctx.save(); ctx.setLineDash([4, 3]); ctx.globalAlpha = 0.7;
+    head(ctx, v, x, y, dx, 0, style, scale, label && `${label}x`, 1);
+    head(ctx, v, x + dx * (scale / v.s), y, 0, dy, style, scale, label && `${label}y`, 1);
+    ctx.restore();
+    (canvas.drawnArrows ||= []).push({ label, dx, dy: 0, part: "x" }, { label, dx: 0, dy, part: "y" });
+  }
+  head(ctx, v, x, y, dx, dy, style, scale, label, 2);
+  (canvas.drawnArrows ||= []).push({ label, dx, dy, part: "" });
+}
+
+function head(ctx, v, x, y, dx, dy, style, scale, label, width) {
   const x1 = v.px(x), y1 = v.py(y), x2 = x1 + dx * scale, y2 = y1 - dy * scale;
-  ctx.strokeStyle = style; ctx.fillStyle = style; ctx.lineWidth = 2;
+  ctx.strokeStyle = style; ctx.fillStyle = style; ctx.lineWidth = width;
   ctx.beginPath(); ctx.moveTo(x1, y1); ctx.lineTo(x2, y2); ctx.stroke();
-  const a = Math.atan2(y2 - y1, x2 - x1);
+  const a = Math.atan2(y2 - y1, x2 - x1), tip = 4 + 2 * width;
   ctx.beginPath(); ctx.moveTo(x2, y2);
-  ctx.lineTo(x2 - 8 * Math.cos(a - 0.4), y2 - 8 * Math.sin(a - 0.4));
-  ctx.lineTo(x2 - 8 * Math.cos(a + 0.4), y2 - 8 * Math.sin(a + 0.4));
+  ctx.lineTo(x2 - tip * Math.cos(a - 0.4), y2 - tip * Math.sin(a - 0.4));
+  ctx.lineTo(x2 - tip * Math.cos(a + 0.4), y2 - tip * Math.sin(a + 0.4));
   ctx.fill();
+  if (label) {
+    ctx.font = width > 1 ? "bold 12px sans-serif" : "11px sans-serif";
+    ctx.fillText(label, x2 + 4 * Math.cos(a) + 3, y2 + 4 * Math.sin(a) - 3);
+  }
 }
 
 // The paths of a run's trajectory: one list of [x, y] a particle.
@@ -339,6 +409,7 @@ export function animate(canvas, v, t, paths, background, colours = ["#000"], spe
     if (frame === null) last = null;
   };
   // one recorded point on (by = 1), or back to the start (by = -Infinity)
+  canvas.redraw = show;
   playback.draw = (by) => {
     if (by < 0) { s = 0; k = 0; } else if (k + 1 < t.length) { k += 1; s = t[k]; }
     show();

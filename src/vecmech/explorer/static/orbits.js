@@ -1,6 +1,6 @@
 // The orbits page: two or three bodies under their mutual gravity; the energy
 // and momentum drift of the chosen method, drawn as they come from the server.
-import { animate, axes, bounds, coalesced, fmt, paths, polyline, runPage, scenarioLink, view } from "/static/explorer.js";
+import { animate, arrow, axes, bounds, coalesced, fmt, paths, polyline, runPage, scenarioLink, view } from "/static/explorer.js";
 
 const $ = (id) => document.getElementById(id);
 const ids = ["m1", "m2", "m3", "f", "G", "dt", "steps"];
@@ -44,7 +44,7 @@ record_every = ${every}
 }
 
 // The trajectory arrays this page draws (the server sends only these).
-const drawn = ["t", "x", "kinetic", "potential", "momentum"];
+const drawn = ["t", "x", "v", "kinetic", "potential", "momentum"];
 
 async function update() {
   for (const k of ids) $(k).nextElementSibling.textContent = $(k).value;
@@ -70,7 +70,11 @@ async function update() {
     ps.forEach((p, i) => polyline(ctx, v, p, colours[i % colours.length], 1.5));
   };
   background();
-  animate(canvas, v, tr.t, ps, background, colours, (tr.t[tr.t.length - 1] || 1) / 8);
+  // each body's velocity, the fastest 60 px long
+  const vmax = Math.max(...tr.v.flat().map((u) => Math.hypot(...u)), 1e-300);
+  const velocities = (k) => tr.v[k].forEach((u, i) =>
+    arrow(ctx, v, ...tr.x[k][i], ...u, colours[i % colours.length], 60 / vmax, "v"));
+  animate(canvas, v, tr.t, ps, background, colours, (tr.t[tr.t.length - 1] || 1) / 8, velocities);
   plot($("drift-plot"), tr.t, drift, "relative energy drift (E - E0) / |E0| against time");
   plot($("momentum-plot"), tr.t, dp, "|P - P0|, the total momentum's change, against time");
 }

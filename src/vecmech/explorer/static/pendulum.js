@@ -119,7 +119,7 @@ function play(s, tr) {
     ctx.strokeStyle = "#333"; ctx.lineWidth = 3; ctx.setLineDash(T === 0 ? [6, 6] : []);
     ctx.beginPath(); ctx.moveTo(v.px(0), v.py(0)); ctx.lineTo(v.px(x), v.py(y)); ctx.stroke();
     ctx.setLineDash([]);
-    arrow(ctx, v, x, y, (-x / L) * T, (-y / L) * T, "#c33", (0.5 * L * v.s) / Tmax);
+    arrow(ctx, v, x, y, (-x / L) * T, (-y / L) * T, "#c33", (0.5 * L * v.s) / Tmax, "T");
     ctx.fillStyle = "#36c"; ctx.beginPath(); ctx.arc(v.px(x), v.py(y), 10, 0, 2 * Math.PI); ctx.fill();
     ctx.fillStyle = "#c33"; ctx.font = "14px sans-serif";
     ctx.fillText(`tension ${fmt(T, 4)} N`, 10, 20);

@@ -12,6 +12,8 @@ const ids = ["speed", "angle", "height", "mass", "wind", "coef", "g", "dt", "tar
 const kept = []; // the fired shots
 let latest = null, other = null;
 const TARGET_WIDTH = 1.0; // m
+// the run's arrays the page draws: its forces are the run's own free-body forces
+const DRAWN = ["t", "x", "v", "kinetic", "potential", "work", "forces"];
 
 function settings() {
   const s = Object.fromEntries(ids.map((k) => [k, Number($(k).value)]));
@@ -55,7 +57,7 @@ async function update() {
   const asked = settings(); // (the controls may move while the answer is on its way)
   const toml = scenarioText(asked);
   $("toml").textContent = toml;
-  const { status, data } = await api("/api/run", { scenario: toml });
+  const { status, data } = await api("/api/run", { scenario: toml, fields: DRAWN });
   if (status !== 200) {
     $("error").textContent = errorText(data.error);
     return;
@@ -65,8 +67,9 @@ async function update() {
   other = $("compare").checked ? await otherMethod(asked) : null;
   readouts();
   draw();
-  // the ball flies along its path in real time
-  animate($("canvas"), latest.view, latest.trajectory.t, [paths(latest.trajectory)[0]], () => draw(), ["#c33"]);
+  // the ball flies along its path in real time, with its velocity and its forces
+  animate($("canvas"), latest.view, latest.trajectory.t, [paths(latest.trajectory)[0]], scene, ["#c33"], 1,
+    (k) => vectors(latest.view, k));
 }
 
 // The same shot by the other method (the chapter's Euler-Cromer with its stop rule,
@@ -128,7 +131,9 @@ function bars(j) {
   energyBars($("bars"), tr.kinetic[j], tr.potential[j] - low, top);
 }
 
-function draw(probe = null) {
+// The picture without the ball's vectors: the paths, the target, the apex and the
+// landing; its view is kept in `latest.view`.
+function scene() {
   const canvas = $("canvas");
   const ctx = canvas.getContext("2d");
   ctx.clearRect(0, 0, canvas.width, canvas.height);
@@ -151,26 +156,48 @@ function draw(probe = null) {
     ctx.save(); ctx.setLineDash([6, 4]); polyline(ctx, v, beside, "#2a2", 2); ctx.restore();
   }
   polyline(ctx, v, now, "#c33", 2.5);
-  if (!latest) return;
-  const tr = latest.trajectory;
-  const j = probe === null ? 0 : probe;
-  const [x, y] = tr.x[j][0], [vx, vy] = tr.v[j][0];
-  arrow(ctx, v, x, y, vx, vy, "#c33", 4);
-  const s = latest.settings;
-  arrow(ctx, v, x, y, s.wind / s.mass, -s.g, "#36c", 4);
-  const xs = tr.x.map((row) => row[0]);
+  if (latest) {
+    latest.view = v;
+    marks(ctx, v);
+  }
+  return v;
+}
+
+function marks(ctx, v) {
+  const xs = latest.trajectory.x.map((row) => row[0]);
   const apex = xs.reduce((a, p) => (p[1] > a[1] ? p : a), xs[0]);
   ctx.fillStyle = "#36c";
   ctx.beginPath(); ctx.arc(v.px(apex[0]), v.py(apex[1]), 5, 0, 2 * Math.PI); ctx.fill();
   ctx.font = "12px sans-serif";
   ctx.fillText(`apex ${fmt(apex[1], 4)} m`, v.px(apex[0]) + 8, v.py(apex[1]) - 8);
-  const landing = latest.summary.events && latest.summary.events[0];
+  const landing = landingOf(latest);
   if (landing) {
     ctx.fillStyle = "#070";
     ctx.beginPath(); ctx.arc(v.px(landing.position[0]), v.py(landing.position[1]), 5, 0, 2 * Math.PI); ctx.fill();
     ctx.fillText(`landing ${fmt(landing.position[0], 5)} m`, v.px(landing.position[0]) - 120, v.py(landing.position[1]) - 10);
   }
-  latest.view = v;
+}
+
+// The ball's velocity (4 px per m/s) and every force on it at record j, the run's
+// own (gravity, the drag, the wind), and their sum dashed: the weight 60 px long.
+const FORCE_COLOURS = { gravity: "#36c", drag: "#b60", wind: "#0a8", net: "#000" };
+function vectors(v, j) {
+  const ctx = $("canvas").getContext("2d"), tr = latest.trajectory, s = latest.settings;
+  const [x, y] = tr.x[j][0];
+  arrow(ctx, v, x, y, ...tr.v[j][0], "#c33", 4, "v");
+  const scale = 60 / (s.mass * s.g);
+  for (const [name, F] of Object.entries(tr.forces)) {
+    const [fx, fy] = F[j][0];
+    if (Math.hypot(fx, fy) === 0) continue;
+    ctx.save(); if (name === "net") ctx.setLineDash([6, 4]);
+    arrow(ctx, v, x, y, fx, fy, FORCE_COLOURS[name] || "#555", scale, name);
+    ctx.restore();
+  }
+}
+
+function draw(probe = null) {
+  const v = scene();
+  if (latest) vectors(v, probe === null ? 0 : probe);
 }
 
 function probeAt(event) {

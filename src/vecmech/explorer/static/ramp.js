@@ -133,12 +133,13 @@ function play(s, tr) {
     // gravity and the net force act at the block's centre, the ramp's forces at
     // its face on the ramp (the net force dashed)
     const styles = { gravity: "#c33", ramp: "#36c", "ramp friction": "#2a2", net: "#000" };
+    const LABELS = { gravity: "W", ramp: "N", "ramp friction": "f", net: "net" };
     const at = { gravity: c, net: c, ramp: [x, y], "ramp friction": [x, y] };
     for (const [name, colour] of Object.entries(styles)) {
       if (!F[name]) continue;
       const [fx, fy] = F[name][k][0];
       ctx.setLineDash(name === "net" ? [6, 4] : []);
-      if (Math.hypot(fx, fy) > 0) arrow(ctx, v, at[name][0], at[name][1], fx, fy, colour, scale);
+      if (Math.hypot(fx, fy) > 0) arrow(ctx, v, at[name][0], at[name][1], fx, fy, colour, scale, LABELS[name]);
     }
     ctx.setLineDash([]);
     ctx.font = "14px sans-serif";
