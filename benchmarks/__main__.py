@@ -26,6 +26,7 @@ import numpy as np
 import vecmech as vm
 
 from .chapter_loop import launch_experiment
+from .explorer import bench_explorer
 
 G = 9.81
 OUT = Path(__file__).parent / "out"  # ignored by git; --out changes it
@@ -1198,7 +1199,7 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--quick", action="store_true", help="smaller problems")
     p.add_argument("--repeats", type=int, default=3)
     p.add_argument("--json", metavar="FILE")
-    p.add_argument("--only", nargs="*", help="run only these comparisons (0 to 15)")
+    p.add_argument("--only", nargs="*", help="run only these comparisons (0 to 16)")
     p.add_argument("--out", metavar="DIR", help="where figures go (default benchmarks/out)")
     a = p.parse_args(argv)
     global OUT
@@ -1230,7 +1231,7 @@ def main(argv: list[str] | None = None) -> int:
         except PackageNotFoundError:
             pass
     print("machine:", json.dumps(machine))
-    only = set(a.only or [str(k) for k in range(16)])
+    only = set(a.only or [str(k) for k in range(17)])
     r = a.repeats
     if "0" in only:
         bench_latency(r)
@@ -1268,6 +1269,8 @@ def main(argv: list[str] | None = None) -> int:
         bench_first_impression(r)
     if "15" in only:
         bench_chain(r, a.quick)
+    if "16" in only:
+        bench_explorer(max(r, 15), row)
     if a.json:
         Path(a.json).write_text(json.dumps({"machine": machine, "rows": ROWS}, indent=2))
     return 0

@@ -282,7 +282,10 @@ def test_the_warm_up_counts_its_parts_and_hands_the_runs_back_when_done(monkeypa
     from vecmech.explorer import warmup
 
     gate = threading.Event()
-    monkeypatch.setattr(warmup, "warm_kernels", lambda part, parts: gate.wait(30))
+    calls = []
+    monkeypatch.setattr(
+        warmup, "warm_kernels", lambda part, parts: calls.append((part, parts)) or gate.wait(30)
+    )
     warm = warmup.WarmUp(processes=1)  # (the parts one after the other, on its thread)
     assert warm.engine() == "auto" and warm.status()["compiling"] is False
     warm.start()
@@ -296,6 +299,9 @@ def test_the_warm_up_counts_its_parts_and_hands_the_runs_back_when_done(monkeypa
     last = warm.status()
     assert last["compiling"] is False and last["parts_done"] == warmup.PARTS
     assert warm.engine() == "auto" and last["failed"] == ""
+    # the parts (in the workers), then all of it loaded in the server's own process
+    assert sorted(calls[:-1]) == [(k, warmup.PARTS) for k in range(warmup.PARTS)]
+    assert calls[-1] == (0, 1)
 
 
 def _raw_post(server, path, data, headers):

@@ -91,13 +91,16 @@ def _machine(machine: dict[str, Any]) -> str:
 
 
 class BenchmarkTables(SphinxDirective):
-    """One table per results file of ``benchmarks/results/``: each row as measured,
-    with the machine it was measured on."""
+    """One table per results file of ``benchmarks/results/`` (or of the one file
+    named): each row as measured, with the machine it was measured on."""
+
+    optional_arguments = 1
 
     def run(self) -> list[nodes.Node]:
         out: list[nodes.Node] = []
         folder = ROOT / "benchmarks" / "results"
-        for path in sorted(folder.glob("*.txt")):
+        files = [folder / self.arguments[0]] if self.arguments else sorted(folder.glob("*.txt"))
+        for path in files:
             self.env.note_dependency(str(path))
             machine, rows, notes = _rows_of_text(path)
             out.append(nodes.rubric(text=f"benchmarks/results/{path.name}"))

@@ -153,8 +153,8 @@ class Constraint:
         """The length its level's rounding is measured against at ``x`` (m): its
         length, or its particles' distance from the origin where that is more
         (the rounding of their coordinates)."""
-        ends = [self.i] if self.j < 0 else [self.i, self.j]
-        return max(self.L, float(np.max(np.abs(x[ends]))))
+        ends = x[self.i].tolist() + (x[self.j].tolist() if self.j >= 0 else [])
+        return max(self.L, *map(abs, ends))  # (Python floats: a step calls it often)
 
     def span(self, x: FloatArray) -> float:
         """The length the constraint holds at ``L``, measured at ``x`` (m)."""
@@ -782,6 +782,9 @@ def _solve(A: Any, b: FloatArray) -> FloatArray:
                 out = np.full(b.shape, np.nan)
         if np.all(np.isfinite(out)):
             return out
+    elif A.shape == (1, 1):  # (one constraint: a division, where LAPACK's call costs 20x)
+        if A[0, 0] != 0.0:
+            return b / A[0, 0]
     else:
         try:
             return np.asarray(np.linalg.solve(A, b))

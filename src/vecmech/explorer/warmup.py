@@ -3,8 +3,9 @@ meanwhile.
 
 On a machine that has not compiled them yet, the kernels of the pages' runs take
 minutes to compile; :class:`WarmUp` compiles them in worker processes (shared out
-in parts, see :func:`warm_kernels`), so the server goes on answering. Until it is
-done every run takes the numpy engine, which gives the same answers (it waits for
+in parts, see :func:`warm_kernels`), so the server goes on answering, then loads
+them in its own process from the disk cache they wrote. Until it is done every
+run takes the numpy engine, which gives the same answers (it waits for
 no compiler, and takes tenths of a second where a kernel takes milliseconds), and
 ``GET /api/status`` says how far the warm-up is, which each page shows.
 """
@@ -106,6 +107,9 @@ class WarmUp:
                 each = unordered(workers, share, range(PARTS))
                 for _ in each:
                     self.done += 1
+            # and loaded here, from the disk cache the workers wrote: the kernels
+            # ``engine="auto"`` takes are the ones this process has loaded
+            warm_kernels(0, 1)
         except Exception as exc:  # the runs go on, on the numpy engine
             self._failed = f"{type(exc).__name__}: {exc}"
         finally:
