@@ -784,7 +784,7 @@ def _solve(A: Any, b: FloatArray) -> FloatArray:
             return out
     elif A.shape == (1, 1):  # (one constraint: a division, where LAPACK's call costs 20x)
         if A[0, 0] != 0.0:
-            return b / A[0, 0]
+            return np.asarray(b / A[0, 0])
     else:
         try:
             return np.asarray(np.linalg.solve(A, b))
