@@ -621,8 +621,9 @@ def test_the_projectile_s_arrows_are_its_velocity_and_the_run_s_forces_with_comp
     arrows = _arrows(page)
     speed = 15.0 / math.sqrt(2.0)  # 15 m/s at 45 degrees, a 1 kg ball, no drag
     assert arrows[("v", "")] == pytest.approx((speed, speed), rel=1e-12)
-    assert arrows[("gravity", "")] == pytest.approx((0.0, -9.81), rel=1e-12)
-    assert arrows[("net", "")] == arrows[("gravity", "")]
+    # gravity alone: the whole net force, drawn once
+    assert arrows[("gravity = net", "")] == pytest.approx((0.0, -9.81), rel=1e-12)
+    assert ("net", "") not in arrows
     assert ("v", "x") not in arrows  # components only on demand
     page.click(".components-button")
     arrows = _arrows(page)
@@ -634,6 +635,7 @@ def test_the_projectile_s_arrows_are_its_velocity_and_the_run_s_forces_with_comp
     landing(page, previous)
     page.click(".playback [data-do=restart]")
     arrows = _arrows(page)
+    assert arrows[("gravity", "")] == pytest.approx((0.0, -9.81), rel=1e-12)
     assert arrows[("drag", "")] == pytest.approx((-0.05 * speed, -0.05 * speed), rel=1e-12)
     assert arrows[("net", "")] == pytest.approx((-0.05 * speed, -9.81 - 0.05 * speed), rel=1e-12)
     assert page.problems == []

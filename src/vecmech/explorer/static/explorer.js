@@ -304,8 +304,9 @@ export function arrow(ctx, v, x, y, dx, dy, style, scale, label = "") {
   const canvas = ctx.canvas;
   if (canvas.dataset.components === "on" && dx !== 0 && dy !== 0) {
     ctx.save(); ctx.setLineDash([4, 3]); ctx.globalAlpha = 0.7;
-    head(ctx, v, x, y, dx, 0, style, scale, label && `${label}x`, 1);
-    head(ctx, v, x + dx * (scale / v.s), y, 0, dy, style, scale, label && `${label}y`, 1);
+    const part = (axis) => (label.length > 2 ? `${label} (${axis})` : `${label}${axis}`);
+    head(ctx, v, x, y, dx, 0, style, scale, label && part("x"), 1);
+    head(ctx, v, x + dx * (scale / v.s), y, 0, dy, style, scale, label && part("y"), 1);
     ctx.restore();
     (canvas.drawnArrows ||= []).push({ label, dx, dy: 0, part: "x" }, { label, dx: 0, dy, part: "y" });
   }

@@ -179,20 +179,21 @@ function marks(ctx, v) {
 }
 
 // The ball's velocity (4 px per m/s) and every force on it at record j, the run's
-// own (gravity, the drag, the wind), and their sum dashed: the weight 60 px long.
+// own (gravity, the drag, the wind), and their sum dashed (the weight 60 px
+// long); a force that is the whole net force is labelled so, and drawn once.
 const FORCE_COLOURS = { gravity: "#36c", drag: "#b60", wind: "#0a8", net: "#000" };
 function vectors(v, j) {
   const ctx = $("canvas").getContext("2d"), tr = latest.trajectory, s = latest.settings;
   const [x, y] = tr.x[j][0];
   arrow(ctx, v, x, y, ...tr.v[j][0], "#c33", 4, "v");
   const scale = 60 / (s.mass * s.g);
-  for (const [name, F] of Object.entries(tr.forces)) {
-    const [fx, fy] = F[j][0];
-    if (Math.hypot(fx, fy) === 0) continue;
-    ctx.save(); if (name === "net") ctx.setLineDash([6, 4]);
-    arrow(ctx, v, x, y, fx, fy, FORCE_COLOURS[name] || "#555", scale, name);
-    ctx.restore();
-  }
+  const acting = Object.entries(tr.forces).filter(([name, F]) => name !== "net" && Math.hypot(...F[j][0]) > 0);
+  const whole = acting.length === 1;
+  for (const [name, F] of acting) arrow(ctx, v, x, y, ...F[j][0], FORCE_COLOURS[name] || "#555", scale, whole ? `${name} = net` : name);
+  if (whole || !tr.forces.net) return;
+  ctx.save(); ctx.setLineDash([6, 4]);
+  arrow(ctx, v, x, y, ...tr.forces.net[j][0], FORCE_COLOURS.net, scale, "net");
+  ctx.restore();
 }
 
 function draw(probe = null) {
