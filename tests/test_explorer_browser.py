@@ -624,6 +624,7 @@ def test_the_projectile_s_arrows_are_its_velocity_and_the_run_s_forces_with_comp
     # gravity alone: the whole net force, drawn once
     assert arrows[("gravity = net", "")] == pytest.approx((0.0, -9.81), rel=1e-12)
     assert ("net", "") not in arrows
+    assert arrows[("a", "")] == pytest.approx((0.0, -9.81), rel=1e-12)  # net / m
     assert ("v", "x") not in arrows  # components only on demand
     page.click(".components-button")
     arrows = _arrows(page)
@@ -638,6 +639,7 @@ def test_the_projectile_s_arrows_are_its_velocity_and_the_run_s_forces_with_comp
     assert arrows[("gravity", "")] == pytest.approx((0.0, -9.81), rel=1e-12)
     assert arrows[("drag", "")] == pytest.approx((-0.05 * speed, -0.05 * speed), rel=1e-12)
     assert arrows[("net", "")] == pytest.approx((-0.05 * speed, -9.81 - 0.05 * speed), rel=1e-12)
+    assert arrows[("a", "")] == arrows[("net", "")]  # (m = 1 kg)
     assert page.problems == []
 
 
@@ -698,4 +700,26 @@ def test_the_charges_page_draws_the_field_of_its_charges_where_they_are(page):
     assert np.array(shown["values"]["coulomb"][-1]) == pytest.approx(later, rel=1e-9)
     assert not np.allclose(later, E, rtol=1e-3)
     page.uncheck("#show-field")  # off: the picture is drawn again without it
+    assert page.problems == []
+
+
+def test_a_push_up_the_ramp_is_drawn_its_work_counted_and_the_stop_comes_later(page):
+    page.goto(page.base + "/ramp")
+    first = _page_value(page, "stop")
+    set_control(page, "#push", 3)
+    measured = float(_page_value(page, "stop", first))
+    alpha = math.radians(30)  # 5 m/s up, mu_k 0.2, 1 kg, pushed up it by 3 N
+    assert measured == pytest.approx(
+        5 / (9.81 * (math.sin(alpha) + 0.2 * math.cos(alpha)) - 3.0), rel=1e-9
+    )
+    result = Scenario.from_string(page.text_content("#toml")).run()
+    work = float(page.eval_on_selector("#push-work", "e => e.dataset.value"))
+    assert work == result.work["push"] and work > 0
+    page.click(".playback [data-do=play]")
+    page.click(".playback [data-do=restart]")
+    drawn = {
+        a["label"]: (a["dx"], a["dy"])
+        for a in page.eval_on_selector("#canvas", "e => e.drawnArrows")
+    }
+    assert drawn["P"] == pytest.approx((3 * math.cos(alpha), 3 * math.sin(alpha)), rel=1e-12)
     assert page.problems == []

@@ -178,7 +178,7 @@ function marks(ctx, v) {
   }
 }
 
-// The ball's velocity (4 px per m/s) and every force on it at record j, the run's
+// The ball's velocity (4 px per m/s), its acceleration and every force on it at record j, the run's
 // own (gravity, the drag, the wind), and their sum dashed (the weight 60 px
 // long); a force that is the whole net force is labelled so, and drawn once.
 const FORCE_COLOURS = { gravity: "#36c", drag: "#b60", wind: "#0a8", net: "#000" };
@@ -187,6 +187,10 @@ function vectors(v, j) {
   const [x, y] = tr.x[j][0];
   arrow(ctx, v, x, y, ...tr.v[j][0], "#c33", 4, "v");
   const scale = 60 / (s.mass * s.g);
+  if (tr.forces.net) { // its acceleration, the net force over its mass (4 px per m/s²)
+    const [fx, fy] = tr.forces.net[j][0];
+    arrow(ctx, v, x, y, fx / s.mass, fy / s.mass, "#808", 4, "a");
+  }
   const acting = Object.entries(tr.forces).filter(([name, F]) => name !== "net" && Math.hypot(...F[j][0]) > 0);
   const whole = acting.length === 1;
   for (const [name, F] of acting) arrow(ctx, v, x, y, ...F[j][0], FORCE_COLOURS[name] || "#555", scale, whole ? `${name} = net` : name);

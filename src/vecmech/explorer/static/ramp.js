@@ -1,11 +1,12 @@
 // The ramp page: a block on a rough incline (a vecmech surface with Coulomb
-// friction), launched up or down it or released at rest; it sticks, slides, stops
+// friction), launched up or down it or released at rest, and pushed along it by a
+// constant force if asked; it sticks, slides, stops
 // and slips at the run's exact event times, with its free-body diagram drawn from
 // the run's own forces and the heat friction makes in the energy bars.
 import { animate, arrow, axes, coalesced, energyBars, fmt, runPage, scenarioLink, view } from "/static/explorer.js";
 
 const $ = (id) => document.getElementById(id);
-const ids = ["angle", "mu_s", "mu_k", "speed", "mass", "g", "dt", "duration"];
+const ids = ["angle", "mu_s", "mu_k", "speed", "push", "mass", "g", "dt", "duration"];
 
 function settings() {
   const s = Object.fromEntries(ids.map((k) => [k, Number($(k).value)]));
@@ -42,6 +43,12 @@ kind = "uniform_gravity"
 name = "gravity"
 g = [0.0, ${-s.g}]
 
+${s.push === 0 ? "" : `
+[[forces]]
+kind = "constant"
+name = "push"
+force = [${s.push * up[0]}, ${s.push * up[1]}]
+`}
 [[constraints]]
 kind = "surface"
 name = "ramp"
@@ -52,15 +59,16 @@ mu_k = ${s.mu_k}
 `;
 }
 
-// The closed forms of a block launched up the ramp at v0 > 0: it decelerates at
-// g (sin α + μk cos α) and stops after v0 / that, v0² / (2 that) up the ramp.
+// The closed forms of a block launched up the ramp at v0 > 0 and pushed up it by
+// P: it decelerates at g (sin α + μk cos α) - P / m and stops after v0 / that,
+// v0² / (2 that) up the ramp; to hold it at rest friction must give m g sin α - P.
 export function closedForms(s) {
   const a = (s.angle * Math.PI) / 180;
   const normal = s.mass * s.g * Math.cos(a);
-  const up = s.g * (Math.sin(a) + s.mu_k * Math.cos(a));
+  const up = s.g * (Math.sin(a) + s.mu_k * Math.cos(a)) - s.push / s.mass;
   const stop = s.speed > 0 && up > 0 ? s.speed / up : null;
   return {
-    normal, needed: s.mass * s.g * Math.sin(a), limit: s.mu_s * normal,
+    normal, needed: Math.abs(s.mass * s.g * Math.sin(a) - s.push), limit: s.mu_s * normal,
     stop, distance: stop === null ? null : (s.speed * s.speed) / (2 * up),
   };
 }
@@ -95,6 +103,7 @@ function readouts(s, summary) {
   const { up } = directions(s.angle);
   show("distance", s.speed > 0 && stop ? stop.position[0] * up[0] + stop.position[1] * up[1] : null, 8);
   show("heat", -summary.work["ramp friction"], 6, summary.energy.numerical_error.scale);
+  show("push-work", summary.work.push ?? 0, 6, summary.energy.numerical_error.scale);
   $("transitions").textContent = changes.length
     ? changes.map((e) => `${e.direction} at ${fmt(e.t, 6)} s`).join(", ") : "none";
 }
@@ -132,9 +141,9 @@ function play(s, tr) {
     ctx.closePath(); ctx.fill();
     // gravity and the net force act at the block's centre, the ramp's forces at
     // its face on the ramp (the net force dashed)
-    const styles = { gravity: "#c33", ramp: "#36c", "ramp friction": "#2a2", net: "#000" };
-    const LABELS = { gravity: "W", ramp: "N", "ramp friction": "f", net: "net" };
-    const at = { gravity: c, net: c, ramp: [x, y], "ramp friction": [x, y] };
+    const styles = { gravity: "#c33", ramp: "#36c", "ramp friction": "#2a2", push: "#a3a", net: "#000" };
+    const LABELS = { gravity: "W", ramp: "N", "ramp friction": "f", push: "P", net: "net" };
+    const at = { gravity: c, net: c, push: c, ramp: [x, y], "ramp friction": [x, y] };
     for (const [name, colour] of Object.entries(styles)) {
       if (!F[name]) continue;
       const [fx, fy] = F[name][k][0];
@@ -146,6 +155,7 @@ function play(s, tr) {
     let line = 20;
     for (const [name, colour] of Object.entries(styles)) {
       const f = F[name] ? Math.hypot(...F[name][k][0]) : 0;
+      if (name === "push" && !F.push) continue;
       ctx.fillStyle = colour; ctx.fillText(`${name === "ramp" ? "normal force" : name} ${fmt(f, 4)} N`, 10, line);
       line += 18;
     }
