@@ -58,6 +58,39 @@ def test_gravity_runs_equal_the_drivers(method, n, d, field):
     assert a.t[-1] == 1.005  # the last step is cut to t_end, and recorded
 
 
+def charged(n, d, seed=1):
+    """A cluster whose bodies carry charges of both signs (C)."""
+    rng = np.random.default_rng(seed)
+    s = vm.System(d)
+    for i in range(n):
+        x, v, q = rng.normal(size=d), 0.3 * rng.normal(size=d), rng.choice([-1e-5, 1e-5])
+        s.add_particle(f"q{i}", rng.uniform(0.5, 2.0), x, v, charge=float(q))
+    return s
+
+
+@pytest.mark.parametrize("method", METHODS)
+@pytest.mark.parametrize(("n", "d"), [(2, 2), (4, 3), (40, 2)])  # 40: the row kernel
+def test_coulomb_runs_equal_the_drivers(method, n, d):
+    """The Coulomb force is the pair law with the charges as weights: the same
+    kernels, the same bits, gravity beside it or not."""
+    forces = [vm.Coulomb(softening=0.05), vm.NewtonianGravity(G=1.0, softening=0.01)]
+    a, b = both(charged(n, d), forces, method=method, dt=0.01, t_end=0.505, record_every=5)
+    assert_same_run(a, b)
+    assert a.potential[0] != 0.0
+
+
+def test_ias15_with_the_coulomb_force_equals_the_drivers():
+    a, b = both(charged(3, 2), [vm.Coulomb(softening=0.05)], method="ias15", dt=0.01, t_end=1.0)
+    assert_same_run(a, b)
+
+
+def test_a_pair_law_on_its_numpy_backend_stays_on_the_driver():
+    """(its own numpy sum rounds otherwise than the kernels: it is the driver's)"""
+    for law in (vm.Coulomb(backend="numpy"), vm.NewtonianGravity(backend="numpy")):
+        problem = Problem.build(charged(3, 2), [law], dt=0.01, t_end=1.0)
+        assert not bodies.eligible(problem) and choose_engine(problem, "compiled") == "numpy"
+
+
 @pytest.mark.parametrize("record", ["steps", "ends"])
 def test_records_grow_and_ends_only(record, monkeypatch):
     monkeypatch.setattr(bodies, "RECORD_BYTES", 1)  # 16 rows, then four times as many

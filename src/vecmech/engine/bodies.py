@@ -1,10 +1,12 @@
-"""The compiled whole-system executor: a few bodies under their mutual gravity, or
-particles in a box by the chapter's clamp rule.
+"""The compiled whole-system executor: a few bodies under their mutual gravity or
+Coulomb force, or particles in a box by the chapter's clamp rule.
 
 Where the per-particle executor (:mod:`.fan`) needs particles that do not
 interact and contacts at their exact times, this one steps a whole system
-together: direct-sum gravity between the bodies (one or more
-:class:`~vecmech.forces.NewtonianGravity`) and uniform gravity, with any
+together: a direct-sum pair law between the bodies (one or more
+:class:`~vecmech.forces.NewtonianGravity` or :class:`~vecmech.forces.Coulomb`,
+the one pair law of :mod:`vecmech.forces.pairs` with its weights and coupling)
+and uniform gravity, with any
 fixed-step method, and optionally a box whose walls follow the chapter's rule
 (``resolve = "clamp"``: after each step), in one compiled loop
 (:func:`vecmech.kernels.bodies.advance`); or, without a box, with IAS15
@@ -32,7 +34,8 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ..boundaries import Box
-from ..forces import NewtonianGravity, UniformGravity
+from ..forces import Coulomb, NewtonianGravity, UniformGravity
+from ..forces.pairs import InverseSquare
 from ..integrators import IAS15, SplittingCoefficients, Tableau
 from ..kernels import stepper_runs
 from ..result import ContactTable, Result
@@ -64,9 +67,11 @@ _radau_loaded = False
 
 def eligible(problem: Problem) -> bool:
     """Whether a run fits: a fixed-step method the compiled stepper interprets (or
-    IAS15, without a box), no events, uniform gravity and gravity between all the bodies (at most
-    :data:`MAX_BODIES` of them), and at least one of these two: such gravity, or a
-    box by the clamp rule."""
+    IAS15, without a box), no events, uniform gravity and pair laws (gravity, the
+    Coulomb force) between all the bodies by the compiled direct sum (at most
+    :data:`MAX_BODIES` of them; a law on its numpy backend, or the tree, is the
+    driver's), and at least one of these two: such a law, or a box by the clamp
+    rule."""
     forces = problem.forces.forces
     box = problem.boundary
     if problem.events or problem.collisions is not None:
@@ -78,10 +83,11 @@ def eligible(problem: Problem) -> bool:
         return False
     if not radau and (problem.integrator.adaptive or not stepper_runs(problem.integrator.scheme)):
         return False
-    if not all(type(f) in (NewtonianGravity, UniformGravity) for f in forces):
+    if not all(type(f) in (NewtonianGravity, Coulomb, UniformGravity) for f in forces):
         return False
-    pair = [f for f in forces if type(f) is NewtonianGravity]
-    if any(f._idx is not None or f.uses_tree(problem.system.n) for f in pair):
+    pair = [f for f in forces if isinstance(f, InverseSquare)]
+    n = problem.system.n
+    if any(f._idx is not None or f.uses_tree(n) or f.backend == "numpy" for f in pair):
         return False
     if pair and problem.system.n > MAX_BODIES:
         return False
@@ -112,8 +118,10 @@ def _scheme(problem: Problem) -> tuple[Any, ...]:
 
 
 def _force_inputs(problem: Problem) -> tuple[Any, ...]:
-    """The forces as the kernel reads them: kinds, G, ε², and the constant forces
-    ``(k, n, d)`` (uniform gravity, as the force computes it)."""
+    """The forces as the kernel reads them: kinds, each pair law's coupling and ε²
+    ``(k,)``, the constant forces ``(k, n, d)`` (uniform gravity, as the force
+    computes it), and each pair law's weights ``(k, n)`` (the masses, or the
+    charges)."""
     from ..kernels import bodies as k
 
     sysm = problem.system
@@ -121,12 +129,14 @@ def _force_inputs(problem: Problem) -> tuple[Any, ...]:
     kinds = np.zeros(max(len(forces), 1), dtype=np.int64)
     G, eps2 = np.zeros(kinds.shape[0]), np.zeros(kinds.shape[0])
     const = np.zeros((kinds.shape[0], sysm.n, sysm.d))
+    W = np.zeros((kinds.shape[0], sysm.n))
     for j, f in enumerate(forces):
-        if isinstance(f, NewtonianGravity):
-            kinds[j], G[j], eps2[j] = k.PAIR, f.G, f.softening**2
+        if isinstance(f, InverseSquare):
+            kinds[j], G[j], eps2[j] = k.PAIR, f.coupling, f.softening**2
+            W[j] = f.weights(sysm.m)
         else:
             const[j] = f.force(0.0, sysm.x, sysm.v, sysm.m)
-    return kinds, G, eps2, const
+    return kinds, G, eps2, const, W
 
 
 def run_bodies(
@@ -335,11 +345,11 @@ def _potentials(problem: Problem, X: FloatArray) -> FloatArray:
     forces = problem.forces.forces
     U = np.zeros((X.shape[0], len(forces)))
     for j, f in enumerate(forces):
-        if isinstance(f, NewtonianGravity):
+        if isinstance(f, InverseSquare):
             rows = np.zeros((X.shape[0], X.shape[1]))
             if X.shape[1] > 1:
-                k.potential_rows(X, m, f.softening**2, rows)
-            U[:, j] = -f.G * rows.sum(axis=1)
+                k.potential_rows(X, np.ascontiguousarray(f.weights(m)), f.softening**2, rows)
+            U[:, j] = -f.coupling * rows.sum(axis=1)
         else:
             if not isinstance(f, UniformGravity):  # (eligible() admits these two forces only)
                 raise TypeError(f"the whole-system executor has no potential for {f.name!r}")

@@ -31,7 +31,8 @@ def warm_kernels(part: int = 0, parts: int = 1) -> None:
     stop rule, recorded every step (the projectile page) or at the ends (the
     launch-angle page's sweeps); a ball in a box with exact contacts, by each
     of the bouncing-ball page's methods; and the orbits page's bodies under their
-    mutual gravity (one kernel for every method). Once a kernel is loaded, ``engine="auto"`` runs
+    mutual gravity (one kernel for every method and pair law: the charges page's
+    Coulomb force runs on it too). Once a kernel is loaded, ``engine="auto"`` runs
     such a scenario on it (milliseconds instead of the numpy driver's tenths of
     a second); until then requests run on the numpy driver, with the same
     results. With ``parts``, only every ``parts``-th kernel from the ``part``-th

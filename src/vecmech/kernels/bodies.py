@@ -76,11 +76,13 @@ DONE, MORE, NONFINITE, MET = 0, 1, 2, 3
 
 
 @njit(**BARE)
-def _forces(kinds, G, eps2, const, x, m, xt, F):  # type: ignore[no-untyped-def]
-    """Each force's contribution at positions ``x (n, d)`` into ``F (k, n, d)``, as
-    :meth:`vecmech.forces.NewtonianGravity.force` computes it (the pair kernel below
-    :data:`ROWS_MIN_BODIES` bodies, the row kernel on ``xt (3, n)`` from there) or
-    the constant ``const[j]``; True when two bodies meet under unsoftened gravity."""
+def _forces(kinds, G, eps2, const, x, W, xt, F):  # type: ignore[no-untyped-def]
+    """Each force's contribution at positions ``x (n, d)`` into ``F (k, n, d)``: a
+    pair law as :meth:`vecmech.forces.pairs.InverseSquare.force` computes it, of
+    coupling ``G[j]`` and weights ``W[j] (n,)`` (the masses for gravity, the charges
+    for the Coulomb force; the pair kernel below :data:`ROWS_MIN_BODIES` bodies, the
+    row kernel on ``xt (3, n)`` from there), or the constant ``const[j]``; True when
+    two bodies meet under an unsoftened pair law."""
     n = x.shape[0]
     met = False
     for j in range(kinds.shape[0]):
@@ -89,10 +91,10 @@ def _forces(kinds, G, eps2, const, x, m, xt, F):  # type: ignore[no-untyped-def]
         elif n < 2:
             F[j, :, :] = 0.0
         elif n < ROWS_MIN_BODIES:
-            met |= _gravity_pairs(x, m, G[j], eps2[j], F[j]) > 0
+            met |= _gravity_pairs(x, W[j], G[j], eps2[j], F[j]) > 0
         else:
             _pad(x, xt)
-            zeros = _gravity_rows_serial(xt, m, G[j], eps2[j], F[j])
+            zeros = _gravity_rows_serial(xt, W[j], G[j], eps2[j], F[j])
             met |= zeros > (n if eps2[j] == 0.0 else 0)
     return met
 
@@ -141,19 +143,19 @@ def _axpy(y, a, x):  # type: ignore[no-untyped-def]
 def _split_step(kicks, drifts, forces, h, x, v, F, acc):  # type: ignore[no-untyped-def]
     """One kick-drift step of size ``h`` in place (``F`` the forces at the start on
     entry, at the end on return); returns (evaluations, met)."""
-    kinds, G, eps2, const, m, inv_m, xt = forces
+    kinds, G, eps2, const, W, inv_m, xt = forces
     evals, met = 0, False
     _accel(F, inv_m, acc)
     for i in range(drifts.shape[0]):
         b = kicks[i]
         if i > 0 and b != 0.0:  # the forces where this kick acts
-            met |= _forces(kinds, G, eps2, const, x, m, xt, F)
+            met |= _forces(kinds, G, eps2, const, x, W, xt, F)
             evals += 1
             _accel(F, inv_m, acc)
         if b != 0.0:
             _axpy(v, b * h, acc)
         _axpy(x, drifts[i] * h, v)
-    met |= _forces(kinds, G, eps2, const, x, m, xt, F)  # the end forces
+    met |= _forces(kinds, G, eps2, const, x, W, xt, F)  # the end forces
     evals += 1
     b = kicks[kicks.shape[0] - 1]
     if b != 0.0:
@@ -166,7 +168,7 @@ def _split_step(kicks, drifts, forces, h, x, v, F, acc):  # type: ignore[no-unty
 def _rk_step(A, b, denominator, forces, h, x, v, F, kx, kv, xs, vs):  # type: ignore[no-untyped-def]
     """One Runge-Kutta step of size ``h`` in place, stages ``kx, kv (S, n, d)``;
     ``F`` as in :func:`_split_step`. Returns (evaluations, met)."""
-    kinds, G, eps2, const, m, inv_m, xt = forces
+    kinds, G, eps2, const, W, inv_m, xt = forces
     S = b.shape[0]
     n, d = x.shape
     evals, met = 0, False
@@ -182,7 +184,7 @@ def _rk_step(A, b, denominator, forces, h, x, v, F, kx, kv, xs, vs):  # type: ig
                         px = px + (h * a) * kx[j, i, c]
                         pv = pv + (h * a) * kv[j, i, c]
                 xs[i, c], vs[i, c] = px, pv
-        met |= _forces(kinds, G, eps2, const, xs, m, xt, F)
+        met |= _forces(kinds, G, eps2, const, xs, W, xt, F)
         evals += 1
         _copy(vs, kx[s])
         _accel(F, inv_m, kv[s])
@@ -201,7 +203,7 @@ def _rk_step(A, b, denominator, forces, h, x, v, F, kx, kv, xs, vs):  # type: ig
                 started = True
             x[i, c] = x[i, c] + scale * sx
             v[i, c] = v[i, c] + scale * sv
-    met |= _forces(kinds, G, eps2, const, x, m, xt, F)  # the end forces
+    met |= _forces(kinds, G, eps2, const, x, W, xt, F)  # the end forces
     return evals + 1, met
 
 
@@ -227,6 +229,7 @@ def advance(  # type: ignore[no-untyped-def]
     G,
     eps2,
     const,
+    W,
     m,
     x,
     v,
@@ -253,7 +256,10 @@ def advance(  # type: ignore[no-untyped-def]
     evaluations so far, is 0), appending every ``every``-th state and the last to
     ``rec_t (R,)``, ``rec_x, rec_v (R, n, d)`` and the walls' work so far
     (``clock[1]``) to ``rec_b (R,)`` from row ``counters[1]``; ``counters[0]`` is
-    the steps taken. ``every`` 0 records the end only.
+    the steps taken. ``every`` 0 records the end only. The forces: their
+    ``kinds (k,)``, each pair law's coupling ``G`` and ``eps2 (k,)`` and weights
+    ``W (k, n)``, each constant force ``const (k, n, d)`` (see :func:`_forces`);
+    ``m (n,)`` the masses.
 
     ``box (8,)``: the low and the high walls (open sides infinite), the
     restitution, and 1 for the clamp rule (0: no walls). Its contacts go to the log
@@ -263,7 +269,7 @@ def advance(  # type: ignore[no-untyped-def]
     n, d = x.shape
     inv_m = 1.0 / m
     xt = np.zeros((3, n))
-    forces = (kinds, G, eps2, const, m, inv_m, xt)
+    forces = (kinds, G, eps2, const, W, inv_m, xt)
     S = b.shape[0]
     acc = np.empty((n, d))
     kx, kv = np.empty((S, n, d)), np.empty((S, n, d))
@@ -273,7 +279,7 @@ def advance(  # type: ignore[no-untyped-def]
     t, walls = clock[0], clock[1]
     code = MORE
     if nfev == 0:
-        if _forces(kinds, G, eps2, const, x, m, xt, F):
+        if _forces(kinds, G, eps2, const, x, W, xt, F):
             return MET
         nfev = 1
     for _ in range(limit):
@@ -301,7 +307,7 @@ def advance(  # type: ignore[no-untyped-def]
             if hits:
                 ncont += hits
                 walls += work
-                _forces(kinds, G, eps2, const, x, m, xt, F)  # at the clamped state
+                _forces(kinds, G, eps2, const, x, W, xt, F)  # at the clamped state
                 nfev += 1
         if steps >= max_steps or t >= t_end or (every > 0 and steps % every == 0):
             rec_t[rows] = t

@@ -105,7 +105,7 @@ def _step(forces, control, x, v, F, a0, h, Bp, q, B, G, xs, a, dg, x1, v1, cs): 
     (``q`` 0: no last step). The end state goes to ``x1, v1`` and the new
     compensations stay in ``cs`` only when accepted by the caller (this writes
     ``cs[0:2]`` copies into ``cs[2:4]``). Returns (scaled error, evaluations, met)."""
-    kinds, G_, eps2, const, m, inv_m, xt = forces
+    kinds, G_, eps2, const, W, inv_m, xt = forces
     n, d = x.shape
     for i in range(n):
         for c in range(d):
@@ -125,7 +125,7 @@ def _step(forces, control, x, v, F, a0, h, Bp, q, B, G, xs, a, dg, x1, v1, cs): 
                     # not depend on them)
                     dx = gr.displacement(v[i, c], a0[i, c], B[i, c], h, s)
                     xs[i, c] = gr.compensated_sum(x[i, c], cs[0, i, c], dx)
-            met |= _forces(kinds, G_, eps2, const, xs, m, xt, F)
+            met |= _forces(kinds, G_, eps2, const, xs, W, xt, F)
             evals += 1
             _accel(F, inv_m, a)
             for i in range(n):
@@ -182,6 +182,7 @@ def advance(  # type: ignore[no-untyped-def]
     G,
     eps2,
     const,
+    W,
     m,
     x,
     v,
@@ -206,12 +207,13 @@ def advance(  # type: ignore[no-untyped-def]
     does (``counters``: steps, rows, evaluations). ``control``: epsilon, safety,
     the most growth and the rule's code (``RadauControl.as_array``); ``Bp (n, d,
     7)``, ``cs (4, n, d)`` (the compensations in rows 0 and 1) and ``hs (3,)`` the
-    carried state (see the module's docstring); a step size below ``1e-14
+    carried state (see the module's docstring); the forces ``kinds, G, eps2,
+    const, W`` and the masses ``m`` as there; a step size below ``1e-14
     max(|t|, dt)`` returns :data:`FAILED`, where the driver fails."""
     n, d = x.shape
     inv_m = 1.0 / m
     xt = np.zeros((3, n))
-    forces = (kinds, G, eps2, const, m, inv_m, xt)
+    forces = (kinds, G, eps2, const, W, inv_m, xt)
     B, Gn = np.empty((n, d, 7)), np.empty((n, d, 7))
     a0, a, dg = np.empty((n, d)), np.empty((n, d)), np.empty((n, d))
     xs, x1, v1 = np.empty((n, d)), np.empty((n, d)), np.empty((n, d))
@@ -220,7 +222,7 @@ def advance(  # type: ignore[no-untyped-def]
     t = clock[0]
     code = MORE
     if nfev == 0:
-        if _forces(kinds, G, eps2, const, x, m, xt, F):
+        if _forces(kinds, G, eps2, const, x, W, xt, F):
             return MET
         nfev = 1
     for _ in range(limit):
@@ -241,7 +243,7 @@ def advance(  # type: ignore[no-untyped-def]
         Bp[:] = B
         cs[0], cs[1] = cs[2], cs[3]
         hs[1], hs[2] = h, 1.0
-        met = _forces(kinds, G, eps2, const, x, m, xt, F)  # the end forces
+        met = _forces(kinds, G, eps2, const, x, W, xt, F)  # the end forces
         nfev += 1
         if met:
             code = MET
