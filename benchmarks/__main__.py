@@ -392,15 +392,20 @@ def fresh(
     process's peak memory (MiB, its VmHWM read every 5 ms until it exits) goes to
     ``peak``. With ``cold``, each process gets an empty kernel cache of its own
     (``NUMBA_CACHE_DIR`` a new directory), as on a fresh machine, and no untimed
-    run comes first."""
+    run comes first. The processes write Python's bytecode caches, as Python
+    does by default on a user's machine, whatever ``PYTHONDONTWRITEBYTECODE`` says
+    here (with it, every process compiles vecmech's modules from source again:
+    0.1-0.2 s more on the 2-core machine of the tables)."""
     import shutil
     import subprocess
     import tempfile
 
+    user = {k: v for k, v in os.environ.items() if k != "PYTHONDONTWRITEBYTECODE"}
+
     def once() -> float:
         out = tempfile.mkdtemp(prefix="vecmech-bench-")
         argv = [a.replace("{out}", f"{out}/o") for a in args]
-        env = {**os.environ, "NUMBA_CACHE_DIR": f"{out}/kernels"} if cold else None
+        env = {**user, "NUMBA_CACHE_DIR": f"{out}/kernels"} if cold else user
         t = time.perf_counter()
         p = subprocess.Popen(
             [sys.executable, "-m", "vecmech", *argv],
