@@ -101,7 +101,7 @@ def test_records_grow_and_ends_only(record, monkeypatch):
 
 
 @pytest.mark.parametrize("method", METHODS)
-@pytest.mark.parametrize(("n", "d"), [(1, 2), (7, 3)])
+@pytest.mark.parametrize(("n", "d"), [(1, 2), (7, 3), (60, 2)])  # 60: many contacts a step
 def test_clamp_rule_equals_the_drivers(method, n, d):
     rng = np.random.default_rng(n)
     x, v = rng.uniform(0.2, 0.8, (n, d)), 6 * rng.normal(size=(n, d))
@@ -110,6 +110,9 @@ def test_clamp_rule_equals_the_drivers(method, n, d):
     kw = {"method": method, "dt": 0.003, "t_end": 3.0, "record_every": 5, "boundary": box}
     a, b = both(s, [vm.UniformGravity(down(d))], **kw)
     assert_same_run(a, b)
+    # one rule and one sum for the walls' work (boundaries.clamp_to_box and
+    # reflection_work): the same bits on both
+    np.testing.assert_array_equal(a.boundary_history, b.boundary_history)
     assert len(b.contacts) > 4 * n * d  # past the first contact log, which grew
     # each reflection's kinetic-energy change is the walls' work (a particle past two
     # walls in one step logs two contacts, the second's "after" is the final velocity)

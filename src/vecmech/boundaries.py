@@ -13,6 +13,10 @@ wall for as long as the net force presses it there.
 The contact rules (:func:`reflected`, :func:`settles`, :func:`pulls_off`) are
 plain arithmetic on floats or arrays, defined once: the numpy driver calls them,
 and the compiled lanes compile the same functions (:mod:`vecmech.kernels.walls`).
+So is the chapter's rule (``resolve = "clamp"``): :func:`clamp_to_box` after a
+whole step, and :func:`reflection_work`, the kinetic energy it changed; the
+driver runs them as Python on its arrays, the whole-system kernel
+(:mod:`vecmech.kernels.bodies`) compiles them.
 ``side`` is 0 for a wall at a box's ``min``, 1 at its ``max``; ``1 - 2 side`` is
 the direction into the box.
 """
@@ -28,7 +32,7 @@ from numpy.typing import ArrayLike, NDArray
 from .errors import ValidationError
 from .system import System, as_floats, check_restitution
 
-__all__ = ["Box", "pulls_off", "reflected", "settles"]
+__all__ = ["Box", "clamp_to_box", "pulls_off", "reflected", "reflection_work", "settles"]
 
 FloatArray = NDArray[np.float64]
 AXIS_NAMES = "xyz"
@@ -52,6 +56,54 @@ def settles(u: Any, a: Any, side: Any, rest_fraction: float, dt: float) -> Any:
 def pulls_off(a: Any, side: Any) -> Any:
     """Whether the net acceleration ``a`` pulls a particle resting on the wall off it."""
     return a * (1 - 2 * side) > 0
+
+
+def clamp_to_box(
+    lo: Any, hi: Any, e: float, x: Any, v: Any, skip: Any, before: Any, log_i: Any, log_w: Any,
+    log_v: Any,
+) -> int:  # fmt: skip
+    """The chapter's wall rule on ``x, v (n, d)`` in place: axis by axis, the low
+    wall ``lo[k]`` then the high ``hi[k]``, each particle past it (but those
+    ``skip (n,)`` marks) put on it and its normal velocity :func:`reflected` with
+    restitution ``e``. ``before (n, d)`` gets the velocities before; each contact
+    is logged in order, its particle in ``log_i``, its wall ``2 k + side`` in
+    ``log_w`` and its velocities before and after in ``log_v (L, 2, d)`` (room for
+    ``n d``). Returns the number of contacts."""
+    d = x.shape[1]
+    before[:] = v
+    hits = 0
+    for k in range(d):
+        for side in range(2):
+            wall = lo[k] if side == 0 else hi[k]
+            past = np.nonzero(x[:, k] < wall)[0] if side == 0 else np.nonzero(x[:, k] > wall)[0]
+            for i in past:
+                if skip[i]:
+                    continue
+                x[i, k] = wall
+                v[i, k] = reflected(v[i, k], e, side)
+                log_i[hits], log_w[hits] = i, 2 * k + side
+                log_v[hits, 0, :] = before[i]
+                log_v[hits, 1, :] = v[i]
+                hits += 1
+    return hits
+
+
+def reflection_work(m: Any, before: Any, after: Any) -> float:
+    """The kinetic energy (J) reflections changed: ``½ Σ m_i (|after_i|² -
+    |before_i|²)`` over the particles whose velocity changed (``before, after (n,
+    d)``, masses ``m (n,)``), summed in the particles' order."""
+    n, d = before.shape
+    work = 0.0
+    for i in range(n):
+        changed = False
+        ke, kb = 0.0, 0.0
+        for k in range(d):
+            changed = changed or after[i, k] != before[i, k]
+            ke += after[i, k] * after[i, k]
+            kb += before[i, k] * before[i, k]
+        if changed:
+            work += m[i] * (ke - kb)
+    return 0.5 * work
 
 
 @dataclass

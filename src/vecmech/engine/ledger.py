@@ -15,6 +15,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
+from ..boundaries import reflection_work
 from ..result import energy_scale, relative_error
 from .problem import Problem
 
@@ -94,9 +95,9 @@ class Ledger:
 
     def add_reflections(self, m: FloatArray, before: FloatArray, after: FloatArray) -> None:
         """Book the kinetic energy that wall reflections changed: velocities
-        ``before`` and ``after``, shape ``(r, d)``, of particles of masses ``m (r,)``."""
-        ke = np.sum(after * after, axis=1) - np.sum(before * before, axis=1)
-        self.boundary_work += float(0.5 * np.sum(m * ke))
+        ``before`` and ``after``, shape ``(r, d)``, of particles of masses ``m (r,)``
+        (:func:`vecmech.boundaries.reflection_work`, as the compiled clamp books it)."""
+        self.boundary_work += float(reflection_work(m, before, after))
 
     def add_constraint(self, k: int, change: float) -> None:
         """Book the kinetic energy (J) constraint ``k`` changed at once (a string's jerk)."""

@@ -17,7 +17,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from ..boundaries import Box, pulls_off, reflected, settles
+from ..boundaries import Box, clamp_to_box, pulls_off, reflected, settles
 from ..events import dense_transitions, hermite_coefficients, transitions
 from ..integrators import DenseOutput
 from ..records import Contact
@@ -183,21 +183,21 @@ class Walls:
     def clamp(
         self, x: FloatArray, v: FloatArray, frozen: NDArray[np.bool_], t: float, names: list[str]
     ) -> FloatArray | None:
-        """The chapter's rule on ``x, v (n, d)`` (in place): particles past a wall are
-        put on it and their normal velocity reflected. Returns the velocities
-        before, shape ``(n, d)``, or None if no particle was past a wall."""
+        """The chapter's rule on ``x, v (n, d)`` (in place,
+        :func:`~vecmech.boundaries.clamp_to_box`): particles past a wall are put on
+        it and their normal velocity reflected. Returns the velocities before,
+        shape ``(n, d)``, or None if no particle was past a wall."""
         box = self._box()
-        before = v.copy()
-        hit = False
-        for k in range(x.shape[1]):
-            for side, wall in ((0, box.lo[k]), (1, box.hi[k])):
-                out = np.nonzero((x[:, k] < wall) if side == 0 else (x[:, k] > wall))[0]
-                for r in out[~frozen[out]]:
-                    hit = True
-                    x[r, k] = wall
-                    v[r, k] = reflected(float(v[r, k]), box.restitution, side)
-                    self._log(t, names[r], k, side, before[r], v[r])
-        return before if hit else None
+        n, d = x.shape
+        before = np.empty_like(v)
+        log_i, log_w = np.empty(n * d, dtype=np.int64), np.empty(n * d, dtype=np.int8)
+        log_v = np.empty((n * d, 2, d))
+        hits = clamp_to_box(box.lo, box.hi, box.restitution, x, v, frozen, before, log_i,
+                            log_w, log_v)  # fmt: skip
+        for r in range(hits):
+            k, side = divmod(int(log_w[r]), 2)
+            self._log(t, names[int(log_i[r])], k, side, log_v[r, 0], log_v[r, 1])
+        return before if hits else None
 
     def _log(
         self, t: float, name: str, axis: int, side: int, before: FloatArray, after: FloatArray

@@ -13,9 +13,10 @@ every ``every``-th step. The method is its scheme, read from arrays at run time:
   ``denominator`` (:class:`~vecmech.integrators.Tableau`, not first-same-as-last).
 
 With a box whose contacts follow the chapter's rule (``resolve = "clamp"``), a
-particle past a wall after a step is put on it and its normal velocity reflected
-(:func:`vecmech.boundaries.reflected`), as the driver's clamp does, each contact
-logged and the kinetic energy it changed booked as the walls' work.
+particle past a wall after a step is put on it and its normal velocity reflected,
+each contact logged and the kinetic energy it changed booked as the walls' work:
+the driver's rule itself (:func:`vecmech.boundaries.clamp_to_box` and
+:func:`~vecmech.boundaries.reflection_work`, compiled here).
 
 The arithmetic is the numpy steppers' (:mod:`vecmech.integrators`) term for term:
 the same products, the sums in the same order, zero coefficients skipped, the
@@ -37,9 +38,10 @@ from __future__ import annotations
 
 import numpy as np
 from numba import njit
+from numba.extending import register_jitable
 from numpy.typing import NDArray
 
-from ..boundaries import reflected
+from ..boundaries import clamp_to_box, reflection_work
 from ..compiled.gravity import (
     ROWS_MIN_BODIES,
     _gravity_energy_serial,
@@ -67,6 +69,8 @@ FloatArray = NDArray[np.float64]
 #: The modules (beside this one) whose code is compiled into this one's kernels,
 #: for :func:`.cache.drop_stale_cache`: the gravity kernels and the contact rules.
 COMPILED_FROM = ("../compiled/gravity.py", "../boundaries.py")
+for _rule in (clamp_to_box, reflection_work):  # (the driver's own, compiled here)
+    register_jitable(error_model="numpy")(_rule)
 #: Scheme kinds.
 SPLIT, RK = 0, 1
 #: Force kinds: a constant force per particle, or pairwise gravity.
@@ -322,38 +326,17 @@ def advance(  # type: ignore[no-untyped-def]
 
 @njit(cache=True, error_model="numpy")
 def _clamp(box, m, x, v, vb, t, ncont, log_t, log_i, log_w, log_v):  # type: ignore[no-untyped-def]
-    """The chapter's wall rule in place, as the driver's: axis by axis, the low wall
-    then the high, each particle past it put on it and its normal velocity
-    reflected, each contact logged from row ``ncont`` (``vb (n, d)``: room for the
-    velocities before). Returns the contacts and the kinetic energy they changed
-    (J), summed over the particles in order."""
-    n, d = x.shape
-    e = box[6]
-    vb[:] = v
-    hits = 0
-    for k in range(d):
-        for side in range(2):
-            wall = box[3 * side + k]
-            for i in range(n):
-                if (x[i, k] < wall) if side == 0 else (x[i, k] > wall):
-                    x[i, k] = wall
-                    v[i, k] = reflected(v[i, k], e, side)
-                    r = ncont + hits
-                    log_t[r], log_i[r], log_w[r] = t, i, 2 * k + side
-                    log_v[r, 0, :] = vb[i]
-                    log_v[r, 1, :] = v[i]
-                    hits += 1
-    work = 0.0
-    for i in range(n):
-        changed = False
-        ke, kb = 0.0, 0.0
-        for k in range(d):
-            changed |= v[i, k] != vb[i, k]
-            ke += v[i, k] * v[i, k]
-            kb += vb[i, k] * vb[i, k]
-        if changed:
-            work += m[i] * (ke - kb)
-    return hits, 0.5 * work
+    """The chapter's wall rule in place, the driver's own
+    (:func:`vecmech.boundaries.clamp_to_box` on the box's walls ``box[0:3]``,
+    ``box[3:6]`` and restitution ``box[6]``), each contact logged from row ``ncont``
+    (``vb (n, d)``: room for the velocities before). Returns the contacts and the
+    kinetic energy they changed (J, :func:`vecmech.boundaries.reflection_work`)."""
+    skip = np.zeros(x.shape[0], dtype=np.bool_)
+    end = log_t.shape[0]
+    hits = clamp_to_box(box[0:3], box[3:6], box[6], x, v, skip, vb,
+                        log_i[ncont:end], log_w[ncont:end], log_v[ncont:end])  # fmt: skip
+    log_t[ncont : ncont + hits] = t
+    return hits, reflection_work(m, vb, v)
 
 
 @njit(cache=True, error_model="numpy")
