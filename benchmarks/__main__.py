@@ -1141,20 +1141,21 @@ def _chain_errors(x: np.ndarray, v: np.ndarray, link: float, e0: float) -> tuple
     return float(np.max(np.abs(lengths - link))), _chain_energy(x, v) - e0
 
 
-def bench_chain(repeats: int, quick: bool) -> None:
+def bench_chain(repeats: int, quick: bool, sizes: tuple[int, ...] = (100,)) -> None:
     """Row 15: a hanging chain of rods (point masses of 1 kg, 0.1 m links, pinned at
     the top, swinging from hanging straight with its lowest particle at 1 m/s)
     against pymunk's PinJoints at the same dt: time per step, then the largest
-    length error and the energy change after 10,000 steps (2,000 with --quick),
-    each run once."""
+    length error and the energy change after 10,000 steps (2,000 with --quick;
+    1,000 for a chain of more than 100 rods, whose step takes tenths of a second
+    here), each run once; a chain of each of ``sizes`` rods."""
     try:
         import pymunk
     except ImportError:
         print("15. chain of rods                           (skipped: pip install pymunk)")
         return
     dt, link = 1e-3, 0.1
-    timing, long = (200, 2000) if quick else (1000, 10_000)
-    for n in (30,) if quick else (100,):
+    for n in (30,) if quick else sizes:
+        timing, long = (200, 2000) if quick else ((1000, 10_000) if n <= 100 else (50, 1000))
         system, rods = _chain_system(n, link)
         gravity = [vm.UniformGravity([0.0, -G])]
 
@@ -1206,6 +1207,7 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--json", metavar="FILE")
     p.add_argument("--only", nargs="*", help="run only these comparisons (0 to 16)")
     p.add_argument("--out", metavar="DIR", help="where figures go (default benchmarks/out)")
+    p.add_argument("--chains", nargs="*", type=int, default=[100], help="row 15's chain sizes")
     a = p.parse_args(argv)
     global OUT
     if a.out:
@@ -1273,7 +1275,7 @@ def main(argv: list[str] | None = None) -> int:
     if "14" in only:
         bench_first_impression(r)
     if "15" in only:
-        bench_chain(r, a.quick)
+        bench_chain(r, a.quick, tuple(a.chains))
     if "16" in only:
         bench_explorer(max(r, 15), row)
     if a.json:

@@ -183,15 +183,9 @@ function zoom(canvas, by, at = null) {
 }
 
 // The tools over a canvas in metres, in its corner: a measuring tape, the vectors'
-// components, and the zoom. The tape's button turns it on, and a drag then draws a
-// line with its length (in the canvas's latest view) on a layer of its own, so the
-// page's picture is left as it is; `data-tape` is the length. The components'
-// button has each arrow drawn with its x and y components (`data-components`).
+// components, and the zoom (a canvas marked `data-no-tape` has none).
 function tools(canvas) {
   if (canvas.tape || "noTape" in canvas.dataset) return;
-  const layer = document.createElement("canvas");
-  layer.width = canvas.width; layer.height = canvas.height;
-  layer.className = "tape";
   const holder = document.createElement("div");
   holder.className = "tape-holder";
   canvas.replaceWith(holder);
@@ -203,40 +197,56 @@ function tools(canvas) {
     bar.append(b);
     return b;
   };
-  const tapeButton = button("tape", "tape-button", "measure a length: drag across the picture");
-  const parts = button("components", "components-button", "draw each vector's x and y components");
+  const layer = tapeLayer(canvas, button("tape", "tape-button", "measure a length: drag across the picture"));
+  componentsToggle(canvas, button("components", "components-button", "draw each vector's x and y components"));
   button("+", "zoom-in", "zoom in").addEventListener("click", () => zoom(canvas, 2));
   button("−", "zoom-out", "zoom out").addEventListener("click", () => zoom(canvas, 0.5));
   button("fit", "zoom-fit", "the whole picture").addEventListener("click", () => zoom(canvas, 0));
   holder.append(canvas, layer, bar);
   canvas.dataset.zoom = "1";
-  const onLayer = (event) => {
-    const box = layer.getBoundingClientRect();
-    return [((event.clientX - box.left) * layer.width) / box.width, ((event.clientY - box.top) * layer.height) / box.height];
-  };
   holder.addEventListener("wheel", (event) => {
     event.preventDefault();
-    const v = canvas.vecmechView, [px, py] = onLayer(event);
+    const v = canvas.vecmechView, [px, py] = onCanvas(layer, event);
     zoom(canvas, event.deltaY < 0 ? 1.25 : 0.8, [v.wx(px), v.wy(py)]);
   }, { passive: false });
-  parts.addEventListener("click", () => {
+}
+
+// Where a pointer `event` is on `canvas`, in its own pixels.
+function onCanvas(canvas, event) {
+  const box = canvas.getBoundingClientRect();
+  return [((event.clientX - box.left) * canvas.width) / box.width, ((event.clientY - box.top) * canvas.height) / box.height];
+}
+
+// The components' button: each arrow is then drawn with its x and y components
+// (`data-components` "on").
+function componentsToggle(canvas, button) {
+  button.addEventListener("click", () => {
     const on = canvas.dataset.components !== "on";
     canvas.dataset.components = on ? "on" : "off";
-    parts.classList.toggle("on", on);
+    button.classList.toggle("on", on);
     if (canvas.redraw) canvas.redraw();
   });
+}
+
+// The measuring tape's layer over `canvas`: its button turns it on, and a drag
+// then draws a line with its length (in the canvas's latest view) on the layer, so
+// the page's picture is left as it is; the layer's `data-tape` is the length.
+function tapeLayer(canvas, button) {
+  const layer = document.createElement("canvas");
+  layer.width = canvas.width; layer.height = canvas.height;
+  layer.className = "tape";
   canvas.tape = { layer, on: false, from: null };
   const tape = canvas.tape, ctx = layer.getContext("2d");
-  tapeButton.addEventListener("click", () => {
+  button.addEventListener("click", () => {
     tape.on = !tape.on;
     layer.style.pointerEvents = tape.on ? "auto" : "none";
-    tapeButton.classList.toggle("on", tape.on);
+    button.classList.toggle("on", tape.on);
     if (!tape.on) ctx.clearRect(0, 0, layer.width, layer.height);
   });
-  layer.addEventListener("pointerdown", (event) => { tape.from = onLayer(event); });
+  layer.addEventListener("pointerdown", (event) => { tape.from = onCanvas(layer, event); });
   layer.addEventListener("pointermove", (event) => {
     if (!tape.from || !canvas.vecmechView) return;
-    const v = canvas.vecmechView, [ax, ay] = tape.from, [bx, by] = onLayer(event);
+    const v = canvas.vecmechView, [ax, ay] = tape.from, [bx, by] = onCanvas(layer, event);
     const length = Math.hypot(v.wx(bx) - v.wx(ax), v.wy(by) - v.wy(ay));
     ctx.clearRect(0, 0, layer.width, layer.height);
     ctx.strokeStyle = "#b60"; ctx.fillStyle = "#b60"; ctx.lineWidth = 2; ctx.setLineDash([8, 4]);
@@ -246,6 +256,7 @@ function tools(canvas) {
     layer.dataset.tape = String(length);
   });
   window.addEventListener("pointerup", () => { tape.from = null; });
+  return layer;
 }
 
 // A step between ticks for a span of `span`: 1, 2 or 5 times a power of ten, about
