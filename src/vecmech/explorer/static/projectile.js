@@ -69,7 +69,7 @@ async function update() {
   draw();
   // the ball flies along its path in real time, with its velocity and its forces
   animate($("canvas"), latest.view, latest.trajectory.t, [paths(latest.trajectory)[0]], scene, ["#c33"], 1,
-    (k) => vectors(latest.view, k));
+    (k) => { vectors(latest.view, k); bars(k); });
 }
 
 // The same shot by the other method (the chapter's Euler-Cromer with its stop rule,
