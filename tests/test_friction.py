@@ -79,6 +79,14 @@ def test_a_block_launched_up_a_rough_incline_stops_and_slides_back_past_its_star
     assert np.linalg.norm(start.velocity) == pytest.approx(3.4836455, abs=1e-7)
     assert r.work["ramp friction"] == pytest.approx(-6.4321069, abs=1e-7)
     assert abs(r.work["ramp"]) < 1e-12 and abs(r.work_residual) < 1e-12 * r.energy_scale
+    # the closed forms, to 1e-9: up v0² / (2 a_up), back down at a_down over that
+    # distance, friction mu_k m g cos α over both ways
+    distance = 25 / (2 * up)
+    down = G * (math.sin(ALPHA) - 0.2 * math.cos(ALPHA))
+    assert float(np.asarray(stop.position) @ UP) == pytest.approx(distance, abs=1e-9)
+    assert np.linalg.norm(start.velocity) == pytest.approx(math.sqrt(2 * down * distance), abs=1e-9)
+    heat = 0.2 * G * math.cos(ALPHA) * 2 * distance
+    assert r.work["ramp friction"] == pytest.approx(-heat, abs=1e-9)
 
 
 def test_a_block_on_a_spring_on_a_rough_floor_loses_the_same_amplitude_each_half_swing():
