@@ -1145,9 +1145,9 @@ def bench_chain(repeats: int, quick: bool, sizes: tuple[int, ...] = (100,)) -> N
     """Row 15: a hanging chain of rods (point masses of 1 kg, 0.1 m links, pinned at
     the top, swinging from hanging straight with its lowest particle at 1 m/s)
     against pymunk's PinJoints at the same dt: time per step, then the largest
-    length error and the energy change after 10,000 steps (2,000 with --quick;
-    1,000 for a chain of more than 100 rods, whose step takes tenths of a second
-    here), each run once; a chain of each of ``sizes`` rods."""
+    length error and the energy change after 10,000 steps (2,000 with --quick),
+    each run once; a chain of each of ``sizes`` rods (the step of one of more than
+    100 rods is timed over 50 steps: it takes a tenth of a second here)."""
     try:
         import pymunk
     except ImportError:
@@ -1155,7 +1155,7 @@ def bench_chain(repeats: int, quick: bool, sizes: tuple[int, ...] = (100,)) -> N
         return
     dt, link = 1e-3, 0.1
     for n in (30,) if quick else sizes:
-        timing, long = (200, 2000) if quick else ((1000, 10_000) if n <= 100 else (50, 1000))
+        timing, long = (200, 2000) if quick else ((1000 if n <= 100 else 50), 10_000)
         system, rods = _chain_system(n, link)
         gravity = [vm.UniformGravity([0.0, -G])]
 
