@@ -423,3 +423,11 @@ def test_run_sends_the_coulomb_field_at_the_points_asked_for(server):
 def test_a_bad_field_request_is_a_422_naming_it(server, field, where):
     status, reply = post(server, "/api/run", {"scenario": TWO_CHARGES, "field": field})
     assert status == 422 and reply["error"]["field"] == where
+
+
+def test_a_field_that_would_cost_too_much_is_refused_before_the_run(server):
+    fan = Path(example_path("launch-fan")).read_text(encoding="utf-8")  # 80 shots
+    field = {"points": [[float(k), 1.0] for k in range(2000)], "records": 100}
+    status, reply = post(server, "/api/run", {"scenario": fan, "field": field})
+    assert status == 422 and reply["error"]["field"] == "field"
+    assert "16,000,000" in reply["error"]["message"]

@@ -229,9 +229,11 @@ def _forces(result: Result) -> dict[str, Any]:
     return force_history(result)
 
 
-#: The points and the recorded times at most at which a run's pair laws' field is sent.
+#: The points and the recorded times at most at which a run's pair laws' field is
+#: sent, and the pair terms (points x particles x times) its computing may take.
 MAX_FIELD_POINTS = 2000
 MAX_FIELD_RECORDS = 200
+MAX_FIELD_TERMS = 10_000_000
 
 
 def _field_points(body: dict[str, Any], problem: Problem) -> tuple[np.ndarray, int] | None:
@@ -258,6 +260,12 @@ def _field_points(body: dict[str, Any], problem: Problem) -> tuple[np.ndarray, i
         raise ValidationError("field.records", "must be a whole number")
     if not 1 <= records <= MAX_FIELD_RECORDS:
         raise ValidationError("field.records", f"must be 1 to {MAX_FIELD_RECORDS}")
+    terms = len(points) * problem.system.n * records
+    if terms > MAX_FIELD_TERMS:
+        raise ValidationError(
+            "field", f"points x particles x records is {terms:,}, more than the "
+            f"{MAX_FIELD_TERMS:,} a request may ask for: ask for fewer points or records"
+        )  # fmt: skip
     return points, records
 
 
@@ -269,7 +277,7 @@ def _field(problem: Problem, result: Result, points: np.ndarray, records: int) -
 
     k = len(result.t)
     rows = np.unique(np.linspace(0, k - 1, min(records, k)).round().astype(int))
-    laws = [(n, f) for n, f in zip(problem.forces.names, problem.forces.forces, strict=False)
+    laws = [(n, f) for n, f in zip(problem.forces.names, problem.forces.forces, strict=True)
             if isinstance(f, InverseSquare)]  # fmt: skip
     m = problem.system.m
     values = {n: np.array([f.field(result.x[r], m, points) for r in rows]) for n, f in laws}
