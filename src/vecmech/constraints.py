@@ -743,8 +743,6 @@ def _coupling(
     constraints, sparse above (a chain's is tridiagonal). Each entry is summed over
     ``k``'s ends in order."""
     H = G if H is None else H
-    if len(live) == 1:  # (one constraint, a pendulum's: its ends' terms, in order)
-        return np.array([[_self_coupling(live[0], w, G[0], H[0])]])
     touching: dict[int, list[tuple[int, FloatArray]]] = {}
     for m, (cm, Hm) in enumerate(zip(live, H, strict=True)):
         for q, Hmq in ((cm.i, Hm[0]), (cm.j, Hm[1])):
@@ -767,19 +765,6 @@ def _coupling(
     from scipy import sparse  # (imported only for many constraints)
 
     return sparse.csr_matrix((vals, (rows, cols)), shape=(c, c))  # (duplicates summed)
-
-
-def _self_coupling(
-    c: Constraint, w: FloatArray, G: tuple[FloatArray, FloatArray | None],
-    H: tuple[FloatArray, FloatArray | None],
-) -> float:  # fmt: skip
-    """``Σ_p w_p G_p · H_p`` over ``c``'s ends: :func:`_coupling`'s one entry for a
-    constraint alone, summed as it sums it."""
-    total = 0.0
-    for p, Gp, Hp in ((c.i, G[0], H[0]), (c.j, G[1], H[1])):
-        if p >= 0 and Gp is not None and Hp is not None:
-            total += w[p] * float(Gp @ Hp)
-    return total
 
 
 def _solve(A: Any, b: FloatArray) -> FloatArray:
