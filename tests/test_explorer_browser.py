@@ -372,6 +372,7 @@ def test_the_pendulums_period_from_its_events_is_the_elliptic_integrals(page):
     for degrees, previous in ((60, ""), (170, None)):
         if previous is None:
             previous = page.eval_on_selector("#period", "e => e.dataset.value")
+            set_control(page, "#periods", 1)  # (the same crossings, a shorter run)
             set_control(page, "#amplitude", degrees)
         measured = float(_page_period(page, previous))
         exact = 4 * math.sqrt(1.0 / 9.81) * ellipk(math.sin(math.radians(degrees) / 2) ** 2)
@@ -412,6 +413,7 @@ def test_a_dragged_slider_asks_once_at_a_time_and_ends_on_its_last_value(page):
 def test_a_pendulum_on_a_string_released_past_90_degrees_falls_until_its_string_is_taut(page):
     page.goto(page.base + "/pendulum")
     previous = _page_period(page)
+    set_control(page, "#periods", 1)  # (a shorter run)
     page.select_option("#link", "string")
     set_control(page, "#amplitude", 120)
     page.wait_for_function("document.getElementById('transitions').textContent.startsWith('taut')")

@@ -236,7 +236,7 @@ def test_real_scheduler_and_two_workers_equal_serial(tmp_path):
 
 def test_killed_sweep_restarts_where_it_stopped(tmp_path):
     f = tmp_path / "s.toml"
-    f.write_text(SPRING.replace("t_end = 5.0", "t_end = 25.0"))
+    f.write_text(SPRING)  # (40 runs of about 0.2 s: the kill comes seconds before the end)
     out = tmp_path / "out"
     p = subprocess.Popen(
         [
