@@ -125,12 +125,12 @@ def _check_size(
             f"about {terms:.3g} force terms (steps × evaluations × particles, or pairs for "
             f"a force between them); at most {limits.terms:.3g}: fewer bodies or steps",
         )
-    rows = steps / problem.record_every + 2 if problem.record == "steps" else 2
-    if trajectory and rows * n > limits.points:
+    points = _recorded_points(problem)
+    if trajectory and points > limits.points:
         return _error(
             413,
             "limits.points",
-            f"about {rows * n:.4g} recorded values (times × particles); at most "
+            f"about {points:.4g} recorded values (times × particles); at most "
             f'{limits.points}: record every more steps, or record = "ends"',
         )
     return None
@@ -218,15 +218,26 @@ def _trajectory(result: Result, fields: tuple[str, ...] = TRAJECTORY_FIELDS) -> 
 
 def _forces(result: Result) -> dict[str, Any]:
     """The free-body forces by name, ``(k, n, d)`` each (see :meth:`Result.forces`)."""
-    points = result.x.shape[0] * result.x.shape[1]
-    if points > MAX_FORCE_POINTS:
-        raise ValidationError(
-            "fields", f"`forces` is sent for at most {MAX_FORCE_POINTS:,} recorded points "
-            f"times particles, this run has {points:,}: record fewer (record_every)"
-        )  # fmt: skip
+    _check_force_points(result.x.shape[0] * result.x.shape[1], "has")
     from ..engine.free_body import force_history
 
     return force_history(result)
+
+
+def _check_force_points(points: float, verb: str) -> None:
+    """Refuse ``forces`` for a run of ``points`` recorded points times particles
+    past :data:`MAX_FORCE_POINTS` (``verb``: what the message says the run does)."""
+    if points > MAX_FORCE_POINTS:
+        raise ValidationError(
+            "fields", f"`forces` is sent for at most {MAX_FORCE_POINTS:,} recorded points "
+            f"times particles, this run {verb} {points:,.0f}: record fewer (record_every)"
+        )  # fmt: skip
+
+
+def _recorded_points(problem: Problem) -> float:
+    """At most how many points times particles a run of ``problem`` records."""
+    rows = _steps(problem) / problem.record_every + 2 if problem.record == "steps" else 2
+    return rows * problem.system.n
 
 
 #: The points and the recorded times at most at which a run's pair laws' field is
@@ -315,6 +326,8 @@ def handle_run(
         setup = _scenario(body).build()  # (built once: checked, then run)
         fields = _fields(body)
         field_points = _field_points(body, setup.problem)
+        if "forces" in fields:  # (refused before it runs where the bound says so)
+            _check_force_points(_recorded_points(setup.problem), "would record about")
         refused = _check_size(setup.problem, limits)
         if refused is not None:
             return refused
