@@ -60,6 +60,10 @@ def browser():
 @pytest.fixture
 def page(browser, server):
     pg = browser.new_page(viewport={"width": 1300, "height": 800})
+    # (a page's first request on a fresh checkout compiles its kernels: with the
+    # other test worker compiling beside it, the launch page's sweep took past
+    # Playwright's default 30 s wait; what a test waits for comes, or fails, later)
+    pg.set_default_timeout(180_000)
     problems: list[str] = []
     pg.on("console", lambda m: problems.append(m.text) if m.type == "error" else None)
     pg.on("pageerror", lambda e: problems.append(str(e)))
