@@ -59,31 +59,32 @@ def pulls_off(a: Any, side: Any) -> Any:
 
 
 def clamp_to_box(
-    lo: Any, hi: Any, e: float, x: Any, v: Any, skip: Any, before: Any, log_i: Any, log_w: Any,
-    log_v: Any,
+    lo: Any, hi: Any, e: float, x: Any, v: Any, rows: Any, skip: Any, before: Any, log_i: Any,
+    log_w: Any, log_v: Any, at: int = 0,
 ) -> int:  # fmt: skip
     """The chapter's wall rule on ``x, v (n, d)`` in place: axis by axis, the low
-    wall ``lo[k]`` then the high ``hi[k]``, each particle past it (but those
-    ``skip (n,)`` marks) put on it and its normal velocity :func:`reflected` with
-    restitution ``e``. ``before (n, d)`` gets the velocities before; each contact
-    is logged in order, its particle in ``log_i``, its wall ``2 k + side`` in
-    ``log_w`` and its velocities before and after in ``log_v (L, 2, d)`` (room for
-    ``n d``). Returns the number of contacts."""
+    wall ``lo[k]`` then the high ``hi[k]``, each of the particles ``rows`` (in
+    increasing order; those that may be past a wall, or all) that is past it, but
+    those ``skip (n,)`` marks, put on it and its normal velocity :func:`reflected`
+    with restitution ``e``. ``before (n, d)`` gets the velocities before; each
+    contact is logged in order from row ``at``, its particle in ``log_i``, its wall
+    ``2 k + side`` in ``log_w`` and its velocities before and after in ``log_v (L,
+    2, d)`` (room for ``n d``). Returns the number of contacts."""
     d = x.shape[1]
     before[:] = v
     hits = 0
     for k in range(d):
         for side in range(2):
             wall = lo[k] if side == 0 else hi[k]
-            past = np.nonzero(x[:, k] < wall)[0] if side == 0 else np.nonzero(x[:, k] > wall)[0]
-            for i in past:
-                if skip[i]:
+            for i in rows:
+                if skip[i] or not (x[i, k] < wall if side == 0 else x[i, k] > wall):
                     continue
                 x[i, k] = wall
                 v[i, k] = reflected(v[i, k], e, side)
-                log_i[hits], log_w[hits] = i, 2 * k + side
-                log_v[hits, 0, :] = before[i]
-                log_v[hits, 1, :] = v[i]
+                r = at + hits
+                log_i[r], log_w[r] = i, 2 * k + side
+                log_v[r, 0, :] = before[i]
+                log_v[r, 1, :] = v[i]
                 hits += 1
     return hits
 
@@ -98,7 +99,7 @@ def reflection_work(m: Any, before: Any, after: Any) -> float:
         changed = False
         ke, kb = 0.0, 0.0
         for k in range(d):
-            changed = changed or after[i, k] != before[i, k]
+            changed |= after[i, k] != before[i, k]
             ke += after[i, k] * after[i, k]
             kb += before[i, k] * before[i, k]
         if changed:

@@ -793,9 +793,8 @@ class Run:
             return F
         # Only the reflection's kinetic-energy change is the walls' doing; the position
         # jump is the rule's own error and shows in the residual.
-        changed = np.any(v != before, axis=1)
         self.carry = None
-        self.ledger.add_reflections(self.problem.system.m[changed], before[changed], v[changed])
+        self.ledger.add_reflections(self.problem.system.m, before, v)
         self.x, self.v = x, v
         return self._eval(self.t, x, v)
 

@@ -96,8 +96,10 @@ class Ledger:
     def add_reflections(self, m: FloatArray, before: FloatArray, after: FloatArray) -> None:
         """Book the kinetic energy that wall reflections changed: velocities
         ``before`` and ``after``, shape ``(r, d)``, of particles of masses ``m (r,)``
-        (:func:`vecmech.boundaries.reflection_work`, as the compiled clamp books it)."""
-        self.boundary_work += float(reflection_work(m, before, after))
+        (:func:`vecmech.boundaries.reflection_work`, as the compiled clamp books it,
+        over the rows that changed: its loop is Python here)."""
+        changed = np.any(after != before, axis=1)
+        self.boundary_work += float(reflection_work(m[changed], before[changed], after[changed]))
 
     def add_constraint(self, k: int, change: float) -> None:
         """Book the kinetic energy (J) constraint ``k`` changed at once (a string's jerk)."""

@@ -189,10 +189,13 @@ class Walls:
         shape ``(n, d)``, or None if no particle was past a wall."""
         box = self._box()
         n, d = x.shape
+        past = np.nonzero(np.any((x < box.lo) | (x > box.hi), axis=1))[0]  # (the few to look at)
+        if past.size == 0:
+            return None
         before = np.empty_like(v)
         log_i, log_w = np.empty(n * d, dtype=np.int64), np.empty(n * d, dtype=np.int8)
         log_v = np.empty((n * d, 2, d))
-        hits = clamp_to_box(box.lo, box.hi, box.restitution, x, v, frozen, before, log_i,
+        hits = clamp_to_box(box.lo, box.hi, box.restitution, x, v, past, frozen, before, log_i,
                             log_w, log_v)  # fmt: skip
         for r in range(hits):
             k, side = divmod(int(log_w[r]), 2)

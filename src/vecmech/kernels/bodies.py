@@ -279,6 +279,7 @@ def advance(  # type: ignore[no-untyped-def]
     kx, kv = np.empty((S, n, d)), np.empty((S, n, d))
     xs, vs = np.empty((n, d)), np.empty((n, d))
     x0, v0, vb = np.empty((n, d)), np.empty((n, d)), np.empty((n, d))
+    every_row, no_row = np.arange(n), np.zeros(n, dtype=np.bool_)  # (the clamp's, made once)
     steps, rows, nfev, ncont = counters[0], counters[1], counters[2], counters[3]
     t, walls = clock[0], clock[1]
     code = MORE
@@ -307,7 +308,8 @@ def advance(  # type: ignore[no-untyped-def]
         steps += 1
         t = t1
         if box[7] != 0.0:
-            hits, work = _clamp(box, m, x, v, vb, t, ncont, log_t, log_i, log_w, log_v)
+            hits, work = _clamp(box, m, x, v, vb, every_row, no_row, t, ncont, log_t, log_i, log_w,
+                                log_v)  # fmt: skip
             if hits:
                 ncont += hits
                 walls += work
@@ -325,16 +327,29 @@ def advance(  # type: ignore[no-untyped-def]
 
 
 @njit(cache=True, error_model="numpy")
-def _clamp(box, m, x, v, vb, t, ncont, log_t, log_i, log_w, log_v):  # type: ignore[no-untyped-def]
+def _any_past(box, x):  # type: ignore[no-untyped-def]
+    """Whether a particle of ``x (n, d)`` is past a wall of ``box`` (the candidates
+    the driver's clamp looks at, :meth:`vecmech.engine.walls.Walls.clamp`)."""
+    n, d = x.shape
+    for i in range(n):
+        for k in range(d):
+            if x[i, k] < box[k] or x[i, k] > box[3 + k]:
+                return True
+    return False
+
+
+@njit(cache=True, error_model="numpy")
+def _clamp(box, m, x, v, vb, every, none, t, ncont, log_t, log_i, log_w, log_v):  # type: ignore[no-untyped-def]
     """The chapter's wall rule in place, the driver's own
     (:func:`vecmech.boundaries.clamp_to_box` on the box's walls ``box[0:3]``,
-    ``box[3:6]`` and restitution ``box[6]``), each contact logged from row ``ncont``
-    (``vb (n, d)``: room for the velocities before). Returns the contacts and the
-    kinetic energy they changed (J, :func:`vecmech.boundaries.reflection_work`)."""
-    skip = np.zeros(x.shape[0], dtype=np.bool_)
-    end = log_t.shape[0]
-    hits = clamp_to_box(box[0:3], box[3:6], box[6], x, v, skip, vb,
-                        log_i[ncont:end], log_w[ncont:end], log_v[ncont:end])  # fmt: skip
+    ``box[3:6]`` and restitution ``box[6]``, over ``every`` particle, ``none``
+    skipped), each contact logged from row ``ncont`` (``vb (n, d)``: room for the
+    velocities before). Returns the contacts and the kinetic energy they changed
+    (J, :func:`vecmech.boundaries.reflection_work`)."""
+    if not _any_past(box, x):  # (most steps: nothing to do, and nothing to call)
+        return 0, 0.0
+    hits = clamp_to_box(box[0:3], box[3:6], box[6], x, v, every, none, vb, log_i, log_w, log_v,
+                        ncont)  # fmt: skip
     log_t[ncont : ncont + hits] = t
     return hits, reflection_work(m, vb, v)
 
