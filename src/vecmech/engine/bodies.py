@@ -26,20 +26,19 @@ executors').
 
 from __future__ import annotations
 
-import math
 from collections.abc import Callable
 from typing import Any, cast
 
 import numpy as np
 from numpy.typing import NDArray
 
-from ..boundaries import Box
 from ..forces import Coulomb, NewtonianGravity, UniformGravity
 from ..forces.pairs import InverseSquare
 from ..integrators import IAS15, SplittingCoefficients, Tableau
 from ..kernels import stepper_runs
-from ..result import ContactTable, Result
-from ..system import Labels
+from ..result import Result
+from . import assemble
+from .assemble import KernelRecords
 from .problem import Problem
 from .recorder import grown
 
@@ -205,7 +204,7 @@ def _run_radau(
 
     def call() -> int:
         global _radau_loaded
-        code = int(advance(*fixed, *ends, *buf.rec[:3], clock, counters, limit))
+        code = int(advance(*fixed, *ends, *buf.records.rec[:3], clock, counters, limit))
         _radau_loaded = True
         return code
 
@@ -263,23 +262,14 @@ def _calls(
 
 class _Buffers:
     """The kernel's records, ``t (R,)``, ``x, v (R, n, d)`` and the walls' work
-    ``(R,)``, and its contact log, ``t, particle, wall (L,)``, velocities ``(L, 2,
-    d)``; each four times as long when the kernel finds it full."""
+    ``(R,)`` (:class:`~.assemble.KernelRecords`), and its contact log, ``t,
+    particle, wall (L,)``, velocities ``(L, 2, d)``, four times as long when the
+    kernel finds it full."""
 
     def __init__(self, problem: Problem, every: int, adaptive: bool = False) -> None:
-        sysm = problem.system
-        n, d = sysm.n, sysm.d
-        bound = 1000 if adaptive else math.ceil(problem.step_bound)  # (adaptive: unknown)
-        need = (bound // every if every else 0) + 2
-        rows = min(need, max(16, RECORD_BYTES // (16 * n * d)))
-        self.rec: list[NDArray[Any]] = [
-            np.empty(rows),
-            np.empty((rows, n, d)),
-            np.empty((rows, n, d)),
-            np.zeros(rows),  # (no walls: stays zero)
-        ]
-        for a, first in zip(self.rec, (0.0, sysm.x, sysm.v, 0.0), strict=True):
-            a[0] = first
+        n, d = problem.system.n, problem.system.d
+        bound = 1000 if adaptive else None  # (adaptive: unknown)
+        self.records = KernelRecords(problem, every, 1, RECORD_BYTES, bound)
         self.walls = problem.boundary is not None
         log = 4 * n * d if self.walls else 1
         self.log: list[NDArray[Any]] = [
@@ -290,12 +280,11 @@ class _Buffers:
         ]
 
     def arrays(self) -> list[NDArray[Any]]:
-        return [*self.rec, *self.log]
+        return [*self.records.rec, *self.log]
 
     def grow(self, most: int, counters: NDArray[np.int64]) -> None:
         """Make room for a record row, and for ``most`` contacts in the log."""
-        if counters[1] == self.rec[0].shape[0]:
-            self.rec = [grown(a) for a in self.rec]
+        self.records.make_room(int(counters[1]))
         if self.walls and counters[3] + most > self.log[0].shape[0]:
             self.log = [grown(a) for a in self.log]
 
@@ -323,17 +312,8 @@ def _stopped(
 ) -> Result | str:
     """The result of a run asked to stop: what it recorded, and the state it
     stopped in (there is room for it: the buffers were just grown)."""
-    r = int(counters[1])
-    t = float(clock[0])
-    if buf.rec[0][r - 1] != t:
-        for a, now in zip(buf.rec, (t, x, v, clock[1]), strict=True):
-            a[r] = now
-        counters[1] += 1
-    res = _assemble(problem, buf, counters)
-    if isinstance(res, Result):
-        res.status = "interrupted"
-        res.message = f"interrupted at t = {t:.9g} s after {int(counters[0])} steps"
-    return res
+    buf.records.keep_stop(counters, float(clock[0]), x, v, clock[1])
+    return _assemble(problem, buf, counters, "interrupted")
 
 
 def _potentials(problem: Problem, X: FloatArray) -> FloatArray:
@@ -353,49 +333,41 @@ def _potentials(problem: Problem, X: FloatArray) -> FloatArray:
         else:
             if not isinstance(f, UniformGravity):  # (eligible() admits these two forces only)
                 raise TypeError(f"the whole-system executor has no potential for {f.name!r}")
-            U[:, j] = f.potential_history(X, m, np.einsum("n,knd->kd", m, X))
+            U[:, j] = f.potential_history(X, m, assemble.mass_moments(m, X))
     return U
 
 
-def _assemble(problem: Problem, buf: _Buffers, counters: NDArray[np.int64]) -> Result | str:
-    """The recorded states as a Result with the driver's conventions."""
+def _assemble(
+    problem: Problem, buf: _Buffers, counters: NDArray[np.int64], status: str = "completed"
+) -> Result | str:
+    """The recorded states as the run's Result (``"non-finite"`` if an energy is not)."""
     steps, rows, nfev, ncont = (int(c) for c in counters)
-    t, X, V, walls = (a[:rows] for a in buf.rec)
-    m = problem.system.m
-    ke = 0.5 * np.sum(m * np.sum(V * V, axis=2), axis=1)
+    t, X, V, walls = buf.records.rows(rows)
+    lt, particle, wall, velocities = (a[:ncont] for a in buf.log)
     U = _potentials(problem, X)
     pe = U.sum(axis=1)
-    if not (np.isfinite(ke).all() and np.isfinite(pe).all()):
-        return "non-finite"
-    return Result(
+    end = float(t[-1])
+    res = assemble.build(
+        problem,
+        "compiled",
         t=t,
         x=X,
         v=V,
-        kinetic=ke,
         potential=pe,
-        names=list(problem.system.names),
-        m=m.copy(),
-        method=problem.integrator.name,
-        status="completed",
-        message=problem.end_message(steps, float(t[-1])),
+        status=status,
+        message=(
+            problem.interrupted_message(end, steps)
+            if status == "interrupted"
+            else problem.end_message(steps, end)
+        ),
         steps=steps,
         nfev=nfev,
-        contacts=_contacts(problem, buf, ncont),
+        contacts=assemble.contact_table(
+            problem, lt, particle, wall, velocities[:, 0], velocities[:, 1]
+        ),
         work_history=problem.potential0[None, :] - U,
-        work_names=list(problem.forces.names),
         boundary_history=walls,
-        engine="compiled",
     )
-
-
-def _contacts(problem: Problem, buf: _Buffers, count: int) -> ContactTable:
-    """The first ``count`` rows of the contact log, in the order they were made."""
-    t, particle, wall, velocities = (a[:count] for a in buf.log)
-    names = [Box.wall_name(k, side) for k in range(3) for side in (0, 1)]
-    return ContactTable(
-        t,
-        Labels(particle.astype(np.intp), problem.system.names),
-        Labels(wall.astype(np.intp), names),
-        velocities[:, 0],
-        velocities[:, 1],
-    )
+    if not (np.isfinite(res.kinetic).all() and np.isfinite(pe).all()):
+        return "non-finite"
+    return res

@@ -39,7 +39,7 @@ from ..events import Plane
 from ..integrators import Dynamics, StepResult
 from ..result import Contact, Event, Result
 from ..roots import UNRESOLVED, unresolved
-from . import free_body
+from . import assemble, free_body
 from .ledger import Ledger
 from .locate import GRIP, TAUT, Hit, event_hits, sort_hits, step_rule_crossings
 from .pairs import PairError, Pairs
@@ -206,15 +206,20 @@ class Run:
         """What the run has recorded so far, as a Result."""
         rec = self.records
         p = self.problem
-        res = Result(
+        held: dict[str, Any] = {}
+        if p.constraints is not None:
+            held = dict(
+                constraint_names=p.constraint_names,
+                constraint_forces=p.constraint_forces,
+                tension=rec.column("tension"),
+            )
+        res = assemble.build(
+            p,
+            "numpy",
             t=rec.column("t"),
             x=rec.column("x"),
             v=rec.column("v"),
-            kinetic=rec.column("kinetic"),
             potential=rec.column("potential"),
-            names=list(p.system.names),
-            m=p.system.m.copy(),
-            method=p.integrator.name,
             status=self.status,
             message=self.message,
             steps=self.steps,
@@ -222,16 +227,11 @@ class Run:
             events=list(self.event_log),
             contacts=list(self.walls.log),
             work_history=rec.column("work"),
-            work_names=p.work_names,
             boundary_history=rec.column("boundary"),
             collisions=list(self.pairs.log),
-            collision_history=rec.column("collision") if p.collisions else np.zeros(0),
-            engine="numpy",
+            collision_history=rec.column("collision") if p.collisions else None,
+            **held,
         )
-        if p.constraints is not None:
-            res.constraint_names = p.constraint_names
-            res.constraint_forces = p.constraint_forces
-            res.tension = rec.column("tension")
         res.check_with(partial(warnings_of, p))
         free_body.attach(res, p)
         return res
@@ -305,7 +305,7 @@ class Run:
                 self.progress(self.problem.fraction_done(self.t, self.steps))
             if self.step_hook is not None and self.step_hook(self):
                 self.status = "interrupted"
-                self.message = f"interrupted at t = {self.t:.9g} s after {self.steps} steps"
+                self.message = self.problem.interrupted_message(self.t, self.steps)
                 if self.records.last_time() != self.t:
                     self._record()  # the state it stopped in
                 break

@@ -29,13 +29,13 @@ from typing import Any, cast
 import numpy as np
 from numpy.typing import NDArray
 
-from ..boundaries import Box
 from ..events import Plane
 from ..forces import FieldForce, UniformGravity, field_code
 from ..integrators import get_integrator, integrator_names
 from ..kernels import BOX_RULE, stepper_runs
 from ..result import ContactTable, EventTable, Result
 from ..system import Labels
+from . import assemble
 from .problem import Problem
 from .watch import watched
 
@@ -414,14 +414,10 @@ def _contacts(
     rows = np.concatenate([np.arange(c * per, c * per + k) for c, k in enumerate(counts)])
     rows = rows[np.argsort(t[rows], kind="stable")]
     d = problem.system.d
-    names = [Box.wall_name(k, side) for k in range(3) for side in (0, 1)]
-    return ContactTable(
-        t[rows],
-        Labels(particle[rows], problem.system.names),
-        Labels(wall[rows].astype(np.intp), names),
-        velocities[rows, 0, :d],
+    return assemble.contact_table(
+        problem, t[rows], particle[rows], wall[rows], velocities[rows, 0, :d],
         velocities[rows, 1, :d],
-    )
+    )  # fmt: skip
 
 
 def _assemble(
@@ -436,7 +432,7 @@ def _assemble(
     to ``nfev``) into a Result with the general driver's conventions. The record
     buffers (or, with record="ends", ``ends``: ``x`` and ``v``, shape ``(2, n, d)``,
     whose row 1 the kernel wrote) become the result's arrays, with no copy."""
-    from ..kernels.lanes import _fill_records, _totals
+    from ..kernels.lanes import _fill_records
 
     rec_x, rec_v, rec_w, out_x, out_v, out_w, out_b, ev_t, ev_dir, steps, nfev = arrays
     sysm = problem.system
@@ -457,8 +453,7 @@ def _assemble(
         X, V = ends
         X[0], V[0] = sysm.x, sysm.v
         walls = np.array([0.0, float(np.sum(out_b))])
-    ke, mx = _totals(sysm.m, X, V)
-    U, work = _work_history(problem, slots, rec_every, rec_w, out_w, X, mx)
+    U, work = _work_history(problem, slots, rec_every, rec_w, out_w, X)
     names = sysm.names
 
     def in_time_order() -> tuple[Any, ...]:
@@ -472,17 +467,15 @@ def _assemble(
     events = EventTable.deferred(ev.name if ev else "", nfired, in_time_order)
     status, message = _ending(problem, S, nfired, t_final)
     if S == 0:
-        X, V, ke, U, work, walls = X[:1], V[:1], ke[:1], U[:1], work[:1], walls[:1]
+        X, V, U, work, walls = X[:1], V[:1], U[:1], work[:1], walls[:1]
         times = times[:1]
-    return Result(
+    return assemble.build(
+        problem,
+        "compiled",
         t=times,
         x=X,
         v=V,
-        kinetic=ke,
         potential=U.sum(axis=1),
-        names=sysm.names,  # the run's own copy
-        m=sysm.m,  # the run's own copy, like the names
-        method=problem.integrator.name,
         status=status,
         message=message,
         steps=S,
@@ -490,11 +483,9 @@ def _assemble(
         events=events,
         contacts=contacts,
         work_history=work,
-        work_names=list(problem.forces.names),
         boundary_history=walls,
         particle_work=_particle_work(problem, slots, out_w, out_x),
         particle_steps=steps,
-        engine="compiled",
     )
 
 
@@ -516,11 +507,10 @@ def _work_history(
     rec_w: FloatArray,
     out_w: FloatArray,
     X: FloatArray,
-    mx: FloatArray,
 ) -> tuple[FloatArray, FloatArray]:
-    """Each force's potential and work at the recorded rows, summed over the
-    particles, shape ``(k, forces)`` each: the slots' quadrature, and ``U0 - U`` for
-    the gravity forces (``X (k, n, d)``, ``mx (k, d)``: the mass-weighted sums)."""
+    """Each force's potential and work at the recorded rows ``X (k, n, d)``,
+    summed over the particles, shape ``(k, forces)`` each: the slots' quadrature,
+    and ``U0 - U`` for the gravity forces."""
     from ..kernels.lanes import _colsum
 
     k_tot, nf, ns = X.shape[0], len(problem.forces), len(slots)
@@ -531,9 +521,10 @@ def _work_history(
         else:
             W[1, slots] = _colsum(out_w)[:ns]
     U = np.zeros((k_tot, nf))
+    m = problem.system.m
     for j, f in enumerate(problem.forces.forces):
         if isinstance(f, UniformGravity):  # the only conservative force of this family
-            U[:, j] = f.potential_history(X, problem.system.m, mx)
+            U[:, j] = f.potential_history(X, m, assemble.mass_moments(m, X))
     return U, np.where(problem.quadrature[None, :], W, problem.potential0[None, :] - U)
 
 

@@ -16,9 +16,10 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from ..boundaries import Box
-from ..result import CollisionTable, ContactTable, Result
+from ..result import CollisionTable, Result
 from ..system import Labels
+from . import assemble
+from .assemble import KernelRecords
 from .problem import Problem
 from .recorder import grown
 
@@ -74,8 +75,9 @@ def run_gas(
     fixed = (k.axes(sysm.d), x, v, sysm.m, sysm.r, coll, box.lo, box.hi, box.restitution,
              (col.group, col.table), ends)  # fmt: skip
     advance: Any = k.advance  # (a numba dispatcher: its call is untyped)
+    state = (clock, counters, energy, STEPS_PER_CALL)
     while True:
-        code = int(advance(*fixed, buf.rec, buf.logs, clock, counters, energy, STEPS_PER_CALL))
+        code = int(advance(*fixed, buf.records.rec, buf.logs, *state))
         if code == k.DONE:
             return _assemble(problem, buf, counters, "completed")
         done = problem.fraction_done(float(clock[0]), int(counters[0]))
@@ -85,23 +87,18 @@ def run_gas(
         if progress is not None:
             progress(done)
         if stop_requested is not None and stop_requested():
-            buf.last(clock, x, v, energy, counters)
+            buf.records.keep_stop(counters, float(clock[0]), x, v, energy[0], energy[1])
             return _assemble(problem, buf, counters, "interrupted")
 
 
 class _Buffers:
     """The kernel's records (``t (R,)``, ``x, v (R, n, d)``, the walls' and the
-    collisions' work ``(R,)``) and its two logs; the records four times as long
-    when full, the logs as long as the run needs at the rate so far (:meth:`grow`)."""
+    collisions' work ``(R,)``: :class:`~.assemble.KernelRecords`) and its two logs,
+    as long as the run needs at the rate so far (:meth:`grow`)."""
 
     def __init__(self, problem: Problem, every: int) -> None:
-        sysm = problem.system
-        n, d = sysm.n, sysm.d
-        need = (math.ceil(problem.step_bound) // every if every else 0) + 2
-        rows = min(need, max(16, RECORD_BYTES // (16 * n * d)))
-        self.rec = (np.empty(rows), np.empty((rows, n, d)), np.empty((rows, n, d)),
-                    np.zeros(rows), np.zeros(rows))  # fmt: skip
-        self.rec[0][0], self.rec[1][0], self.rec[2][0] = 0.0, sysm.x, sysm.v
+        n, d = problem.system.n, problem.system.d
+        self.records = KernelRecords(problem, every, 2, RECORD_BYTES)
         size = 4 * n
         self.logs = (
             np.empty(size), np.empty(size, np.int64), np.empty(size, np.int8),
@@ -114,67 +111,42 @@ class _Buffers:
         """Make room for a record row and, after a log filled with the fraction
         ``full`` of the run done, room for the whole run at the rate so far
         (with a quarter to spare; four to sixteen times the logs)."""
-        if counters[1] + 1 >= self.rec[0].shape[0]:
-            self.rec = tuple(grown(a) for a in self.rec)  # type: ignore[assignment]
+        self.records.make_room(int(counters[1]))
         if full is not None:
             factor = min(16, max(4, math.ceil(1.25 / max(full, 1e-9))))
             self.logs = tuple(grown(a, factor) for a in self.logs)  # type: ignore[assignment]
 
-    def last(
-        self,
-        clock: FloatArray,
-        x: FloatArray,
-        v: FloatArray,
-        energy: FloatArray,
-        counters: NDArray[np.int64],
-    ) -> None:
-        """Record the state a stopped run is in, unless it was just recorded."""
-        r = int(counters[1])
-        if self.rec[0][r - 1] != clock[0]:
-            for a, now in zip(self.rec, (clock[0], x, v, energy[0], energy[1]), strict=True):
-                a[r] = now
-            counters[1] += 1
-
 
 def _assemble(problem: Problem, buf: _Buffers, counters: NDArray[np.int64], status: str) -> Result:
-    """The recorded states and logs as a Result with the driver's conventions."""
+    """The recorded states and logs as the run's Result."""
     steps, rows, nwall, ncoll = (int(c) for c in counters)
-    t, X, V, walls, pairs = (a[:rows] for a in buf.rec)
-    m = problem.system.m
+    t, X, V, walls, pairs = buf.records.rows(rows)
     names = problem.system.names
     wt, wp, ww, wv, ct, ci, cj, cJ, cn = buf.logs
-    wall_names = [Box.wall_name(k, side) for k in range(3) for side in (0, 1)]
-    contacts = ContactTable(
-        wt[:nwall], Labels(wp[:nwall].astype(np.intp), names),
-        Labels(ww[:nwall].astype(np.intp), wall_names), wv[:nwall, 0], wv[:nwall, 1],
-    )  # fmt: skip
     collisions = CollisionTable(
         ct[:ncoll], Labels(ci[:ncoll].astype(np.intp), names),
         Labels(cj[:ncoll].astype(np.intp), names), cJ[:ncoll], cn[:ncoll],
     )  # fmt: skip
-    interrupted = status == "interrupted"
-    return Result(
+    end = float(t[-1])
+    return assemble.build(
+        problem,
+        "compiled",
         t=t,
         x=X,
         v=V,
-        kinetic=0.5 * np.sum(m * np.sum(V * V, axis=2), axis=1),
         potential=np.zeros(rows),
-        names=list(names),
-        m=m.copy(),
-        method=problem.integrator.name,
         status=status,
         message=(
-            f"interrupted at t = {float(t[-1]):.9g} s after {steps} steps"
-            if interrupted
-            else problem.end_message(steps, float(t[-1]))
+            problem.interrupted_message(end, steps)
+            if status == "interrupted"
+            else problem.end_message(steps, end)
         ),
         steps=steps,
         nfev=0,
-        contacts=contacts,
-        work_history=np.zeros((rows, 0)),
-        work_names=[],
+        contacts=assemble.contact_table(
+            problem, wt[:nwall], wp[:nwall], ww[:nwall], wv[:nwall, 0], wv[:nwall, 1]
+        ),
         boundary_history=walls,
         collisions=collisions,
         collision_history=pairs,
-        engine="compiled",
     )

@@ -226,7 +226,8 @@ class Problem:
     def end_message(self, steps: int, t: float, every_frozen: bool = False) -> str:
         """The message of a run that ended by itself at ``steps`` steps and time ``t``
         (``every_frozen``: every particle was frozen by an event). Every executor's
-        end messages are these and :meth:`terminal_message`."""
+        end messages are these, :meth:`terminal_message` and
+        :meth:`interrupted_message`."""
         if steps == 0:
             return "nothing to do: t_end or max_steps already reached"
         if every_frozen:
@@ -234,6 +235,11 @@ class Problem:
         if steps >= self.max_steps:
             return f"max_steps = {steps} reached at t = {t:.9g} s"
         return f"t_end = {self.t_end:.9g} s reached after {steps} steps"
+
+    @staticmethod
+    def interrupted_message(t: float, steps: int) -> str:
+        """The message of a run asked to stop at time ``t`` after ``steps`` steps."""
+        return f"interrupted at t = {t:.9g} s after {steps} steps"
 
     @staticmethod
     def terminal_message(event: Plane, particle: str, t: float) -> str:

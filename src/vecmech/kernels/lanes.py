@@ -47,7 +47,6 @@ from numba import literally, njit, prange  # type: ignore[attr-defined]
 from numba.extending import overload
 from numpy.typing import NDArray
 
-from ..compiled.gravity import SUM_FASTMATH
 from ..compiled.roots import first_crossing, hermite, reach, unresolved
 from ..roots import UNRESOLVED
 from . import BOX_RULE
@@ -619,35 +618,6 @@ def _fill_records(every, steps, out_x, out_v, out_w, out_b, rec_x, rec_v, rec_w,
             for q in range(out_w.shape[1]):
                 rec_w[0, k, q] += out_w[i, q]
             rec_w[0, k, 3] += out_b[i]
-
-
-@njit(cache=True, error_model="numpy", fastmath=SUM_FASTMATH)
-def _totals(m, X, V):  # type: ignore[no-untyped-def]
-    """Per record row: kinetic energy ``(k,)`` and mass-weighted position sum
-    ``Σ m x`` ``(k, d)``, for ``X, V (k, n, d)``. Three scalar accumulators (the
-    missing components read as zero), so the particle loop needs no inner loop."""
-    k, n, d = X.shape
-    ke = np.zeros(k)
-    mx = np.zeros((k, 3))
-    for r in range(k):
-        e = 0.0
-        a0 = 0.0
-        a1 = 0.0
-        a2 = 0.0
-        for i in range(n):
-            mi = m[i]
-            v0, x0 = V[r, i, 0], X[r, i, 0]
-            v1 = V[r, i, 1] if d > 1 else 0.0
-            x1 = X[r, i, 1] if d > 1 else 0.0
-            v2 = V[r, i, 2] if d > 2 else 0.0
-            x2 = X[r, i, 2] if d > 2 else 0.0
-            e += mi * (v0 * v0 + v1 * v1 + v2 * v2)
-            a0 += mi * x0
-            a1 += mi * x1
-            a2 += mi * x2
-        ke[r] = 0.5 * e
-        mx[r, 0], mx[r, 1], mx[r, 2] = a0, a1, a2
-    return ke, mx[:, :d]
 
 
 @njit(cache=True, error_model="numpy")
