@@ -100,20 +100,20 @@ def worthwhile(problem: Problem) -> bool:
 
 
 def _scheme(problem: Problem) -> tuple[Any, ...]:
-    """The method as the kernel reads it: kind, kicks, drifts, A, b, denominator."""
+    """The method as the kernel reads it: kind, kicks, drifts, A, c, b, denominator."""
     from ..kernels import bodies as k
 
     sc = problem.integrator.scheme
     none = np.zeros(1)
     if isinstance(sc, SplittingCoefficients):
-        return k.SPLIT, np.array(sc.kicks), np.array(sc.drifts), np.zeros((1, 1)), none, 1.0
+        return k.SPLIT, np.array(sc.kicks), np.array(sc.drifts), np.zeros((1, 1)), none, none, 1.0
     if not isinstance(sc, Tableau):  # (eligible() admits splittings and tableaus only)
         raise TypeError(f"the whole-system executor cannot step {type(sc).__name__}")
     S = sc.stages
     A = np.zeros((S, S))
     for s, row in enumerate(sc.a):
         A[s, : len(row)] = row
-    return k.RK, none, none, A, np.array(sc.b), float(sc.denominator)
+    return k.RK, none, none, A, np.array(sc.c), np.array(sc.b), float(sc.denominator)
 
 
 def _force_inputs(problem: Problem) -> tuple[Any, ...]:

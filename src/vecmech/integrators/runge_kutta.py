@@ -10,6 +10,7 @@ adaptive, whose step-size control is :class:`~.control.ErrorController`).
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
@@ -17,7 +18,17 @@ from ..errors import ValidationError
 from .base import Dynamics, FloatArray, Integrator, StepResult
 from .control import ErrorController
 
-__all__ = ["DOPRI5", "EULER", "RK4", "RK4_TABLEAU", "RK45", "Euler", "RungeKutta", "Tableau"]
+__all__ = [
+    "DOPRI5",
+    "EULER",
+    "RK4",
+    "RK4_TABLEAU",
+    "RK45",
+    "Euler",
+    "RungeKutta",
+    "Tableau",
+    "explicit_stages",
+]
 
 
 @dataclass(frozen=True)
@@ -79,21 +90,114 @@ DOPRI5 = Tableau(
 )
 
 
-def _stage(base: FloatArray, h: float, row: tuple[float, ...], ks: list[FloatArray]) -> FloatArray:
-    """``base + Σ (h a_j) k_j``, one term at a time in order."""
-    out: FloatArray | None = None
-    for a, k in zip(row, ks, strict=False):
-        if a == 0.0:
-            continue
-        if out is None:
-            out = base + (h * a) * k
-        else:
-            out += (h * a) * k
-    return base.copy() if out is None else out
+def explicit_stages(evaluate: Any, accel: Any, power: Any, copy: Any, kick: Any, scale: Any) -> Any:
+    """The one interpreter of an explicit :class:`Tableau`, over an executor's
+    operations: every executor's Runge-Kutta step is this function's, made with
+    its own six (the numpy stepper's below; the compiled whole-system executor's in
+    :mod:`vecmech.kernels.bodies`, which numba compiles).
+
+    The operations, each in place:
+
+    - ``evaluate(model, t, x, v, F)``: the forces at ``(t, x, v)`` into ``F``; True
+      when they cannot be evaluated there (two bodies met);
+    - ``accel(model, F, acc)``: the acceleration of the forces ``F``;
+    - ``power(model, s, F, v)``: stage ``s``'s power ``F · v``, for the work ledger;
+    - ``copy(y, z)``: ``y = z``; and on a position and a velocity together,
+      ``kick(x, v, s, y, z)``: ``x, v = x + s y, v + s z``, and
+      ``scale(x, v, s, y, z)``: ``x, v = s y, s z``.
+
+    The step ``step(a, c, b, denominator, fsal, t, h, x, v, F, kx, kv, xs, vs,
+    model)`` takes the state ``x, v (n, d)`` and the forces ``F`` at its start
+    and leaves the end state there, and in ``F`` the forces of the last stage
+    (with ``fsal``, those at the end state); ``a`` holds row ``i``'s ``a_i0 ..
+    a_i,i-1`` (past them ignored), ``kx, kv (S, n, d)`` receive the stages'
+    derivatives, ``xs, vs (n, d)`` are room for a stage state. A stage's state is
+    ``y + Σ (h a_ij) k_j`` and the solution ``y + (h / denominator) Σ b_j k_j``,
+    each sum one term at a time in order, zero coefficients skipped. Returns
+    (evaluations, met).
+    """
+
+    def step(a, c, b, denominator, fsal, t, h, x, v, F, kx, kv, xs, vs, model):  # type: ignore[no-untyped-def]
+        S = len(c)
+        evals, met = 0, False
+        copy(kx[0], v)
+        accel(model, F, kv[0])
+        power(model, 0, F, v)
+        for s in range(1, S):
+            row = a[s]
+            copy(xs, x)
+            copy(vs, v)
+            for j in range(s):
+                if row[j] != 0.0:
+                    kick(xs, vs, h * row[j], kx[j], kv[j])
+            met |= evaluate(model, t + c[s] * h, xs, vs, F)
+            evals += 1
+            copy(kx[s], vs)
+            accel(model, F, kv[s])
+            if not (fsal and s == S - 1):  # (the solution's power is not used)
+                power(model, s, F, vs)
+        if fsal:  # the last stage is the solution
+            copy(x, xs)
+            copy(v, vs)
+            return evals, met
+        started = False
+        for j in range(S):  # Σ b_j k_j into xs, vs
+            w = b[j]
+            if w == 0.0:
+                continue
+            if started:
+                kick(xs, vs, w, kx[j], kv[j])
+            else:
+                scale(xs, vs, w, kx[j], kv[j])
+                started = True
+        if started:
+            kick(x, v, h / denominator, xs, vs)
+        return evals, met
+
+    return step
+
+
+class _NumpyModel:
+    """The numpy stepper's model: the dynamics, and each stage's power."""
+
+    def __init__(self, dyn: Dynamics) -> None:
+        self.dyn = dyn
+        self.power: list[FloatArray] = []
+
+
+def _evaluate(model: _NumpyModel, t: float, x: FloatArray, v: FloatArray, F: FloatArray) -> bool:
+    F[...] = model.dyn.per_force(t, x, v)
+    return False
+
+
+def _accel(model: _NumpyModel, F: FloatArray, acc: FloatArray) -> None:
+    acc[...] = model.dyn.accel(F)
+
+
+def _power(model: _NumpyModel, s: int, F: FloatArray, v: FloatArray) -> None:
+    model.power.append(model.dyn.power(F, v))
+
+
+def _copy(y: FloatArray, z: FloatArray) -> None:
+    y[...] = z
+
+
+def _kick(x: FloatArray, v: FloatArray, s: float, y: FloatArray, z: FloatArray) -> None:
+    x += s * y
+    v += s * z
+
+
+def _scale(x: FloatArray, v: FloatArray, s: float, y: FloatArray, z: FloatArray) -> None:
+    x[...] = s * y
+    v[...] = s * z
+
+
+_numpy_step = explicit_stages(_evaluate, _accel, _power, _copy, _kick, _scale)
 
 
 class RungeKutta(Integrator):
-    """The numpy stepper of every explicit Runge-Kutta :class:`Tableau`."""
+    """The numpy stepper of every explicit Runge-Kutta :class:`Tableau`
+    (:func:`explicit_stages` on numpy arrays)."""
 
     tableau: Tableau = EULER
 
@@ -108,28 +212,16 @@ class RungeKutta(Integrator):
         carry: FloatArray | None = None,
     ) -> StepResult:
         tab = self.tableau
-        kx: list[FloatArray] = [v]
-        kv: list[FloatArray] = [dyn.accel(F0)]
-        pw: list[FloatArray] = [dyn.power(F0, v)]
-        F = F0
-        xs, vs = x, v
-        for s in range(1, tab.stages):
-            xs = _stage(x, h, tab.a[s], kx)
-            vs = _stage(v, h, tab.a[s], kv)
-            F = dyn.per_force(t + tab.c[s] * h, xs, vs)
-            kx.append(vs)
-            kv.append(dyn.accel(F))
-            if not (tab.fsal and s == tab.stages - 1):  # (the solution's power is not used)
-                pw.append(dyn.power(F, vs))
+        S = tab.stages
+        model = _NumpyModel(dyn)
+        x1, v1, F = x.copy(), v.copy(), F0.copy()
+        kx, kv = np.empty((S, *x.shape)), np.empty((S, *x.shape))
+        room = (kx, kv, np.empty_like(x), np.empty_like(x))
+        _numpy_step(tab.a, tab.c, tab.b, tab.denominator, tab.fsal, t, h, x1, v1, F, *room, model)
         if tab.fsal:
-            weights = tab.a[-1]
-            work = _sum_scaled(h, weights, pw)
-            return StepResult(xs, vs, F, self._error(x, v, xs, vs, h, kx, kv), work)
-        scale = h / tab.denominator
-        x1 = x + scale * _weighted(tab.b, kx)
-        v1 = v + scale * _weighted(tab.b, kv)
-        work = scale * _weighted(tab.b, pw)
-        return StepResult(x1, v1, work=work)
+            work = _sum_scaled(h, tab.a[-1], model.power)
+            return StepResult(x1, v1, F, self._error(x, v, x1, v1, h, kx, kv), work)
+        return StepResult(x1, v1, work=(h / tab.denominator) * _weighted(tab.b, model.power))
 
     @property
     def scheme(self) -> Tableau:
@@ -146,8 +238,8 @@ class RungeKutta(Integrator):
         x1: FloatArray,
         v1: FloatArray,
         h: float,
-        kx: list[FloatArray],
-        kv: list[FloatArray],
+        kx: FloatArray,
+        kv: FloatArray,
     ) -> float:
         return 0.0
 
@@ -225,8 +317,8 @@ class RK45(RungeKutta):
         x1: FloatArray,
         v1: FloatArray,
         h: float,
-        kx: list[FloatArray],
-        kv: list[FloatArray],
+        kx: FloatArray,
+        kv: FloatArray,
     ) -> float:
         E = self.tableau.e or ()
         ex = sum((h * e) * kx[j] for j, e in enumerate(E) if e != 0.0)

@@ -21,11 +21,20 @@ symplectic; with dissipation there is nothing to preserve.)
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Literal
+from typing import Any, Literal
+
+import numpy as np
 
 from .base import Dynamics, FloatArray, Integrator, StepResult
 
-__all__ = ["EulerCromer", "ForestRuth", "Splitting", "SplittingCoefficients", "VelocityVerlet"]
+__all__ = [
+    "EulerCromer",
+    "ForestRuth",
+    "Splitting",
+    "SplittingCoefficients",
+    "VelocityVerlet",
+    "kick_drift",
+]
 
 
 @dataclass(frozen=True)
@@ -62,8 +71,109 @@ FOREST_RUTH = SplittingCoefficients(
 )
 
 
+def kick_drift(evaluate: Any, accel: Any, kick: Any, drift: Any, book: Any, hold: Any) -> Any:
+    """The one interpreter of :class:`SplittingCoefficients`, over an executor's
+    operations: every executor's splitting step is this function's, made with its
+    own six (the numpy stepper's below; the compiled whole-system executor's in
+    :mod:`vecmech.kernels.bodies`, which numba compiles).
+
+    The operations, each on the executor's ``model`` and in place:
+
+    - ``evaluate(model, t, x, v, acc, s, F)``: the forces at ``(t, x, v + s acc)``
+      (at ``v`` itself when ``s`` is 0) into ``F``; True when they cannot be
+      evaluated there (two bodies met);
+    - ``accel(model, F, acc)``: the acceleration of the forces ``F``;
+    - ``kick(y, s, z)``: ``y = y + s z``;
+    - ``drift(model, x, v, s)``: ``x = x + s v``, then back onto the constraints;
+    - ``book(model, s, F, v, first)``: add (``first``: set) the ``"kick"``
+      quadrature's work term ``s F · v``;
+    - ``hold(model, x, v)``: the end state's velocity off the constraints.
+
+    The step ``step(kicks, drifts, kick_work, predict, t, h, x, v, F, acc, model)``
+    takes the state ``x, v (n, d)`` and the forces ``F`` at its start, and leaves
+    the end state there, and in ``F`` the forces of the last kick (those at the
+    end state, when the last kick is not zero and ``predict`` is False, the
+    velocity being then not read); ``acc`` is room for an acceleration. ``predict``:
+    the forces read the velocity, and a kick's forces are evaluated at the
+    velocity the kick itself would give with the previous acceleration. Returns
+    (evaluations, met).
+    """
+
+    def step(kicks, drifts, kick_work, predict, t, h, x, v, F, acc, model):  # type: ignore[no-untyped-def]
+        evals, met = 0, False
+        accel(model, F, acc)
+        elapsed = 0.0
+        for i in range(len(drifts)):
+            a, b = drifts[i], kicks[i]
+            if i > 0 and b != 0.0:  # the forces where this kick acts
+                met |= evaluate(model, t + elapsed * h, x, v, acc, b * h if predict else 0.0, F)
+                evals += 1
+                accel(model, F, acc)
+            if b != 0.0:
+                kick(v, b * h, acc)
+            drift(model, x, v, a * h)
+            elapsed += a
+            if kick_work:
+                book(model, a * h, F, v, i == 0)
+        b = kicks[len(kicks) - 1]
+        if b != 0.0:
+            met |= evaluate(model, t + h, x, v, acc, b * h if predict else 0.0, F)
+            evals += 1
+            accel(model, F, acc)
+            kick(v, b * h, acc)
+        hold(model, x, v)
+        return evals, met
+
+    return step
+
+
+class _NumpyModel:
+    """The numpy stepper's model: the dynamics, and the kick quadrature's work."""
+
+    def __init__(self, dyn: Dynamics) -> None:
+        self.dyn = dyn
+        self.work: FloatArray | None = None
+
+
+def _evaluate(model: _NumpyModel, t: float, x: FloatArray, v: FloatArray,
+              acc: FloatArray, s: float, F: FloatArray) -> bool:  # fmt: skip
+    F[...] = model.dyn.per_force(t, x, v + s * acc if s != 0.0 else v)
+    return False
+
+
+def _accel(model: _NumpyModel, F: FloatArray, acc: FloatArray) -> None:
+    acc[...] = model.dyn.accel(F)
+
+
+def _kick(y: FloatArray, s: float, z: FloatArray) -> None:
+    y += s * z
+
+
+def _drift(model: _NumpyModel, x: FloatArray, v: FloatArray, s: float) -> None:
+    held = model.dyn.constraints
+    x1 = x + s * v
+    if held is not None:  # SHAKE: back onto the constraints
+        x1, v[...] = held.shake(x, x1, v, s)
+    x[...] = x1
+
+
+def _book(model: _NumpyModel, s: float, F: FloatArray, v: FloatArray, first: bool) -> None:
+    w = s * model.dyn.power(F, v)
+    model.work = w if first or model.work is None else model.work + w
+
+
+def _hold(model: _NumpyModel, x: FloatArray, v: FloatArray) -> None:
+    held = model.dyn.constraints
+    if held is not None:  # RATTLE: no motion along the constraints
+        v[...] = held.rattle(x, v)
+
+
+_numpy_step = kick_drift(_evaluate, _accel, _kick, _drift, _book, _hold)
+
+
 class Splitting(Integrator):
-    """The numpy stepper of every kick-drift :class:`SplittingCoefficients`."""
+    """The numpy stepper of every kick-drift :class:`SplittingCoefficients`
+    (:func:`kick_drift` on numpy arrays)."""
 
     symplectic = True
     coefficients: SplittingCoefficients = VERLET
@@ -93,36 +203,13 @@ class Splitting(Integrator):
         carry: FloatArray | None = None,
     ) -> StepResult:
         co = self.coefficients
+        model = _NumpyModel(dyn)
+        x, v, F = x.copy(), v.copy(), F0.copy()
         veldep = dyn.velocity_dependent
-        held = dyn.constraints
-        F, acc = F0, dyn.accel(F0)
-        work: FloatArray | None = None
-        elapsed = 0.0
-        for i, a in enumerate(co.drifts):
-            b = co.kicks[i]
-            if i > 0 and b != 0.0:  # the forces where this kick acts
-                vk = v + (b * h) * acc if veldep else v
-                F = dyn.per_force(t + elapsed * h, x, vk)
-                acc = dyn.accel(F)
-            if b != 0.0:
-                v = v + (b * h) * acc
-            x1 = x + (a * h) * v
-            if held is not None:  # SHAKE: back onto the constraints
-                x1, v = held.shake(x, x1, v, a * h)
-            x = x1
-            elapsed += a
-            if co.work == "kick":
-                w = (a * h) * dyn.power(F, v)
-                work = w if work is None else work + w
-        b = co.kicks[-1]
-        F1: FloatArray | None = None
-        if b != 0.0:
-            end = dyn.per_force(t + h, x, v + (b * h) * acc if veldep else v)
-            v = v + (b * h) * dyn.accel(end)
-            F1 = None if veldep else end  # (exact at the end only if they do not read v)
-        if held is not None:  # RATTLE: no motion along the constraints
-            v = held.rattle(x, v)
-        return StepResult(x, v, F1, work=work)
+        _numpy_step(co.kicks, co.drifts, co.work == "kick", veldep, t, h, x, v, F,
+                    np.empty_like(x), model)  # fmt: skip
+        end = co.kicks[-1] != 0.0 and not veldep  # (exact at the end only if they do not read v)
+        return StepResult(x, v, F if end else None, work=model.work)
 
 
 class EulerCromer(Splitting):

@@ -9,8 +9,14 @@ every ``every``-th step. The method is its scheme, read from arrays at run time:
   drift coefficients ``drifts (K,)`` of
   :class:`~vecmech.integrators.SplittingCoefficients`;
 - a Runge-Kutta tableau (``kind`` :data:`RK`): ``A (S, S)`` (row ``s`` holds
-  ``a_s0 .. a_s,s-1``, zero past them), the weights ``b (S,)`` and their
-  ``denominator`` (:class:`~vecmech.integrators.Tableau`, not first-same-as-last).
+  ``a_s0 .. a_s,s-1``, zero past them), the stage times ``c (S,)``, the weights
+  ``b (S,)`` and their ``denominator`` (:class:`~vecmech.integrators.Tableau`, not
+  first-same-as-last).
+
+Each is stepped by the numpy driver's own interpreter
+(:func:`~vecmech.integrators.splitting.kick_drift`,
+:func:`~vecmech.integrators.runge_kutta.explicit_stages`), compiled here over this
+executor's operations on its arrays.
 
 With a box whose contacts follow the chapter's rule (``resolve = "clamp"``), a
 particle past a wall after a step is put on it and its normal velocity reflected,
@@ -18,9 +24,8 @@ each contact logged and the kinetic energy it changed booked as the walls' work:
 the driver's rule itself (:func:`vecmech.boundaries.clamp_to_box` and
 :func:`~vecmech.boundaries.reflection_work`, compiled here).
 
-The arithmetic is the numpy steppers' (:mod:`vecmech.integrators`) term for term:
-the same products, the sums in the same order, zero coefficients skipped, the
-forces summed in list order and multiplied by ``1 / m``; so a run here and on the
+The arithmetic is therefore the numpy steppers' term for term (the forces
+summed in list order and multiplied by ``1 / m``), and a run here and on the
 numpy driver agree to the last bit (the tests compare them). The forces are all
 velocity-independent, so a step's end forces are those at its end position.
 
@@ -48,6 +53,8 @@ from ..compiled.gravity import (
     _gravity_pairs,
     _gravity_rows_serial,
 )
+from ..integrators.runge_kutta import explicit_stages
+from ..integrators.splitting import kick_drift
 from .cache import BARE
 from .walls import MAX_SEGMENTS  # noqa: F401  (importing it makes the contact rules compilable)
 
@@ -67,8 +74,14 @@ __all__ = [
 FloatArray = NDArray[np.float64]
 
 #: The modules (beside this one) whose code is compiled into this one's kernels,
-#: for :func:`.cache.drop_stale_cache`: the gravity kernels and the contact rules.
-COMPILED_FROM = ("../compiled/gravity.py", "../boundaries.py")
+#: for :func:`.cache.drop_stale_cache`: the gravity kernels, the contact rules and
+#: the splitting interpreter.
+COMPILED_FROM = (
+    "../compiled/gravity.py",
+    "../boundaries.py",
+    "../integrators/splitting.py",
+    "../integrators/runge_kutta.py",
+)
 for _rule in (clamp_to_box, reflection_work):  # (the driver's own, compiled here)
     register_jitable(error_model="numpy")(_rule)
 #: Scheme kinds.
@@ -144,70 +157,98 @@ def _axpy(y, a, x):  # type: ignore[no-untyped-def]
 
 
 @njit(**BARE)
+def _evaluate(model, t, x, v, acc, s, F):  # type: ignore[no-untyped-def]
+    """The forces at ``x`` into ``F`` (they do not read the velocity): :func:`_forces`."""
+    kinds, G, eps2, const, W, _, xt = model
+    return _forces(kinds, G, eps2, const, x, W, xt, F)
+
+
+@njit(**BARE)
+def _model_accel(model, F, acc):  # type: ignore[no-untyped-def]
+    _accel(F, model[5], acc)
+
+
+@njit(**BARE)
+def _drift(model, x, v, s):  # type: ignore[no-untyped-def]
+    """``x = x + s v`` (nothing to hold)."""
+    _axpy(x, s, v)
+
+
+@njit(**BARE)
+def _no_work(model, s, F, v, first):  # type: ignore[no-untyped-def]
+    """(The work of these forces is ``-ΔU``: no quadrature.)"""
+
+
+@njit(**BARE)
+def _free(model, x, v):  # type: ignore[no-untyped-def]
+    """(Nothing holds the velocity.)"""
+
+
+#: The one splitting interpreter (:func:`vecmech.integrators.splitting.kick_drift`),
+#: over this executor's operations.
+_kick_drift = njit(**BARE)(kick_drift(_evaluate, _model_accel, _axpy, _drift, _no_work, _free))
+
+
+@njit(**BARE)
 def _split_step(kicks, drifts, forces, h, x, v, F, acc):  # type: ignore[no-untyped-def]
     """One kick-drift step of size ``h`` in place (``F`` the forces at the start on
     entry, at the end on return); returns (evaluations, met)."""
-    kinds, G, eps2, const, W, inv_m, xt = forces
-    evals, met = 0, False
-    _accel(F, inv_m, acc)
-    for i in range(drifts.shape[0]):
-        b = kicks[i]
-        if i > 0 and b != 0.0:  # the forces where this kick acts
-            met |= _forces(kinds, G, eps2, const, x, W, xt, F)
-            evals += 1
-            _accel(F, inv_m, acc)
-        if b != 0.0:
-            _axpy(v, b * h, acc)
-        _axpy(x, drifts[i] * h, v)
-    met |= _forces(kinds, G, eps2, const, x, W, xt, F)  # the end forces
-    evals += 1
-    b = kicks[kicks.shape[0] - 1]
-    if b != 0.0:
-        _accel(F, inv_m, acc)
-        _axpy(v, b * h, acc)
+    evals, met = _kick_drift(kicks, drifts, False, False, 0.0, h, x, v, F, acc, forces)
+    if kicks[kicks.shape[0] - 1] == 0.0:  # the end forces (the last kick had none)
+        met |= _evaluate(forces, 0.0, x, v, acc, 0.0, F)
+        evals += 1
     return evals, met
 
 
 @njit(**BARE)
-def _rk_step(A, b, denominator, forces, h, x, v, F, kx, kv, xs, vs):  # type: ignore[no-untyped-def]
+def _stage_evaluate(model, t, x, v, F):  # type: ignore[no-untyped-def]
+    return _evaluate(model, t, x, v, x, 0.0, F)
+
+
+@njit(**BARE)
+def _no_power(model, s, F, v):  # type: ignore[no-untyped-def]
+    """(The work of these forces is ``-ΔU``: no quadrature.)"""
+
+
+@njit(**BARE)
+def _set(y, z):  # type: ignore[no-untyped-def]
+    """``y = z``."""
+    _copy(z, y)
+
+
+@njit(**BARE)
+def _axpy2(x, v, s, y, z):  # type: ignore[no-untyped-def]
+    """``x, v = x + s y, v + s z`` elementwise."""
+    n, d = x.shape
+    for i in range(n):
+        for c in range(d):
+            x[i, c] = x[i, c] + s * y[i, c]
+            v[i, c] = v[i, c] + s * z[i, c]
+
+
+@njit(**BARE)
+def _scale2(x, v, s, y, z):  # type: ignore[no-untyped-def]
+    """``x, v = s y, s z`` elementwise."""
+    n, d = x.shape
+    for i in range(n):
+        for c in range(d):
+            x[i, c] = s * y[i, c]
+            v[i, c] = s * z[i, c]
+
+
+#: The one Runge-Kutta interpreter (:func:`vecmech.integrators.runge_kutta.explicit_stages`),
+#: over this executor's operations.
+_stages = njit(**BARE)(
+    explicit_stages(_stage_evaluate, _model_accel, _no_power, _set, _axpy2, _scale2)
+)
+
+
+@njit(**BARE)
+def _rk_step(A, c, b, denominator, forces, h, x, v, F, kx, kv, xs, vs):  # type: ignore[no-untyped-def]
     """One Runge-Kutta step of size ``h`` in place, stages ``kx, kv (S, n, d)``;
     ``F`` as in :func:`_split_step`. Returns (evaluations, met)."""
-    kinds, G, eps2, const, W, inv_m, xt = forces
-    S = b.shape[0]
-    n, d = x.shape
-    evals, met = 0, False
-    _copy(v, kx[0])
-    _accel(F, inv_m, kv[0])
-    for s in range(1, S):
-        for i in range(n):  # base + Σ (h a_sj) k_j over the non-zero a_sj, in order
-            for c in range(d):
-                px, pv = x[i, c], v[i, c]
-                for j in range(s):
-                    a = A[s, j]
-                    if a != 0.0:
-                        px = px + (h * a) * kx[j, i, c]
-                        pv = pv + (h * a) * kv[j, i, c]
-                xs[i, c], vs[i, c] = px, pv
-        met |= _forces(kinds, G, eps2, const, xs, W, xt, F)
-        evals += 1
-        _copy(vs, kx[s])
-        _accel(F, inv_m, kv[s])
-    scale = h / denominator
-    for i in range(n):  # y + scale Σ w_j k_j (a weight 1 multiplies nothing)
-        for c in range(d):
-            started = False
-            sx, sv = 0.0, 0.0
-            for j in range(S):
-                w = b[j]
-                if w == 0.0:
-                    continue
-                tx = kx[j, i, c] if w == 1.0 else w * kx[j, i, c]
-                tv = kv[j, i, c] if w == 1.0 else w * kv[j, i, c]
-                sx, sv = (tx, tv) if not started else (sx + tx, sv + tv)
-                started = True
-            x[i, c] = x[i, c] + scale * sx
-            v[i, c] = v[i, c] + scale * sv
-    met |= _forces(kinds, G, eps2, const, x, W, xt, F)  # the end forces
+    evals, met = _stages(A, c, b, denominator, False, 0.0, h, x, v, F, kx, kv, xs, vs, forces)
+    met |= _evaluate(forces, 0.0, x, v, x, 0.0, F)  # the end forces
     return evals + 1, met
 
 
@@ -227,6 +268,7 @@ def advance(  # type: ignore[no-untyped-def]
     kicks,
     drifts,
     A,
+    c,
     b,
     denominator,
     kinds,
@@ -299,7 +341,7 @@ def advance(  # type: ignore[no-untyped-def]
         if kind == SPLIT:
             evals, met = _split_step(kicks, drifts, forces, h, x, v, F, acc)
         else:
-            evals, met = _rk_step(A, b, denominator, forces, h, x, v, F, kx, kv, xs, vs)
+            evals, met = _rk_step(A, c, b, denominator, forces, h, x, v, F, kx, kv, xs, vs)
         if met or not _finite(x, v):
             x[:], v[:] = x0, v0  # the last good state (the caller runs the driver)
             code = MET if met else NONFINITE
