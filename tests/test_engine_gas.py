@@ -354,7 +354,8 @@ def test_the_kernel_refuses_a_token_of_another_dimension() -> None:
     e = (np.zeros(g.n, np.int64), np.ones((1, 1)))  # (no groups: restitution 1)
     fixed = (g.x.copy(), g.v.copy(), g.m, g.r, coll, BOX.lo, BOX.hi, 1.0, e, ends)
     clock, counters, energy = np.zeros(1), np.array([0, 1, 0, 0], np.int64), np.zeros(2)
+    state = (buf.records.rec, buf.logs, clock, counters, energy, 64)
     with pytest.raises(ValueError, match="another dimension"):
-        k.advance(k.axes(3), *fixed, buf.records.rec, buf.logs, clock, counters, energy, 64)
-    assert k.advance(k.axes(2), *fixed, buf.records.rec, buf.logs, clock, counters, energy, 64) == k.DONE
+        k.advance(k.axes(3), *fixed, *state)
+    assert k.advance(k.axes(2), *fixed, *state) == k.DONE
     assert counters[0] == 5 and abs(clock[0] - 0.05) <= 1e-15

@@ -191,3 +191,63 @@ def test_symplectic_energy_error_stays_bounded_on_random_kepler_orbits(e, a, met
     k = len(rel) // 4
     assert rel[-k:].max() <= 2.0 * rel[:k].max() + 1e-12  # no secular growth
     assert rel.max() < 0.2
+
+
+def _scripted_trials(errors):
+    """A trial step whose scaled errors are ``errors`` in turn (None: it cannot go
+    on), and a step-size rule that halves a rejected step and doubles an accepted one."""
+    it = iter(errors)
+
+    def trial(model, h):
+        model.append(h)
+        e = next(it)
+        return (0.0, True) if e is None else (e, False)
+
+    def resize(model, h, error):
+        return 2.0 * h if error <= 1.0 else 0.5 * h
+
+    return trial, resize
+
+
+@pytest.mark.parametrize(
+    ("errors", "code", "sizes", "after"),
+    [
+        ([0.5], "ACCEPTED", [1.0], 2.0),
+        ([3.0, math.nan, 0.9], "ACCEPTED", [1.0, 0.5, 0.25], 0.5),
+        ([2.0, None], "STOPPED", [1.0, 0.5], 0.5),
+    ],
+)
+def test_the_retry_loop_retries_rejected_steps_smaller(errors, code, sizes, after):
+    from vecmech.integrators import control
+
+    tried: list[float] = []
+    accept = control.retry_loop(*_scripted_trials(errors))
+    h, got, nxt = accept(tried, 1.0, 0.0, 0.1)
+    assert (got, tried, h, nxt) == (getattr(control, code), sizes, sizes[-1], after)
+
+
+def test_the_retry_loop_says_when_the_step_collapsed():
+    from vecmech.integrators import control
+
+    tried: list[float] = []
+    accept = control.retry_loop(*_scripted_trials([math.inf] * 100))
+    h, code, _ = accept(tried, 1.0, 10.0, 0.1)
+    assert code == control.COLLAPSED
+    assert h < control.STEP_FLOOR * 10.0 <= tried[-1]  # (the last tried was above it)
+
+
+def test_a_collapsing_step_fails_alike_on_every_engine():
+    import re
+
+    # a head-on fall of two point masses: IAS15's steps shrink to nothing at contact
+    s = vm.System.from_arrays([[-1.0, 0.0], [1.0, 0.0]], [[0.0, 0.0], [0.0, 0.0]], [1.0, 1.0])
+    messages = []
+    for engine in ("numpy", "compiled"):
+        with pytest.raises(vm.SimulationError, match="adaptive step size fell below") as err:
+            vm.simulate(s, [vm.NewtonianGravity(G=1.0)], method="ias15", dt=0.01, t_end=5.0,
+                        engine=engine)  # fmt: skip
+        messages.append(str(err.value))
+    assert messages[0] == messages[1]
+    # at the fall's closed-form time, pi / 2 sqrt(r0^3 / (2 G M)), r0 = 2, M = 2
+    t = float(re.search(r"at t = ([0-9.]+) s", messages[0]).group(1))
+    assert abs(t - math.pi / 2 * math.sqrt(8.0 / 4.0)) < 1e-7

@@ -37,6 +37,7 @@ from numpy.typing import NDArray
 from ..errors import SimulationError
 from ..events import Plane
 from ..integrators import Dynamics, StepResult
+from ..integrators.control import COLLAPSED, retry_loop
 from ..result import Contact, Event, Result
 from ..roots import UNRESOLVED, unresolved
 from . import assemble, free_body
@@ -342,19 +343,23 @@ class Run:
             h = min((self.steps + 1) * p.dt, p.t_end) - self.t
             return h, self._trial(self.t, self.x, self.v, h, self.F, carry=self.carry)
         method = p.integrator
-        h = min(self.h, p.t_end - self.t)
-        while True:
-            trial = self._trial(self.t, self.x, self.v, h, self.F, carry=self.carry)
-            err = trial.error
-            if math.isfinite(err) and err <= 1.0:
-                self.h = method.next_step(h, err)
-                return h, trial
-            h = method.next_step(h, err if math.isfinite(err) else 1e10)
-            if h < 1e-14 * max(abs(self.t), p.dt):
-                raise self._fail(
-                    f"adaptive step size fell below {h:.3g} s: the problem is too stiff "
-                    f"or singular for {method.name} at these tolerances{method.collapse_hint}"
-                )
+        h, code, after = _adaptive(self, min(self.h, p.t_end - self.t), self.t, p.dt)
+        if code == COLLAPSED:
+            raise self._fail(
+                f"adaptive step size fell below {h:.3g} s: the problem is too stiff "
+                f"or singular for {method.name} at these tolerances{method.collapse_hint}"
+            )
+        self.h = after
+        return h, self._kept
+
+    def _adaptive_trial(self, h: float) -> tuple[float, bool]:
+        """An adaptive method's trial step of ``h`` from the current state (kept as
+        ``_kept``): its scaled error, and False (it can always go on)."""
+        self._kept = self._trial(self.t, self.x, self.v, h, self.F, carry=self.carry)
+        return self._kept.error, False
+
+    def _resize(self, h: float, error: float) -> float:
+        return self.problem.integrator.next_step(h, error)
 
     def _trial(
         self,
@@ -950,3 +955,9 @@ def _finite(trial: StepResult) -> bool:
 
 def _time(entry: Event | Contact) -> float:
     return entry.t
+
+
+#: The one loop of an adaptive method's trial steps
+#: (:func:`~vecmech.integrators.control.retry_loop`), over the driver's trial step
+#: and its method's step-size rule.
+_adaptive = retry_loop(Run._adaptive_trial, Run._resize)

@@ -27,6 +27,7 @@ from numba import njit
 from numba.extending import register_jitable
 
 from ..integrators import gauss_radau as gr
+from ..integrators.control import ACCEPTED, STOPPED, retry_loop
 from .bodies import DONE, MET, MORE, NONFINITE, _accel, _finite, _forces
 from .cache import BARE
 
@@ -34,7 +35,12 @@ __all__ = ["COMPILED_FROM", "DONE", "FAILED", "MET", "MORE", "NONFINITE", "advan
 
 #: The modules (beside this one) compiled into :func:`advance`, for
 #: :func:`.cache.drop_stale_cache`.
-COMPILED_FROM = ("bodies.py", "../compiled/gravity.py", "../integrators/gauss_radau.py")
+COMPILED_FROM = (
+    "bodies.py",
+    "../compiled/gravity.py",
+    "../integrators/gauss_radau.py",
+    "../integrators/control.py",
+)
 #: What :func:`advance` returns when the step size collapsed (the driver then says so).
 FAILED = 4
 
@@ -149,30 +155,41 @@ def _step(forces, control, x, v, F, a0, h, Bp, q, B, G, xs, a, dg, x1, v1, cs): 
 
 
 @njit(**BARE)
-def _accepted(forces, control, x, v, F, a0, t, t_end, dt, Bp, cs, hs, scratch):  # type: ignore[no-untyped-def]
-    """Trial steps from time ``t`` until one is accepted, each smaller by the
-    step-size rule, as the driver's adaptive loop takes them: returns the step's
-    size, :data:`MORE` (accepted: the end state in ``scratch``'s ``x1, v1``, the
-    next step to try in ``hs[0]``) or :data:`MET` or :data:`FAILED`, and the
-    evaluations made."""
+def _trial(model, h):  # type: ignore[no-untyped-def]
+    """A trial step of size ``h`` (``model``: see :func:`_accepted`): its scaled
+    error, and whether two bodies met; its evaluations added to ``tally[0]``."""
+    forces, control, x, v, F, a0, Bp, cs, hs, scratch, tally = model
     B, Gn, xs, a, dg, x1, v1 = scratch
-    safety, growth = control[1], control[2]
-    h = min(hs[0], t_end - t)
-    nfev = 0
-    while True:
-        q = h / hs[1] if hs[2] != 0.0 else 0.0
-        error, evals, met = _step(
-            forces, control, x, v, F, a0, h, Bp, q, B, Gn, xs, a, dg, x1, v1, cs
-        )
-        nfev += evals
-        if met:
-            return h, MET, nfev
-        if math.isfinite(error) and error <= 1.0:
-            hs[0] = gr.next_step(h, error, safety, growth)
-            return h, MORE, nfev
-        h = gr.next_step(h, error if math.isfinite(error) else 1e10, safety, growth)
-        if h < 1e-14 * max(abs(t), dt):  # (the driver's floor)
-            return h, FAILED, nfev
+    q = h / hs[1] if hs[2] != 0.0 else 0.0
+    error, evals, met = _step(forces, control, x, v, F, a0, h, Bp, q, B, Gn, xs, a, dg, x1, v1, cs)
+    tally[0] += evals
+    return error, met
+
+
+@njit(**BARE)
+def _resize(model, h, error):  # type: ignore[no-untyped-def]
+    control = model[1]
+    return gr.next_step(h, error, control[1], control[2])
+
+
+#: The one loop of trial steps (:func:`vecmech.integrators.control.retry_loop`),
+#: over this kernel's trial step and step-size rule.
+_retry = njit(**BARE)(retry_loop(_trial, _resize))
+
+
+@njit(**BARE)
+def _accepted(forces, control, x, v, F, a0, t, t_end, dt, Bp, cs, hs, scratch, tally):  # type: ignore[no-untyped-def]
+    """Trial steps from time ``t`` until one is accepted, as the driver takes them
+    (:data:`_retry`): returns the step's size, :data:`MORE` (accepted: the end
+    state in ``scratch``'s ``x1, v1``, the next step to try in ``hs[0]``) or
+    :data:`MET` or :data:`FAILED`, and the evaluations made."""
+    tally[0] = 0
+    model = (forces, control, x, v, F, a0, Bp, cs, hs, scratch, tally)
+    h, code, after = _retry(model, min(hs[0], t_end - t), t, dt)
+    if code == ACCEPTED:
+        hs[0] = after
+        return h, MORE, tally[0]
+    return h, (MET if code == STOPPED else FAILED), tally[0]
 
 
 @njit(cache=True, error_model="numpy", nogil=True)
@@ -208,8 +225,9 @@ def advance(  # type: ignore[no-untyped-def]
     the most growth and the rule's code (``RadauControl.as_array``); ``Bp (n, d,
     7)``, ``cs (4, n, d)`` (the compensations in rows 0 and 1) and ``hs (3,)`` the
     carried state (see the module's docstring); the forces ``kinds, G, eps2,
-    const, W`` and the masses ``m`` as there; a step size below ``1e-14
-    max(|t|, dt)`` returns :data:`FAILED`, where the driver fails."""
+    const, W`` and the masses ``m`` as there; a step size below
+    :data:`~vecmech.integrators.control.STEP_FLOOR` ``max(|t|, dt)`` returns
+    :data:`FAILED`, where the driver fails."""
     n, d = x.shape
     inv_m = 1.0 / m
     xt = np.zeros((3, n))
@@ -218,6 +236,7 @@ def advance(  # type: ignore[no-untyped-def]
     a0, a, dg = np.empty((n, d)), np.empty((n, d)), np.empty((n, d))
     xs, x1, v1 = np.empty((n, d)), np.empty((n, d)), np.empty((n, d))
     scratch = (B, Gn, xs, a, dg, x1, v1)
+    tally = np.zeros(1, dtype=np.int64)
     steps, rows, nfev = counters[0], counters[1], counters[2]
     t = clock[0]
     code = MORE
@@ -232,7 +251,9 @@ def advance(  # type: ignore[no-untyped-def]
         if rows >= rec_t.shape[0]:
             break
         _accel(F, inv_m, a0)
-        h, code, evals = _accepted(forces, control, x, v, F, a0, t, t_end, dt, Bp, cs, hs, scratch)
+        h, code, evals = _accepted(
+            forces, control, x, v, F, a0, t, t_end, dt, Bp, cs, hs, scratch, tally
+        )
         nfev += evals
         if code != MORE:
             break
