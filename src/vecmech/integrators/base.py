@@ -76,9 +76,14 @@ class Dynamics:
             return F
         return np.concatenate([F, self.constraints.forces(x, v, F.sum(axis=0))])
 
-    def accel(self, F: FloatArray) -> FloatArray:
-        """Acceleration ``(n, d)`` from per-force contributions ``(k, n, d)``."""
-        return np.asarray(F.sum(axis=0) * self.inv_m)
+    def accel(self, F: FloatArray, out: FloatArray | None = None) -> FloatArray:
+        """Acceleration ``(n, d)`` from per-force contributions ``(k, n, d)``: the
+        forces summed in list order, times ``1 / m`` (into ``out`` if given)."""
+        if out is None:
+            return np.asarray(F.sum(axis=0) * self.inv_m)
+        np.add.reduce(F, axis=0, out=out)
+        np.multiply(out, self.inv_m, out=out)
+        return out
 
     @staticmethod
     def power(F: FloatArray, v: FloatArray) -> FloatArray:

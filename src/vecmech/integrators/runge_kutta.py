@@ -171,7 +171,7 @@ def _evaluate(model: _NumpyModel, t: float, x: FloatArray, v: FloatArray, F: Flo
 
 
 def _accel(model: _NumpyModel, F: FloatArray, acc: FloatArray) -> None:
-    acc[...] = model.dyn.accel(F)
+    model.dyn.accel(F, out=acc)
 
 
 def _power(model: _NumpyModel, s: int, F: FloatArray, v: FloatArray) -> None:

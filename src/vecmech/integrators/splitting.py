@@ -142,7 +142,7 @@ def _evaluate(model: _NumpyModel, t: float, x: FloatArray, v: FloatArray,
 
 
 def _accel(model: _NumpyModel, F: FloatArray, acc: FloatArray) -> None:
-    acc[...] = model.dyn.accel(F)
+    model.dyn.accel(F, out=acc)
 
 
 def _kick(y: FloatArray, s: float, z: FloatArray) -> None:
@@ -151,9 +151,10 @@ def _kick(y: FloatArray, s: float, z: FloatArray) -> None:
 
 def _drift(model: _NumpyModel, x: FloatArray, v: FloatArray, s: float) -> None:
     held = model.dyn.constraints
-    x1 = x + s * v
-    if held is not None:  # SHAKE: back onto the constraints
-        x1, v[...] = held.shake(x, x1, v, s)
+    if held is None:
+        x += s * v
+        return
+    x1, v[...] = held.shake(x, x + s * v, v, s)  # SHAKE: back onto the constraints
     x[...] = x1
 
 
