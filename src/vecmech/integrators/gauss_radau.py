@@ -28,8 +28,10 @@ difference, the update of ``b``, the compensated sum, the predictor) is a plain
 function of one element's values: the numpy stepper calls them on whole arrays
 (``B`` of shape ``(7, n, d)``: ``B[k]`` is one coefficient of every component),
 and the compiled whole-system executor (:mod:`vecmech.kernels.radau`) calls the
-same functions on one component at a time (``B`` a ``(7,)`` view). The constants
-are arrays here, computed once from the nodes in plain floating point.
+same functions on one component at a time (``B`` a ``(7,)`` view). The sweeps
+over the nodes are one function too (:func:`corrector`), made by each executor
+with its own operations. The constants are arrays here, computed once from the
+nodes in plain floating point.
 """
 
 from __future__ import annotations
@@ -43,7 +45,7 @@ import numpy as np
 from ..errors import ValidationError
 from .base import Dynamics, FloatArray, Integrator, StepResult
 
-__all__ = ["IAS15", "RADAU_NODES", "RadauControl", "RadauDense", "RadauScheme"]
+__all__ = ["IAS15", "RADAU_NODES", "RadauControl", "RadauDense", "RadauScheme", "corrector"]
 
 #: The Gauss-Radau nodes on [0, 1] with the start included: 0 and the roots of
 #: ``P_7 + P_8`` at ``2 s - 1`` over ``1 + (2 s - 1)`` (Everhart 1985, Table 1).
@@ -195,6 +197,42 @@ def corrector_done(change: float, previous: float) -> bool:
     ``change`` (over ``max|a|``; ``previous`` the iteration before's): at the
     round-off level, or no longer shrinking (round-off noise)."""
     return change < PC_TOLERANCE or change >= previous
+
+
+def corrector(at_node: Any, update: Any, sizes: Any) -> Any:
+    """The one corrector of IAS15, over an executor's operations: the numpy
+    stepper makes it with whole-array ones (below), the compiled whole-system
+    executor compiles it with loops over the components
+    (:mod:`vecmech.kernels.radau`).
+
+    - ``at_node(model, node, t, h)``: the state at ``node`` (1 to 7) of the step
+      of ``h`` from time ``t``, its forces and acceleration; True when the forces
+      cannot be evaluated there (two bodies met);
+    - ``update(model, node)``: the divided difference ``g`` of that node, its
+      change, and ``b`` from it (:func:`newton_coefficient`, :func:`update_b`);
+    - ``sizes(model)``: the largest change of the last node's ``g`` and the
+      largest acceleration there, ``(max |Δg|, max |a|)``.
+
+    ``sweeps(model, t, h)`` sweeps the nodes until :func:`corrector_done` (at
+    most :data:`MAX_ITERATIONS` sweeps) and returns (evaluations, met).
+    """
+
+    def sweeps(model, t, h):  # type: ignore[no-untyped-def]
+        evals, met = 0, False
+        previous = math.inf
+        for _ in range(MAX_ITERATIONS):
+            for node in range(1, 8):
+                met |= at_node(model, node, t, h)
+                evals += 1
+                update(model, node)
+            dg, a = sizes(model)
+            change = dg / max(a, 1e-300)
+            if corrector_done(change, previous):
+                break
+            previous = change
+        return evals, met
+
+    return sweeps
 
 
 def compensated_sum(x: Any, cs: Any, dx: Any) -> Any:
@@ -456,6 +494,51 @@ class IAS15(Integrator):
         return f"IAS15(epsilon={self.control.epsilon:g}, rule={self.rule!r})"
 
 
+class _NumpyModel:
+    """The numpy stepper's corrector state: the start ``x, cs_x, v, cs_v, a0``,
+    ``B`` and its Newton form ``G``, the last node's acceleration ``a`` and change
+    ``dg``, and the last sweep's forces and velocities at the nodes."""
+
+    def __init__(
+        self,
+        dyn: Dynamics,
+        start: tuple[FloatArray, ...],
+        B: FloatArray,
+        forces: list[FloatArray],
+        velocities: list[FloatArray],
+    ) -> None:
+        self.dyn, self.start, self.B = dyn, start, B
+        self.G = np.empty_like(B)
+        newton_from_b(B, self.G)
+        self.a = self.dg = start[4]
+        self.forces, self.velocities = forces, velocities
+
+
+def _at_node(model: _NumpyModel, node: int, t: float, h: float) -> bool:
+    x, csx, v, csv, a0 = model.start
+    s = RADAU_NODES[node]
+    xs = compensated_sum(x, csx, displacement(v, a0, model.B, h, s))
+    vs = compensated_sum(v, csv, velocity_change(a0, model.B, h, s))
+    F = model.dyn.per_force(t + s * h, xs, vs)
+    model.forces[node], model.velocities[node] = F, vs
+    model.a = model.dyn.accel(F)
+    return False
+
+
+def _update(model: _NumpyModel, node: int) -> None:
+    g = newton_coefficient(node, model.a, model.start[4], model.G)
+    model.dg = g - model.G[node - 1]
+    model.G[node - 1] = g
+    update_b(node, model.dg, model.B)
+
+
+def _sizes(model: _NumpyModel) -> tuple[float, float]:
+    return _amax(model.dg), _amax(model.a)
+
+
+_numpy_sweeps = corrector(_at_node, _update, _sizes)
+
+
 def _correct(
     dyn: Dynamics,
     t: float,
@@ -465,33 +548,13 @@ def _correct(
     forces: list[FloatArray],
     velocities: list[FloatArray],
 ) -> FloatArray:
-    """The corrector: sweeps over the nodes, each predicting the state there,
-    evaluating the forces and updating ``B (7, n, d)`` in place, until
-    :func:`corrector_done`. ``start``: ``x, cs_x, v, cs_v, a0``; the last sweep's
-    forces and velocities at the nodes go to ``forces`` and ``velocities`` (index
-    1 to 7). Returns the acceleration at the last node."""
-    x, csx, v, csv, a0 = start
-    G = np.empty_like(B)
-    newton_from_b(B, G)
-    previous, a = math.inf, a0
-    for _ in range(MAX_ITERATIONS):
-        dg = a0
-        for node in range(1, 8):
-            s = RADAU_NODES[node]
-            xs = compensated_sum(x, csx, displacement(v, a0, B, h, s))
-            vs = compensated_sum(v, csv, velocity_change(a0, B, h, s))
-            F = dyn.per_force(t + s * h, xs, vs)
-            forces[node], velocities[node] = F, vs
-            a = dyn.accel(F)
-            g = newton_coefficient(node, a, a0, G)
-            dg = g - G[node - 1]
-            G[node - 1] = g
-            update_b(node, dg, B)
-        change = _amax(dg) / max(_amax(a), 1e-300)
-        if corrector_done(change, previous):
-            break
-        previous = change
-    return a
+    """The corrector (:func:`corrector` on whole arrays), ``B (7, n, d)`` updated
+    in place. ``start``: ``x, cs_x, v, cs_v, a0``; the last sweep's forces and
+    velocities at the nodes go to ``forces`` and ``velocities`` (index 1 to 7).
+    Returns the acceleration at the last node."""
+    model = _NumpyModel(dyn, start, B, forces, velocities)
+    _numpy_sweeps(model, t, h)
+    return model.a
 
 
 def _unpack(carry: FloatArray, n: int, d: int) -> tuple[float, FloatArray, FloatArray, FloatArray]:

@@ -156,37 +156,39 @@ def _axpy(y, a, x):  # type: ignore[no-untyped-def]
             y[i, c] = y[i, c] + a * x[i, c]
 
 
-@njit(**BARE)
+@njit(**BARE, forceinline=True)
 def _evaluate(model, t, x, v, acc, s, F):  # type: ignore[no-untyped-def]
     """The forces at ``x`` into ``F`` (they do not read the velocity): :func:`_forces`."""
     kinds, G, eps2, const, W, _, xt = model
     return _forces(kinds, G, eps2, const, x, W, xt, F)
 
 
-@njit(**BARE)
+@njit(**BARE, forceinline=True)
 def _model_accel(model, F, acc):  # type: ignore[no-untyped-def]
     _accel(F, model[5], acc)
 
 
-@njit(**BARE)
+@njit(**BARE, forceinline=True)
 def _drift(model, x, v, s):  # type: ignore[no-untyped-def]
     """``x = x + s v`` (nothing to hold)."""
     _axpy(x, s, v)
 
 
-@njit(**BARE)
+@njit(**BARE, forceinline=True)
 def _no_work(model, s, F, v, first):  # type: ignore[no-untyped-def]
     """(The work of these forces is ``-ΔU``: no quadrature.)"""
 
 
-@njit(**BARE)
+@njit(**BARE, forceinline=True)
 def _free(model, x, v):  # type: ignore[no-untyped-def]
     """(Nothing holds the velocity.)"""
 
 
 #: The one splitting interpreter (:func:`vecmech.integrators.splitting.kick_drift`),
 #: over this executor's operations.
-_kick_drift = njit(**BARE)(kick_drift(_evaluate, _model_accel, _axpy, _drift, _no_work, _free))
+_kick_drift = njit(**BARE, forceinline=True)(
+    kick_drift(_evaluate, _model_accel, _axpy, _drift, _no_work, _free)
+)
 
 
 @njit(**BARE)
@@ -200,23 +202,23 @@ def _split_step(kicks, drifts, forces, h, x, v, F, acc):  # type: ignore[no-unty
     return evals, met
 
 
-@njit(**BARE)
+@njit(**BARE, forceinline=True)
 def _stage_evaluate(model, t, x, v, F):  # type: ignore[no-untyped-def]
     return _evaluate(model, t, x, v, x, 0.0, F)
 
 
-@njit(**BARE)
+@njit(**BARE, forceinline=True)
 def _no_power(model, s, F, v):  # type: ignore[no-untyped-def]
     """(The work of these forces is ``-ΔU``: no quadrature.)"""
 
 
-@njit(**BARE)
+@njit(**BARE, forceinline=True)
 def _set(y, z):  # type: ignore[no-untyped-def]
     """``y = z``."""
     _copy(z, y)
 
 
-@njit(**BARE)
+@njit(**BARE, forceinline=True)
 def _axpy2(x, v, s, y, z):  # type: ignore[no-untyped-def]
     """``x, v = x + s y, v + s z`` elementwise."""
     n, d = x.shape
@@ -226,7 +228,7 @@ def _axpy2(x, v, s, y, z):  # type: ignore[no-untyped-def]
             v[i, c] = v[i, c] + s * z[i, c]
 
 
-@njit(**BARE)
+@njit(**BARE, forceinline=True)
 def _scale2(x, v, s, y, z):  # type: ignore[no-untyped-def]
     """``x, v = s y, s z`` elementwise."""
     n, d = x.shape
@@ -238,7 +240,7 @@ def _scale2(x, v, s, y, z):  # type: ignore[no-untyped-def]
 
 #: The one Runge-Kutta interpreter (:func:`vecmech.integrators.runge_kutta.explicit_stages`),
 #: over this executor's operations.
-_stages = njit(**BARE)(
+_stages = njit(**BARE, forceinline=True)(
     explicit_stages(_stage_evaluate, _model_accel, _no_power, _set, _axpy2, _scale2)
 )
 

@@ -104,6 +104,46 @@ def _error(control, a0, B, a):  # type: ignore[no-untyped-def]
     return min(gr.timescale_error(shortest, epsilon, safety), glob)
 
 
+@njit(**BARE, forceinline=True)
+def _at_node(model, node, t, h):  # type: ignore[no-untyped-def]
+    """The positions at ``node`` of the step of ``h`` (the velocities are not
+    needed: gravity does not read them), the forces and the acceleration there."""
+    forces, x, v, F, a0, B, _, xs, a, _, cs = model
+    kinds, G_, eps2, const, W, inv_m, xt = forces
+    s = _NODES[node]
+    n, d = x.shape
+    for i in range(n):
+        for c in range(d):
+            dx = gr.displacement(v[i, c], a0[i, c], B[i, c], h, s)
+            xs[i, c] = gr.compensated_sum(x[i, c], cs[0, i, c], dx)
+    met = _forces(kinds, G_, eps2, const, xs, W, xt, F)
+    _accel(F, inv_m, a)
+    return met
+
+
+@njit(**BARE, forceinline=True)
+def _update(model, node):  # type: ignore[no-untyped-def]
+    """Each component's divided difference at ``node``, its change, and ``b``."""
+    a0, B, G, a, dg = model[4], model[5], model[6], model[8], model[9]
+    n, d = a0.shape
+    for i in range(n):
+        for c in range(d):
+            g = gr.newton_coefficient(node, a[i, c], a0[i, c], G[i, c])
+            dg[i, c] = g - G[i, c, node - 1]
+            G[i, c, node - 1] = g
+            gr.update_b(node, dg[i, c], B[i, c])
+
+
+@njit(**BARE, forceinline=True)
+def _sizes(model):  # type: ignore[no-untyped-def]
+    return _amax(model[9]), _amax(model[8])
+
+
+#: The one corrector (:func:`vecmech.integrators.gauss_radau.corrector`), over this
+#: kernel's operations on one component at a time.
+_sweeps = njit(**BARE, forceinline=True)(gr.corrector(_at_node, _update, _sizes))
+
+
 @njit(**BARE)
 def _step(forces, control, x, v, F, a0, h, Bp, q, B, G, xs, a, dg, x1, v1, cs):  # type: ignore[no-untyped-def]
     """One trial step of size ``h`` from ``x, v (n, d)`` with the forces ``F`` there
@@ -111,7 +151,6 @@ def _step(forces, control, x, v, F, a0, h, Bp, q, B, G, xs, a, dg, x1, v1, cs): 
     (``q`` 0: no last step). The end state goes to ``x1, v1`` and the new
     compensations stay in ``cs`` only when accepted by the caller (this writes
     ``cs[0:2]`` copies into ``cs[2:4]``). Returns (scaled error, evaluations, met)."""
-    kinds, G_, eps2, const, W, inv_m, xt = forces
     n, d = x.shape
     for i in range(n):
         for c in range(d):
@@ -120,30 +159,8 @@ def _step(forces, control, x, v, F, a0, h, Bp, q, B, G, xs, a, dg, x1, v1, cs): 
             else:
                 B[i, c, :] = 0.0
             gr.newton_from_b(B[i, c], G[i, c])
-    evals, met = 0, False
-    previous = math.inf
-    for _ in range(gr.MAX_ITERATIONS):
-        for node in range(1, 8):
-            s = _NODES[node]
-            for i in range(n):
-                for c in range(d):
-                    # (the velocities at the nodes are not predicted: gravity does
-                    # not depend on them)
-                    dx = gr.displacement(v[i, c], a0[i, c], B[i, c], h, s)
-                    xs[i, c] = gr.compensated_sum(x[i, c], cs[0, i, c], dx)
-            met |= _forces(kinds, G_, eps2, const, xs, W, xt, F)
-            evals += 1
-            _accel(F, inv_m, a)
-            for i in range(n):
-                for c in range(d):
-                    g = gr.newton_coefficient(node, a[i, c], a0[i, c], G[i, c])
-                    dg[i, c] = g - G[i, c, node - 1]
-                    G[i, c, node - 1] = g
-                    gr.update_b(node, dg[i, c], B[i, c])
-        change = _amax(dg) / max(_amax(a), 1e-300)
-        if gr.corrector_done(change, previous):
-            break
-        previous = change
+    model = (forces, x, v, F, a0, B, G, xs, a, dg, cs)
+    evals, met = _sweeps(model, 0.0, h)
     error = _error(control, a0, B, a)
     for i in range(n):
         for c in range(d):
