@@ -42,6 +42,12 @@ def test_300_balls_in_a_box_give_the_same_bits_on_every_engine_and_alone():
     np.testing.assert_array_equal(fast.x, numpy.x)
     np.testing.assert_array_equal(fast.v, numpy.v)
     np.testing.assert_array_equal(fast.kinetic, numpy.kinetic)
+    np.testing.assert_array_equal(fast.potential, numpy.potential)
+    # gravity's work is -ΔU, the same bits; the drags' and the walls' are sums over
+    # 300 particles' steps, taken in another order (each particle's, then over them)
+    np.testing.assert_array_equal(fast.work_history[:, 0], numpy.work_history[:, 0])
+    np.testing.assert_allclose(fast.work_history, numpy.work_history, rtol=1e-13, atol=0)
+    np.testing.assert_allclose(fast.boundary_history, numpy.boundary_history, rtol=1e-13)
     assert list(fast.contacts) == list(numpy.contacts)
     for i in (17, 42):
         alone = run(_alone(s, i), "numpy")
@@ -110,10 +116,5 @@ def test_each_example_scenario_gives_the_same_bits_on_every_engine(name):
     assert list(fast.events) == list(numpy.events)
     assert list(fast.contacts) == list(numpy.contacts)
     assert list(fast.collisions) == list(numpy.collisions)
-    # the kinetic energy of a state is one sum on every engine; the potentials and
-    # the work are sums over particles and steps, taken in another order
-    np.testing.assert_array_equal(fast.kinetic, numpy.kinetic)
-    scale = float(np.abs(numpy.kinetic).max() + np.abs(numpy.potential).max())
-    for key in ("potential", "work_history", "boundary_history"):
-        want, got = getattr(numpy, key), getattr(fast, key)
-        np.testing.assert_allclose(got, want, rtol=0, atol=1e-13 * scale, err_msg=key)
+    for key in ("kinetic", "potential", "work_history", "boundary_history"):
+        np.testing.assert_array_equal(getattr(fast, key), getattr(numpy, key), err_msg=key)

@@ -36,7 +36,6 @@ __all__ = [
     "build",
     "contact_table",
     "kinetic_history",
-    "mass_moments",
     "wall_names",
 ]
 
@@ -47,12 +46,6 @@ def kinetic_history(m: FloatArray, V: FloatArray) -> FloatArray:
     """The kinetic energy ``Σ ½ m |v|²`` (J) of each recorded state: ``m (n,)``,
     ``V (R, n, d)``; shape ``(R,)``. The one sum every executor's result uses."""
     return np.asarray(0.5 * np.sum(m * np.sum(V * V, axis=2), axis=1))
-
-
-def mass_moments(m: FloatArray, X: FloatArray) -> FloatArray:
-    """``Σ m x`` of each recorded state: ``m (n,)``, ``X (R, n, d)``; shape ``(R, d)``
-    (a uniform field's potential is ``-g · Σ m x``)."""
-    return np.asarray(np.einsum("n,rnd->rd", m, X))
 
 
 def wall_names() -> list[str]:

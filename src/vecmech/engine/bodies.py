@@ -333,7 +333,7 @@ def _potentials(problem: Problem, X: FloatArray) -> FloatArray:
         else:
             if not isinstance(f, UniformGravity):  # (eligible() admits these two forces only)
                 raise TypeError(f"the whole-system executor has no potential for {f.name!r}")
-            U[:, j] = f.potential_history(X, m, assemble.mass_moments(m, X))
+            U[:, j] = f.potential_history(X, m)
     return U
 
 

@@ -45,8 +45,8 @@ def choose_engine(problem: Problem, engine: Engine = "auto") -> str:
     ``engine="numpy"`` always gives the driver, ``"compiled"`` the compiled
     executor whenever the problem allows (for checking one against the other:
     they give the same bits, but for the compiled gas's order of simultaneous
-    contacts and the last bits of the potentials and the work, summed in another
-    order)."""
+    contacts and the last bits of the drags' and the walls' work over many
+    particles, summed in another order)."""
     if engine not in ENGINES:
         raise ValidationError("engine", f"must be 'auto', 'numpy' or 'compiled', got {engine!r}")
     if engine == "numpy" or problem.max_energy_error is not None or problem.timeout is not None:

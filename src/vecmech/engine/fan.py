@@ -524,7 +524,7 @@ def _work_history(
     m = problem.system.m
     for j, f in enumerate(problem.forces.forces):
         if isinstance(f, UniformGravity):  # the only conservative force of this family
-            U[:, j] = f.potential_history(X, m, assemble.mass_moments(m, X))
+            U[:, j] = f.potential_history(X, m)
     return U, np.where(problem.quadrature[None, :], W, problem.potential0[None, :] - U)
 
 

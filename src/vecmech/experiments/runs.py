@@ -291,5 +291,5 @@ def _field_potential(forces: Sequence[Any], x: np.ndarray, m: float) -> np.ndarr
     out = np.zeros(x.shape[0])
     for f in forces:
         if isinstance(f, UniformGravity):  # (acting on every particle: batches name none)
-            out += f.potential_history(x[:, None, :], np.array([m]), m * x)
+            out += f.potential_history(x[:, None, :], np.array([m]))
     return out

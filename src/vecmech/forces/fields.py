@@ -57,12 +57,12 @@ class UniformGravity(Force):
     def _potential(self, x: FloatArray, m: FloatArray) -> float:
         return float(-np.sum(m * (x @ self.g)))
 
-    def potential_history(self, X: FloatArray, m: FloatArray, mx: FloatArray) -> FloatArray:
-        """The potential at each of ``k`` recorded states ``X (k, n, d)``, shape ``(k,)``;
-        ``mx (k, d)`` is ``Σ_i m_i x_i`` of each state (used when the field acts on
-        every particle)."""
+    def potential_history(self, X: FloatArray, m: FloatArray) -> FloatArray:
+        """The potential at each of ``k`` recorded states ``X (k, n, d)``, shape
+        ``(k,)``: :meth:`potential` at each, the same bits (the same products, each
+        state's sum over the particles taken as that of one state)."""
         if self._idx is None:
-            return np.asarray(-(mx @ self.g))
+            return np.asarray(-np.sum(m * (X @ self.g), axis=1))
         i = self._idx
         return np.asarray(-np.sum(m[i] * (X[:, i] @ self.g), axis=1))
 
