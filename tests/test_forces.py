@@ -361,3 +361,16 @@ def test_pairwise_forces_keep_total_momentum(bodies, method):
     p = r.momentum()
     scale = float(np.sum(m)) * max(1.0, float(np.abs(r.v).max()))
     assert np.abs(p - p[0]).max() <= 1e-12 * scale
+
+
+def test_a_uniform_fields_potential_history_is_each_states_potential_to_the_bit():
+    rng = np.random.default_rng(7)
+    X, m = rng.normal(size=(5, 1000, 3)) * 50.0, rng.uniform(0.5, 2.0, 1000)
+    s = vm.System.from_arrays(X[0], np.zeros((1000, 3)), m)
+    for f in (vm.UniformGravity([0.3, -9.81, 1.0]),
+              vm.UniformGravity([0.0, -9.81, 0.0], particles=["p3", "p9", "p500"])):  # fmt: skip
+        f.bind(s)
+        each = [f.potential(X[r], m) for r in range(5)]
+        np.testing.assert_array_equal(f.potential_history(X, m), each)
+        with pytest.warns(DeprecationWarning, match="no longer reads mx"):
+            np.testing.assert_array_equal(f.potential_history(X, m, np.zeros((5, 3))), each)

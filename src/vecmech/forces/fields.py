@@ -3,6 +3,7 @@ chapter's wind), each defined once here: law, potential, parameters, scenario ke
 
 from __future__ import annotations
 
+import warnings
 from collections.abc import Sequence
 from typing import Any, ClassVar
 
@@ -57,10 +58,19 @@ class UniformGravity(Force):
     def _potential(self, x: FloatArray, m: FloatArray) -> float:
         return float(-np.sum(m * (x @ self.g)))
 
-    def potential_history(self, X: FloatArray, m: FloatArray) -> FloatArray:
+    def potential_history(
+        self, X: FloatArray, m: FloatArray, mx: FloatArray | None = None
+    ) -> FloatArray:
         """The potential at each of ``k`` recorded states ``X (k, n, d)``, shape
         ``(k,)``: :meth:`potential` at each, the same bits (the same products, each
-        state's sum over the particles taken as that of one state)."""
+        state's sum over the particles taken as that of one state). ``mx``, the
+        states' ``Σ m x`` it once took, is no longer read (deprecated)."""
+        if mx is not None:
+            warnings.warn(
+                "potential_history no longer reads mx; call it as potential_history(X, m)",
+                DeprecationWarning,
+                stacklevel=2,
+            )
         if self._idx is None:
             return np.asarray(-np.sum(m * (X @ self.g), axis=1))
         i = self._idx
