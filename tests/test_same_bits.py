@@ -96,9 +96,10 @@ def _cases():
     return out
 
 
-#: The one disagreement left between engines: the compiled gas takes the contacts
-#: of one instant one at a time in (time, particle) order, where the numpy driver
-#: sweeps them in pair order; a rack of touching balls breaks differently.
+#: The compiled gas takes the contacts of one instant one at a time in (time,
+#: particle) order, where the numpy driver sweeps them in pair order: a rack of
+#: touching balls breaks differently (and its contact times differ in the last
+#: bits anyway: see the test of its bound below).
 _GAS_ORDER = "simultaneous contacts are taken in another order by the compiled gas"
 
 
@@ -118,3 +119,73 @@ def test_each_example_scenario_gives_the_same_bits_on_every_engine(name):
     assert list(fast.collisions) == list(numpy.collisions)
     for key in ("kinetic", "potential", "work_history", "boundary_history"):
         np.testing.assert_array_equal(getattr(fast, key), getattr(numpy, key), err_msg=key)
+
+
+def _benchmark_problems():
+    from pathlib import Path
+
+    root = Path(__file__).resolve().parents[1] / "benchmarks" / "scenarios"
+    return sorted(p.name for p in root.glob("*.toml"))
+
+
+def _shrunk(name, count=12, steps=400):
+    """A benchmark scenario with at most ``count`` of each generated group and
+    ``steps`` steps (the numpy driver takes minutes at full size)."""
+    import tomllib
+    from pathlib import Path
+
+    from vecmech.scenario import Scenario
+
+    def shrink(node):
+        if isinstance(node, dict):
+            return {k: (min(v, count) if k == "count" and isinstance(v, int) else shrink(v))
+                    for k, v in node.items()}  # fmt: skip
+        return [shrink(v) for v in node] if isinstance(node, list) else node
+
+    path = Path(__file__).resolve().parents[1] / "benchmarks" / "scenarios" / name
+    data = shrink(tomllib.loads(path.read_text()))
+    data["simulation"]["max_steps"] = min(data["simulation"].get("max_steps", steps), steps)
+    return Scenario.from_dict(data, str(path)).build().problem
+
+
+@pytest.mark.parametrize("name", [n for n in _benchmark_problems() if not n.startswith("gas")])
+def test_each_benchmark_problem_shrunk_gives_the_same_bits_on_every_engine(name):
+    from vecmech.engine import execute
+
+    problem = _shrunk(name)
+    numpy, fast = execute(problem, engine="numpy"), execute(_shrunk(name), engine="compiled")
+    assert (numpy.engine, fast.engine) == ("numpy", "compiled")
+    for key in ("t", "x", "v", "kinetic", "potential"):
+        np.testing.assert_array_equal(getattr(fast, key), getattr(numpy, key), err_msg=key)
+    # the work by -ΔU is the same bits; a quadrature's work and the walls' are sums
+    # over many particles' steps in another order (each particle's first)
+    exact = ~problem.quadrature
+    np.testing.assert_array_equal(fast.work_history[:, exact], numpy.work_history[:, exact])
+    np.testing.assert_allclose(fast.work_history, numpy.work_history, rtol=1e-13, atol=0)
+    np.testing.assert_allclose(fast.boundary_history, numpy.boundary_history, rtol=1e-13)
+    assert (fast.status, fast.message, fast.steps) == (numpy.status, numpy.message, numpy.steps)
+    assert list(fast.events) == list(numpy.events)
+    assert list(fast.contacts) == list(numpy.contacts)
+
+
+def test_the_compiled_gas_agrees_with_the_driver_to_its_stated_bound():
+    # the gas reckons each contact's time from the particle's own clock on its
+    # line, the driver from the step's start on the step's cubic: the same
+    # contacts in the same order, their times to 1e-13 s and the states to 1e-12
+    # of the box's size and of the largest speed
+    from vecmech.engine import execute
+
+    numpy = execute(_shrunk("gas-10k.toml"), engine="numpy")
+    fast = execute(_shrunk("gas-10k.toml"), engine="compiled")
+    assert (numpy.engine, fast.engine) == ("numpy", "compiled")
+    walls, pairs = list(numpy.contacts), list(numpy.collisions)
+    assert len(walls) > 10 and len(pairs) > 10
+    assert [(c.particle, c.wall) for c in fast.contacts] == [(c.particle, c.wall) for c in walls]
+    assert [(c.first, c.second) for c in fast.collisions] == [(c.first, c.second) for c in pairs]
+    times = [(a.t, b.t) for a, b in zip(fast.contacts, walls, strict=True)]
+    times += [(a.t, b.t) for a, b in zip(fast.collisions, pairs, strict=True)]
+    assert max(abs(a - b) for a, b in times) <= 1e-13
+    np.testing.assert_array_equal(fast.t, numpy.t)
+    np.testing.assert_allclose(fast.x, numpy.x, rtol=0, atol=1e-12)
+    np.testing.assert_allclose(fast.v, numpy.v, rtol=0, atol=1e-12 * np.abs(numpy.v).max())
+    np.testing.assert_allclose(fast.kinetic, numpy.kinetic, rtol=1e-13)

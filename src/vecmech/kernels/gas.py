@@ -30,9 +30,13 @@ The definitions are the driver's: the pair's first touch
 the wall (``(wall - x) / v`` is the line's crossing, as the cubic's is). Cells
 are at least the largest diameter wide, so a pair in contact is always in
 adjacent cells; a layer of empty cells around the box spares the search its
-edge tests. Contacts at one instant are taken one at a time in (time,
-particle) order; the driver sweeps them in pair order, so the two agree where
-the order cannot matter (a head-on, a cradle), not to the bit in a rack. On
+edge tests. A contact's time is reckoned from the particle's own clock on its
+line, where the driver's is reckoned from the step's start on the step's cubic:
+the same contacts, their times and the states agree to rounding (tested: 1e-13 s,
+1e-12 of the box and of the fastest speed), not to the bit. Contacts at one
+instant are taken one at a time in (time, particle) order; the driver sweeps
+them in pair order, so the two agree where the order cannot matter (a head-on,
+a cradle), not in a rack. On
 import, the disk cache of this module is dropped if it was built from other
 definitions than today's (:data:`COMPILED_FROM`, see :mod:`.cache`).
 """
