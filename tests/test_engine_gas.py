@@ -208,6 +208,7 @@ def test_a_stopped_gas_keeps_what_it_did() -> None:
     r = execute(p, stop_requested=stop)
     assert r.status == "interrupted" and 0 < r.t[-1] < 5.0
     assert r.steps == round(r.t[-1] / 0.001)
+    assert r.message == f"interrupted at t = {r.t[-1]:.9g} s after {r.steps} steps"
     assert abs(r.kinetic[-1] - r.kinetic[0]) <= 1e-12 * r.kinetic[0]
 
 

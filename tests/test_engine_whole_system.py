@@ -155,6 +155,7 @@ def test_stopped_run_keeps_what_it_recorded(monkeypatch):
     res = bodies.run_bodies(problem, progress=seen.append, stop_requested=lambda: len(seen) >= 3)
     assert isinstance(res, vm.Result)
     assert res.status == "interrupted" and res.steps == 48
+    assert res.message == "interrupted at t = 0.48 s after 48 steps"
     assert res.t[-1] == pytest.approx(0.48) and res.t[-2] == pytest.approx(0.45)
     assert seen == pytest.approx([0.016, 0.032, 0.048])
     full = vm.simulate(cluster(2, 2), grav, dt=0.01, max_steps=48, record_every=5, engine="numpy")

@@ -82,7 +82,6 @@ def build(
     v: FloatArray,
     potential: FloatArray,
     status: str,
-    message: str,
     steps: int,
     nfev: int,
     work_history: FloatArray | None = None,
@@ -91,6 +90,7 @@ def build(
     contacts: Sequence[Contact] | None = None,
     collisions: Sequence[Collision] | None = None,
     collision_history: FloatArray | None = None,
+    message: str | None = None,
     **more: Any,
 ) -> Result:
     """The Result of a run of ``problem`` on ``engine`` (``"numpy"`` or
@@ -98,9 +98,18 @@ def build(
     potential energy ``(R,)`` of each recorded state; ``more`` are the
     executor's own columns (``particle_work``, ``tension``, ...). The work
     ledger's columns are the problem's :attr:`~.problem.Problem.work_names`
-    (``work_history`` zero without one)."""
+    (``work_history`` zero without one). Without a ``message``, the run's is its
+    end's (:meth:`~.problem.Problem.end_message`) or, ``status`` being
+    ``"interrupted"``, its stop's (:meth:`~.problem.Problem.interrupted_message`)."""
     R = t.shape[0]
     sysm = problem.system
+    if message is None:
+        end = float(t[-1])
+        message = (
+            problem.interrupted_message(end, steps)
+            if status == "interrupted"
+            else problem.end_message(steps, end)
+        )
     columns = list(problem.work_names)
     return Result(
         t=t,

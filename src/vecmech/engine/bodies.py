@@ -346,7 +346,6 @@ def _assemble(
     lt, particle, wall, velocities = (a[:ncont] for a in buf.log)
     U = _potentials(problem, X)
     pe = U.sum(axis=1)
-    end = float(t[-1])
     res = assemble.build(
         problem,
         "compiled",
@@ -355,11 +354,6 @@ def _assemble(
         v=V,
         potential=pe,
         status=status,
-        message=(
-            problem.interrupted_message(end, steps)
-            if status == "interrupted"
-            else problem.end_message(steps, end)
-        ),
         steps=steps,
         nfev=nfev,
         contacts=assemble.contact_table(

@@ -127,7 +127,6 @@ def _assemble(problem: Problem, buf: _Buffers, counters: NDArray[np.int64], stat
         ct[:ncoll], Labels(ci[:ncoll].astype(np.intp), names),
         Labels(cj[:ncoll].astype(np.intp), names), cJ[:ncoll], cn[:ncoll],
     )  # fmt: skip
-    end = float(t[-1])
     return assemble.build(
         problem,
         "compiled",
@@ -136,11 +135,6 @@ def _assemble(problem: Problem, buf: _Buffers, counters: NDArray[np.int64], stat
         v=V,
         potential=np.zeros(rows),
         status=status,
-        message=(
-            problem.interrupted_message(end, steps)
-            if status == "interrupted"
-            else problem.end_message(steps, end)
-        ),
         steps=steps,
         nfev=0,
         contacts=assemble.contact_table(
