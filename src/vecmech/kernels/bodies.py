@@ -75,7 +75,7 @@ FloatArray = NDArray[np.float64]
 
 #: The modules (beside this one) whose code is compiled into this one's kernels,
 #: for :func:`.cache.drop_stale_cache`: the gravity kernels, the contact rules and
-#: the splitting interpreter.
+#: the splitting and Runge-Kutta interpreters.
 COMPILED_FROM = (
     "../compiled/gravity.py",
     "../boundaries.py",
