@@ -44,8 +44,10 @@ FloatArray = NDArray[np.float64]
 
 def kinetic_history(m: FloatArray, V: FloatArray) -> FloatArray:
     """The kinetic energy ``Σ ½ m |v|²`` (J) of each recorded state: ``m (n,)``,
-    ``V (R, n, d)``; shape ``(R,)``. The one sum every executor's result uses."""
-    return np.asarray(0.5 * np.sum(m * np.sum(V * V, axis=2), axis=1))
+    ``V (R, n, d)``; shape ``(R,)``. The one sum every executor's result uses
+    (``|v|²`` of each particle, then the masses' weighted sum: one ``(R, n)``
+    temporary, where ``m * V * V`` would take three of ``(R, n, d)``)."""
+    return np.asarray(0.5 * (np.einsum("rnd,rnd->rn", V, V) @ m))
 
 
 def wall_names() -> list[str]:
