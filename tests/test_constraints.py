@@ -13,6 +13,7 @@ from scipy.special import ellipk
 import vecmech as vm
 from vecmech.examples import example_path, example_text
 from vecmech.scenario import Scenario
+from vecmech.shapes import Plane
 
 G, L = 9.81, 1.0
 T0 = 2 * math.pi * math.sqrt(L / G)
@@ -433,9 +434,13 @@ def test_an_elastic_string_keeps_the_energy_through_its_jerks():
     assert abs(r.work["string"]) < 1e-12 * r.energy_scale
 
 
-def test_restitution_is_a_string_s_or_pulley_s_and_between_0_and_1():
+def test_restitution_is_a_string_s_pulley_s_or_unilateral_surface_s_and_between_0_and_1():
     with pytest.raises(vm.ValidationError, match="restitution"):
         vm.String("ball", [0.0, 0.0], restitution=1.5)
+    floor = Plane([0.0, 0.0], [0.0, 1.0])
+    with pytest.raises(vm.ValidationError, match="restitution: goes with a unilateral surface"):
+        vm.Surface("ball", floor, restitution=0.5)
+    assert vm.Surface("ball", floor, unilateral=True, restitution=0.5).restitution == 0.5
     base = example_text("pendulum")
     with pytest.raises(vm.ValidationError, match=r"constraints\[0\]\.restitution: is a string"):
         Scenario.from_string(base.replace('length = "1 m"', 'length = "1 m"\nrestitution = 0.5'))

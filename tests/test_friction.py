@@ -139,6 +139,54 @@ def test_a_ball_landing_at_45_degrees_on_a_rough_floor_keeps_what_friction_leave
         assert r.work["floor friction"] == pytest.approx(landing_friction, rel=1e-12)
 
 
+def _bounced(mu, e=0.5, t_end=1.0):
+    # a ball thrown level from 1 m lands at 45° on a rough floor that throws it back
+    u = math.sqrt(2 * G)
+    s = vm.System(2)
+    s.add_particle("ball", 1.0, [0.0, 1.0], [u, 0.0])
+    floor = vm.Surface("ball", Plane([0.0, 0.0], [0.0, 1.0]), unilateral=True, name="floor",
+                       mu_s=mu, restitution=e)  # fmt: skip
+    r = vm.simulate(s, [GRAVITY], method="verlet", dt=1e-2, t_end=t_end, constraints=[floor])
+    return r, u
+
+
+@pytest.mark.parametrize(("mu", "after"), [(0.2, 0.7), (1.0, 0.0)])
+def test_a_ball_bouncing_at_45_degrees_off_a_rough_floor_keeps_what_friction_leaves(mu, after):
+    # the floor reverses e of the normal speed u: a normal impulse (1 + e) u, and
+    # friction takes mu (1 + e) u of the sliding, or all of it (then it bounces
+    # straight up, and lands again where it left)
+    e = 0.5
+    r, u = _bounced(mu, e)
+    first, second = r.events[:2]
+    t1 = math.sqrt(2 / G)
+    assert first.direction == "land" and first.t == pytest.approx(t1, abs=1e-12)
+    np.testing.assert_allclose(first.velocity, [after * u, e * u], atol=1e-12)
+    assert second.t - first.t == pytest.approx(2 * e * u / G, abs=1e-12)
+    assert second.position[0] == pytest.approx(2.0 + after * u * (2 * e * u / G), abs=1e-12)
+    # the second bounce: normal impulse (1 + e) e u, friction mu times that
+    left = max(after * u - mu * (1 + e) * e * u, 0.0)
+    np.testing.assert_allclose(second.velocity, [left, e * e * u], atol=1e-12)
+    heat = 0.5 * (u**2 - left**2)
+    assert r.work["floor friction"] == pytest.approx(-heat, rel=1e-12)
+    # the normal impulses took (1 - e²) of the normal kinetic energy at each landing
+    # (two before t = 1 s)
+    normal = 0.5 * u**2 * (1 - e**2) * (1 + e**2)
+    assert r.work["floor"] == pytest.approx(-normal, rel=1e-12)
+    assert abs(r.work_residual) < 1e-12 * r.energy_scale
+
+
+def test_a_ball_bouncing_on_a_rough_floor_comes_to_rest_and_stays():
+    # the bounces of e < 1 end (their Zeno limit), then it slides to a stop
+    r, u = _bounced(0.2, 0.5, t_end=4.0)
+    words = [ev.direction for ev in r.events]
+    assert words[-1] == "stop" and set(words[:-1]) == {"land"}
+    stop = r.events[-1]
+    after = r.t > stop.t
+    assert np.all(r.x[after] == np.asarray(stop.position)) and np.all(r.v[after] == 0.0)
+    assert abs(stop.position[1]) < 1e-15
+    assert r.work["floor friction"] + r.work["floor"] == pytest.approx(-0.5 * u**2 - G, rel=1e-12)
+
+
 def test_a_force_that_grows_past_the_static_limit_starts_the_block_at_that_time():
     # a horizontal pull F = 2 t N on a block on a rough floor (mu_s 0.5, mu_k 0.3)
     # starts it at t = mu_s m g / 2

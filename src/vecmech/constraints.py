@@ -96,8 +96,9 @@ class Constraint:
     #: Friction's coefficients: none but on a rough surface.
     mu_s: float = 0.0
     mu_k: float = 0.0
-    #: The rate ``ġ`` a string or pulley keeps when it comes taut, reversed: 0 (the
-    #: default) takes all of it (a perfectly inelastic jerk), 1 none.
+    #: The rate ``ġ`` a string, pulley or unilateral surface keeps when it comes
+    #: taut (lands), reversed: 0 (the default) takes all of it (a perfectly
+    #: inelastic jerk), 1 none.
     restitution: float = 0.0
 
     @property
@@ -339,8 +340,11 @@ class Surface(Constraint):
     particle to its side. A bilateral surface holds the particle on it (a bead on a
     wire); a ``unilateral`` one holds it only while it presses on it: the particle
     leaves where the normal force would turn negative (event ``"leave"``) and lands
-    again where it comes back to the surface (event ``"land"``, the normal
-    velocity taken by the landing: a perfectly inelastic one).
+    again where it comes back to the surface (event ``"land"``). A landing takes
+    the normal velocity (perfectly inelastic), or with ``restitution`` ``e > 0``
+    reverses ``e`` of it: the particle bounces and is off the surface again at once
+    (no ``"leave"`` event), until its bounces of ``e < 1`` become shorter than a
+    millionth of a step, where it lands for good (the walls' rule).
 
     Parameters
     ----------
@@ -351,6 +355,9 @@ class Surface(Constraint):
         Default False (held on it both ways).
     name : str, optional
         Default ``"surface"``.
+    restitution : float, optional
+        A unilateral surface's landings: the ratio of the normal speed after and
+        before, in [0, 1] (default 0).
     mu_s, mu_k : float, optional
         Coulomb friction: the static and the kinetic coefficient (``0 <= mu_k <=
         mu_s``; ``mu_k`` defaults to ``mu_s``, both to 0, frictionless). A rough
@@ -360,8 +367,9 @@ class Surface(Constraint):
         that is at most ``mu_s |N|``. It stops where its sliding speed reaches
         zero (event ``"stop"``) and then sticks or slides on, by the static test;
         a particle at rest starts to slide where the static limit is passed (event
-        ``"slip"``). A landing's tangential impulse is at most ``mu_k`` times its
-        normal impulse and never reverses the sliding (point masses have no spin).
+        ``"slip"``). A landing's (or a bounce's) tangential impulse is at most
+        ``mu_k`` times its normal impulse and never reverses the sliding (point
+        masses have no spin).
     """
 
     kind = "surface"
@@ -378,6 +386,7 @@ class Surface(Constraint):
         name: str | None = None,
         mu_s: float = 0.0,
         mu_k: float | None = None,
+        restitution: float = 0.0,
     ) -> None:
         if particle is None:
             raise ValidationError("particle", "a surface holds one `particle`")
@@ -399,6 +408,11 @@ class Surface(Constraint):
                 "mu_k", f"must be at most mu_s ({self.mu_s:g}): kinetic friction is not "
                 f"above static, got {self.mu_k:g}"
             )  # fmt: skip
+        self.restitution = check_restitution(restitution, "restitution")
+        if self.restitution > 0.0 and not unilateral:
+            raise ValidationError(
+                "restitution", "goes with a unilateral surface (one the particle can leave)"
+            )
 
     @property
     def rough(self) -> bool:

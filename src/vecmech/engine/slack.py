@@ -199,11 +199,12 @@ def switch(
         held.active[k] = taut
         word = held.items[k].transitions[int(taut)]
         if taut:
-            before = _kinetic(m, v)
+            before, arriving = _kinetic(m, v), v[held.items[k].i].copy()
             _jerk(held, k, x, v, m, applied, dt)
             changes.append((k, _kinetic(m, v) - before))
             if k in held.rough:
-                _landing_friction(held, k, x, v, m, before - _kinetic(m, v), applied, changes)
+                _landing_friction(held, k, x, v, m, v[held.items[k].i] - arriving, applied,
+                                  changes)  # fmt: skip
     event = Event(held.names[k], float(t), particle, tuple(map(float, x[row])),
                   tuple(map(float, v[row])), word)  # fmt: skip
     return changes, event
@@ -276,25 +277,29 @@ def _landing_friction(
     x: FloatArray,
     v: FloatArray,
     m: FloatArray,
-    taken: float,
+    normal: FloatArray,
     applied: FloatArray,
     changes: list[tuple[int, float]],
 ) -> None:
-    """A landing's friction on rough surface ``k``: the tangential impulse ``mu_k``
-    times the normal one (``taken`` the kinetic energy the normal one took, J),
-    at most the sliding momentum; a particle it stops sticks where static friction
-    holds it."""
+    """A landing's (or a bounce's) friction on rough surface ``k``: the tangential
+    impulse ``mu_k`` times the normal one (``normal`` the velocity change the
+    landing made, along the normal, shape ``(d,)``), at most the sliding momentum,
+    so that it never reverses the sliding; a particle it stops on the surface
+    sticks where static friction holds it (one it throws back into the air flies
+    on with no sliding left)."""
     c = held.items[k]
     slide = held.sliding(k, x, v)
     speed = math.sqrt(float(slide @ slide))
     if speed == 0.0:
         return
-    normal_speed = math.sqrt(max(2.0 * taken / m[c.i], 0.0))
-    cut = min(c.mu_k * normal_speed, speed)
+    cut = min(c.mu_k * math.sqrt(float(normal @ normal)), speed)
     before = _kinetic(m, v)
-    v[c.i] = v[c.i] - (cut / speed) * slide if cut < speed else 0.0
+    if cut < speed:
+        v[c.i] = v[c.i] - (cut / speed) * slide
+    else:  # (at rest on the surface, or thrown back with its normal velocity alone)
+        v[c.i] = 0.0 if held.active[k] else v[c.i] - slide
     changes.append((_friction_row(held, k), _kinetic(m, v) - before))
-    if cut == speed:
+    if cut == speed and held.active[k]:
         held.stuck[k] = held.static_margin(k, x, v, applied) >= 0.0
 
 

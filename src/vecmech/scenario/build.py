@@ -270,13 +270,15 @@ def _constraint(c: ConstraintSpec, d: int, at: str, name: str) -> Constraint:
         return String(c.particle, anchor, between=c.between, length=c.length, restitution=e,
                       name=name)  # fmt: skip
     if c.restitution is not None:
-        raise ValidationError("restitution", "is a string's or a pulley's key, not a rod's")
+        raise ValidationError(
+            "restitution", "is a string's, a pulley's or a unilateral surface's key, not a rod's"
+        )
     return Rod(c.particle, anchor, between=c.between, length=c.length, name=name)
 
 
 def _surface(c: ConstraintSpec, at: str, name: str) -> Surface:
     """A ``kind = "surface"`` table's constraint: ``particle`` on its ``shape``."""
-    for key in ("anchor", "between", "point", "length", "restitution"):
+    for key in ("anchor", "between", "point", "length"):
         if getattr(c, key) is not None:
             raise ValidationError(key, "a surface holds one `particle` on its `shape`")
     if c.particle is None or c.shape is None:
@@ -284,7 +286,8 @@ def _surface(c: ConstraintSpec, at: str, name: str) -> Surface:
         raise ValidationError(missing, "a surface needs `particle` and `shape = {kind = ...}`")
     shape = shape_from(c.shape.model_dump(exclude_none=True), f"{at}.shape")
     return Surface(c.particle, shape, side=c.side or "outside", unilateral=bool(c.unilateral),
-                   name=name, mu_s=c.mu_s or 0.0, mu_k=c.mu_k)  # fmt: skip
+                   name=name, mu_s=c.mu_s or 0.0, mu_k=c.mu_k,
+                   restitution=c.restitution or 0.0)  # fmt: skip
 
 
 #: The most shots one ``[[launches]]`` grid may make (each takes 40 bytes or more).

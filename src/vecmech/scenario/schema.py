@@ -344,7 +344,9 @@ class ConstraintSpec(_Strict):
     point: list[Length] | None = Field(None, description="a pulley's fixed point")
     length: Length | None = Field(None, description="its length (default: the starting one)")
     restitution: Number | None = Field(
-        None, description="a string's or pulley's jerk: 0 inelastic (default) to 1"
+        None,
+        description="a string's or pulley's jerk, a unilateral surface's landing: "
+        "0 inelastic (default) to 1",
     )
     shape: ShapeSpec | None = Field(None, description="a surface's shape")
     side: Literal["outside", "inside"] | None = Field(
