@@ -327,10 +327,13 @@ def _chunk(METHOD, K1, K2, K3, EV, BLOCK, chunk, lo, hi, a):  # type: ignore[no-
                 dt, t_end, max_steps, T[_NR, ln], ev_axis, ev_value, ev_n, ev_down, ev_up,
                 T[_WAT, ln] > 0.0, fc, im, P1, P2, P3, bl, bh, T[_HELD, ln] > 0.0,
             )  # fmt: skip
+            # (``after`` starts as a False of type bool, not the literal False: the
+            # first copy of the step then has the others' types, and _sub is
+            # compiled once, not twice)
             st = (
                 T[_X, ln], T[_X + 1, ln], T[_X + 2, ln], T[_V, ln], T[_V + 1, ln], T[_V + 2, ln],
                 T[_W, ln], T[_W + 1, ln], T[_W + 2, ln], T[_S, ln],
-                not live_ln, False,
+                not live_ln, live_ln != live_ln,
             )  # fmt: skip
             # BLOCK copies of the step, written out (a loop would not be unrolled
             # for the larger steps, and the lanes would not be vectorised)
@@ -588,7 +591,10 @@ def _serial(METHOD, K1, K2, K3, EV, BLOCK, nchunks, a):  # type: ignore[no-untyp
     """Every particle on this thread, as one chunk (``nchunks`` is not used)."""
     METHOD, K1, K2, K3 = literally(METHOD), literally(K1), literally(K2), literally(K3)
     EV, BLOCK = literally(EV), literally(BLOCK)
-    _chunk(METHOD, K1, K2, K3, EV, BLOCK, 0, 0, a[0].shape[0], a)
+    # (chunk 0 from 0 as int64 values, not literal zeros: the very types
+    # _parallel passes, so that both call one compiled _chunk)
+    zero = np.int64(nchunks) * 0
+    _chunk(METHOD, K1, K2, K3, EV, BLOCK, zero, zero, np.int64(a[0].shape[0]), a)
 
 
 @njit(cache=True, error_model="numpy", parallel=True, nogil=True)
@@ -596,10 +602,13 @@ def _parallel(METHOD, K1, K2, K3, EV, BLOCK, nchunks, a):  # type: ignore[no-unt
     """The particles in ``nchunks`` contiguous chunks, run in parallel."""
     METHOD, K1, K2, K3 = literally(METHOD), literally(K1), literally(K2), literally(K3)
     EV, BLOCK = literally(EV), literally(BLOCK)
-    n = a[0].shape[0]
+    n = np.int64(a[0].shape[0])
     per = (n + nchunks - 1) // nchunks
     for c in prange(nchunks):
-        _chunk(METHOD, K1, K2, K3, EV, BLOCK, c, c * per, min(n, (c + 1) * per), a)
+        # (the chunk's index as an int64: numba types prange's index as uint64 in
+        # one pass and int64 in another, which compiled _chunk twice)
+        k = np.int64(c)
+        _chunk(METHOD, K1, K2, K3, EV, BLOCK, k, k * per, min(n, (k + 1) * per), a)
 
 
 @njit(cache=True, error_model="numpy")
