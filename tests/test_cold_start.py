@@ -51,14 +51,17 @@ def test_the_explorer_warm_up_shared_out_runs_each_kernel_once(monkeypatch):
     from vecmech.explorer.warmup import warm_kernels
 
     seen = []
-    monkeypatch.setattr(fan, "run_fan", lambda p, parallel: seen.append(("fan", fan._variant(p))))
+    monkeypatch.setattr(
+        fan, "run_fan", lambda p, parallel: seen.append(("fan", fan.kernel_variant(p)))
+    )
     monkeypatch.setattr(bodies, "run_bodies", lambda p: seen.append(("bodies", p.system.n)))
     warm_kernels()
     whole = Counter(seen)
     seen.clear()
     for part in range(4):
         warm_kernels(part, 4)
-    assert Counter(seen) == whole and sum(whole.values()) == 22 and len(whole) == 22
+    # (one run a kernel: the pages' runs that share a kernel variant are made once)
+    assert Counter(seen) == whole and sum(whole.values()) == 16 and len(whole) == 16
 
 
 def test_warm_lists_the_demo_sections_and_the_explorer_parts():

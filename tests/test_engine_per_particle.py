@@ -44,9 +44,9 @@ def fields(d, drag):
 @pytest.mark.parametrize("locate", ["exact", "step"])
 @pytest.mark.parametrize("every", [5, 64])
 def test_compiled_equals_numpy(d, method, locate, every):
-    # every=5: one step per lane and pass; every=64: fan.BLOCK steps per pass (but
-    # for rk4 and forest-ruth), where lanes stop inside a block at record steps and
-    # possible events
+    # fan.BLOCK steps per lane and pass (but for rk4 and forest-ruth), where lanes
+    # stop inside a block at possible events, and at record steps (every=5; every=64:
+    # at a block's end)
     s = launches(40, d)
     forces, axis = fields(d, drag=(method != "euler"))
     ev = [vm.Plane("ground", axis, 0.0, "down", freeze=True, locate=locate)]
@@ -57,8 +57,8 @@ def test_compiled_equals_numpy(d, method, locate, every):
         s, forces, method=method, dt=0.02, max_steps=3000, events=ev, record_every=every
     )
     assert fan.eligible(problem)
-    one = every < fan.BLOCK_EVERY or method in ("rk4", "forest-ruth")
-    assert fan._variant(problem)[-1] == (1 if one else fan.BLOCK)
+    one = method in ("rk4", "forest-ruth")
+    assert fan.kernel_variant(problem)[-1] == (1 if one else fan.BLOCK)
     assert a.x.shape == b.x.shape and a.steps == b.steps and a.message == b.message
     # one scheme, two executors: the same positions and velocities, to the bit
     np.testing.assert_array_equal(a.x, b.x)

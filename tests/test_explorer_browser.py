@@ -102,7 +102,7 @@ def warmed_variants(monkeypatch):
     seen = []
 
     def note(problem, parallel):
-        seen.append(fan._variant(problem))
+        seen.append(fan.kernel_variant(problem))
 
     monkeypatch.setattr(fan, "run_fan", note)
     warm_kernels()
@@ -177,7 +177,7 @@ def test_quadratic_drag_shortens_the_range(page, monkeypatch):
     # every kind of run the page makes is one the server warms the compiled kernel of
     for toml in tomls:
         problem = Scenario.from_string(toml).build().problem
-        assert fan.eligible(problem) and fan._variant(problem) in warm
+        assert fan.eligible(problem) and fan.kernel_variant(problem) in warm
 
 
 def test_a_typo_in_a_scenario_names_the_field(page):
@@ -250,7 +250,7 @@ def test_the_bouncing_ball_beside_the_clamp_rule_and_as_a_scenario(page, monkeyp
     toml = page.input_value("#text")
     assert 'resolve = "exact"' in toml and "restitution = 0.85" in toml
     problem = Scenario.from_string(toml).build().problem
-    assert fan.eligible(problem) and fan._variant(problem) in warm  # warmed by the server
+    assert fan.eligible(problem) and fan.kernel_variant(problem) in warm  # warmed by the server
     result = Scenario.from_string(toml).run()
     assert contacts == len(result.contacts) > 10
     assert residual == result.work_residual and abs(residual) < 1e-9  # Verlet: exact on gravity

@@ -58,13 +58,19 @@ RECORD_BYTES = 1 << 20
 RECORD_ROWS_MIN = 16
 
 # Steps per lane per pass of the vector loop (the state stays in registers); a lane
-# stops early at a flagged step, so runs that record more often than every
-# BLOCK_EVERY steps take one step per pass, and so does a method of more than two
-# force evaluations a step (rk4, forest-ruth): rk4's four stages in eight copies run
-# out of registers (measured: about 10% slower than one step per pass, on a million
-# launches with drag). (The kernel takes at most 8.)
-BLOCK = 8
-BLOCK_EVERY = 64
+# stops early at a flagged step or after a record step, so a run that records more
+# often than every BLOCK steps computes a few steps a pass that it does not keep. A
+# method of more than two force evaluations a step (rk4, forest-ruth) takes one step
+# a pass: rk4's four stages in eight copies run out of registers (measured: about 10%
+# slower than one step per pass, on a million launches with drag). The same number
+# for every run of a method, however often it records, so that a run that records
+# every step and one that records its ends share one compiled kernel. Measured on
+# the 2-core benchmark machine, against 8 a pass (and one a pass for a run that
+# recorded more often than every 64 steps): 200,000 launches with drag, verlet,
+# ends only, the same time (314 and 318 ms); the chapter's launch experiment,
+# recording every step, 0.76 ms where one a pass took 0.71 ms. (The kernel takes
+# at most 8.)
+BLOCK = 4
 
 _GRAVITY = UniformGravity
 # The contact log holds at least this many contacts, and this many a particle, at
@@ -89,11 +95,11 @@ def worthwhile(problem: Problem) -> bool:
 
 def _loaded(problem: Problem) -> bool:
     """Whether this run's kernel variant is already loaded in this process."""
-    lits = _variant(problem)
+    lits = kernel_variant(problem)
     return lits is not None and ((False, *lits) in _ENTRY or (True, *lits) in _ENTRY)
 
 
-def _variant(problem: Problem) -> tuple[int, ...] | None:
+def kernel_variant(problem: Problem) -> tuple[int, ...] | None:
     """The kernel's compile-time constants for this run (method, the three slot
     kinds, event rule, steps per lane and pass), or None when the run does not fit
     the kernel."""
@@ -107,8 +113,7 @@ def _variant(problem: Problem) -> tuple[int, ...] | None:
         ev_kind += 2  # an oblique plane
     if problem.boundary is not None:
         ev_kind = BOX_RULE
-    often = problem.record == "steps" and problem.record_every < BLOCK_EVERY
-    one = often or problem.integrator.evaluations(False) > 2
+    one = problem.integrator.evaluations(False) > 2
     return (_METHOD[problem.integrator.name], *kinds[:3], ev_kind, 1 if one else BLOCK)
 
 
@@ -326,7 +331,7 @@ def run_fan(
     sysm = problem.system
     n, d = sysm.n, sysm.d
     forces = problem.forces.forces
-    layout, lits = _layout(forces), _variant(problem)
+    layout, lits = _layout(forces), kernel_variant(problem)
     if layout is None or lits is None:
         raise ValueError("run_fan needs a run that fan.eligible accepts")
     grav, slots = layout

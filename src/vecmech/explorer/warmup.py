@@ -55,6 +55,15 @@ def _warm_runs() -> list[Callable[[], object]]:
         ("verlet", "exact", "ends"),
     )
     out: list[Callable[[], object]] = []
+    kernels: set[tuple[int, ...] | None] = set()  # (the fan's kernel variants made so far)
+
+    def once(problem: Problem) -> None:
+        """Run ``problem`` on the per-particle kernels, unless its variant is made."""
+        variant = fan.kernel_variant(problem)
+        if variant not in kernels:
+            kernels.add(variant)
+            out.append(partial(fan.run_fan, problem, parallel=False))
+
     for method, locate, record in runs:
         ground = [vm.Plane("ground", "y", 0.0, "down", terminal=True, locate=locate)]
         for wind in ([], [vm.Constant([1.0, 0.0], name="wind")]):
@@ -63,12 +72,11 @@ def _warm_runs() -> list[Callable[[], object]]:
                 problem = Problem.build(
                     s, forces, method=method, dt=0.01, max_steps=1000, events=ground, record=record
                 )
-                out.append(partial(fan.run_fan, problem, parallel=False))
+                once(problem)
     box = vm.Box([-5.0, 0.0], [5.0, 8.0], restitution=0.85)
     for method in ("verlet", "euler-cromer", "rk4"):
         gravity = [vm.UniformGravity([0.0, -9.81])]
-        problem = Problem.build(s, gravity, method=method, dt=0.03, t_end=1.0, boundary=box)
-        out.append(partial(fan.run_fan, problem, parallel=False))
+        once(Problem.build(s, gravity, method=method, dt=0.03, t_end=1.0, boundary=box))
     pair = vm.System.from_arrays([[0.0, 0.0], [1.0, 0.0]], [[0.0, 0.0], [0.0, 1.0]], [1.0, 0.1])
     problem = Problem.build(pair, [vm.NewtonianGravity(G=1.0)], dt=0.01, max_steps=10)
     out.append(partial(bodies.run_bodies, problem))
