@@ -10,7 +10,8 @@ Zeno cascade of restitution < 1 converges in finite time) is set to rest on
 the wall: its normal velocity is zero and its normal coordinate stays on the
 wall for as long as the net force presses it there.
 
-The contact rules (:func:`reflected`, :func:`settles`, :func:`pulls_off`) are
+The contact rules (:func:`reflected`, :func:`settles`, :func:`pulls_off`, and
+:func:`same_instant`, which contacts are simultaneous) are
 plain arithmetic on floats or arrays, defined once: the numpy driver calls them,
 and the compiled lanes compile the same functions (:mod:`vecmech.kernels.walls`).
 So is the chapter's rule (``resolve = "clamp"``): :func:`clamp_to_box` after a
@@ -32,10 +33,30 @@ from numpy.typing import ArrayLike, NDArray
 from .errors import ValidationError
 from .system import System, as_floats, check_restitution
 
-__all__ = ["Box", "clamp_to_box", "pulls_off", "reflected", "reflection_work", "settles"]
+__all__ = [
+    "MAX_SEGMENTS",
+    "Box",
+    "clamp_to_box",
+    "pulls_off",
+    "reflected",
+    "reflection_work",
+    "same_instant",
+    "settles",
+]
 
 FloatArray = NDArray[np.float64]
 AXIS_NAMES = "xyz"
+
+
+#: Contacts inside one step before the step is called a runaway (every executor's bound).
+MAX_SEGMENTS = 100_000
+
+
+def same_instant(s: float) -> float:
+    """The last fraction of a step that is still the instant ``s`` of a contact:
+    the contacts up to it are resolved together (``s`` to a relative 1e-12, and
+    1e-15 of a step)."""
+    return s * (1 + 1e-12) + 1e-15
 
 
 def reflected(u: Any, e: float, side: Any) -> Any:

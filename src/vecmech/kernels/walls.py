@@ -9,7 +9,8 @@ are the definitions the numpy driver runs: the interpolant and its bound
 (:func:`vecmech.roots.hermite`, :func:`vecmech.roots.reach`), the crossing search
 (:func:`vecmech.roots.first_crossing`), the contact rules
 (:func:`vecmech.boundaries.reflected`, :func:`~vecmech.boundaries.settles`,
-:func:`~vecmech.boundaries.pulls_off`, registered here) and the method
+:func:`~vecmech.boundaries.pulls_off`, :func:`~vecmech.boundaries.same_instant`,
+registered here, and the bound :data:`~vecmech.boundaries.MAX_SEGMENTS`) and the method
 (:mod:`.steppers`). A contact costs O(1): it never touches another particle.
 
 Vectors are 3-tuples (the lanes' layout); ``R`` holds the wall each component
@@ -25,18 +26,15 @@ import math
 from numba import literally, njit  # type: ignore[attr-defined]
 from numba.extending import register_jitable
 
-from ..boundaries import pulls_off, reflected, settles
+from ..boundaries import MAX_SEGMENTS, pulls_off, reflected, same_instant, settles
 from ..compiled.roots import first_crossing, hermite, reach
 from .laws import field_reads_velocity
 from .steppers import accel, evaluations, forces, step, trapezoid, uses_trapezoid
 
 __all__ = ["MAX_SEGMENTS", "release", "wall_step"]
 
-for _f in (pulls_off, reflected, settles):
+for _f in (pulls_off, reflected, same_instant, settles):
     register_jitable(error_model="numpy")(_f)
-
-#: Contacts inside one step before the step is called a runaway (the driver's bound).
-MAX_SEGMENTS = 100_000
 #: :func:`wall_step`'s outcomes: the step is done; the contact log is full; a runaway.
 DONE, LOG_FULL, RUNAWAY = 0, 1, 2
 
@@ -199,7 +197,7 @@ def wall_step(METHOD, K1, K2, K3, h, t0, x, v, W, BW, R, box, fc, im, m, P, i, l
         xc, vc, wc = sx, sv, (0.0, 0.0, 0.0)
         if tau > 0.0:
             xc, vc, wc = _trial(METHOD, K1, K2, K3, tau, sx, sv, R, lo, hi, fc, im, P1, P2, P3)
-        n = _order(hs, s * (1 + 1e-12) + 1e-15, oj)
+        n = _order(hs, same_instant(s), oj)
         for q in range(n):
             k = oj[q] // 2
             xc = _put(xc, k, lo[k] if oj[q] % 2 == 0 else hi[k])
