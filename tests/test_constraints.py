@@ -441,6 +441,11 @@ def test_restitution_is_a_string_s_pulley_s_or_unilateral_surface_s_and_between_
     with pytest.raises(vm.ValidationError, match="restitution: goes with a unilateral surface"):
         vm.Surface("ball", floor, restitution=0.5)
     assert vm.Surface("ball", floor, unilateral=True, restitution=0.5).restitution == 0.5
+    dome = example_text("dome").replace("unilateral = true", "unilateral = true\nrestitution = 0.5")
+    assert Scenario.from_string(dome).build().problem.constraints.items[0].restitution == 0.5
+    bead = example_text("dome").replace("unilateral = true", "restitution = 0.5")
+    with pytest.raises(vm.ValidationError, match=r"constraints\[0\]\.restitution: goes with a uni"):
+        Scenario.from_string(bead)
     base = example_text("pendulum")
     with pytest.raises(vm.ValidationError, match=r"constraints\[0\]\.restitution: is a string"):
         Scenario.from_string(base.replace('length = "1 m"', 'length = "1 m"\nrestitution = 0.5'))
