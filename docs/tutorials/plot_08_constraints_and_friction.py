@@ -62,3 +62,36 @@ for name, f in body.forces.items():
 print(f"residual {body.residual:.1e} N")
 vm.plot.free_body(ramp, "block", 0.5)
 plt.show()
+
+# %%
+# A ball thrown level from 1 m onto a rough floor that gives back half its
+# normal speed (``restitution=0.5``, μ = 0.2): it lands at 45°, and each bounce's
+# friction takes μ times the normal impulse ``(1 + e) m u`` from its sliding, 0.7 of
+# it at the first. The bounces end in rest on the floor, then friction stops the
+# sliding, at the exact times of the events.
+
+u = np.sqrt(2 * 9.81)
+s = vm.System(2)
+s.add_particle("ball", 1.0, [0.0, 1.0], [u, 0.0])
+floor = vm.Surface(
+    "ball",
+    vm.shapes.Plane([0.0, 0.0], [0.0, 1.0]),
+    unilateral=True,
+    restitution=0.5,
+    mu_s=0.2,
+    name="floor",
+)
+ball = vm.simulate(
+    s, [vm.UniformGravity([0, -9.81])], method="verlet", dt=1e-2, t_end=4.0, constraints=[floor]
+)
+first = ball.events[0]
+print(f"first landing at t = {first.t:.6f} s, leaving at {np.divide(first.velocity, u)} u")
+print(f"{len(ball.events) - 1} landings, then '{ball.events[-1].direction}' at x = "
+      f"{ball.events[-1].position[0]:.6f} m; friction's heat {-ball.work['floor friction']:.6f} J")
+assert np.allclose(first.velocity, [0.7 * u, 0.5 * u], atol=1e-12)
+plt.figure()
+plt.plot(ball.x[:, 0, 0], ball.x[:, 0, 1])
+plt.xlabel("x (m)")
+plt.ylabel("y (m)")
+plt.title("bouncing on a rough floor, e = 0.5, μ = 0.2")
+plt.show()
