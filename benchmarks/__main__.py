@@ -446,6 +446,37 @@ def bench_first_impression(repeats: int) -> None:
     )
 
 
+def bench_kernel_compile(repeats: int) -> None:
+    """What one per-particle kernel variant costs to compile on a fresh machine: a
+    fresh process on an empty kernel cache runs 200 launches (verlet, an exact
+    landing) on one thread, then on two, timing each first run."""
+    import subprocess
+    import tempfile
+
+    code = (
+        "import time, numpy as np, vecmech as vm; from vecmech.engine import Problem, fan; "
+        "s = vm.System.from_arrays(np.zeros((200, 2)), np.full((200, 2), 10.0), np.ones(200)); "
+        "p = Problem.build(s, [vm.UniformGravity([0, -9.81])], method='verlet', dt=0.02, "
+        "max_steps=3000, record='ends', events=[vm.Plane('ground', 'y', 0.0, freeze=True)]); "
+        "t0 = time.perf_counter(); fan.run_fan(p, parallel=False); t1 = time.perf_counter(); "
+        "fan.run_fan(p, parallel=True); t2 = time.perf_counter(); print(t1 - t0, t2 - t1)"
+    )
+    runs = []
+    for _ in range(repeats):
+        env = {**os.environ, "NUMBA_CACHE_DIR": tempfile.mkdtemp(prefix="vecmech-bench-")}
+        out = subprocess.run([sys.executable, "-c", code], check=True, capture_output=True,
+                             text=True, env=env).stdout  # fmt: skip
+        runs.append([float(w) for w in out.split()])
+    row(
+        "17. one per-particle kernel variant, empty kernel cache (fresh process)",
+        "first run on one thread",
+        [r[0] for r in runs],
+        "then on two",
+        [r[1] for r in runs],
+        note="verlet, 200 launches, exact landing; the kernel's other functions compile too",
+    )
+
+
 def bench_cli(repeats: int, quick: bool) -> list[tuple[int, float]]:
     """What a user runs: fresh ``vecmech`` processes on scenario files, beside the
     chapter loop measured in the same run; and the time to build a scenario by size."""
@@ -1205,7 +1236,7 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--quick", action="store_true", help="smaller problems")
     p.add_argument("--repeats", type=int, default=3)
     p.add_argument("--json", metavar="FILE")
-    p.add_argument("--only", nargs="*", help="run only these comparisons (0 to 16)")
+    p.add_argument("--only", nargs="*", help="run only these comparisons (0 to 17)")
     p.add_argument("--out", metavar="DIR", help="where figures go (default benchmarks/out)")
     p.add_argument("--chains", nargs="*", type=int, default=[100], help="row 15's chain sizes")
     a = p.parse_args(argv)
@@ -1238,7 +1269,7 @@ def main(argv: list[str] | None = None) -> int:
         except PackageNotFoundError:
             pass
     print("machine:", json.dumps(machine))
-    only = set(a.only or [str(k) for k in range(17)])
+    only = set(a.only or [str(k) for k in range(18)])
     r = a.repeats
     if "0" in only:
         bench_latency(r)
@@ -1278,6 +1309,8 @@ def main(argv: list[str] | None = None) -> int:
         bench_chain(r, a.quick, tuple(a.chains))
     if "16" in only:
         bench_explorer(max(r, 15), row)
+    if "17" in only:
+        bench_kernel_compile(r)
     if a.json:
         Path(a.json).write_text(json.dumps({"machine": machine, "rows": ROWS}, indent=2))
     return 0
